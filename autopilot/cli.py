@@ -1,0 +1,86 @@
+"""auv-autopilot: the flight-side program."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import sys
+from pathlib import Path
+
+from .app import Autopilot, all_param_defs
+from .control.allocation import load_frame
+from .links.udp import MavlinkUdp
+from .params import ParamError, ParamRegistry
+
+VEHICLE_DIR = Path(__file__).resolve().parent.parent / "params" / "vehicles"
+
+
+def parse_address(text: str) -> tuple[str, int]:
+    host, _, port = text.rpartition(":")
+    try:
+        return host or "127.0.0.1", int(port)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not HOST:PORT") from None
+
+
+def parse_param(text: str) -> tuple[str, str]:
+    name, sep, value = text.partition("=")
+    if not sep:
+        raise argparse.ArgumentTypeError(f"{text!r} is not NAME=VALUE")
+    return name.strip(), value.strip()
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="auv-autopilot", description=__doc__)
+    p.add_argument("--sim", type=parse_address, default=("127.0.0.1", 14560),
+                   help="sitl's sim-link address, default 127.0.0.1:14560")
+    p.add_argument("--gcs", type=parse_address, action="append", default=None,
+                   help="send telemetry to this ground station HOST:PORT; repeatable (default 127.0.0.1:14550)")
+    p.add_argument("--gcs-bind", type=parse_address, default=("127.0.0.1", 0),
+                   help="address the ground-station socket binds (default: any free loopback port)")
+    p.add_argument("--vehicle", default="arctic", help="frame (thruster geometry): a vehicle name or YAML path")
+    p.add_argument("--realtime", action="store_true", help="run on the wall clock instead of lockstep")
+    p.add_argument("--param", type=parse_param, action="append", default=[], metavar="NAME=VALUE",
+                   help="override a parameter default; repeatable")
+    p.add_argument("--stats-json", action="store_true",
+                   help="at exit, print the scheduler's task figures and cycle times as one JSON line")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    gcs_outputs = args.gcs or [("127.0.0.1", 14550)]
+    params = ParamRegistry(all_param_defs())
+    try:
+        params.load_overrides(dict(args.param), "--param")
+    except ParamError as exc:
+        print(f"auv-autopilot: {exc}", file=sys.stderr)
+        return 2
+    vehicle = Path(args.vehicle) if args.vehicle.endswith((".yaml", ".yml")) else VEHICLE_DIR / f"{args.vehicle}.yaml"
+    try:
+        frame = load_frame(vehicle)
+        sim = MavlinkUdp(("127.0.0.1", 0), [args.sim])
+        gcs = MavlinkUdp(args.gcs_bind, gcs_outputs)
+    except (OSError, ValueError) as exc:
+        print(f"auv-autopilot: {exc}", file=sys.stderr)
+        return 2
+    app = Autopilot(params, frame, sim, gcs, lockstep=not args.realtime)
+    app.scheduler.keep_cycle_times = args.stats_json
+    outs = ", ".join(f"{h}:{p}" for h, p in gcs_outputs)
+    print(f"auv-autopilot: sim link to {args.sim[0]}:{args.sim[1]}, ground stations {outs} "
+          f"(socket {gcs.address[0]}:{gcs.address[1]}), {'real time' if args.realtime else 'lockstep'}; "
+          f"bound to loopback only", file=sys.stderr, flush=True)
+    stopping = []
+    signal.signal(signal.SIGTERM, lambda *_: stopping.append(1))
+    try:
+        app.run(stop=lambda: bool(stopping))
+    except KeyboardInterrupt:
+        pass
+    if args.stats_json:
+        print(json.dumps(app.statistics()), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,70 @@
+"""Thrust allocation: a body wrench demand -> one normalised command per thruster.
+
+The frame's thrust matrix B (6 x n: thruster forces in N -> [X Y Z K M N])
+comes from the vehicle file's ``thrusters`` section (the frame definition,
+like ArduSub's motor matrix). The minimum-norm solution f = B^+ tau is exact
+for every wrench the frame can produce; the axes it cannot produce (roll on
+a frame with every thruster in one plane) are zeroed. Saturation scales the
+whole vector, so the wrench keeps its direction and ``limited`` tells the
+control laws to stop winding up.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+
+@dataclass(frozen=True)
+class ThrusterGeometry:
+    name: str
+    position_m: tuple[float, float, float]
+    direction: tuple[float, float, float]
+    max_forward_n: float
+    max_reverse_n: float
+
+
+def load_frame(path: Path) -> list[ThrusterGeometry]:
+    """The ``thrusters`` section of a vehicle file."""
+    doc = yaml.safe_load(Path(path).read_text())
+    out = []
+    for i, t in enumerate(doc.get("thrusters", [])):
+        try:
+            out.append(ThrusterGeometry(str(t["name"]), tuple(map(float, t["position_m"])),
+                                        tuple(map(float, t["direction"])),
+                                        float(t["max_forward_n"]), float(t["max_reverse_n"])))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"{path}: thruster {i}: {exc}") from None
+    if not out:
+        raise ValueError(f"{path}: no thrusters")
+    return out
+
+
+class Allocator:
+    def __init__(self, thrusters: list[ThrusterGeometry]):
+        cols = []
+        for t in thrusters:
+            d = np.array(t.direction) / np.linalg.norm(t.direction)
+            cols.append(np.concatenate([d, np.cross(t.position_m, d)]))
+        self.B = np.array(cols).T                                    # (6, n)
+        self.B_pinv = np.linalg.pinv(self.B)
+        self.max_forward_n = np.array([t.max_forward_n for t in thrusters])
+        self.max_reverse_n = np.array([t.max_reverse_n for t in thrusters])
+        self.count = len(thrusters)
+
+    def forces(self, wrench: np.ndarray) -> np.ndarray:
+        """Thruster forces (N) that produce ``wrench`` (its reachable part) exactly."""
+        return self.B_pinv @ wrench
+
+    def allocate(self, wrench) -> tuple[np.ndarray, bool]:
+        """Normalised commands in [-1, 1] and whether they had to be scaled down."""
+        f = self.B_pinv @ np.asarray(wrench, dtype=float)
+        limit = np.where(f >= 0.0, self.max_forward_n, self.max_reverse_n)
+        worst = float(np.max(np.abs(f) / limit))
+        limited = worst > 1.0
+        if limited:
+            f = f / worst
+        return f / limit, limited

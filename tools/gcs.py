@@ -1,0 +1,152 @@
+"""A small ground station for scripts and tests.
+
+It binds one loopback UDP port that the autopilot (``--gcs``) and sitl's
+monitor output (``--monitor``) both send to, tells them apart by component
+id, keeps the latest message of each type per component, answers nothing on
+its own except a 1 Hz GCS heartbeat, and writes every packet it sees to a
+.tlog (8-byte big-endian microsecond timestamp + the raw MAVLink packet, the
+format mavlogdump.py and MAVExplorer read).
+"""
+
+from __future__ import annotations
+
+import select
+import socket
+import struct
+import time
+from pathlib import Path
+
+from pymavlink.dialects.v20 import common as mavlink
+
+AUTOPILOT_COMPONENT = mavlink.MAV_COMP_ID_AUTOPILOT1
+SITL_COMPONENT = mavlink.MAV_COMP_ID_IMU
+
+
+class LinkTimeout(RuntimeError):
+    """Nothing answered in time."""
+
+
+class GroundStation:
+    def __init__(self, bind=("127.0.0.1", 0), tlog: str | Path | None = None, system_id: int = 255):
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
+        self.sock.bind(bind)
+        self.sock.setblocking(False)
+        self.mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=mavlink.MAV_COMP_ID_MISSIONPLANNER)
+        self.mav.robust_parsing = True
+        self.peers: dict[int, tuple[str, int]] = {}       # component id -> address
+        self.latest: dict[tuple[int, str], object] = {}
+        self.statustexts: list[str] = []
+        self.handlers = []                                # callables(msg), e.g. to record series
+        self._tlog = open(tlog, "wb") if tlog else None
+        self._last_heartbeat = 0.0
+
+    @property
+    def port(self) -> int:
+        return self.sock.getsockname()[1]
+
+    def close(self) -> None:
+        self.sock.close()
+        if self._tlog:
+            self._tlog.close()
+            self._tlog = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # -- receiving --------------------------------------------------------
+    def poll(self, timeout_s: float = 0.0) -> int:
+        """Read what has arrived (waiting up to timeout_s for the first datagram); returns messages read."""
+        n = 0
+        ready, _, _ = select.select([self.sock], [], [], timeout_s)
+        if not ready:
+            return 0
+        while True:
+            try:
+                data, addr = self.sock.recvfrom(65535)
+            except BlockingIOError:
+                break
+            stamp = struct.pack(">Q", int(time.time() * 1e6))
+            for msg in self.mav.parse_buffer(data) or []:
+                if msg.get_type() == "BAD_DATA":
+                    continue
+                if self._tlog:
+                    self._tlog.write(stamp + msg.get_msgbuf())
+                comp = msg.get_srcComponent()
+                self.peers[comp] = addr
+                self.latest[(comp, msg.get_type())] = msg
+                if msg.get_type() == "STATUSTEXT":
+                    self.statustexts.append(msg.text)
+                for h in self.handlers:
+                    h(msg)
+                n += 1
+        self._heartbeat()
+        return n
+
+    def _heartbeat(self) -> None:
+        now = time.monotonic()
+        if now - self._last_heartbeat >= 1.0 and AUTOPILOT_COMPONENT in self.peers:
+            self._last_heartbeat = now
+            self.send(self.mav.heartbeat_encode(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0))
+
+    def get(self, msg_type: str, component: int = AUTOPILOT_COMPONENT):
+        return self.latest.get((component, msg_type))
+
+    def wait(self, predicate, timeout_s: float, what: str = "a condition"):
+        """Poll until predicate() is truthy; return its value or raise LinkTimeout."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            value = predicate()
+            if value:
+                return value
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                raise LinkTimeout(f"timed out after {timeout_s:g} s waiting for {what}")
+            self.poll(min(remaining, 0.05))
+
+    def wait_message(self, msg_type: str, timeout_s: float = 5.0, component: int = AUTOPILOT_COMPONENT,
+                     condition=lambda m: True):
+        """The next ``msg_type`` from ``component`` (arriving after this call) that meets ``condition``."""
+        found = []
+
+        def grab(m):
+            if not found and m.get_type() == msg_type and m.get_srcComponent() == component and condition(m):
+                found.append(m)
+
+        self.handlers.append(grab)
+        try:
+            return self.wait(lambda: found[0] if found else None, timeout_s, msg_type)
+        finally:
+            self.handlers.remove(grab)
+
+    # -- sending ----------------------------------------------------------
+    def send(self, msg, component: int = AUTOPILOT_COMPONENT) -> None:
+        addr = self.peers.get(component)
+        if addr is None:
+            raise LinkTimeout(f"no component {component} has been heard yet")
+        self.sock.sendto(msg.pack(self.mav), addr)
+
+    def command(self, command: int, *params: float, timeout_s: float = 3.0, retries: int = 3) -> int:
+        """COMMAND_LONG, retried until its COMMAND_ACK; returns the MAV_RESULT."""
+        p = list(params) + [0.0] * (7 - len(params))
+        for attempt in range(retries):
+            self.send(self.mav.command_long_encode(1, AUTOPILOT_COMPONENT, command, attempt, *p))
+            try:
+                ack = self.wait_message("COMMAND_ACK", timeout_s / retries, condition=lambda m: m.command == command)
+                return ack.result
+            except LinkTimeout:
+                continue
+        raise LinkTimeout(f"no COMMAND_ACK for command {command}")
+
+    def wait_autopilot(self, timeout_s: float = 10.0) -> None:
+        self.wait(lambda: self.get("HEARTBEAT"), timeout_s, "the autopilot's heartbeat")
+
+    def arm(self, timeout_s: float = 3.0) -> int:
+        return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout_s=timeout_s)
+
+    def set_mode(self, custom_mode: int, timeout_s: float = 3.0) -> int:
+        return self.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, custom_mode,
+                            timeout_s=timeout_s)

@@ -1,0 +1,176 @@
+"""Start sitl and autopilot as two OS processes on free loopback ports, with a
+ground station listening to both: the HIL-style rig that `auv run`, the
+benchmarks and the integration tests share.
+
+In lockstep both processes are pinned to one core: only one of them runs at
+a time, and a same-core UDP wake-up costs a few microseconds against 50-70
+across cores (shared/notes/lockstep-performance.md).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import socket
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .gcs import SITL_COMPONENT, GroundStation
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def free_udp_port() -> int:
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+@dataclass
+class RigOptions:
+    vehicle: str = "arctic"
+    duration_s: float | None = None
+    seed: int = 0
+    realtime: bool = False
+    params: dict = field(default_factory=dict)        # autopilot --param overrides
+    sitl_args: list = field(default_factory=list)
+    autopilot_args: list = field(default_factory=list)
+    tlog: str | Path | None = None
+    pin_core: bool = True
+
+
+def quat_yaw_rad(q) -> float:
+    w, x, y, z = q
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+class Rig:
+    """Context manager: ``with Rig(RigOptions(...)) as rig: rig.gcs.arm() ...``."""
+
+    def __init__(self, options: RigOptions):
+        self.options = options
+        self.gcs = GroundStation(tlog=options.tlog)
+        self.sim_port = free_udp_port()
+        self.truth: list[tuple[float, float, float]] = []   # (time_s, depth_m, yaw_rad)
+        self.gcs.handlers.append(self._record_truth)
+        self.sitl: subprocess.Popen | None = None
+        self.autopilot: subprocess.Popen | None = None
+        self.sitl_stats: dict = {}
+
+    def _record_truth(self, msg) -> None:
+        if msg.get_type() == "HIL_STATE_QUATERNION" and msg.get_srcComponent() == SITL_COMPONENT:
+            self.truth.append((msg.time_usec * 1e-6, -msg.alt / 1000.0, quat_yaw_rad(msg.attitude_quaternion)))
+
+    def _python(self, module: str, args: list[str]) -> subprocess.Popen:
+        env = dict(os.environ)
+        env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
+        return subprocess.Popen([sys.executable, "-m", module, *args], cwd=REPO, env=env,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+    def start(self) -> "Rig":
+        o = self.options
+        sitl_args = ["--vehicle", o.vehicle, "--sim", f"127.0.0.1:{self.sim_port}",
+                     "--monitor", f"127.0.0.1:{self.gcs.port}", "--seed", str(o.seed), "--json", *o.sitl_args]
+        if o.duration_s is not None:
+            sitl_args += ["--duration", str(o.duration_s)]
+        ap_args = ["--vehicle", o.vehicle, "--sim", f"127.0.0.1:{self.sim_port}",
+                   "--gcs", f"127.0.0.1:{self.gcs.port}", *o.autopilot_args]
+        for name, value in o.params.items():
+            ap_args += ["--param", f"{name}={value}"]
+        if o.realtime:
+            sitl_args.append("--realtime")
+            ap_args.append("--realtime")
+        self.sitl = self._python("sitl", sitl_args)
+        self.autopilot = self._python("autopilot", ap_args)
+        if o.pin_core and not o.realtime and hasattr(os, "sched_setaffinity"):
+            cores = sorted(os.sched_getaffinity(0))
+            if len(cores) > 1:
+                for p in (self.sitl, self.autopilot):
+                    try:
+                        os.sched_setaffinity(p.pid, {cores[-1]})
+                    except OSError:
+                        pass
+        return self
+
+    def __enter__(self) -> "Rig":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    def sim_time_s(self) -> float:
+        return self.truth[-1][0] if self.truth else 0.0
+
+    def run_until(self, sim_time_s: float, wall_timeout_s: float = 300.0, progress=None) -> None:
+        """Poll telemetry until ground truth reaches ``sim_time_s`` or sitl exits."""
+        deadline = time.monotonic() + wall_timeout_s
+        last = 0.0
+        while self.sim_time_s() < sim_time_s - 1e-6:
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"simulation stalled at {self.sim_time_s():.1f} s")
+            if self.sitl.poll() is not None:
+                self.gcs.poll(0.05)
+                self.gcs.poll(0.0)
+                break
+            self.gcs.poll(0.05)
+            if progress is not None and self.sim_time_s() - last >= 1.0:
+                progress(self.sim_time_s() - last)
+                last = self.sim_time_s()
+
+    def wait_sitl(self, timeout_s: float = 300.0) -> dict:
+        """Let sitl finish its --duration; returns its JSON statistics."""
+        deadline = time.monotonic() + timeout_s
+        while self.sitl.poll() is None:
+            if time.monotonic() > deadline:
+                raise TimeoutError("sitl did not finish")
+            self.gcs.poll(0.05)
+        self.gcs.poll(0.1)
+        out = self.sitl.stdout.read()
+        for line in reversed(out.strip().splitlines()):
+            try:
+                self.sitl_stats = json.loads(line)
+                break
+            except ValueError:
+                continue
+        return self.sitl_stats
+
+    def stop(self) -> None:
+        for p in (self.autopilot, self.sitl):
+            if p is not None and p.poll() is None:
+                p.terminate()
+        for p in (self.autopilot, self.sitl):
+            if p is None:
+                continue
+            try:
+                p.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        self.gcs.close()
+
+    def stderr(self) -> str:
+        """Both processes' standard error (call after stop)."""
+        out = []
+        for name, p in (("sitl", self.sitl), ("autopilot", self.autopilot)):
+            if p is not None and p.stderr is not None and p.poll() is not None:
+                out.append(f"--- {name} ---\n{p.stderr.read()}")
+        return "\n".join(out)
+
+    def arm_when_ready(self, timeout_s: float = 20.0) -> None:
+        """Arm as soon as the autopilot's pre-arm checks pass (navigation initialised)."""
+        from pymavlink.dialects.v20 import common as mavlink
+
+        self.gcs.wait_autopilot(timeout_s)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            if self.gcs.arm() == mavlink.MAV_RESULT_ACCEPTED:
+                return
+            if time.monotonic() > deadline:
+                raise TimeoutError("the autopilot refused to arm: " + "; ".join(self.gcs.statustexts[-3:]))
+            self.gcs.poll(0.05)

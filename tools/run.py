@@ -1,0 +1,95 @@
+"""auv run: a SITL + autopilot dive end to end, judged from ground truth.
+
+Starts both processes in lockstep on free loopback ports, arms over MAVLink,
+holds depth and heading in ALT_HOLD for the given simulated time, writes a
+.tlog of everything the ground station saw (autopilot telemetry and sitl's
+ground truth), and prints a summary; with --json the summary is one JSON
+object on the last line of stdout. Exits non-zero when a pass criterion fails.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+from .harness import Rig, RigOptions
+
+ALT_HOLD = 2
+DEPTH_TOLERANCE_M = 0.2
+HEADING_TOLERANCE_DEG = 3.0
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON line at the end")
+    p.add_argument("--duration", type=float, default=120.0, help="simulated seconds (default 120)")
+    p.add_argument("--depth", type=float, default=5.0, help="depth to hold (m, default 5)")
+    p.add_argument("--heading", type=float, default=90.0, help="heading to hold (deg, default 90)")
+    p.add_argument("--vehicle", default="arctic")
+    p.add_argument("--seed", type=int, default=0, help="sensor noise seed")
+    p.add_argument("--tlog", default=None, help="telemetry log path (default logs/run-<time>.tlog)")
+
+
+def heading_error_deg(target_deg: float, yaw_rad: float) -> float:
+    return (math.degrees(yaw_rad) - target_deg + 180.0) % 360.0 - 180.0
+
+
+def run(args) -> dict:
+    tlog = Path(args.tlog) if args.tlog else Path("logs") / time.strftime("run-%Y%m%d-%H%M%S.tlog")
+    tlog.parent.mkdir(parents=True, exist_ok=True)
+    options = RigOptions(vehicle=args.vehicle, duration_s=args.duration, seed=args.seed, tlog=tlog,
+                         params={"DH_DEPTH_M": args.depth, "DH_HEADING_DEG": args.heading % 360.0})
+    bar = None
+    if not args.json and sys.stderr.isatty():
+        from tqdm import tqdm
+        bar = tqdm(total=args.duration, unit="sim s", desc="dive", file=sys.stderr)
+    with Rig(options) as rig:
+        rig.arm_when_ready()
+        if rig.gcs.set_mode(ALT_HOLD) != 0:
+            raise RuntimeError("ALT_HOLD refused: " + "; ".join(rig.gcs.statustexts[-3:]))
+        rig.run_until(args.duration, progress=bar.update if bar else None)
+        stats = rig.wait_sitl()
+    if bar:
+        bar.close()
+    if not rig.truth:
+        raise RuntimeError("no ground truth received from sitl")
+    t, depth, yaw = rig.truth[-1]
+    depth_err = abs(depth - args.depth)
+    heading_err = abs(heading_error_deg(args.heading, yaw))
+    wall = stats.get("wall_time_s", float("nan"))
+    summary = {
+        "sim_time_s": t,
+        "wall_time_s": wall,
+        "realtime_factor": t / wall if wall else float("nan"),
+        "depth_m": depth,
+        "depth_error_m": depth_err,
+        "heading_deg": math.degrees(yaw) % 360.0,
+        "heading_error_deg": heading_err,
+        "lockstep_timeouts": stats.get("lockstep_timeouts", -1),
+        "frames": stats.get("frames", 0),
+        "tlog": str(tlog),
+        "ok": bool(depth_err <= DEPTH_TOLERANCE_M and heading_err <= HEADING_TOLERANCE_DEG
+                   and abs(t - args.duration) < 0.5),
+    }
+    return summary
+
+
+def main(args) -> int:
+    try:
+        summary = run(args)
+    except (RuntimeError, TimeoutError, OSError) as exc:
+        print(f"auv run: {exc}", file=sys.stderr)
+        return 2
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        verdict = "PASS" if summary["ok"] else "FAIL"
+        print(f"{verdict}: {summary['sim_time_s']:.0f} s simulated in {summary['wall_time_s']:.1f} s "
+              f"({summary['realtime_factor']:.0f}x real time); depth {summary['depth_m']:.3f} m "
+              f"(error {summary['depth_error_m']:.3f} m), heading {summary['heading_deg']:.2f} deg "
+              f"(error {summary['heading_error_deg']:.2f} deg); {summary['lockstep_timeouts']} lockstep timeouts; "
+              f"log {summary['tlog']}")
+    return 0 if summary["ok"] else 1
