@@ -64,7 +64,7 @@ class Autopilot:
         self.modes = ModeManager(params)
         self.control = control_layer.ControlLayer(params, Allocator(frame))
         self.gcs = GroundStationLink(gcs, self)
-        self._commands = np.zeros(self.control.allocator.count)
+        self._commands = [0.0] * self.control.allocator.count
         self._last_reply: bytes | None = None
         self._last_answered_usec = -1
         self._last_frame_wall = time.monotonic()
@@ -111,7 +111,7 @@ class Autopilot:
 
     def _control(self, now_s: float) -> None:
         if not self.modes.armed or self.nav_state is None:
-            self._commands = np.zeros(self.control.allocator.count)
+            self._commands = [0.0] * self.control.allocator.count
             self.control.reset()
             return
         setpoints = self.modes.run(self.nav_state)
@@ -164,7 +164,7 @@ class Autopilot:
         return [float(c) for c in self._commands]
 
     def throttle_pct(self) -> float:
-        return 100.0 * float(np.max(np.abs(self._commands))) if len(self._commands) else 0.0
+        return 100.0 * max((abs(c) for c in self._commands), default=0.0)
 
     def lat_lon_deg(self) -> tuple[float, float]:
         if self.nav.origin is None:

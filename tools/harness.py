@@ -62,6 +62,7 @@ class Rig:
         self.sitl: subprocess.Popen | None = None
         self.autopilot: subprocess.Popen | None = None
         self.sitl_stats: dict = {}
+        self._own_affinity: set | None = None
 
     def _record_truth(self, msg) -> None:
         if msg.get_type() == "HIL_STATE_QUATERNION" and msg.get_srcComponent() == SITL_COMPONENT:
@@ -91,11 +92,14 @@ class Rig:
         if o.pin_core and not o.realtime and hasattr(os, "sched_setaffinity"):
             cores = sorted(os.sched_getaffinity(0))
             if len(cores) > 1:
-                for p in (self.sitl, self.autopilot):
-                    try:
+                try:
+                    for p in (self.sitl, self.autopilot):
                         os.sched_setaffinity(p.pid, {cores[-1]})
-                    except OSError:
-                        pass
+                    # The ground station (this process) parses telemetry on the other cores.
+                    self._own_affinity = set(cores)
+                    os.sched_setaffinity(0, set(cores[:-1]))
+                except OSError:
+                    pass
         return self
 
     def __enter__(self) -> "Rig":
@@ -152,6 +156,9 @@ class Rig:
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
+        if self._own_affinity:
+            os.sched_setaffinity(0, self._own_affinity)
+            self._own_affinity = None
         self.gcs.close()
 
     def stderr(self) -> str:

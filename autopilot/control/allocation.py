@@ -54,17 +54,22 @@ class Allocator:
         self.max_forward_n = np.array([t.max_forward_n for t in thrusters])
         self.max_reverse_n = np.array([t.max_reverse_n for t in thrusters])
         self.count = len(thrusters)
+        # The per-cycle path works on plain floats: a 6 x n product is cheaper
+        # by hand than numpy's call overhead at this size.
+        self._rows = [tuple(float(v) for v in row) for row in self.B_pinv]
+        self._fwd = [float(v) for v in self.max_forward_n]
+        self._rev = [float(v) for v in self.max_reverse_n]
 
-    def forces(self, wrench: np.ndarray) -> np.ndarray:
+    def forces(self, wrench) -> list[float]:
         """Thruster forces (N) that produce ``wrench`` (its reachable part) exactly."""
-        return self.B_pinv @ wrench
+        X, Y, Z, K, M, N = wrench
+        return [a * X + b * Y + c * Z + d * K + e * M + f * N for a, b, c, d, e, f in self._rows]
 
-    def allocate(self, wrench) -> tuple[np.ndarray, bool]:
+    def allocate(self, wrench) -> tuple[list[float], bool]:
         """Normalised commands in [-1, 1] and whether they had to be scaled down."""
-        f = self.B_pinv @ np.asarray(wrench, dtype=float)
-        limit = np.where(f >= 0.0, self.max_forward_n, self.max_reverse_n)
-        worst = float(np.max(np.abs(f) / limit))
+        commands = [f / (fwd if f >= 0.0 else rev) for f, fwd, rev in zip(self.forces(wrench), self._fwd, self._rev)]
+        worst = max(abs(c) for c in commands)
         limited = worst > 1.0
         if limited:
-            f = f / worst
-        return f / limit, limited
+            commands = [c / worst for c in commands]
+        return commands, limited

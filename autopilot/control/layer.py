@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from ..params import ParamDef
 from .allocation import Allocator
 from .base import LoopState
@@ -38,8 +36,8 @@ class ControlLayer:
         self.depth = FixedPid("depth_pid", self._depth_gains())
         self.heading = FixedPid("heading_pid", self._heading_gains(), angle=True)
         self.limited = False
-        self.wrench = np.zeros(6)
-        self.commands = np.zeros(allocator.count)
+        self.wrench = (0.0,) * 6
+        self.commands = [0.0] * allocator.count
         params.on_change(self._on_param)
 
     def _depth_gains(self) -> PidGains:
@@ -61,7 +59,7 @@ class ControlLayer:
         self.heading.reset()
         self.limited = False
 
-    def update(self, setpoints, nav, dt_s: float) -> np.ndarray:
+    def update(self, setpoints, nav, dt_s: float) -> list[float]:
         """Thruster commands in [-1, 1] for this cycle."""
         heave = setpoints.heave_n
         if setpoints.depth_m is not None:
@@ -73,9 +71,9 @@ class ControlLayer:
                                              dt_s, self.limited)
         # Heave and yaw are demanded in the earth-level sense; at small roll and
         # pitch (passively stable frame) body axes are close enough.
-        wrench = np.array([setpoints.surge_n, setpoints.sway_n, heave, 0.0, 0.0, yaw_moment])
-        if not np.all(np.isfinite(wrench)):
-            wrench = np.zeros(6)
+        wrench = (setpoints.surge_n, setpoints.sway_n, heave, 0.0, 0.0, yaw_moment)
+        if not all(map(math.isfinite, wrench)):
+            wrench = (0.0,) * 6
         self.wrench = wrench
         self.commands, self.limited = self.allocator.allocate(wrench)
         return self.commands
@@ -86,6 +84,3 @@ class ControlLayer:
         out["limited"] = float(self.limited)
         return out
 
-
-def heading_error_deg(target_rad: float, yaw_rad: float) -> float:
-    return math.degrees(math.atan2(math.sin(target_rad - yaw_rad), math.cos(target_rad - yaw_rad)))
