@@ -1,0 +1,344 @@
+"""Error-state (multiplicative) EKF for AUV inertial navigation aided by compass, DVL, depth and GPS.
+
+Seed 000 (Vinh & Phuc 2019, Sec. 1-2) motivates one filter instead of an INS
+followed by a separate Kalman stage: the EKF integrates the IMU (its
+prediction *is* the strapdown INS) and corrects the drift with the other
+measuring devices. Attitude uses the quaternion/direction cosine matrix of
+seed 000 eq. (3) (Rodrigues-Hamilton parameters, body -> NED).
+
+Nominal state (plain Python floats; numpy is kept to the covariance algebra,
+where its per-call overhead pays off):
+    p   position NED, m            v   velocity NED, m/s
+    q   attitude body->NED, (w, x, y, z)
+    bg  gyro bias, rad/s           ba  accelerometer bias, m/s^2
+Error state (15): dx = [dp(3), dv(3), dtheta(3), dbg(3), dba(3)], with the
+attitude error a small rotation in the body frame: q_true = q (x) [1, dtheta/2].
+
+Continuous error dynamics (Sola 2017, "Quaternion kinematics for the
+error-state Kalman filter", eq. 237 with local angular error):
+    dp'  = dv
+    dv'  = -R [f]x dtheta - R dba - R n_a          f = f_meas - ba
+    dth' = -[w]x dtheta - dbg - n_g                w = w_meas - bg
+    dbg' = n_bg,  dba' = n_ba                       (random walks)
+discretised F = I + Fc*dt (dt = 20 ms, rates < 1 rad/s: second-order terms
+are below 1e-4 of the first-order ones).
+
+Measurement updates take their own residual, Jacobian H and noise R (one small
+call per sensor, in filterpy's style). Each is gated by the chi-square test on
+the normalised innovation squared NIS = y' S^-1 y, with S = H P H' + R computed
+here from the current P (not filterpy's cached mahalanobis, which can be
+stale). A rejected update leaves state and covariance untouched. The
+covariance update is Joseph's form P = (I-KH) P (I-KH)' + K R K', which stays
+symmetric positive definite under rounding and for any gain, unlike (I-KH) P.
+After each update the attitude error is folded into q and the error reset to
+zero; the reset Jacobian (I - [dtheta/2]x) is taken as I (dtheta < 1e-2 rad).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from filterpy.common import Q_discrete_white_noise
+
+N_STATES = 15
+IP, IV, ITH, IBG, IBA = 0, 3, 6, 9, 12
+STATE_NAMES = (
+    "pn", "pe", "pd", "vn", "ve", "vd", "thx", "thy", "thz",
+    "bgx", "bgy", "bgz", "bax", "bay", "baz",
+)
+GRAVITY_M_S2 = 9.80665
+
+
+def wrap_pi(a: float) -> float:
+    """Angle wrapped into (-pi, pi]."""
+    a = math.fmod(a + math.pi, 2.0 * math.pi)
+    if a <= 0.0:
+        a += 2.0 * math.pi
+    return a - math.pi
+
+
+def quat_to_dcm(w: float, x: float, y: float, z: float) -> tuple:
+    """Rotation body->NED of a unit quaternion, row-major 9-tuple (seed 000 eq. 3)."""
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz = x * y, x * z, y * z
+    wx, wy, wz = w * x, w * y, w * z
+    return (
+        1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy),
+        2.0 * (xy + wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx),
+        2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy),
+    )
+
+
+def quat_from_euler(roll: float, pitch: float, yaw: float) -> tuple:
+    """(w, x, y, z) of the ZYX (yaw, pitch, roll) Euler angles, body->NED."""
+    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
+    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
+    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
+    return (
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    )
+
+
+def euler_from_dcm(r: tuple) -> tuple:
+    """(roll, pitch, yaw) in rad of a row-major body->NED DCM; yaw in (-pi, pi]."""
+    roll = math.atan2(r[7], r[8])
+    pitch = -math.asin(max(-1.0, min(1.0, r[6])))
+    return roll, pitch, wrap_pi(math.atan2(r[3], r[0]))
+
+
+def quat_mul_rotvec(q: tuple, rx: float, ry: float, rz: float) -> tuple:
+    """q (x) exp(r/2) for a rotation vector r (rad) in the body frame, renormalised."""
+    a = math.sqrt(rx * rx + ry * ry + rz * rz)
+    if a < 1e-9:
+        c, s = 1.0, 0.5  # sin(a/2)/a -> 1/2
+    else:
+        c, s = math.cos(0.5 * a), math.sin(0.5 * a) / a
+    dw, dx, dy, dz = c, s * rx, s * ry, s * rz
+    w, x, y, z = q
+    nw = w * dw - x * dx - y * dy - z * dz
+    nx = w * dx + x * dw + y * dz - z * dy
+    ny = w * dy - x * dz + y * dw + z * dx
+    nz = w * dz + x * dy - y * dx + z * dw
+    n = 1.0 / math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+    return (nw * n, nx * n, ny * n, nz * n)
+
+
+def tilt_compensated_heading(roll: float, pitch: float, mx: float, my: float, mz: float) -> tuple:
+    """(magnetic heading rad, horizontal field) of a body-FRD field rotated level by roll/pitch.
+
+    m_level = Ry(pitch) Rx(roll) m_body; heading = atan2(-m_level_y, m_level_x)
+    (with the earth field (H cos D, H sin D, Z) this gives yaw - D).
+    """
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    my1 = cr * my - sr * mz
+    mz1 = sr * my + cr * mz
+    mxl = cp * mx + sp * mz1
+    return math.atan2(-my1, mxl), math.hypot(mxl, my1)
+
+
+class ErrorStateEKF:
+    """The 15-state error-state EKF. Noise values are continuous densities (see NavConfig)."""
+
+    def __init__(self, gyro_nd: float, accel_nd: float, gyro_bias_rw: float, accel_bias_rw: float):
+        self.gyro_nd = gyro_nd            # rad/s/sqrt(Hz)
+        self.accel_nd = accel_nd          # m/s^2/sqrt(Hz)
+        self.gyro_bias_rw = gyro_bias_rw  # rad/s^2/sqrt(Hz)
+        self.accel_bias_rw = accel_bias_rw  # m/s^3/sqrt(Hz)
+        self.g = GRAVITY_M_S2
+        self.p = [0.0, 0.0, 0.0]
+        self.v = [0.0, 0.0, 0.0]
+        self.q = (1.0, 0.0, 0.0, 0.0)
+        self.bg = [0.0, 0.0, 0.0]
+        self.ba = [0.0, 0.0, 0.0]
+        self.R = quat_to_dcm(*self.q)
+        self.P = np.eye(N_STATES) * 1e-6
+        self._I = np.eye(N_STATES)
+        self._F = np.eye(N_STATES)
+        self._Q = np.zeros((N_STATES, N_STATES))
+        self._q_dt = -1.0
+        self.omega = (0.0, 0.0, 0.0)   # last bias-corrected body rate, rad/s
+        # diagnostics of the last update (filterpy style)
+        self.y = None
+        self.S = None
+        self.K = None
+        self.nis = 0.0
+
+    # ------------------------------------------------------------------ set-up
+    def set_state(self, p, v, q, bg, ba, P: np.ndarray) -> None:
+        self.p, self.v = [float(a) for a in p], [float(a) for a in v]
+        w, x, y, z = (float(a) for a in q)
+        n = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
+        self.q = (w * n, x * n, y * n, z * n)
+        self.R = quat_to_dcm(*self.q)
+        self.bg, self.ba = [float(a) for a in bg], [float(a) for a in ba]
+        P = np.array(P, dtype=float)
+        if P.shape != (N_STATES, N_STATES):
+            raise ValueError(f"P must be {N_STATES}x{N_STATES}, got {P.shape}")
+        self.P = 0.5 * (P + P.T)
+
+    def _make_q(self, dt: float) -> None:
+        """Discrete process noise for step dt (cached: the loop rate is fixed)."""
+        Q = self._Q
+        Q[:] = 0.0
+        # position/velocity from accelerometer white noise: per-step velocity
+        # increment variance = accel_nd^2 * dt (filterpy's piecewise white-noise model)
+        Q[0:6, 0:6] = Q_discrete_white_noise(2, dt, self.accel_nd ** 2 / dt, block_size=3, order_by_dim=False)
+        qa = self.gyro_nd ** 2 * dt
+        qbg = self.gyro_bias_rw ** 2 * dt
+        qba = self.accel_bias_rw ** 2 * dt
+        for i in range(3):
+            Q[ITH + i, ITH + i] = qa
+            Q[IBG + i, IBG + i] = qbg
+            Q[IBA + i, IBA + i] = qba
+        F = self._F
+        for i in range(3):
+            F[IP + i, IV + i] = dt
+            F[ITH + i, IBG + i] = -dt
+        self._q_dt = dt
+
+    # ----------------------------------------------------------------- predict
+    def predict(self, dt: float, gx: float, gy: float, gz: float, ax: float, ay: float, az: float) -> None:
+        """Strapdown integration over dt with body rate (rad/s) and specific force (m/s^2), FRD."""
+        if abs(dt - self._q_dt) > 1e-9:
+            self._make_q(dt)
+        bg, ba = self.bg, self.ba
+        wx, wy, wz = gx - bg[0], gy - bg[1], gz - bg[2]
+        fx, fy, fz = ax - ba[0], ay - ba[1], az - ba[2]
+        self.omega = (wx, wy, wz)
+        r = self.R
+        # specific force to NED plus gravity (down positive)
+        an = r[0] * fx + r[1] * fy + r[2] * fz
+        ae = r[3] * fx + r[4] * fy + r[5] * fz
+        ad = r[6] * fx + r[7] * fy + r[8] * fz + self.g
+        p, v = self.p, self.v
+        h = 0.5 * dt * dt
+        p[0] += v[0] * dt + an * h
+        p[1] += v[1] * dt + ae * h
+        p[2] += v[2] * dt + ad * h
+        v[0] += an * dt
+        v[1] += ae * dt
+        v[2] += ad * dt
+        self.q = quat_mul_rotvec(self.q, wx * dt, wy * dt, wz * dt)
+        self.R = quat_to_dcm(*self.q)
+        # error-state transition, blocks that change each step (with the prior R)
+        F = self._F
+        # dv/dtheta = -R [f]x dt
+        F[3, 6] = (r[2] * fy - r[1] * fz) * dt
+        F[3, 7] = (r[0] * fz - r[2] * fx) * dt
+        F[3, 8] = (r[1] * fx - r[0] * fy) * dt
+        F[4, 6] = (r[5] * fy - r[4] * fz) * dt
+        F[4, 7] = (r[3] * fz - r[5] * fx) * dt
+        F[4, 8] = (r[4] * fx - r[3] * fy) * dt
+        F[5, 6] = (r[8] * fy - r[7] * fz) * dt
+        F[5, 7] = (r[6] * fz - r[8] * fx) * dt
+        F[5, 8] = (r[7] * fx - r[6] * fy) * dt
+        # dv/dba = -R dt
+        F[3:6, 12:15] = (-dt * np.array(r)).reshape(3, 3)
+        # dtheta/dtheta = I - [w]x dt
+        F[6, 7] = wz * dt
+        F[6, 8] = -wy * dt
+        F[7, 6] = -wz * dt
+        F[7, 8] = wx * dt
+        F[8, 6] = wy * dt
+        F[8, 7] = -wx * dt
+        P = F @ self.P @ F.T
+        P += self._Q
+        self.P = P
+
+    # ------------------------------------------------------------------ update
+    def fuse(self, y: np.ndarray, H: np.ndarray, R: np.ndarray, gate_nis: float) -> bool:
+        """Gate then fuse residual y (m,) with Jacobian H (m, 15) and noise R (m, m).
+
+        Returns True if fused. self.nis is set either way (the test statistic).
+        """
+        P = self.P
+        PHt = P @ H.T
+        S = H @ PHt + R
+        m = S.shape[0]
+        if m == 1:
+            s = S[0, 0]
+            Sinv = np.array([[1.0 / s]])
+        else:
+            Sinv = _inv_small(S)
+        nis = float(y @ Sinv @ y)
+        self.y, self.S, self.nis = y, S, nis
+        if not (nis <= gate_nis):  # also rejects NaN
+            return False
+        K = PHt @ Sinv
+        self.K = K
+        IKH = self._I - K @ H
+        P = IKH @ P @ IKH.T
+        P += K @ R @ K.T
+        self.P = P
+        self.inject(K @ y)
+        return True
+
+    def inject(self, dx: np.ndarray) -> None:
+        """Fold an error-state correction into the nominal state."""
+        d = dx.tolist()
+        p, v, bg, ba = self.p, self.v, self.bg, self.ba
+        for i in range(3):
+            p[i] += d[i]
+            v[i] += d[3 + i]
+            bg[i] += d[9 + i]
+            ba[i] += d[12 + i]
+        self.q = quat_mul_rotvec(self.q, d[6], d[7], d[8])
+        self.R = quat_to_dcm(*self.q)
+
+    # -------------------------------------------------------- measurement models
+    def heading_model(self) -> tuple[float, np.ndarray]:
+        """(yaw rad, H (1, 15)) of the ZYX yaw of the nominal attitude.
+
+        A small earth-frame rotation dphi changes yaw = atan2(R10, R00) by
+        [-R00 R20, -R10 R20, R00^2 + R10^2] . dphi / (R00^2 + R10^2); the body
+        error maps as dphi = R dtheta.
+        """
+        r = self.R
+        den = r[0] * r[0] + r[3] * r[3]
+        hn0, hn1 = -r[0] * r[6] / den, -r[3] * r[6] / den
+        H = np.zeros((1, N_STATES))
+        H[0, 6] = hn0 * r[0] + hn1 * r[3] + r[6]
+        H[0, 7] = hn0 * r[1] + hn1 * r[4] + r[7]
+        H[0, 8] = hn0 * r[2] + hn1 * r[5] + r[8]
+        return math.atan2(r[3], r[0]), H
+
+    def body_velocity(self) -> tuple:
+        r, v = self.R, self.v
+        return (
+            r[0] * v[0] + r[3] * v[1] + r[6] * v[2],
+            r[1] * v[0] + r[4] * v[1] + r[7] * v[2],
+            r[2] * v[0] + r[5] * v[1] + r[8] * v[2],
+        )
+
+    def body_velocity_model(self) -> tuple[tuple, np.ndarray]:
+        """(v_body = R' v, H (3, 15)): dv_b = R' dv + [v_b]x dtheta."""
+        vb = self.body_velocity()
+        r = self.R
+        H = np.zeros((3, N_STATES))
+        H[0:3, 3:6] = np.array(r).reshape(3, 3).T
+        u, w_, x = vb
+        H[0, 7], H[0, 8] = -x, w_
+        H[1, 6], H[1, 8] = x, -u
+        H[2, 6], H[2, 7] = -w_, u
+        return vb, H
+
+    # -------------------------------------------------------------- realignment
+    def reset_position_horizontal(self, north_m: float, east_m: float, var_m2: float) -> None:
+        """Set N, E and their covariance (cross terms cleared): a GPS realignment."""
+        self.p[0], self.p[1] = north_m, east_m
+        P = self.P
+        P[0:2, :] = 0.0
+        P[:, 0:2] = 0.0
+        P[0, 0] = P[1, 1] = var_m2
+
+    def reset_velocity(self, vn: float, ve: float, vd: float, var_m2_s2: float) -> None:
+        self.v = [vn, ve, vd]
+        P = self.P
+        P[3:6, :] = 0.0
+        P[:, 3:6] = 0.0
+        for i in range(3, 6):
+            P[i, i] = var_m2_s2
+
+
+def _inv_small(S: np.ndarray) -> np.ndarray:
+    """Inverse of a 2x2 or 3x3 symmetric matrix in closed form (LAPACK's call overhead dominates here)."""
+    if S.shape[0] == 2:
+        a, b, d = S[0, 0], S[0, 1], S[1, 1]
+        det = a * d - b * b
+        return np.array([[d, -b], [-b, a]]) / det
+    if S.shape[0] == 3:
+        (a, b, c), (_, d, e), (_, _, f) = S.tolist()
+        A = d * f - e * e
+        B = c * e - b * f
+        C = b * e - c * d
+        det = a * A + b * B + c * C
+        D = a * f - c * c
+        E = b * c - a * e
+        Fv = a * d - b * b
+        return np.array([[A, B, C], [B, D, E], [C, E, Fv]]) / det
+    return np.linalg.inv(S)

@@ -1,0 +1,340 @@
+"""Navigation benchmark and the synthetic truth + sensor generator the nav tests share.
+
+    python -m tools.bench.nav [--json] [--seed N] [--distance-m 1000]
+
+A 1 km lawnmower survey at 1 knot (0.514 m/s) at depth with DVL, compass and
+pressure (GPS only in the first seconds at the surface): drift as % of the
+distance travelled, heading and depth RMS error, and the filter's cost per
+predict and per update. With --json the last stdout line is one JSON object.
+Exit status 1 when a target is missed.
+
+Truth generator: a kinematic trajectory (Euler angles and NED velocity on a
+time grid) becomes a rigid-body truth whose IMU samples are exact for the
+piecewise-constant model the strapdown uses (body rate constant over each
+step, specific force constant in the body frame over each step), so that with
+noise-free sensors the filter must reproduce truth to rounding. Sensors then
+get datasheet-class noise (see SensorNoise) and faults (dropout, stuck).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from autopilot.navigation import NavConfig, Navigator
+from autopilot.navigation.ekf import GRAVITY_M_S2, wrap_pi
+from autopilot.navigation.geodesy import GeoOrigin, ned_to_geodetic
+
+EARTH_FIELD_NED_G = (0.20, 0.0, 0.45)
+RHO_KG_M3 = 1025.0
+P0_PA = 101325.0
+KNOT_M_S = 0.514
+
+
+@dataclass
+class SensorNoise:
+    """Per-sample standard deviations (SI); zeros give perfect sensors."""
+
+    gyro_sd: float = math.radians(0.05)          # per sample at 50 Hz
+    gyro_bias_sd: float = math.radians(0.5)      # initial bias, per axis
+    gyro_bias_rw: float = 2e-5                   # rad/s/sqrt(s)
+    accel_sd: float = 0.02
+    mag_sd_g: float = 0.20 * math.radians(0.3)   # per axis: 0.3 deg heading on 0.2 G horizontal
+    depth_sd_m: float = 0.01
+    dvl_scale: float = 0.003                     # of speed
+    dvl_floor: float = 0.002                     # m/s
+    gps_sd_m: float = 1.5
+
+    @classmethod
+    def perfect(cls) -> "SensorNoise":
+        return cls(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+@dataclass
+class Truth:
+    t: np.ndarray            # (N,) s
+    p: np.ndarray            # (N, 3) NED m
+    v: np.ndarray            # (N, 3) NED m/s
+    q: np.ndarray            # (N, 4) wxyz body->NED
+    rot: Rotation
+    bg: np.ndarray           # (N, 3) gyro bias rad/s
+    gyro: np.ndarray
+    accel: np.ndarray
+    mag: np.ndarray
+    pressure_pa: np.ndarray
+    dvl_mask: np.ndarray     # (N,) bool: a DVL sample at this step
+    dvl: np.ndarray          # (N, 3) body velocity measured
+    dvl_var: np.ndarray
+    dvl_lock: np.ndarray     # (N,) bool
+    gps_mask: np.ndarray
+    lat: np.ndarray
+    lon: np.ndarray
+    gps_std: float
+    origin: GeoOrigin
+    mag_mask: np.ndarray = field(default=None)
+
+    @property
+    def yaw(self) -> np.ndarray:
+        return self.rot.as_euler("ZYX")[:, 0]
+
+
+def lawnmower_profile(dt: float, speed_m_s: float, leg_m: float, spacing_m: float, distance_m: float,
+                      depth_m: float, rest_s: float = 2.0, start_depth_m: float = 0.2, dive_rate_m_s: float = 0.2,
+                      ramp_s: float = 10.0, surface_at_end: bool = False, roll_amp_deg: float = 2.0,
+                      pitch_amp_deg: float = 1.0, yaw0_rad: float = 0.0):
+    """(t, roll, pitch, yaw, v_ned) of a survey: rest, then legs of ``leg_m`` joined by
+    half-circle turns of diameter ``spacing_m`` (alternating right/left), until ``distance_m``
+    of horizontal path, while diving to ``depth_m``; optional ascent at the end."""
+    r_turn = 0.5 * spacing_m
+    t_move = distance_m / speed_m_s + ramp_s
+    t_up = (depth_m - start_depth_m) / dive_rate_m_s + 10.0 if surface_at_end else 0.0
+    n = int(round((rest_s + t_move + t_up) / dt)) + 1
+    t = np.arange(n) * dt
+    tm = np.clip(t - rest_s, 0.0, None)
+    u = speed_m_s * np.clip(tm / ramp_s, 0.0, 1.0) * np.clip((t_move - tm) / ramp_s, 0.0, 1.0)
+    s = np.concatenate(([0.0], np.cumsum(0.5 * (u[1:] + u[:-1]) * dt)))
+    # yaw as a function of arc length
+    cyc = leg_m + math.pi * r_turn
+    k = np.floor(s / cyc)
+    rem = s - k * cyc
+    in_turn = rem > leg_m
+    sign = np.where(k % 2 == 0, 1.0, -1.0)        # right turn after even legs, left after odd
+    base = np.where(k % 2 == 0, 0.0, math.pi)
+    yaw = base + yaw0_rad + np.where(in_turn, sign * (rem - leg_m) / r_turn, 0.0)
+    yaw = np.unwrap(yaw)
+    roll = math.radians(roll_amp_deg) * np.sin(2 * math.pi * 0.1 * tm)
+    pitch = math.radians(pitch_amp_deg) * np.sin(2 * math.pi * 0.07 * tm)
+    # depth: rest at start depth, dive at dive_rate, hold, optional ascent
+    z = start_depth_m + np.clip(tm * dive_rate_m_s, 0.0, depth_m - start_depth_m)
+    if surface_at_end:
+        tu = t - (rest_s + t_move)
+        z = np.where(tu > 0, np.maximum(depth_m - tu * dive_rate_m_s, start_depth_m), z)
+    # smooth the depth corners (1 s moving average) so vertical acceleration is finite
+    w = max(1, int(round(1.0 / dt)))
+    zp = np.concatenate((np.full(w, z[0]), z, np.full(w, z[-1])))
+    z = np.convolve(zp, np.ones(w) / w, mode="same")[w:-w]
+    vz = np.gradient(z, dt)
+    vz[: int(rest_s / dt)] = 0.0
+    v = np.stack((u * np.cos(yaw), u * np.sin(yaw), vz), axis=1)
+    return t, roll, pitch, yaw, v
+
+
+def make_truth(t, roll, pitch, yaw, v_ned, noise: SensorNoise, rng: np.random.Generator,
+               p0=(0.0, 0.0, 0.2), dvl_every: int = 10, gps_every: int = 50, gps_max_depth_m: float = 0.5,
+               dvl_max_alt_m: float | None = None, origin: GeoOrigin = GeoOrigin(59.9, 10.7),
+               earth_field=EARTH_FIELD_NED_G) -> Truth:
+    """Rigid-body truth and sensor samples for a kinematic profile (see module docstring)."""
+    n = len(t)
+    dt = np.diff(t)
+    rot = Rotation.from_euler("ZYX", np.stack((yaw, pitch, roll), axis=1))
+    qxyzw = rot.as_quat()
+    q = np.concatenate((qxyzw[:, 3:4], qxyzw[:, :3]), axis=1)
+    # body rate over each step: the rotation vector of R_{k-1}' R_k, divided by dt
+    omega = np.zeros((n, 3))
+    omega[1:] = (rot[:-1].inv() * rot[1:]).as_rotvec() / dt[:, None]
+    omega[0] = omega[1] if n > 1 else 0.0
+    # NED acceleration constant over each step; specific force in the prior body frame
+    a_n = np.zeros((n, 3))
+    a_n[1:] = np.diff(v_ned, axis=0) / dt[:, None]
+    g_n = np.array([0.0, 0.0, GRAVITY_M_S2])
+    f_b = np.zeros((n, 3))
+    f_b[1:] = rot[:-1].inv().apply(a_n[1:] - g_n)
+    f_b[0] = rot[0].inv().apply(-g_n)
+    p = np.zeros((n, 3))
+    p[0] = p0
+    p[1:] = p0 + np.cumsum(v_ned[:-1] * dt[:, None] + 0.5 * a_n[1:] * (dt * dt)[:, None], axis=0)
+    # sensors
+    bg0 = rng.normal(0.0, noise.gyro_bias_sd, 3) if noise.gyro_bias_sd > 0 else np.zeros(3)
+    steps = rng.normal(0.0, 1.0, (n, 3)) * noise.gyro_bias_rw * np.sqrt(np.concatenate(([0.0], dt)))[:, None]
+    bg = bg0 + np.cumsum(steps, axis=0)
+    gyro = omega + bg + rng.normal(0.0, 1.0, (n, 3)) * noise.gyro_sd
+    accel = f_b + rng.normal(0.0, 1.0, (n, 3)) * noise.accel_sd
+    mag = rot.inv().apply(np.asarray(earth_field)) + rng.normal(0.0, 1.0, (n, 3)) * noise.mag_sd_g
+    depth = p[:, 2] + rng.normal(0.0, 1.0, n) * noise.depth_sd_m
+    pressure = P0_PA + RHO_KG_M3 * GRAVITY_M_S2 * depth
+    vb = rot.inv().apply(v_ned)
+    speed = np.linalg.norm(vb, axis=1)
+    dvl_sd = noise.dvl_scale * speed + noise.dvl_floor
+    dvl = vb + rng.normal(0.0, 1.0, (n, 3)) * dvl_sd[:, None]
+    dvl_mask = (np.arange(n) % dvl_every) == 0
+    dvl_lock = np.ones(n, bool) if dvl_max_alt_m is None else (p[:, 2] < dvl_max_alt_m)
+    gps_mask = ((np.arange(n) % gps_every) == 0) & (p[:, 2] < gps_max_depth_m)
+    r_m, r_n = origin.radii_m
+    gps_n = p[:, 0] + rng.normal(0.0, 1.0, n) * noise.gps_sd_m
+    gps_e = p[:, 1] + rng.normal(0.0, 1.0, n) * noise.gps_sd_m
+    lat = origin.lat_deg + np.degrees(gps_n / r_m)
+    lon = origin.lon_deg + np.degrees(gps_e / (r_n * math.cos(math.radians(origin.lat_deg))))
+    return Truth(t=t, p=p, v=np.asarray(v_ned, float), q=q, rot=rot, bg=bg, gyro=gyro, accel=accel, mag=mag,
+                 pressure_pa=pressure, dvl_mask=dvl_mask, dvl=dvl, dvl_var=dvl_sd ** 2, dvl_lock=dvl_lock,
+                 gps_mask=gps_mask, lat=lat, lon=lon, gps_std=max(noise.gps_sd_m, 1e-3), origin=origin,
+                 mag_mask=np.ones(n, bool))
+
+
+@dataclass
+class RunResult:
+    p: np.ndarray
+    v: np.ndarray
+    q: np.ndarray
+    yaw: np.ndarray
+    bg: np.ndarray
+    ba: np.ndarray
+    P: np.ndarray | None      # (M, 15, 15) at the steps in ``p_steps``
+    p_steps: np.ndarray
+    health: list
+    predict_s: float
+    update_s: float
+    n_predict: int
+    n_update: int
+    navigator: Navigator
+
+
+def run_navigator(truth: Truth, config: NavConfig | None = None, cov_every: int = 0, health_every: int = 0,
+                  set_origin: bool = True, hooks=None) -> RunResult:
+    """Feed the truth's sensor samples to a Navigator in scheduler order; record estimates.
+
+    hooks: optional callable(k, nav) run before step k's sensors (fault injection).
+    Costs are timed per predict and per update call (perf_counter around the call).
+    """
+    nav = Navigator(config or NavConfig())
+    if set_origin:
+        nav.set_origin(truth.origin.lat_deg, truth.origin.lon_deg)
+    n = len(truth.t)
+    P_steps = np.arange(0, n, cov_every) if cov_every else np.zeros(0, int)
+    Ps = np.zeros((len(P_steps), 15, 15)) if cov_every else None
+    out_p = np.zeros((n, 3))
+    out_v = np.zeros((n, 3))
+    out_q = np.zeros((n, 4))
+    out_bg = np.zeros((n, 3))
+    out_ba = np.zeros((n, 3))
+    health = []
+    t_pred = t_upd = 0.0
+    n_pred = n_upd = 0
+    pc = time.perf_counter
+    gyro, accel, mag = truth.gyro.tolist(), truth.accel.tolist(), truth.mag.tolist()
+    prs, dvl = truth.pressure_pa.tolist(), truth.dvl.tolist()
+    ts = truth.t.tolist()
+    ekf = nav.ekf
+    j = 0
+    for k in range(n):
+        if hooks is not None:
+            hooks(k, nav)
+        c0 = pc()
+        nav.predict(ts[k], gyro[k], accel[k])
+        c1 = pc()
+        if nav.initialised:
+            t_pred += c1 - c0
+            n_pred += 1
+        if truth.mag_mask[k]:
+            c0 = pc()
+            nav.update_magnetometer(mag[k])
+            c1 = pc()
+            t_upd += c1 - c0
+            n_upd += 1
+        c0 = pc()
+        nav.update_pressure(prs[k])
+        c1 = pc()
+        t_upd += c1 - c0
+        n_upd += 1
+        if truth.dvl_mask[k]:
+            c0 = pc()
+            nav.update_dvl(dvl[k], float(truth.dvl_var[k]), bool(truth.dvl_lock[k]))
+            c1 = pc()
+            t_upd += c1 - c0
+            n_upd += 1
+        if truth.gps_mask[k]:
+            nav.update_gps(float(truth.lat[k]), float(truth.lon[k]), truth.gps_std)
+        out_p[k] = ekf.p
+        out_v[k] = ekf.v
+        out_q[k] = ekf.q
+        out_bg[k] = ekf.bg
+        out_ba[k] = ekf.ba
+        if cov_every and j < len(P_steps) and P_steps[j] == k:
+            Ps[j] = ekf.P
+            j += 1
+        if health_every and k % health_every == 0:
+            health.append(nav.health)
+    yaw = Rotation.from_quat(np.concatenate((out_q[:, 1:], out_q[:, :1]), axis=1)).as_euler("ZYX")[:, 0]
+    return RunResult(p=out_p, v=out_v, q=out_q, yaw=yaw, bg=out_bg, ba=out_ba, P=Ps, p_steps=P_steps,
+                     health=health, predict_s=t_pred, update_s=t_upd, n_predict=n_pred, n_update=n_upd,
+                     navigator=nav)
+
+
+def attitude_error_body(truth_q: np.ndarray, est_q: np.ndarray) -> np.ndarray:
+    """Rotation vector of est' * true (body frame): the filter's dtheta convention."""
+    rt = Rotation.from_quat(np.concatenate((truth_q[:, 1:], truth_q[:, :1]), axis=1))
+    re = Rotation.from_quat(np.concatenate((est_q[:, 1:], est_q[:, :1]), axis=1))
+    return (re.inv() * rt).as_rotvec()
+
+
+def survey_truth(seed: int = 1, distance_m: float = 1000.0, depth_m: float = 10.0, dt: float = 0.02,
+                 noise: SensorNoise | None = None) -> Truth:
+    rng = np.random.default_rng(seed)
+    prof = lawnmower_profile(dt, KNOT_M_S, leg_m=200.0, spacing_m=20.0, distance_m=distance_m, depth_m=depth_m)
+    return make_truth(*prof, noise or SensorNoise(), rng)
+
+
+def run(seed: int = 1, distance_m: float = 1000.0, depth_m: float = 10.0, config: NavConfig | None = None) -> dict:
+    """The benchmark: figures as a dict (SI units; degrees where named)."""
+    truth = survey_truth(seed, distance_m, depth_m)
+    t0 = time.perf_counter()
+    res = run_navigator(truth, config)
+    wall = time.perf_counter() - t0
+    seg = np.linalg.norm(np.diff(truth.p[:, :2], axis=0), axis=1)
+    travelled = float(seg.sum())
+    drift = float(np.linalg.norm(res.p[-1, :2] - truth.p[-1, :2]))
+    start = int(round(5.0 / (truth.t[1] - truth.t[0])))  # after initialisation
+    yaw_err = np.array([wrap_pi(a) for a in (res.yaw[start:] - truth.yaw[start:])])
+    depth_err = res.p[start:, 2] - truth.p[start:, 2]
+    h = res.navigator.health
+    out = {
+        "distance_m": travelled,
+        "duration_s": float(truth.t[-1]),
+        "drift_m": drift,
+        "drift_pct_of_distance": 100.0 * drift / travelled,
+        "max_horiz_error_m": float(np.max(np.linalg.norm(res.p[:, :2] - truth.p[:, :2], axis=1))),
+        "heading_rms_deg": float(np.degrees(np.sqrt(np.mean(yaw_err ** 2)))),
+        "depth_rms_m": float(np.sqrt(np.mean(depth_err ** 2))),
+        "gyro_bias_error_deg_s": float(np.degrees(np.linalg.norm(res.bg[-1] - truth.bg[-1]))),
+        "predict_us": 1e6 * res.predict_s / max(res.n_predict, 1),
+        "update_us": 1e6 * res.update_s / max(res.n_update, 1),
+        "pos_horiz_sd_m": h.pos_horiz_sd_m,
+        "mag_rejected": h.mag.rejected,
+        "dvl_rejected": h.dvl.rejected,
+        "good_to_control": h.good_to_control,
+        "wall_s": wall,
+        "steps": len(truth.t),
+    }
+    out["ok"] = bool(out["drift_pct_of_distance"] <= 0.5 and out["heading_rms_deg"] <= 1.0
+                     and out["depth_rms_m"] <= 0.05 and out["predict_us"] <= 60.0 and out["update_us"] <= 40.0)
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m tools.bench.nav", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--json", action="store_true", help="last stdout line: one JSON object")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--distance-m", type=float, default=1000.0)
+    ap.add_argument("--depth-m", type=float, default=10.0)
+    args = ap.parse_args(argv)
+    r = run(args.seed, args.distance_m, args.depth_m)
+    print(f"lawnmower {r['distance_m']:.0f} m at {KNOT_M_S} m/s, {r['duration_s']:.0f} s, {r['steps']} steps")
+    print(f"  drift            {r['drift_m']:.2f} m = {r['drift_pct_of_distance']:.3f} % of distance (target <= 0.5)")
+    print(f"  heading RMS      {r['heading_rms_deg']:.3f} deg (target <= 1)")
+    print(f"  depth RMS        {r['depth_rms_m']:.4f} m (target <= 0.05)")
+    print(f"  predict          {r['predict_us']:.1f} us/call (target <= 60)")
+    print(f"  update           {r['update_us']:.1f} us/call (target <= 40)")
+    print(f"  ok               {r['ok']}")
+    if args.json:
+        print(json.dumps(r))
+    return 0 if r["ok"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
