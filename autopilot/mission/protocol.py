@@ -25,6 +25,7 @@ timeouts.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
@@ -129,7 +130,7 @@ class MissionProtocol:
         range is FAILED (as the command's spec says). MISSION_CURRENT is sent
         on success whether or not the item changed.
         """
-        if param2 not in (0.0, 1.0) or param1 != int(param1):
+        if param2 not in (0.0, 1.0) or not math.isfinite(param1) or param1 != int(param1):
             return mavlink.MAV_RESULT_DENIED
         seq = int(param1)
         if seq == -1:
