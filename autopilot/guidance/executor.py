@@ -198,6 +198,7 @@ class MissionExecutor:
             self.current_seq = None
             return []
         self.current_seq = seq
+        self.finished = False
         self._started = False
         return [CurrentChanged(seq)]
 
