@@ -3,9 +3,9 @@
 One cycle, data flowing one way (seed 001 Fig. 6):
 
     sim link inbox -> navigation (preprocessing + EKF)
-                   -> coordination (modes, arming)
+                   -> coordination (modes, arming, guidance events)
                    -> control layer (laws + allocation) -> sim link reply
-    ground-station telemetry
+    ground-station services and telemetry
 
 In lockstep each sensor frame from sitl is one tick, stamped with the
 frame's simulated time; in real time the tick comes from the wall clock and
@@ -20,23 +20,32 @@ import select
 import sys
 import time
 import traceback
+from pathlib import Path
 
 import numpy as np
-from pymavlink.dialects.v20 import common as mavlink
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from . import guidance
 from .clock import LockstepClock, MonotonicClock
 from .control import layer as control_layer
 from .control.allocation import Allocator
 from .coordination import modes as modes_module
-from .coordination.modes import ModeManager
-from .links.gcs import GroundStationLink
+from .coordination.modes import AUTO, GUIDED, ModeManager
+from .guidance.executor import CurrentChanged, ItemReached, MissionFinished
+from .links.gcs import DEFAULT_STREAMS_HZ, STREAM_IDS, GroundStationLink
+from .links.param_protocol import ParamProtocol, ftp_nak_reply, preflight_storage
 from .links.simlink import SensorInbox
 from .links.udp import MavlinkUdp
+from .mission import items as mission_items
+from .mission.protocol import MissionProtocol
+from .mission.store import MissionFileError, MissionStore
 from .navigation import PARAMS as NAV_PARAMS
 from .navigation import NavConfig, Navigator
-from .navigation.health import sys_status_sensor_bits
-from .params import ParamDef, ParamRegistry
+from .navigation.health import ekf_status_report_fields, sys_status_sensor_bits
+from .params import ParamDef, ParamError, ParamRegistry, ParamStore
 from .scheduler import Scheduler, Task
+
+VERSION = (0, 1, 0)
 
 PARAMS = [
     ParamDef("SCHED_LOOP_RATE", 50, 10, 400, "Hz", "main loop rate (lockstep: the sim frame rate)",
@@ -45,15 +54,26 @@ PARAMS = [
 ]
 
 N_CONTROLS = 16
+CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
+# PX4 main modes (custom_mode bits 16-23) and AUTO sub-modes (bits 24-31), for MAVSDK (see docs/MISSIONS.md).
+PX4_MODES = {(1, 0): modes_module.MANUAL, (2, 0): modes_module.ALT_HOLD, (3, 0): modes_module.POSHOLD,
+             (4, 3): modes_module.POSHOLD, (4, 4): modes_module.AUTO, (6, 0): modes_module.GUIDED,
+             (7, 0): modes_module.STABILIZE}
 
 
 def all_param_defs() -> list[ParamDef]:
     """Every parameter the autopilot declares, in a stable order (the MAVLink index)."""
-    return [*PARAMS, *modes_module.PARAMS, *control_layer.PARAMS, *NAV_PARAMS]
+    return [*PARAMS, *modes_module.PARAMS, *control_layer.PARAMS, *NAV_PARAMS, *mission_items.PARAMS,
+            *guidance.PARAMS]
 
 
 class Autopilot:
-    def __init__(self, params: ParamRegistry, frame, sim: MavlinkUdp, gcs: MavlinkUdp, lockstep: bool = True):
+    def __init__(self, params: ParamRegistry, frame, sim: MavlinkUdp, gcs: MavlinkUdp, lockstep: bool = True,
+                 state_dir: Path | None = None):
         self.params = params
         self.lockstep = lockstep
         self.clock = LockstepClock() if lockstep else MonotonicClock()
@@ -61,9 +81,19 @@ class Autopilot:
         self.inbox = SensorInbox()
         self.nav = Navigator(NavConfig.from_params(params))
         self.nav_state = None
-        self.modes = ModeManager(params)
+        self.mission_store = MissionStore(state_dir / "mission.waypoints" if state_dir else None)
+        self.param_store = ParamStore(state_dir / "params.param") if state_dir else None
+        self.modes = ModeManager(params, context=self)
         self.control = control_layer.ControlLayer(params, Allocator(frame))
         self.gcs = GroundStationLink(gcs, self)
+        self.param_service = ParamProtocol(params, gcs.send, self.gcs.statustext)
+        self.mission_service = MissionProtocol(
+            self.mission_store, gcs.send, mission_items.validator_from_params(params), params=params,
+            statustext=self.gcs.statustext, on_mission_changed=self._mission_changed,
+            on_set_current=self._mission_set_current)
+        self.gcs.services = [self.param_service, self.mission_service]
+        self.reboot_requested = False
+        self.shutdown_requested = False
         self._commands = [0.0] * self.control.allocator.count
         self._last_reply: bytes | None = None
         self._last_answered_usec = -1
@@ -74,11 +104,22 @@ class Autopilot:
         loop_hz = params["SCHED_LOOP_RATE"]
         self.scheduler = Scheduler(loop_hz, [
             Task("navigation", self._navigate, loop_hz, 2000),
-            Task("coordination", self._coordinate, loop_hz, 300),
+            Task("coordination", self._coordinate, loop_hz, 500),
             Task("control", self._control, loop_hz, 500),
+            Task("services", self._services, loop_hz, 1000),
             Task("telemetry", self.gcs.send_streams, loop_hz, 2000),
         ], timer_us=lambda: time.perf_counter() * 1e6)
         self.scheduler.on_error = self._task_error
+
+    def load_mission(self) -> None:
+        """The mission saved by the last run, if any (a bad file is reported and left alone)."""
+        try:
+            n = self.mission_store.load(mission_items.validator_from_params(self.params))
+        except MissionFileError as exc:
+            print(f"auv-autopilot: saved mission not loaded: {exc}", file=sys.stderr)
+            return
+        if n:
+            print(f"auv-autopilot: mission of {n} items loaded from {self.mission_store.path}", file=sys.stderr)
 
     def _task_error(self, task: str, exc: BaseException) -> None:
         traceback.print_exception(exc, file=sys.stderr)
@@ -97,6 +138,9 @@ class Autopilot:
         if ib.new_dvl:
             nav.update_dvl(ib.dvl_velocity_m_s, ib.dvl_variance_m2_s2, ib.dvl_bottom_lock)
         if ib.new_gps and ib.gps_fix:
+            if nav.origin is None and nav.initialised:
+                nav.set_origin(ib.gps_lat_deg, ib.gps_lon_deg)    # the first surface fix is the origin
+                self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, "Origin set from GPS")
             nav.update_gps(ib.gps_lat_deg, ib.gps_lon_deg, ib.gps_h_std_m)
         ib.clear_new()
         self.nav_state = nav.state if nav.initialised else None
@@ -104,7 +148,20 @@ class Autopilot:
     def nav_ok(self) -> bool:
         return self.nav_state is not None and self.nav.health.good_to_control
 
+    def position_ok(self) -> bool:
+        return self.nav.origin is not None
+
     def _coordinate(self, now_s: float) -> None:
+        for event in self.modes.mode.events:
+            if isinstance(event, ItemReached):
+                self.gcs.send(self.mission_service.item_reached(event.seq))
+                self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, f"Reached item {event.seq}")
+            elif isinstance(event, CurrentChanged):
+                self.mission_store.set_current(event.seq)
+                self.gcs.send(self.mission_current_message())
+            elif isinstance(event, MissionFinished):
+                self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, "Mission complete")
+        self.modes.mode.events.clear()
         for event in self.modes.events:
             self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, event)
         self.modes.events.clear()
@@ -116,6 +173,18 @@ class Autopilot:
             return
         setpoints = self.modes.run(self.nav_state)
         self._commands = self.control.update(setpoints, self.nav_state, self.scheduler.period_s)
+
+    def _services(self, now_s: float) -> None:
+        # The ground-station microservices talk to a peer that lives in real
+        # time (a person, MAVProxy, MAVSDK): their timeouts, retries and pacing
+        # run on the wall clock, also in lockstep.
+        now_s = time.monotonic()
+        self.param_service.tick(now_s)
+        self.mission_service.tick(now_s)
+        if self.param_store is not None:
+            backup = self.param_store.tick(now_s)
+            if backup is not None:
+                self.gcs.statustext(mavlink.MAV_SEVERITY_WARNING, f"Bad param file kept as {backup.name}")
 
     def _reply(self, time_usec: int) -> None:
         controls = [0.0] * N_CONTROLS
@@ -139,6 +208,44 @@ class Autopilot:
             self.scheduler.tick(self.clock.now())
             self._reply(self.inbox.frame_time_usec)
 
+    # -- missions and GUIDED --------------------------------------------------
+    def to_ned(self, lat_deg: float, lon_deg: float) -> tuple[float, float]:
+        n, e, _ = self.nav.geodetic_to_ned(lat_deg, lon_deg)
+        return n, e
+
+    def to_geo(self, north_m: float, east_m: float) -> tuple[float, float]:
+        lat, lon, _ = self.nav.ned_to_geodetic(north_m, east_m)
+        return lat, lon
+
+    def _mission_changed(self) -> None:
+        if self.modes.mode.number == AUTO:
+            self.modes.set_mode(modes_module.POSHOLD, self.nav_state, self.nav_ok(), self.position_ok())
+            self.gcs.statustext(mavlink.MAV_SEVERITY_WARNING, "Mission replaced: holding position")
+
+    def _mission_set_current(self, seq: int, reset: bool) -> None:
+        mode = self.modes.mode
+        if mode.number == AUTO and self.nav_state is not None:
+            mode.set_current(seq, self.nav_state, reset)
+        self.gcs.send(self.mission_current_message())
+
+    def guided_target_local(self, north_m: float, east_m: float, down_m: float) -> bool:
+        if not self.position_ok() or down_m < 0:
+            self.gcs.refused += 1
+            return False
+        lat, lon = self.to_geo(north_m, east_m)
+        return self.guided_target_global(lat, lon, down_m)
+
+    def guided_target_global(self, lat_deg: float, lon_deg: float, depth_m: float) -> bool:
+        mode = self.modes.mode
+        if mode.number != GUIDED or self.nav_state is None or not (
+                math.isfinite(lat_deg) and math.isfinite(lon_deg) and 0.0 <= depth_m <= self.params["MIS_MAX_DEPTH"]
+                and abs(lat_deg) <= 90 and abs(lon_deg) <= 180):
+            self.gcs.refused += 1
+            return False
+        mode.set_target(self.nav_state, lat_deg, lon_deg, depth_m)
+        return True
+
+    # -- facts for the GCS link -------------------------------------------
     def statistics(self) -> dict:
         """The run's figures: scheduler tasks, cycle-time percentiles, link counters."""
         rep = self.scheduler.report()
@@ -150,10 +257,15 @@ class Autopilot:
             "sim_link_timeouts": self.sim_link_timeouts,
             "sim_bad_packets": self.sim.bad_packets,
             "gcs_bad_packets": self.gcs.link.bad_packets,
+            "gcs_refused": self.gcs.refused,
+            "armed": self.modes.armed,
+            "mode": self.modes.mode.number,
         })
         return rep
 
-    # -- facts for the GCS link -------------------------------------------
+    def failsafe_active(self) -> bool:
+        return False
+
     def load(self) -> float:
         return self.scheduler.load
 
@@ -169,43 +281,177 @@ class Autopilot:
     def lat_lon_deg(self) -> tuple[float, float]:
         if self.nav.origin is None:
             return 0.0, 0.0
-        n, e, _ = self.nav_state.position_ned_m
-        lat, lon, _ = self.nav.ned_to_geodetic(n, e)
-        return lat, lon
+        return self.to_geo(*self.nav_state.position_ned_m[:2])
 
     def sensor_bits(self) -> tuple[int, int, int]:
-        return sys_status_sensor_bits(self.nav.health)
+        present, enabled, health = sys_status_sensor_bits(self.nav.health)
+        # MAVProxy prints "fence breach" unless the geofence bit is healthy; there is no fence.
+        fence = mavlink.MAV_SYS_STATUS_GEOFENCE
+        motors = mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+        return present | fence | motors, enabled | fence | motors, health | fence | motors
+
+    def ekf_status_fields(self) -> dict:
+        return ekf_status_report_fields(self.nav.health, self.nav.config)
 
     def named_values(self) -> dict[str, float]:
         w = self.control.wrench
         return {"U_DEP": float(w[2]), "U_HDG": float(w[5]), "LOAD": self.scheduler.load}
 
-    def command(self, command: int, p: tuple) -> int:
-        """Run one MAV_CMD; returns the MAV_RESULT for its COMMAND_ACK."""
-        if command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM:
-            if p[0] == 1.0:
-                ok, why = self.modes.arm(self.nav_ok())
-                if not ok:
-                    self.gcs.statustext(mavlink.MAV_SEVERITY_CRITICAL, why)
-                    return mavlink.MAV_RESULT_DENIED
-                return mavlink.MAV_RESULT_ACCEPTED
-            if p[0] == 0.0:
-                self.modes.disarm()
-                return mavlink.MAV_RESULT_ACCEPTED
+    def mission_current_message(self):
+        state = mavlink.MISSION_STATE_ACTIVE if self.modes.mode.number == AUTO else mavlink.MISSION_STATE_NOT_STARTED
+        return self.mission_service.mission_current(state)
+
+    def autopilot_version_message(self):
+        major, minor, patch = VERSION
+        sw = (major << 24) | (minor << 16) | (patch << 8)
+        return self.gcs.link.mav.autopilot_version_encode(CAPABILITIES, sw, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8,
+                                                          0, 0, 0, [0] * 18)
+
+    def home_position_message(self):
+        if self.nav.origin is None:
+            return None
+        lat, lon = self.to_geo(0.0, 0.0)
+        return self.gcs.link.mav.home_position_encode(int(lat * 1e7), int(lon * 1e7), 0, 0.0, 0.0, 0.0,
+                                                      [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, int(self.clock.now() * 1e6))
+
+    def ftp_reply(self, msg):
+        return ftp_nak_reply(msg)
+
+    # -- commands ---------------------------------------------------------------
+    def set_mode(self, number: int) -> int:
+        ok, why = self.modes.set_mode(number, self.nav_state, self.nav_ok(), self.position_ok())
+        if not ok:
+            self.gcs.statustext(mavlink.MAV_SEVERITY_WARNING, why)
             return mavlink.MAV_RESULT_DENIED
-        if command == mavlink.MAV_CMD_DO_SET_MODE:
-            if not (int(p[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED):
-                return mavlink.MAV_RESULT_DENIED
-            ok, why = self.modes.set_mode(int(p[1]), self.nav_state, self.nav_ok())
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def command(self, command: int, p: tuple, frame: int | None) -> int:
+        """Run one MAV_CMD (from COMMAND_LONG or COMMAND_INT); returns the MAV_RESULT for its COMMAND_ACK."""
+        handler = self._COMMANDS.get(command)
+        if handler is None:
+            return mavlink.MAV_RESULT_UNSUPPORTED
+        if not all(map(math.isfinite, p[:4])):
+            return mavlink.MAV_RESULT_DENIED if command != mavlink.MAV_CMD_DO_REPOSITION else \
+                handler(self, p, frame)                   # DO_REPOSITION uses NaN for "unchanged"
+        return handler(self, p, frame)
+
+    def _cmd_arm(self, p, frame) -> int:
+        if p[0] == 1.0:
+            ok, why = self.modes.arm(self.nav_ok())
             if not ok:
-                self.gcs.statustext(mavlink.MAV_SEVERITY_WARNING, why)
+                self.gcs.statustext(mavlink.MAV_SEVERITY_CRITICAL, why)
                 return mavlink.MAV_RESULT_DENIED
             return mavlink.MAV_RESULT_ACCEPTED
-        return mavlink.MAV_RESULT_UNSUPPORTED
+        if p[0] == 0.0:
+            self.modes.disarm()
+            return mavlink.MAV_RESULT_ACCEPTED
+        return mavlink.MAV_RESULT_DENIED
+
+    def _cmd_set_mode(self, p, frame) -> int:
+        if not (int(p[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED):
+            return mavlink.MAV_RESULT_DENIED
+        custom, sub = int(p[1]), int(p[2])
+        if sub:
+            # MAVSDK (PX4 numbering) puts a sub-mode in param3; ArduSub never does.
+            number = PX4_MODES.get((custom, sub))
+            if number is None:
+                return mavlink.MAV_RESULT_DENIED
+            return self.set_mode(number)
+        return self.set_mode(custom)
+
+    def _cmd_mission_start(self, p, frame) -> int:
+        first = int(p[0])
+        if first > 0 and not self.mission_store.set_current(first):
+            return mavlink.MAV_RESULT_DENIED
+        return self.set_mode(AUTO)
+
+    def _cmd_set_mission_current(self, p, frame) -> int:
+        return self.mission_service.do_set_mission_current(p[0], p[1])
+
+    def _cmd_change_speed(self, p, frame) -> int:
+        speed = p[1]
+        if speed < 0 or speed > self.params["MIS_MAX_SPEED"]:
+            return mavlink.MAV_RESULT_DENIED
+        for mode in self.modes.modes.values():
+            executor = getattr(mode, "executor", None)
+            if executor is not None:
+                executor.set_speed(speed)
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def _cmd_request_message(self, p, frame) -> int:
+        name = {mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: "AUTOPILOT_VERSION"}.get(int(p[0])) or STREAM_IDS.get(int(p[0]))
+        if name is None or not self.gcs.send_message(name, self.clock.now()):
+            return mavlink.MAV_RESULT_DENIED
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def _cmd_capabilities(self, p, frame) -> int:
+        self.gcs.send_message("AUTOPILOT_VERSION", self.clock.now())
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def _cmd_home(self, p, frame) -> int:
+        return mavlink.MAV_RESULT_ACCEPTED if self.gcs.send_message("HOME_POSITION", self.clock.now()) \
+            else mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+
+    def _cmd_message_interval(self, p, frame) -> int:
+        name = STREAM_IDS.get(int(p[0]))
+        if name is None:
+            return mavlink.MAV_RESULT_DENIED
+        interval_us = p[1]
+        if interval_us == 0:
+            self.gcs.set_interval(name, 1.0 / DEFAULT_STREAMS_HZ[name])
+        else:
+            self.gcs.set_interval(name, interval_us * 1e-6 if interval_us > 0 else 0.0)
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def _cmd_storage(self, p, frame) -> int:
+        result = preflight_storage(p[0], self.params, self.param_store)
+        if result == mavlink.MAV_RESULT_ACCEPTED and int(p[1]) == 0 and self.mission_store.path is not None:
+            self.load_mission()
+        return result
+
+    def _cmd_reboot(self, p, frame) -> int:
+        if self.modes.armed:
+            self.gcs.statustext(mavlink.MAV_SEVERITY_WARNING, "Reboot refused: disarm first")
+            return mavlink.MAV_RESULT_DENIED
+        if p[0] == 1.0:
+            self.reboot_requested = True
+        elif p[0] == 2.0:
+            self.shutdown_requested = True
+        elif p[0] != 0.0:
+            return mavlink.MAV_RESULT_UNSUPPORTED
+        if self.param_store is not None:
+            self.param_store.save(self.params)
+        return mavlink.MAV_RESULT_ACCEPTED
+
+    def _cmd_reposition(self, p, frame) -> int:
+        if p[1] and int(p[1]) & mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE and self.modes.mode.number != GUIDED:
+            if self.set_mode(GUIDED) != mavlink.MAV_RESULT_ACCEPTED:
+                return mavlink.MAV_RESULT_DENIED
+        if self.modes.mode.number != GUIDED or frame is None:
+            return mavlink.MAV_RESULT_DENIED
+        lat, lon, alt = p[4], p[5], p[6]
+        depth = self.nav_state.depth_m if not math.isfinite(alt) else -alt
+        ok = self.guided_target_global(lat, lon, depth)
+        return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
+
+    _COMMANDS = {
+        mavlink.MAV_CMD_COMPONENT_ARM_DISARM: _cmd_arm,
+        mavlink.MAV_CMD_DO_SET_MODE: _cmd_set_mode,
+        mavlink.MAV_CMD_MISSION_START: _cmd_mission_start,
+        mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: _cmd_set_mission_current,
+        mavlink.MAV_CMD_DO_CHANGE_SPEED: _cmd_change_speed,
+        mavlink.MAV_CMD_REQUEST_MESSAGE: _cmd_request_message,
+        mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: _cmd_capabilities,
+        mavlink.MAV_CMD_GET_HOME_POSITION: _cmd_home,
+        mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: _cmd_message_interval,
+        mavlink.MAV_CMD_PREFLIGHT_STORAGE: _cmd_storage,
+        mavlink.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: _cmd_reboot,
+        mavlink.MAV_CMD_DO_REPOSITION: _cmd_reposition,
+    }
 
     # -- the shell loop ---------------------------------------------------
     def _service_links(self) -> None:
-        now = self.clock.now()
+        now = time.monotonic()                    # see _services: the GCS side lives on the wall clock
         for msg in self.gcs.link.receive():
             self.gcs.handle(msg, now)
         for msg in self.sim.receive():
@@ -213,23 +459,20 @@ class Autopilot:
                 self.on_frame()
 
     def run(self, stop=lambda: False) -> None:
-        """Serve both links until ``stop()`` is true."""
+        """Serve both links until ``stop()`` is true or a reboot / shutdown is asked for."""
         period = self.scheduler.period_s
         next_tick = time.monotonic()
         last_hello = 0.0
         last_idle_heartbeat = 0.0
         socks = [self.sim.sock, self.gcs.link.sock]
-        while not stop():
+        while not (stop() or self.reboot_requested or self.shutdown_requested):
             now_wall = time.monotonic()
             if now_wall - last_hello >= 1.0:
                 # The sim link's heartbeat tells sitl where we are.
                 last_hello = now_wall
                 self.sim.send(self.sim.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC,
                                                             0, 0, mavlink.MAV_STATE_ACTIVE))
-            if self.lockstep:
-                timeout = 0.25
-            else:
-                timeout = max(0.0, next_tick - now_wall)
+            timeout = 0.25 if self.lockstep else max(0.0, next_tick - now_wall)
             ready, _, _ = select.select(socks, [], [], timeout)
             if ready:
                 self._service_links()
@@ -239,16 +482,19 @@ class Autopilot:
                 self.sim_link_timeouts += 1
                 self.gcs.statustext(mavlink.MAV_SEVERITY_CRITICAL, "Sim link lost")
             if self.lockstep:
-                # With no frames the clock stands still: keep the heartbeat going on the wall clock.
-                if silent_s > 1.0 and now_wall - last_idle_heartbeat >= 1.0:
-                    last_idle_heartbeat = now_wall
-                    self.gcs.send_heartbeat()
+                # With no frames the clock stands still: keep the heartbeat and the services going.
+                if silent_s > 0.1:
+                    self._services(now_wall)
+                    if now_wall - last_idle_heartbeat >= 1.0:
+                        last_idle_heartbeat = now_wall
+                        self.gcs.send_heartbeat()
                 continue
             if time.monotonic() >= next_tick:
                 next_tick += period
                 if next_tick < time.monotonic():
                     next_tick = time.monotonic() + period
-                self.clock.advance_to(self.clock.now())
                 self.scheduler.tick(self.clock.now())
                 if self.inbox.frame_time_usec >= 0:
                     self._reply(self.inbox.frame_time_usec)
+        if self.param_store is not None and self.param_store.dirty:
+            self.param_store.save(self.params)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
 import sys
 from pathlib import Path
@@ -11,9 +12,15 @@ from pathlib import Path
 from .app import Autopilot, all_param_defs
 from .control.allocation import load_frame
 from .links.udp import MavlinkUdp
-from .params import ParamError, ParamRegistry
+from .params import ParamError, ParamRegistry, load_yaml_defaults
 
-VEHICLE_DIR = Path(__file__).resolve().parent.parent / "params" / "vehicles"
+PARAMS_DIR = Path(__file__).resolve().parent.parent / "params"
+VEHICLE_DIR = PARAMS_DIR / "vehicles"
+
+
+def default_state_dir() -> Path:
+    base = os.environ.get("XDG_STATE_HOME") or os.path.join(os.path.expanduser("~"), ".local", "state")
+    return Path(base) / "auvpilot"
 
 
 def parse_address(text: str) -> tuple[str, int]:
@@ -42,7 +49,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicle", default="arctic", help="frame (thruster geometry): a vehicle name or YAML path")
     p.add_argument("--realtime", action="store_true", help="run on the wall clock instead of lockstep")
     p.add_argument("--param", type=parse_param, action="append", default=[], metavar="NAME=VALUE",
-                   help="override a parameter default; repeatable")
+                   help="override a parameter default for this run; repeatable")
+    p.add_argument("--defaults", default=str(PARAMS_DIR / "autopilot.yaml"),
+                   help="YAML file of parameter defaults (default params/autopilot.yaml)")
+    p.add_argument("--state-dir", default=None,
+                   help="where the user's parameters and the mission are kept (default $XDG_STATE_HOME/auvpilot)")
     p.add_argument("--stats-json", action="store_true",
                    help="at exit, print the scheduler's task figures and cycle times as one JSON line")
     return p
@@ -52,9 +63,13 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     gcs_outputs = args.gcs or [("127.0.0.1", 14550)]
     params = ParamRegistry(all_param_defs())
+    state_dir = Path(args.state_dir) if args.state_dir else default_state_dir()
     try:
-        params.load_overrides(dict(args.param), "--param")
-    except ParamError as exc:
+        state_dir.mkdir(parents=True, exist_ok=True)
+        if args.defaults:
+            load_yaml_defaults(params, args.defaults)
+        params.set_defaults(dict(args.param), "--param")
+    except (ParamError, OSError) as exc:
         print(f"auv-autopilot: {exc}", file=sys.stderr)
         return 2
     vehicle = Path(args.vehicle) if args.vehicle.endswith((".yaml", ".yml")) else VEHICLE_DIR / f"{args.vehicle}.yaml"
@@ -65,7 +80,14 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, ValueError) as exc:
         print(f"auv-autopilot: {exc}", file=sys.stderr)
         return 2
-    app = Autopilot(params, frame, sim, gcs, lockstep=not args.realtime)
+    app = Autopilot(params, frame, sim, gcs, lockstep=not args.realtime, state_dir=state_dir)
+    try:
+        app.param_store.load(params)
+    except ParamError as exc:
+        # Never overwritten silently: the next save keeps the bad file aside (ParamStore).
+        print(f"auv-autopilot: saved parameters not loaded: {exc}", file=sys.stderr)
+    app.param_store.attach(params)
+    app.load_mission()
     app.scheduler.keep_cycle_times = args.stats_json
     outs = ", ".join(f"{h}:{p}" for h, p in gcs_outputs)
     print(f"auv-autopilot: sim link to {args.sim[0]}:{args.sim[1]}, ground stations {outs} "
@@ -79,6 +101,12 @@ def main(argv: list[str] | None = None) -> int:
         pass
     if args.stats_json:
         print(json.dumps(app.statistics()), flush=True)
+    if app.reboot_requested:
+        # MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: start again from the saved state, as a board would.
+        sim.sock.close()
+        gcs.sock.close()
+        print("auv-autopilot: rebooting", file=sys.stderr, flush=True)
+        os.execv(sys.executable, [sys.executable, "-m", "autopilot", *(argv if argv is not None else sys.argv[1:])])
     return 0
 
 

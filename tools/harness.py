@@ -15,6 +15,7 @@ import os
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,6 +44,7 @@ class RigOptions:
     autopilot_args: list = field(default_factory=list)
     tlog: str | Path | None = None
     pin_core: bool = True
+    state_dir: str | Path | None = None               # autopilot --state-dir; None: a fresh temporary one
 
 
 def quat_yaw_rad(q) -> float:
@@ -63,6 +65,12 @@ class Rig:
         self.autopilot: subprocess.Popen | None = None
         self.sitl_stats: dict = {}
         self._own_affinity: set | None = None
+        self._tmp = None
+        if options.state_dir is None:
+            self._tmp = tempfile.TemporaryDirectory(prefix="auv-state-")
+            self.state_dir = Path(self._tmp.name)
+        else:
+            self.state_dir = Path(options.state_dir)
 
     def _record_truth(self, msg) -> None:
         if msg.get_type() == "HIL_STATE_QUATERNION" and msg.get_srcComponent() == SITL_COMPONENT:
@@ -81,7 +89,7 @@ class Rig:
         if o.duration_s is not None:
             sitl_args += ["--duration", str(o.duration_s)]
         ap_args = ["--vehicle", o.vehicle, "--sim", f"127.0.0.1:{self.sim_port}",
-                   "--gcs", f"127.0.0.1:{self.gcs.port}", *o.autopilot_args]
+                   "--gcs", f"127.0.0.1:{self.gcs.port}", "--state-dir", str(self.state_dir), *o.autopilot_args]
         for name, value in o.params.items():
             ap_args += ["--param", f"{name}={value}"]
         if o.realtime:
@@ -160,6 +168,9 @@ class Rig:
             os.sched_setaffinity(0, self._own_affinity)
             self._own_affinity = None
         self.gcs.close()
+        if self._tmp is not None:
+            self._tmp.cleanup()
+            self._tmp = None
 
     def stderr(self) -> str:
         """Both processes' standard error (call after stop)."""

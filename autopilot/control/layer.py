@@ -26,6 +26,13 @@ PARAMS = [
     ParamDef("HDG_KI", 2.0, 0.0, 500.0, "N m/(rad s)", "heading loop integral gain"),
     ParamDef("HDG_KD", 90.0, 0.0, 5000.0, "N m/(rad/s)", "heading loop damping on the measured yaw rate"),
     ParamDef("HDG_IMAX", 10.0, 0.0, 200.0, "N m", "heading loop integrator limit"),
+    ParamDef("SPD_KP", 150.0, 0.0, 5000.0, "N/(m/s)", "surge speed loop proportional gain"),
+    ParamDef("SPD_KI", 40.0, 0.0, 2000.0, "N/m", "surge speed loop integral gain"),
+    ParamDef("SPD_IMAX", 150.0, 0.0, 1000.0, "N", "surge speed loop integrator limit (carries the drag)"),
+    ParamDef("POS_KP", 20.0, 0.0, 1000.0, "N/m", "station-keeping proportional gain (surge and sway)"),
+    ParamDef("POS_KI", 0.5, 0.0, 100.0, "N/(m s)", "station-keeping integral gain (holds against a current)"),
+    ParamDef("POS_KD", 150.0, 0.0, 5000.0, "N/(m/s)", "station-keeping damping on the measured velocity"),
+    ParamDef("POS_IMAX", 60.0, 0.0, 500.0, "N", "station-keeping integrator limit"),
 ]
 
 
@@ -35,6 +42,9 @@ class ControlLayer:
         self.allocator = allocator
         self.depth = FixedPid("depth_pid", self._depth_gains())
         self.heading = FixedPid("heading_pid", self._heading_gains(), angle=True)
+        self.speed = FixedPid("speed_pid", self._speed_gains())
+        self.north = FixedPid("north_pid", self._position_gains())
+        self.east = FixedPid("east_pid", self._position_gains())
         self.limited = False
         self.wrench = (0.0,) * 6
         self.commands = [0.0] * allocator.count
@@ -48,15 +58,27 @@ class ControlLayer:
         p = self.params
         return PidGains(p["HDG_KP"], p["HDG_KI"], p["HDG_KD"], p["HDG_IMAX"])
 
+    def _speed_gains(self) -> PidGains:
+        p = self.params
+        return PidGains(p["SPD_KP"], p["SPD_KI"], 0.0, p["SPD_IMAX"])
+
+    def _position_gains(self) -> PidGains:
+        p = self.params
+        return PidGains(p["POS_KP"], p["POS_KI"], p["POS_KD"], p["POS_IMAX"])
+
     def _on_param(self, name: str, value: float) -> None:
         if name.startswith("DEP_"):
             self.depth.gains = self._depth_gains()
         elif name.startswith("HDG_"):
             self.heading.gains = self._heading_gains()
+        elif name.startswith("SPD_"):
+            self.speed.gains = self._speed_gains()
+        elif name.startswith("POS_"):
+            self.north.gains = self.east.gains = self._position_gains()
 
     def reset(self) -> None:
-        self.depth.reset()
-        self.heading.reset()
+        for law in (self.depth, self.heading, self.speed, self.north, self.east):
+            law.reset()
         self.limited = False
 
     def update(self, setpoints, nav, dt_s: float) -> list[float]:
@@ -67,16 +89,34 @@ class ControlLayer:
                                       dt_s, self.limited)
         yaw_moment = 0.0
         if setpoints.heading_rad is not None:
-            yaw_moment = self.heading.update(setpoints.heading_rad, LoopState(nav.yaw_rad, nav.body_rate_rad_s[2], nav.time_s),
-                                             dt_s, self.limited)
+            # Velocity feedback on (rate - feed-forward rate): a commanded turn is not damped away.
+            yaw_moment = self.heading.update(
+                setpoints.heading_rad,
+                LoopState(nav.yaw_rad, nav.body_rate_rad_s[2] - setpoints.yaw_rate_ff_rad_s, nav.time_s),
+                dt_s, self.limited)
+        surge, sway = setpoints.surge_n, setpoints.sway_n
+        if setpoints.hold_ne_m is not None:
+            surge, sway = self._station_keep(setpoints.hold_ne_m, nav, dt_s)
+        elif setpoints.surge_speed_m_s is not None:
+            u = nav.velocity_body_m_s[0]
+            surge += self.speed.update(setpoints.surge_speed_m_s, LoopState(u, 0.0, nav.time_s), dt_s, self.limited)
         # Heave and yaw are demanded in the earth-level sense; at small roll and
         # pitch (passively stable frame) body axes are close enough.
-        wrench = (setpoints.surge_n, setpoints.sway_n, heave, 0.0, 0.0, yaw_moment)
+        wrench = (surge, sway, heave, 0.0, 0.0, yaw_moment)
         if not all(map(math.isfinite, wrench)):
             wrench = (0.0,) * 6
         self.wrench = wrench
         self.commands, self.limited = self.allocator.allocate(wrench)
         return self.commands
+
+    def _station_keep(self, target_ne_m, nav, dt_s: float) -> tuple[float, float]:
+        """North/east PID on position with velocity damping, rotated into body surge/sway."""
+        n, e, _ = nav.position_ned_m
+        vn, ve, _ = nav.velocity_ned_m_s
+        f_n = self.north.update(target_ne_m[0], LoopState(n, vn, nav.time_s), dt_s, self.limited)
+        f_e = self.east.update(target_ne_m[1], LoopState(e, ve, nav.time_s), dt_s, self.limited)
+        c, s = math.cos(nav.yaw_rad), math.sin(nav.yaw_rad)
+        return c * f_n + s * f_e, -s * f_n + c * f_e
 
     def report(self) -> dict[str, float]:
         out = {f"dep_{k}": v for k, v in self.depth.report().items()}

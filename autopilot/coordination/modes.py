@@ -13,6 +13,8 @@ import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
+from ..guidance.executor import CurrentChanged, ItemReached, MissionExecutor, MissionFinished, NavInput
+from ..mission.items import NAV_LOITER_UNLIM, MissionItem
 from ..params import ParamDef
 
 # ArduSub custom modes (ArduSub/mode.h).
@@ -38,9 +40,12 @@ class Setpoints:
 
     depth_m: float | None = None
     heading_rad: float | None = None
-    surge_n: float = 0.0          # open-loop surge force demand until a speed loop exists
+    yaw_rate_ff_rad_s: float = 0.0                  # guidance's turn-rate feed-forward
+    surge_speed_m_s: float | None = None            # closed-loop surge speed
+    hold_ne_m: tuple[float, float] | None = None    # station keeping (overrides surge speed)
+    surge_n: float = 0.0                            # open-loop force demands (MANUAL, failsafes)
     sway_n: float = 0.0
-    heave_n: float = 0.0          # open-loop heave demand, used when depth_m is None
+    heave_n: float = 0.0                            # used when depth_m is None
 
 
 class Mode(ABC):
@@ -48,9 +53,12 @@ class Mode(ABC):
     name = "?"
     needs_attitude = True
     needs_depth = False
+    needs_position = False
 
-    def __init__(self, params):
+    def __init__(self, params, context):
         self.params = params
+        self.context = context
+        self.events: list = []          # guidance events (item reached...), drained by the shell
 
     def enter(self, nav) -> bool:
         """Start the mode from this navigation state; False refuses it."""
@@ -107,12 +115,103 @@ class SurfaceMode(_HeadingHoldMode):
         return Setpoints(depth_m=0.0, heading_rad=self._entry_heading_rad)
 
 
-MODE_CLASSES = (ManualMode, StabilizeMode, DepthHoldMode, SurfaceMode)
+def nav_input(nav) -> NavInput:
+    n, e, _ = nav.position_ned_m
+    u, v, _ = nav.velocity_body_m_s
+    return NavInput(nav.time_s, n, e, nav.depth_m, nav.yaw_rad, math.hypot(u, v))
+
+
+def from_guidance(sp) -> Setpoints:
+    """The guidance executor's set-point as control-layer set-points."""
+    if sp.hold_ne_m is not None:
+        return Setpoints(depth_m=sp.depth_m, heading_rad=sp.heading_rad, hold_ne_m=sp.hold_ne_m)
+    return Setpoints(depth_m=sp.depth_m, heading_rad=sp.heading_rad, yaw_rate_ff_rad_s=sp.yaw_rate_rad_s,
+                     surge_speed_m_s=sp.surge_speed_m_s)
+
+
+class PosHoldMode(_HeadingHoldMode):
+    """Hold position, depth and heading where the mode was entered (lateral thrusters too)."""
+
+    number, name, needs_depth, needs_position = POSHOLD, "POSHOLD", True, True
+
+    def enter(self, nav) -> bool:
+        self._entry_heading_rad = nav.yaw_rad
+        self._at = nav.position_ned_m[:2]
+        self._depth_m = nav.depth_m
+        return True
+
+    def run(self, nav) -> Setpoints:
+        return Setpoints(depth_m=self._depth_m, heading_rad=self._entry_heading_rad, hold_ne_m=self._at)
+
+
+class AutoMode(Mode):
+    """Fly the stored mission (guidance/executor.py); events go to the shell."""
+
+    number, name, needs_depth, needs_position = AUTO, "AUTO", True, True
+
+    def __init__(self, params, context):
+        super().__init__(params, context)
+        self.executor = MissionExecutor(context.to_ned, params)
+        self._loaded_version = -1
+
+    def enter(self, nav) -> bool:
+        store = self.context.mission_store
+        if store.count <= store.first_seq:
+            return False                                 # nothing to fly
+        if store.version != self._loaded_version:
+            self.executor.load(store.items)
+            self._loaded_version = store.version
+        self.events.extend(self.executor.start(nav_input(nav), store.current_seq))
+        return True
+
+    def set_current(self, seq: int, nav, reset: bool) -> None:
+        self.events.extend(self.executor.set_current(seq, nav_input(nav), reset))
+
+    def run(self, nav) -> Setpoints:
+        sp, events = self.executor.update(nav_input(nav))
+        self.events.extend(events)
+        return from_guidance(sp)
+
+
+class GuidedMode(Mode):
+    """Go to the last GUIDED target and hold there; with none yet, hold where entered."""
+
+    number, name, needs_depth, needs_position = GUIDED, "GUIDED", True, True
+
+    def __init__(self, params, context):
+        super().__init__(params, context)
+        self.executor = MissionExecutor(context.to_ned, params)
+        self.target = None                    # (lat_deg, lon_deg, depth_m)
+
+    def enter(self, nav) -> bool:
+        lat, lon = self.context.to_geo(*nav.position_ned_m[:2])
+        self._go(nav, (lat, lon, nav.depth_m))
+        return True
+
+    def set_target(self, nav, lat_deg: float, lon_deg: float, depth_m: float) -> None:
+        self._go(nav, (lat_deg, lon_deg, depth_m))
+
+    def _go(self, nav, target) -> None:
+        self.target = target
+        lat, lon, depth = target
+        self.executor.load([MissionItem(seq=0, frame=3, command=NAV_LOITER_UNLIM, x=lat, y=lon, z=-depth)])
+        self.executor.start(nav_input(nav))
+
+    def run(self, nav) -> Setpoints:
+        sp, _ = self.executor.update(nav_input(nav))
+        return from_guidance(sp)
+
+
+MODE_CLASSES = (ManualMode, StabilizeMode, DepthHoldMode, SurfaceMode, PosHoldMode, AutoMode, GuidedMode)
+GUIDANCE_EVENTS = (ItemReached, CurrentChanged, MissionFinished)
 
 
 class ModeManager:
-    def __init__(self, params, mode_classes=MODE_CLASSES, initial: int = MANUAL):
-        self.modes = {cls.number: cls(params) for cls in mode_classes}
+    """Owns the mode and the armed state. ``context`` gives modes what they
+    need beyond navigation: ``mission_store``, ``to_ned(lat, lon)``, ``to_geo(n, e)``."""
+
+    def __init__(self, params, context=None, mode_classes=MODE_CLASSES, initial: int = MANUAL):
+        self.modes = {cls.number: cls(params, context) for cls in mode_classes}
         self.mode = self.modes[initial]
         self.armed = False
         self.events: list[str] = []          # human-readable changes, drained by the shell (STATUSTEXT)
@@ -120,12 +219,14 @@ class ModeManager:
     def names(self) -> dict[int, str]:
         return {n: m.name for n, m in self.modes.items()}
 
-    def set_mode(self, number: int, nav, nav_ok: bool) -> tuple[bool, str]:
+    def set_mode(self, number: int, nav, nav_ok: bool, position_ok: bool = True) -> tuple[bool, str]:
         mode = self.modes.get(number)
         if mode is None:
             return False, f"mode {number} is not supported"
         if (mode.needs_attitude or mode.needs_depth) and not nav_ok:
             return False, f"{mode.name} needs a navigation solution"
+        if mode.needs_position and not position_ok:
+            return False, f"{mode.name} needs a position (no origin yet)"
         if not mode.enter(nav):
             return False, f"{mode.name} refused to start"
         if mode is not self.mode:

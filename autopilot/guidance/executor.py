@@ -170,6 +170,10 @@ class MissionExecutor:
         self._law(reset_heading=nav.yaw_rad, force=True)
         return self._go_to(seq, nav)
 
+    def set_speed(self, speed_m_s: float) -> None:
+        """MAV_CMD_DO_CHANGE_SPEED outside a mission item: the surge speed from now on."""
+        self._speed_m_s = speed_m_s
+
     def set_home(self, north_m: float, east_m: float) -> None:
         self.home_ne_m = (north_m, east_m)
 

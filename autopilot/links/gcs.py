@@ -1,15 +1,19 @@
-"""The ground-station link: heartbeat, telemetry streams and commands.
+"""The ground-station link: heartbeat, telemetry streams, and the dispatch of
+incoming messages to the microservices (parameters, missions, commands,
+GUIDED set-points, MAVFTP refusal).
 
-Thin: it decodes, dispatches to the vehicle's methods and encodes the
-answers. Stream rates are in the autopilot's own time (simulated time in
-lockstep), as a flight controller's are.
+Thin: it decodes, dispatches and encodes. Stream intervals are in the
+autopilot's own time (simulated time in lockstep), as a flight controller's
+are, and can be changed by SET_MESSAGE_INTERVAL and REQUEST_DATA_STREAM.
+The link speaks the ardupilotmega dialect (a superset of common) so that
+EKF_STATUS_REPORT reaches MAVProxy and MAVExplorer.
 """
 
 from __future__ import annotations
 
 import math
 
-from pymavlink.dialects.v20 import common as mavlink
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from .udp import MavlinkUdp
 
@@ -24,8 +28,26 @@ DEFAULT_STREAMS_HZ = {
     "LOCAL_POSITION_NED": 5.0,
     "VFR_HUD": 2.0,
     "SERVO_OUTPUT_RAW": 5.0,
+    "MISSION_CURRENT": 1.0,
+    "EKF_STATUS_REPORT": 1.0,
+    "HOME_POSITION": 0.2,
     "NAMED_VALUE_FLOAT": 2.0,
 }
+STREAM_IDS = {getattr(mavlink, f"MAVLINK_MSG_ID_{name}"): name for name in DEFAULT_STREAMS_HZ}
+
+# REQUEST_DATA_STREAM groups (MAV_DATA_STREAM) -> the streams they govern.
+DATA_STREAM_GROUPS = {
+    mavlink.MAV_DATA_STREAM_EXTENDED_STATUS: ("SYS_STATUS", "MISSION_CURRENT", "EKF_STATUS_REPORT"),
+    mavlink.MAV_DATA_STREAM_POSITION: ("GLOBAL_POSITION_INT", "LOCAL_POSITION_NED"),
+    mavlink.MAV_DATA_STREAM_EXTRA1: ("ATTITUDE",),
+    mavlink.MAV_DATA_STREAM_EXTRA2: ("VFR_HUD",),
+    mavlink.MAV_DATA_STREAM_RAW_CONTROLLER: ("SERVO_OUTPUT_RAW",),
+    mavlink.MAV_DATA_STREAM_RC_CHANNELS: ("SERVO_OUTPUT_RAW",),
+    mavlink.MAV_DATA_STREAM_EXTRA3: ("NAMED_VALUE_FLOAT",),
+}
+
+# Sent whatever a GCS asks: a vehicle that stops its heartbeat is a lost vehicle.
+_ALWAYS = ("HEARTBEAT",)
 
 
 class GroundStationLink:
@@ -35,13 +57,23 @@ class GroundStationLink:
         self.intervals_s = {name: 1.0 / hz for name, hz in DEFAULT_STREAMS_HZ.items()}
         self._next_due = {name: 0.0 for name in self.intervals_s}
         self.unhandled = 0
+        self.refused = 0                                  # hostile or malformed values, dropped
+        self.last_heartbeat_s: float | None = None        # last GCS heartbeat, autopilot time
+        self.services = []                                # objects with handle(msg, now) -> bool
         self._handlers = {
             "COMMAND_LONG": self._command_long,
+            "COMMAND_INT": self._command_int,
             "SET_MODE": self._set_mode_msg,
-            "HEARTBEAT": lambda m, now: None,
+            "HEARTBEAT": self._heartbeat_in,
+            "REQUEST_DATA_STREAM": self._request_data_stream,
+            "SET_POSITION_TARGET_LOCAL_NED": self._target_local,
+            "SET_POSITION_TARGET_GLOBAL_INT": self._target_global,
         }
 
     # -- outgoing ---------------------------------------------------------
+    def send(self, msg) -> None:
+        self.link.send(msg)
+
     def statustext(self, severity: int, text: str) -> None:
         self.link.send(self.link.mav.statustext_encode(severity, text[:50].encode()))
 
@@ -49,6 +81,8 @@ class GroundStationLink:
         v = self.vehicle
         base = _BASE_MODE | (mavlink.MAV_MODE_FLAG_SAFETY_ARMED if v.modes.armed else 0)
         state = mavlink.MAV_STATE_ACTIVE if v.modes.armed else mavlink.MAV_STATE_STANDBY
+        if v.failsafe_active():
+            state = mavlink.MAV_STATE_CRITICAL
         self.link.send(self.link.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC,
                                                       base, v.modes.mode.number, state))
 
@@ -57,9 +91,17 @@ class GroundStationLink:
             if interval <= 0 or now_s + 1e-9 < self._next_due[name]:
                 continue
             self._next_due[name] = max(self._next_due[name] + interval, now_s)
-            self._send_stream(name, now_s)
+            self.send_message(name, now_s)
 
-    def _send_stream(self, name: str, now_s: float) -> None:
+    def set_interval(self, name: str, interval_s: float) -> None:
+        """interval_s <= 0 stops the stream (never the heartbeat)."""
+        if name in _ALWAYS and interval_s <= 0:
+            return
+        self.intervals_s[name] = interval_s
+        self._next_due[name] = 0.0
+
+    def send_message(self, name: str, now_s: float) -> bool:
+        """Send one ``name`` now; False if there is nothing to send yet."""
         v = self.vehicle
         mav = self.link.mav
         nav = v.nav_state
@@ -68,10 +110,24 @@ class GroundStationLink:
             self.send_heartbeat()
         elif name == "SYS_STATUS":
             present, enabled, health = v.sensor_bits()
-            self.link.send(mav.sys_status_encode(present, enabled, health, int(v.load() * 1000), 16000, -1, -1,
-                                                 0, v.dropped_packets() & 0xFFFF, 0, 0, 0, 0))
+            self.link.send(mav.sys_status_encode(present, enabled, health, int(min(v.load(), 1.0) * 1000),
+                                                 16000, -1, -1, 0, v.dropped_packets() & 0xFFFF, 0, 0, 0, 0))
+        elif name == "MISSION_CURRENT":
+            self.link.send(v.mission_current_message())
+        elif name == "AUTOPILOT_VERSION":
+            self.link.send(v.autopilot_version_message())
+        elif name == "HOME_POSITION":
+            msg = v.home_position_message()
+            if msg is None:
+                return False
+            self.link.send(msg)
+        elif name == "EKF_STATUS_REPORT":
+            f = v.ekf_status_fields()
+            self.link.send(mav.ekf_status_report_encode(f["flags"], f["velocity_variance"], f["pos_horiz_variance"],
+                                                        f["pos_vert_variance"], f["compass_variance"],
+                                                        f["terrain_alt_variance"], 0.0))
         elif nav is None:
-            return
+            return False
         elif name == "ATTITUDE":
             p, q, r = nav.body_rate_rad_s
             self.link.send(mav.attitude_encode(boot_ms, nav.roll_rad, nav.pitch_rad, nav.yaw_rad, p, q, r))
@@ -94,26 +150,37 @@ class GroundStationLink:
                                               int(round(v.throttle_pct())), -nav.depth_m, -nav.velocity_ned_m_s[2]))
         elif name == "SERVO_OUTPUT_RAW":
             pwm = [int(1500 + 400 * c) for c in v.commands()] + [0] * 16
-            self.link.send(mav.servo_output_raw_encode((int(now_s * 1e6)) & 0xFFFFFFFF, 0, *pwm[:8],
-                                                       *pwm[8:16]))
+            self.link.send(mav.servo_output_raw_encode(int(now_s * 1e6) & 0xFFFFFFFF, 0, *pwm[:16]))
         elif name == "NAMED_VALUE_FLOAT":
             for key, value in v.named_values().items():
                 self.link.send(mav.named_value_float_encode(boot_ms, key.encode()[:10], float(value)))
+        else:
+            return False
+        return True
 
     # -- incoming ---------------------------------------------------------
     def handle(self, msg, now_s: float) -> None:
         handler = self._handlers.get(msg.get_type())
-        if handler is None:
-            self.unhandled += 1
+        if handler is not None:
+            handler(msg, now_s)
             return
-        handler(msg, now_s)
-
-    def add_handler(self, msg_type: str, fn) -> None:
-        self._handlers[msg_type] = fn
+        for service in self.services:
+            if service.handle(msg, now_s):
+                return
+        if msg.get_type() == "FILE_TRANSFER_PROTOCOL":
+            reply = self.vehicle.ftp_reply(msg)
+            if reply is not None:
+                self.link.send(reply)
+            return
+        self.unhandled += 1
 
     def _for_us(self, msg) -> bool:
         return msg.target_system in (0, self.link.mav.srcSystem) and \
             getattr(msg, "target_component", 0) in (0, self.link.mav.srcComponent)
+
+    def _heartbeat_in(self, msg, now_s: float) -> None:
+        if msg.type == mavlink.MAV_TYPE_GCS:
+            self.last_heartbeat_s = now_s
 
     def ack(self, command: int, result: int, msg) -> None:
         self.link.send(self.link.mav.command_ack_encode(command, result, 0, 0, msg.get_srcSystem(),
@@ -122,14 +189,49 @@ class GroundStationLink:
     def _command_long(self, msg, now_s: float) -> None:
         if not self._for_us(msg):
             return
-        result = self.vehicle.command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4,
-                                                    msg.param5, msg.param6, msg.param7))
-        self.ack(msg.command, result, msg)
+        params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
+        self.ack(msg.command, self.vehicle.command(msg.command, params, None), msg)
+
+    def _command_int(self, msg, now_s: float) -> None:
+        if not self._for_us(msg):
+            return
+        # x, y are degrees * 1e7 in global frames (MAV_CMD_DO_REPOSITION and friends).
+        params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x * 1e-7, msg.y * 1e-7, msg.z)
+        self.ack(msg.command, self.vehicle.command(msg.command, params, msg.frame), msg)
 
     def _set_mode_msg(self, msg, now_s: float) -> None:
         # The legacy SET_MODE message (MAVProxy sends it for "mode NAME" on some versions).
         if msg.target_system in (0, self.link.mav.srcSystem):
-            self.vehicle.command(mavlink.MAV_CMD_DO_SET_MODE, (msg.base_mode, msg.custom_mode, 0, 0, 0, 0, 0))
+            self.vehicle.command(mavlink.MAV_CMD_DO_SET_MODE, (msg.base_mode, msg.custom_mode, 0, 0, 0, 0, 0), None)
+
+    def _request_data_stream(self, msg, now_s: float) -> None:
+        if not self._for_us(msg):
+            return
+        groups = DATA_STREAM_GROUPS.values() if msg.req_stream_id == mavlink.MAV_DATA_STREAM_ALL else \
+            [DATA_STREAM_GROUPS.get(msg.req_stream_id, ())]
+        rate = msg.req_message_rate if msg.start_stop else 0
+        for names in groups:
+            for name in names:
+                self.set_interval(name, 1.0 / rate if rate > 0 else 0.0)
+
+    def _target_local(self, msg, now_s: float) -> None:
+        if not self._for_us(msg):
+            return
+        if msg.coordinate_frame != mavlink.MAV_FRAME_LOCAL_NED or \
+                not all(map(math.isfinite, (msg.x, msg.y, msg.z))) or msg.type_mask & 0b111:
+            self.refused += 1          # only a full NED position target is understood
+            return
+        self.vehicle.guided_target_local(msg.x, msg.y, msg.z)
+
+    def _target_global(self, msg, now_s: float) -> None:
+        if not self._for_us(msg):
+            return
+        if msg.coordinate_frame not in (mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mavlink.MAV_FRAME_GLOBAL_INT,
+                                        mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_FRAME_GLOBAL) or \
+                not math.isfinite(msg.alt) or msg.type_mask & 0b111:
+            self.refused += 1
+            return
+        self.vehicle.guided_target_global(msg.lat_int * 1e-7, msg.lon_int * 1e-7, -msg.alt)
 
 
 def _i16(v: float) -> int:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import socket
 
-from pymavlink.dialects.v20 import common as mavlink
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 MAX_LEARNED_PEERS = 16
 
