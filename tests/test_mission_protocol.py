@@ -284,3 +284,11 @@ def test_messages_for_other_vehicles_ignored(rig):
     assert not proto.handle(Gcs()(mavlink.MAVLink_mission_count_message(7, 1, 2, 0)), 0.0)
     assert not proto.handle(Gcs()(mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3)), 0.0)
     assert sent == []
+
+
+def test_partial_lists_answered_unsupported(rig):
+    store, proto, sent, *_ = rig
+    proto.handle(Gcs()(mavlink.MAVLink_mission_write_partial_list_message(1, 1, 0, 1, 0)), 0.0)
+    assert sent[-1].get_type() == "MISSION_ACK" and sent[-1].type == mavlink.MAV_MISSION_UNSUPPORTED
+    proto.handle(Gcs()(mavlink.MAVLink_mission_request_partial_list_message(1, 1, 0, 1, 0)), 0.0)
+    assert sent[-1].type == mavlink.MAV_MISSION_UNSUPPORTED and len(sent) == 2

@@ -288,6 +288,10 @@ class MissionProtocol:
         else:
             self._ack(partner, msg.mission_type, mavlink.MAV_MISSION_UNSUPPORTED)
 
+    def _on_partial(self, msg, now_s: float) -> None:
+        # Partial reads/writes are optional in the spec; say so rather than leave the GCS waiting.
+        self._ack(_partner(msg), msg.mission_type, mavlink.MAV_MISSION_UNSUPPORTED)
+
     def _on_set_current(self, msg, now_s: float) -> None:
         if self.store.set_current(msg.seq):
             self.on_set_current(self.store.current_seq, False)
@@ -312,6 +316,8 @@ class MissionProtocol:
         "MISSION_ACK": _on_ack,
         "MISSION_CLEAR_ALL": _on_clear,
         "MISSION_SET_CURRENT": _on_set_current,
+        "MISSION_WRITE_PARTIAL_LIST": _on_partial,
+        "MISSION_REQUEST_PARTIAL_LIST": _on_partial,
     }
 
 
