@@ -208,3 +208,31 @@ def test_live_params_select_law(law):
     assert reached(log) == [0, 1]
     assert type(ex._laws[law]).__name__ == ("L1Guidance" if law == 0 else "LosGuidance")
     assert ex.last_output is not None and ex._law_id == law
+
+
+def test_speed_param_is_live_until_a_change_speed():
+    reg = ParamRegistry(guidance.PARAMS)
+    ex = MissionExecutor(FRAME.to_ned, reg)
+    ex.load([wp(0, 100, 0)])
+    sub = Sub()
+    ex.start(sub.nav())
+    assert ex.update(sub.nav())[0].surge_speed_m_s == 1.0
+    reg.set("WPNAV_SPEED", 1.5)
+    sub.step(ex.update(sub.nav())[0])
+    assert ex.update(sub.nav())[0].surge_speed_m_s == 1.5
+
+
+def test_resume_at_a_seq_and_set_current_before_start():
+    items = [wp(0, 20, 0), wp(1, 20, 20), wp(2, 0, 20)]
+    ex = MissionExecutor(FRAME.to_ned)
+    ex.load(items)
+    sub = Sub()
+    assert ex.set_current(1, sub.nav()) == [CurrentChanged(1)]      # not started: starts there
+    log = []
+    for _ in range(3000):
+        sp, ev = ex.update(sub.nav())
+        log += [(sub.t, e) for e in ev]
+        sub.step(sp)
+        if ex.finished:
+            break
+    assert reached(log) == [1, 2]

@@ -139,7 +139,7 @@ class MissionExecutor:
         self._phase = ""
         self._until_s = math.inf
         self._next_seq: int | None = None
-        self._speed_m_s: float | None = None
+        self._speed_m_s: float | None = None      # DO_CHANGE_SPEED's; None: WPNAV_SPEED, live
         self._last_time_s: float | None = None
         self.last_output = None                   # the law's last GuidanceOutput, for logs
 
@@ -154,8 +154,13 @@ class MissionExecutor:
         self._speed_m_s = None
 
     def start(self, nav: NavInput, seq: int | None = None) -> list:
-        """Begin (or resume) at ``seq`` (default: the first item to fly); returns events."""
+        """Begin (or resume) at ``seq`` (default: the first item to fly); returns events.
+
+        Call on entering AUTO (with the store's current seq to resume); while
+        running, a new current item goes through ``set_current``.
+        """
         self.finished = False
+        self._last_time_s = None
         self._last_target = None
         self._last_depth_m = None
         self._behaviour = _Hold((nav.north_m, nav.east_m), nav.depth_m, wrap_pi(nav.yaw_rad))
@@ -166,6 +171,8 @@ class MissionExecutor:
         """Jump to ``seq`` on the shortest path (DO_SET_MISSION_CURRENT / MISSION_SET_CURRENT)."""
         if reset:
             self._reset_jumps()
+        if self._behaviour is None:
+            return self.start(nav, seq)
         self._last_target = None                 # the new leg starts where the vehicle is
         self._law(reset_heading=nav.yaw_rad, force=True)
         return self._go_to(seq, nav)
@@ -178,8 +185,6 @@ class MissionExecutor:
         dt = 0.0 if self._last_time_s is None else max(0.0, nav.time_s - self._last_time_s)
         self._last_time_s = nav.time_s
         events: list = []
-        if self._speed_m_s is None:
-            self._speed_m_s = self._p("WPNAV_SPEED")
         # Bounded: a DO_JUMP loop without a nav item must not hang the loop.
         for _ in range(len(self.items) + 2):
             if self.current_seq is None:
@@ -336,11 +341,16 @@ class MissionExecutor:
             return Setpoint(nav.time_s, wrap_pi(nav.yaw_rad), 0.0, beh.target_depth_m, 0.0, beh.target, seq)
         law = self._law(reset_heading=nav.yaw_rad)
         out = law.update(beh.start, beh.target, (nav.north_m, nav.east_m), nav.yaw_rad,
-                         self._speed_m_s, dt_s)
+                         self.speed_m_s, dt_s)
         self.last_output = out
         depth = depth_profile(beh.start_depth_m, beh.target_depth_m, out.along_track_m, out.length_m,
                               linear=self._p("WPNAV_DPROF") == 1)
-        return Setpoint(nav.time_s, out.heading_rad, out.yaw_rate_rad_s, depth, self._speed_m_s, None, seq)
+        return Setpoint(nav.time_s, out.heading_rad, out.yaw_rate_rad_s, depth, self.speed_m_s, None, seq)
+
+    @property
+    def speed_m_s(self) -> float:
+        """The mission surge speed: the last DO_CHANGE_SPEED, else WPNAV_SPEED."""
+        return self._speed_m_s if self._speed_m_s is not None else self._p("WPNAV_SPEED")
 
     def _law(self, reset_heading: float, force: bool = False):
         """The selected law with live parameters; reset (to ``reset_heading``) on a switch or ``force``."""
