@@ -264,7 +264,10 @@ def test_set_current_and_do_set_mission_current(rig):
     assert proto.do_set_mission_current(-1, 1) == mavlink.MAV_RESULT_ACCEPTED and store.current_seq == 1
     assert proto.do_set_mission_current(7, 0) == mavlink.MAV_RESULT_FAILED
     assert proto.do_set_mission_current(1, 3) == mavlink.MAV_RESULT_DENIED
-    assert currents == [(2, False), (1, False), (1, True)]
+    assert proto.do_set_mission_current(math.nan, 0) == mavlink.MAV_RESULT_DENIED
+    assert proto.do_set_mission_current(2, math.nan) == mavlink.MAV_RESULT_ACCEPTED
+    assert proto.do_set_mission_current(1, 0) == mavlink.MAV_RESULT_ACCEPTED
+    assert currents == [(2, False), (1, False), (1, True), (2, False), (1, False)]
     assert sent[-1].total == 3
 
 

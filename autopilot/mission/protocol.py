@@ -126,10 +126,13 @@ class MissionProtocol:
         """MAV_CMD_DO_SET_MISSION_CURRENT; returns the MAV_RESULT for the COMMAND_ACK.
 
         param1: seq, or -1 to keep the current item; param2: 1 resets the
-        mission (jump counters), 0 not, anything else is DENIED. A seq out of
+        mission (jump counters), 0 or NaN (an "empty" field) not, anything
+        else is DENIED. A seq out of
         range is FAILED (as the command's spec says). MISSION_CURRENT is sent
         on success whether or not the item changed.
         """
+        if math.isnan(param2):
+            param2 = 0.0
         if param2 not in (0.0, 1.0) or not math.isfinite(param1) or param1 != int(param1):
             return mavlink.MAV_RESULT_DENIED
         seq = int(param1)
