@@ -5,7 +5,7 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.mission import MissionItem, MissionProtocol, MissionStore
+from autopilot.mission import MissionProtocol, MissionStore
 from autopilot.mission.store import format_wpl, read_wpl
 
 GCS = (255, 190)

@@ -1,6 +1,5 @@
 """Property tests: .param files and REAL32 decoding round-trip for any value."""
 
-import math
 
 from hypothesis import given, settings, strategies as st
 
