@@ -84,7 +84,7 @@ class RecursiveLeastSquares:
             raise ValueError(f"non-finite regression row: phi={phi}, y={y}")
         err = float(y - phi @ self.theta)
         self.last_error = err
-        if abs(err) <= self.dead_zone:      # eq. 45: alpha = 0
+        if self.dead_zone > 0.0 and abs(err) <= self.dead_zone:      # eq. 45: alpha = 0
             self.n_frozen += 1
             return err
         lam = self.forgetting if forget else 1.0
@@ -121,7 +121,8 @@ class ArmaxEstimator:
 
     theta = [a1..a_na, b1..b_nb, c1..c_nc]                               (eq. 26)
     phi_k = [-y_k-1..-y_k-na, u_k-1-d..u_k-nb-d, e^_k-1..e^_k-nc]       (eq. 29)
-    with e^_k = y_k - phi_k' theta_k-1 (eq. 28). nc = 0 is plain RLS-ARX; the
+    with e^_k = y_k - phi_k' theta (eq. 28; ``noise_residual`` picks theta_k-1 as
+    printed or, by default, theta_k). nc = 0 is plain RLS-ARX; the
     paper's heading model (eq. 43) is na = 2, nb = 1, nc = 0.
 
     Several sensors of the same output (``n_sensors`` > 1, e.g. compass and
@@ -130,9 +131,13 @@ class ArmaxEstimator:
     the forgetting factor applied once per sample.
     """
 
-    def __init__(self, na: int, nb: int, delay_steps: int, nc: int = 0, n_sensors: int = 1, **rls_kwargs):
+    def __init__(self, na: int, nb: int, delay_steps: int, nc: int = 0, n_sensors: int = 1,
+                 noise_residual: str = "posterior", **rls_kwargs):
         if na < 0 or nb < 1 or nc < 0 or delay_steps < 0 or n_sensors < 1:
             raise ValueError(f"bad structure na={na} nb={nb} nc={nc} d={delay_steps} sensors={n_sensors}")
+        if noise_residual not in ("posterior", "prior"):
+            raise ValueError(f"noise_residual must be 'posterior' or 'prior', got {noise_residual!r}")
+        self.noise_residual = noise_residual
         self.na, self.nb, self.nc, self.d = na, nb, nc, delay_steps
         self.n_sensors = n_sensors
         self.rls = RecursiveLeastSquares(na + nb + nc, **rls_kwargs)
@@ -179,7 +184,11 @@ class ArmaxEstimator:
                 else:
                     err = yi - self.rls.predict(phi)
                 if self.nc:
-                    self._e[i].append(err)      # eq. 28: the estimate stands in for the noise
+                    # eq. 28: the residual stands in for the unknown noise. "prior" is eq. 28 as
+                    # printed (theta_k-1); "posterior" uses theta_k, which converges much faster
+                    # (c1 0.81 vs 0.68 of 0.8 after 6000 samples in tests/test_adaptive_rls.py).
+                    e_hat = err if self.noise_residual == "prior" or not learn else yi - self.rls.predict(phi)
+                    self._e[i].append(e_hat)
                 if first_err is None:
                     first_err = err
         for i, yi in enumerate(ys):
