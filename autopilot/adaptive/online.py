@@ -63,17 +63,19 @@ PARAMS = [
     ParamDef("ID_CONV_TOL", 0.15, 0.001, 10.0, "", "Converged when (max-min)/|mean| of K and tau over the window is below this"),
     ParamDef("ID_EXC_MIN", 10.0, 0.0, 1e4, "control units", "Exciting when std of u over the window is at least this"),
     ParamDef("ID_EXC_GATE", 1, 0, 1, "", "1: stop learning while not exciting (holds drift otherwise)", is_int=True),
+    # Validity bounds: about x0.5 .. x3 of the offline models (seed 001 eqs. 54, 59). The biased
+    # angle ARX finds tau 0.6-1.1 s at compass noise; a bound below it is what rejects it.
     ParamDef("ID_H_MODEL", 0, 0, 2, "", "Heading model: 0 rate ARX, 1 paper's angle ARX (eq. 43), 2 two-b", is_int=True),
-    ParamDef("ID_H_K_MIN", 0.005, 0.0, 10.0, "deg/s/unit", "Heading K lower bound for validity"),
-    ParamDef("ID_H_K_MAX", 0.2, 0.0, 10.0, "deg/s/unit", "Heading K upper bound for validity"),
-    ParamDef("ID_H_TAU_MIN", 0.5, 0.0, 100.0, "s", "Heading tau lower bound for validity"),
-    ParamDef("ID_H_TAU_MAX", 20.0, 0.0, 1000.0, "s", "Heading tau upper bound for validity"),
+    ParamDef("ID_H_K_MIN", 0.01, 0.0, 10.0, "deg/s/unit", "Heading K lower bound for validity"),
+    ParamDef("ID_H_K_MAX", 0.1, 0.0, 10.0, "deg/s/unit", "Heading K upper bound for validity"),
+    ParamDef("ID_H_TAU_MIN", 1.5, 0.0, 100.0, "s", "Heading tau lower bound for validity"),
+    ParamDef("ID_H_TAU_MAX", 15.0, 0.0, 1000.0, "s", "Heading tau upper bound for validity"),
     ParamDef("ID_H_RES_MAX", 0.05, 0.0, 1e6, "(deg/s)^2", "Heading residual variance bound (rate model units)"),
     ParamDef("ID_D_MODEL", 0, 0, 2, "", "Depth model: 0 rate ARX, 1 paper's angle ARX, 2 two-b", is_int=True),
-    ParamDef("ID_D_K_MIN", 0.0005, 0.0, 10.0, "m/s/unit", "Depth K lower bound for validity"),
-    ParamDef("ID_D_K_MAX", 0.05, 0.0, 10.0, "m/s/unit", "Depth K upper bound for validity"),
-    ParamDef("ID_D_TAU_MIN", 0.1, 0.0, 100.0, "s", "Depth tau lower bound for validity"),
-    ParamDef("ID_D_TAU_MAX", 5.0, 0.0, 1000.0, "s", "Depth tau upper bound for validity"),
+    ParamDef("ID_D_K_MIN", 0.0015, 0.0, 10.0, "m/s/unit", "Depth K lower bound for validity"),
+    ParamDef("ID_D_K_MAX", 0.015, 0.0, 10.0, "m/s/unit", "Depth K upper bound for validity"),
+    ParamDef("ID_D_TAU_MIN", 0.2, 0.0, 100.0, "s", "Depth tau lower bound for validity"),
+    ParamDef("ID_D_TAU_MAX", 2.0, 0.0, 1000.0, "s", "Depth tau upper bound for validity"),
     ParamDef("ID_D_RES_MAX", 0.01, 0.0, 1e6, "(m/s)^2", "Depth residual variance bound (rate model units)"),
 ]
 
@@ -96,8 +98,8 @@ class IdentConfig:
     conv_tol: float = 0.15
     excitation_min: float = 10.0
     gate_learning: bool = True
-    k_bounds: tuple[float, float] = (0.005, 0.2)
-    tau_bounds_s: tuple[float, float] = (0.5, 20.0)
+    k_bounds: tuple[float, float] = (0.01, 0.1)
+    tau_bounds_s: tuple[float, float] = (1.5, 15.0)
     residual_max: float = 0.05
 
     @classmethod
