@@ -15,10 +15,12 @@ predicting from the measured state can, and it uses the gyro, which the
 identification notes show is the well-measured signal.
 
 Prediction validity (the supervisor's "predictor valid", seed 001 Fig. 8):
-each prediction made at t for t + Td is compared with the measurement when
-t + Td arrives; the predictor is valid when the RMS of those errors over the
-last ``valid_window_s`` is within ``err_max`` (model units: deg for the
-heading). ``track`` keeps the predictor running on the applied output while
+the model is run from the state measured ``check_s`` ago, with the inputs
+sent since (delayed by the model's delay), and compared with the
+measurement now; the predictor is valid when the RMS of these errors over
+the last ``valid_window_s`` is within ``err_max`` (model units: deg for the
+heading). The horizon is fixed rather than the model's delay, so that a
+model delay that is too short still shows. ``track`` keeps the predictor running on the applied output while
 another law is active, so validity is known before the switch.
 
 Gains: fixed ``gains`` if given (e.g. the paper's Kp 10, Kd 20 for the
@@ -45,6 +47,7 @@ PARAMS = [
     ParamDef("PP_HERR_MAX", 2.0, 0.0, 180.0, "deg", "Heading predictor valid while its RMS error is within this"),
     ParamDef("PP_DERR_MAX", 0.1, 0.0, 100.0, "m", "Depth predictor valid while its RMS error is within this"),
     ParamDef("PP_VALID_S", 10.0, 0.5, 600.0, "s", "Window of the prediction-error RMS"),
+    ParamDef("PP_CHECK_S", 3.0, 0.1, 30.0, "s", "Horizon of the model check behind the predictor's validity"),
 ]
 
 _HISTORY_MAX_S = 30.0   # longest delay the predictor can bridge
@@ -56,11 +59,12 @@ class PredictivePid:
     def __init__(self, model: LoopModel, *, gains: PidGains | None = None, wn: float = 0.5, zeta: float = 0.9,
                  eta: float = 2.0, epsilon: float = 0.0, i_limit: float = 300.0, output_limit: float = 1000.0,
                  bump_tc_s: float = 2.0, scale: float = 1.0, angular: bool = False, err_max: float = 2.0,
-                 valid_window_s: float = 10.0, name: str = "predictive"):
+                 valid_window_s: float = 10.0, check_s: float = 3.0, name: str = "predictive"):
         if not (0.0 <= model.delay_s <= _HISTORY_MAX_S):
             raise ValueError(f"delay {model.delay_s} s outside 0..{_HISTORY_MAX_S} s")
-        if err_max < 0 or valid_window_s <= 0:
-            raise ValueError("err_max must be >= 0 and valid_window_s > 0")
+        if err_max < 0 or valid_window_s <= 0 or check_s <= 0:
+            raise ValueError("err_max must be >= 0, valid_window_s and check_s > 0")
+        self.check_s = check_s
         self.name = name
         self.scale = scale
         self.angular = angular
@@ -83,14 +87,15 @@ class PredictivePid:
         err = params["PP_HERR_MAX"] if loop == "heading" else params["PP_DERR_MAX"]
         return cls(model, gains=gains, wn=params["PP_WN"], zeta=params["PP_ZETA"], eta=params["PP_ETA"],
                    epsilon=params["PP_EPS"], i_limit=i_limit, output_limit=output_limit, scale=scale,
-                   angular=angular, err_max=err, valid_window_s=params["PP_VALID_S"], name=name)
+                   angular=angular, err_max=err, valid_window_s=params["PP_VALID_S"],
+                   check_s=params["PP_CHECK_S"], name=name)
 
     def _clear_history(self) -> None:
-        self._inputs: deque[tuple[float, float]] = deque()     # (u, duration_s), oldest first
-        self._pending_u: float | None = None                   # sent at the last step, duration not yet known
-        self._predictions: deque[tuple[float, float]] = deque()  # (due time_s, predicted y)
-        self._errors: deque[tuple[float, float]] = deque()       # (time_s, error^2)
-        self._first_time: float | None = None
+        self._inputs: deque[tuple[float, float, float]] = deque()  # (start time_s, duration_s, u), oldest first
+        self._pending: tuple[float, float] | None = None            # (time_s, u) sent, duration not yet known
+        self._snapshots: deque[tuple[float, float, float]] = deque()  # (time_s, y, rate) awaiting their check
+        self._errors: deque[tuple[float, float]] = deque()           # (time_s, error^2)
+        self._first_check: float | None = None
         self.last_prediction = (math.nan, math.nan)
 
     # -- model --------------------------------------------------------------------------------
@@ -103,32 +108,45 @@ class PredictivePid:
         if self.fixed_gains is None:
             self.core.set_gains(design_gains(K, tau_s, self.wn, self.zeta))
 
-    def predict(self, y: float, rate: float) -> tuple[float, float]:
-        """(y, rate) one delay ahead, in model units, from the measured ones and the inputs in flight."""
+    def _propagate(self, y: float, rate: float, t_from: float, t_to: float) -> tuple[float, float]:
+        """Model state at plant time t_to from (y, rate) at t_from; the plant sees u(s - delay).
+
+        Inputs not in the record (before it started) are taken as 0.
+        """
         m = self.model
-        remaining = m.delay_s
+        a, b = t_from - m.delay_s, t_to - m.delay_s        # the input interval that drives [t_from, t_to]
         segs = []
-        for u, dur in reversed(self._inputs):       # newest first, back to t - Td
-            if remaining <= 0.0:
+        cursor = b
+        for ts, dur, u in reversed(self._inputs):          # newest first
+            te = ts + dur
+            if te <= a:
                 break
-            h = min(dur, remaining)
-            segs.append((u, h))
-            remaining -= h
-        if remaining > 1e-12:
-            segs.append((0.0, remaining))           # before the record: nothing known, take 0
-        for u, h in reversed(segs):                 # propagate oldest first
+            if ts >= cursor:
+                continue
+            hi = min(te, cursor)
+            lo = max(ts, a)
+            if cursor > hi:
+                segs.append((0.0, cursor - hi))             # a hole in the record
+            if hi > lo:
+                segs.append((u, hi - lo))
+            cursor = lo
+        if cursor > a + 1e-12:
+            segs.append((0.0, cursor - a))
+        for u, h in reversed(segs):                          # oldest first
             y, rate = zoh_step(y, rate, u, h, m.K, m.tau_s)
         return y, rate
 
+    def predict(self, y: float, rate: float, time_s: float) -> tuple[float, float]:
+        """(y, rate) one delay ahead of ``time_s``, in model units, from the measured ones and the inputs in flight."""
+        return self._propagate(y, rate, time_s, time_s + self.model.delay_s)
+
     @property
     def predictor_valid(self) -> bool:
-        if not self._errors or self._first_time is None:
+        if not self._errors or self._first_check is None:
             return False
-        span = self._errors[-1][0] - self._first_time
-        if span < self.model.delay_s + self.valid_window_s:
-            return False                            # not yet a full window of compared predictions
-        rms = math.sqrt(sum(e for _, e in self._errors) / len(self._errors))
-        return rms <= self.err_max
+        if self._errors[-1][0] - self._first_check < self.valid_window_s:
+            return False                            # not yet a full window of checked predictions
+        return self.prediction_rms() <= self.err_max
 
     def prediction_rms(self) -> float:
         if not self._errors:
@@ -138,30 +156,33 @@ class PredictivePid:
     # -- stepping ------------------------------------------------------------------------------
 
     def _advance(self, state: LoopState, dt_s: float) -> tuple[float, float]:
-        """Book the last input's duration, score due predictions, and predict from now."""
+        """Book the last input's duration, check old predictions, and predict from now."""
         t = state.time_s
-        if self._first_time is None:
-            self._first_time = t
-        if self._pending_u is not None and dt_s > 0.0:
-            self._inputs.append((self._pending_u, dt_s))
-            total = sum(d for _, d in self._inputs)
-            while self._inputs and total - self._inputs[0][1] >= _HISTORY_MAX_S:
-                total -= self._inputs.popleft()[1]
-        self._pending_u = None
+        if self._pending is not None and t > self._pending[0]:
+            t0, u0 = self._pending
+            self._inputs.append((t0, t - t0, u0))
+        self._pending = None
+        keep = self.model.delay_s + self.check_s + 2.0 * max(dt_s, 0.0) + 1.0
+        while self._inputs and self._inputs[0][0] + self._inputs[0][1] < t - min(keep, _HISTORY_MAX_S):
+            self._inputs.popleft()
         y = self.scale * state.value
         r = self.scale * state.rate
+        # the check: from the state measured check_s ago, with the inputs since, to the measurement now
+        # (a fixed horizon, so a wrong delay shows even when the model's delay is short)
         tol = 0.5 * dt_s if dt_s > 0 else 1e-9
-        while self._predictions and self._predictions[0][0] <= t + tol:
-            due, y_pred = self._predictions.popleft()
-            err = y - y_pred
+        while self._snapshots and self._snapshots[0][0] <= t - self.check_s + tol:
+            ts, ys, rs = self._snapshots.popleft()
+            y_chk, _ = self._propagate(ys, rs, ts, t)
+            err = y - y_chk
             if self._period is not None:
                 err = (err + self._period / 2.0) % self._period - self._period / 2.0
+            if self._first_check is None:
+                self._first_check = t
             self._errors.append((t, err * err))
         while self._errors and self._errors[0][0] < t - self.valid_window_s:
             self._errors.popleft()
-        y_p, r_p = self.predict(y, r)
-        if self.model.delay_s > 0.0:
-            self._predictions.append((t + self.model.delay_s, y_p))
+        self._snapshots.append((t, y, r))
+        y_p, r_p = self.predict(y, r, t)
         self.last_prediction = (y_p, r_p)
         return y_p, r_p
 
@@ -178,7 +199,7 @@ class PredictivePid:
         y_p, r_p = self._advance(state, dt_s)
         e, r = self._error(reference, y_p, r_p)
         u = self.core.step(e, r, dt_s, limited)
-        self._pending_u = u
+        self._pending = (state.time_s, u)
         return u
 
     def track(self, output: float, reference: float, state: LoopState, dt_s: float) -> None:
@@ -186,7 +207,7 @@ class PredictivePid:
         if not all(math.isfinite(v) for v in (output, state.value, state.rate, dt_s)) or dt_s < 0.0:
             return
         self._advance(state, dt_s)
-        self._pending_u = float(output)
+        self._pending = (state.time_s, float(output))
 
     def reset(self, output: float = 0.0) -> None:
         """Bumpless restart of the PID; the predictor's input history is kept (it is the plant's)."""
