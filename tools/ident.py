@@ -4,8 +4,8 @@ Reads a MAVLink .tlog, resamples it at the adaptive period and prints, for
 each loop, the residual variance and the identified tau and K for every
 delay d = 0..9 and the chosen model, in the form of seed 001 Tables 2-5.
 
-From the log (time base: each message's time_boot_ms, or the tlog stamp if
-that is absent):
+From the log (time base: the messages' time_boot_ms, or the tlog stamps if
+no message carries one):
 - heading: ATTITUDE.yaw (rad, unwrapped, in degrees) and ATTITUDE.yawspeed
   (rad/s, in deg/s), so K is in deg/s per control unit as in the paper;
 - depth: -GLOBAL_POSITION_INT.relative_alt / 1000 (m, down) and
@@ -159,28 +159,32 @@ def read_tlog(path: str) -> LogSeries:
             m = mlog.recv_match(type=["ATTITUDE", "GLOBAL_POSITION_INT", "NAMED_VALUE_FLOAT"])
             if m is None:
                 break
-            tb = getattr(m, "time_boot_ms", 0)
-            ts = tb / 1000.0 if tb else float(getattr(m, "_timestamp", 0.0))
+            times = (getattr(m, "time_boot_ms", 0) / 1000.0, float(getattr(m, "_timestamp", 0.0)))
             kind = m.get_type()
             if kind == "ATTITUDE":
-                att.append((ts, m.yaw, m.yawspeed))
+                att.append((*times, m.yaw, m.yawspeed))
             elif kind == "GLOBAL_POSITION_INT":
-                gpi.append((ts, -m.relative_alt / 1000.0, m.vz / 100.0))
+                gpi.append((*times, -m.relative_alt / 1000.0, m.vz / 100.0))
             else:
                 name = m.name.decode() if isinstance(m.name, bytes) else m.name
                 name = name.rstrip("\x00")
                 if name == U_HDG:
-                    uh.append((ts, m.value))
+                    uh.append((*times, m.value))
                 elif name == U_DEP:
-                    ud.append((ts, m.value))
+                    ud.append((*times, m.value))
     finally:
         mlog.close()
 
+    # one time base for the whole log: the autopilot's boot time (simulated time in lockstep runs)
+    # unless no message carries it, then the tlog's receive stamps
+    use_boot = any(r[0] > 0.0 for rows in (att, gpi, uh, ud) for r in rows)
+
     def cols(rows, n):
-        a = np.array(rows, dtype=float).reshape(-1, n)
+        a = np.array(rows, dtype=float).reshape(-1, n + 2)
+        a = np.delete(a, 1 if use_boot else 0, axis=1)
         order = np.argsort(a[:, 0], kind="stable")
-        return tuple(a[order, i] for i in range(n))
-    return LogSeries(cols(att, 3), cols(gpi, 3), cols(uh, 2), cols(ud, 2))
+        return tuple(a[order, i] for i in range(n + 1))
+    return LogSeries(cols(att, 2), cols(gpi, 2), cols(uh, 1), cols(ud, 1))
 
 
 def resample(t_meas, y, rate, t_u, u, sample_s: float, angular: bool = False):
@@ -196,6 +200,8 @@ def resample(t_meas, y, rate, t_u, u, sample_s: float, angular: bool = False):
     n = int(math.floor((t1 - t0) / sample_s)) + 1
     if n < 2:
         raise ValueError("the measurements and the control quantity do not overlap in time")
+    if n > 10_000_000:
+        raise ValueError(f"{t1 - t0:.3g} s at {sample_s} s is too long a record: mixed time bases?")
     t = t0 + sample_s * np.arange(n)
     y_s = np.interp(t, t_meas, y)
     r_s = np.interp(t, t_meas, rate)
