@@ -217,3 +217,22 @@ def test_residual_buoyancy_is_the_mean_hold_control():
         e = online.update(rec.t[k], rec.u[k], rec.y[k], rec.rate[k], rec.ref[k])
     assert e is not None and e.u_hold == pytest.approx(55.062, rel=0.02)
     assert residual_buoyancy(rec.t[:20], rec.u[:20], rec.y[:20], rec.rate[:20], rec.ref[:20]) is None
+
+
+def test_centralized_fusion_of_compass_and_ins_heading_moves_toward_the_truth_but_stays_biased():
+    # seed 001 eq. 36 with a 0.3 deg compass and a 0.02 deg INS heading on the paper's angle model:
+    # weighting the rows by 1/sigma pulls tau from the compass's 0.6 s towards 3.35 s, but the compass
+    # rows keep the errors-in-variables bias (d = 8-9); the INS alone finds d = 6 (tau ~ +19 %,
+    # the one-b form's own error). Measured, so the design does not lean on this route.
+    from autopilot.adaptive.batch import fit_fused_arx
+    rec = heading_record(500.0, y_noise=0.0, rate_noise=0.05, seed=0)
+    rng = np.random.default_rng(50)
+    compass = rec.y_true + rng.normal(0, 0.3, len(rec.t))
+    ins = rec.y_true + rng.normal(0, 0.02, len(rec.t))
+
+    def scan(ys, w=None):
+        return scan_delays(lambda u, d, T_, k0: fit_fused_arx(ys, u, d, T_, weights=w, k0=k0), rec.u, sample_s=T).best
+    alone, fused_w, ins_only = scan([compass]), scan([compass, ins], [1 / 0.3, 1 / 0.02]), scan([ins])
+    assert alone.delay_steps == 9 and fused_w.delay_steps >= 8
+    assert alone.tau_s < fused_w.tau_s < HEADING["tau_s"]
+    assert ins_only.delay_steps == 6 and 1.05 < ins_only.tau_s / HEADING["tau_s"] < 1.3

@@ -249,7 +249,7 @@ def format_report(rep: IdentReport) -> str:
     lines += ["  " + n for n in rep.notes]
     for method, scan in rep.scans.items():
         ds = [f.delay_steps for f in scan.fits]
-        w = 10
+        w = 11
         lines.append("")
         lines.append(METHOD_TITLES.get(method, method))
         lines.append(f"{'Delay time d':<24}" + "".join(f"{d:>{w}}" for d in ds))
