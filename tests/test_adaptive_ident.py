@@ -236,3 +236,29 @@ def test_centralized_fusion_of_compass_and_ins_heading_moves_toward_the_truth_bu
     assert alone.delay_steps == 9 and fused_w.delay_steps >= 8
     assert alone.tau_s < fused_w.tau_s < HEADING["tau_s"]
     assert ins_only.delay_steps == 6 and 1.05 < ins_only.tau_s / HEADING["tau_s"] < 1.3
+
+
+def test_online_fused_angle_identifier_takes_both_sensors():
+    rec = heading_record(200.0, y_noise=0.0, rate_noise=0.0, seed=1)
+    single = OnlineIdentifier("angle", IdentConfig(forgetting=1.0, p0=1e4))
+    fused = OnlineIdentifier("angle", IdentConfig(forgetting=1.0, p0=1e4), fuse_aux=True)
+    for k in range(1, len(rec.t)):
+        a = single.update(rec.t[k], rec.y[k], rec.rate[k], rec.u[k - 1])
+        b = fused.update(rec.t[k], rec.y[k], rec.rate[k], rec.u[k - 1], y_aux=rec.y[k])
+    # two identical noise-free sensors: the same estimate as one (eq. 36 with H1 = H2)
+    assert b.delay_steps == a.delay_steps and b.tau_s == pytest.approx(a.tau_s, rel=1e-4)
+    with pytest.raises(ValueError):
+        fused.update(rec.t[-1] + 0.5, 0.0, 0.0, 0.0)             # the second sensor is missing
+    with pytest.raises(ValueError):
+        OnlineIdentifier("rate", fuse_aux=True)
+
+
+def test_estimate_telemetry_names_fit_named_value_float():
+    from autopilot.adaptive.telemetry import U_DEP, U_HDG, estimate_values
+    rec = heading_record(100.0, seed=1)
+    ident = OnlineIdentifier("rate")
+    for k in range(1, len(rec.t)):
+        est = ident.update(rec.t[k], rec.y[k], rec.rate[k], rec.u[k - 1])
+    vals = estimate_values(est, "H")
+    assert vals["IDH_K"] == est.K and vals["IDH_D"] == est.delay_steps
+    assert all(len(n) <= 10 for n in list(vals) + [U_HDG, U_DEP])
