@@ -262,3 +262,14 @@ def test_estimate_telemetry_names_fit_named_value_float():
     vals = estimate_values(est, "H")
     assert vals["IDH_K"] == est.K and vals["IDH_D"] == est.delay_steps
     assert all(len(n) <= 10 for n in list(vals) + [U_HDG, U_DEP])
+
+
+def test_rate_model_reports_the_papers_equivalent_coefficients():
+    rec = heading_record(300.0, seed=9)
+    ident = OnlineIdentifier("rate")
+    for k in range(1, len(rec.t)):
+        est = ident.update(rec.t[k], rec.y[k], rec.rate[k], rec.u[k - 1])
+    # seed 001 reports a1 = -1.8615, a2 = 0.8615, b1 = 0.0020 for this plant
+    assert est.a2 == pytest.approx(0.8615, abs=0.005) and est.a1 == pytest.approx(-1.8615, abs=0.005)
+    assert est.b1 == pytest.approx(0.0020, abs=0.0001)
+    assert tau_from_a2(est.a2, T) == pytest.approx(est.tau_s) and gain_from_b1(est.b1, est.a2, T) == pytest.approx(est.K)

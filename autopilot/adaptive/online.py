@@ -129,10 +129,10 @@ class IdentEstimate:
 
     time_s: float
     model: str
-    a1: float
-    a2: float
+    a1: float                 # eq. 43 coefficients (for the rate model, the equivalent ones:
+    a2: float                 #   a2 = a, a1 = -(1 + a), b1 = T b; see params_from_theta)
     b1: float
-    b2: float
+    b2: float                 # 0 except for the two-b model
     K: float                  # model units (deg/s or m/s per control unit)
     tau_s: float
     delay_steps: int
@@ -148,11 +148,15 @@ class IdentEstimate:
 
 
 def params_from_theta(model: str, theta: np.ndarray, sample_s: float) -> tuple[float, float, float, float, float, float]:
-    """(a1, a2, b1, b2, K, tau) of an estimator's theta for ``model``."""
+    """(a1, a2, b1, b2, K, tau) of an estimator's theta for ``model``, in the paper's eq. 43 form.
+
+    For the rate model r_k = a r_k-1 + b u_k-1-d the equivalent angle-model
+    coefficients are given (eq. 58 with eq. 47): a2 = a, a1 = -(1 + a), b1 = T b.
+    """
     if model == "rate":
-        a1, b1 = theta[0], theta[1]
-        K, tau = rate_model_params(-a1, b1, sample_s)
-        return a1, math.nan, b1, 0.0, K, tau
+        a, b = -theta[0], theta[1]
+        K, tau = rate_model_params(a, b, sample_s)
+        return -(1.0 + a), a, sample_s * b, 0.0, K, tau
     a1, a2, b1 = theta[0], theta[1], theta[2]
     b2 = theta[3] if model == "angle2b" else 0.0
     return a1, a2, b1, b2, gain_from_b1(b1 + b2, a2, sample_s), tau_from_a2(a2, sample_s)
