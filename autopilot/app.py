@@ -26,6 +26,10 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from . import guidance
+from .adaptive import all_params as adaptive_params
+from .adaptive import layer as adaptive_layer
+from .adaptive.layer import AdaptiveLayer
+from .control import predictive, selftuning, supervisor
 from .clock import LockstepClock, MonotonicClock
 from .control import layer as control_layer
 from .control.allocation import Allocator
@@ -67,7 +71,8 @@ PX4_MODES = {(1, 0): modes_module.MANUAL, (2, 0): modes_module.ALT_HOLD, (3, 0):
 
 def all_param_defs() -> list[ParamDef]:
     """Every parameter the autopilot declares, in a stable order (the MAVLink index)."""
-    return [*PARAMS, *modes_module.PARAMS, *control_layer.PARAMS, *NAV_PARAMS, *mission_items.PARAMS,
+    return [*PARAMS, *modes_module.PARAMS, *control_layer.PARAMS, *adaptive_layer.PARAMS, *adaptive_params(),
+            *selftuning.PARAMS, *predictive.PARAMS, *supervisor.PARAMS, *NAV_PARAMS, *mission_items.PARAMS,
             *guidance.PARAMS]
 
 
@@ -85,6 +90,8 @@ class Autopilot:
         self.param_store = ParamStore(state_dir / "params.param") if state_dir else None
         self.modes = ModeManager(params, context=self)
         self.control = control_layer.ControlLayer(params, Allocator(frame))
+        self.adaptive = AdaptiveLayer(params)
+        self._depth_ref_m: float | None = None
         self.gcs = GroundStationLink(gcs, self)
         self.param_service = ParamProtocol(params, gcs.send, self.gcs.statustext)
         self.mission_service = MissionProtocol(
@@ -105,7 +112,8 @@ class Autopilot:
         self.scheduler = Scheduler(loop_hz, [
             Task("navigation", self._navigate, loop_hz, 2000),
             Task("coordination", self._coordinate, loop_hz, 500),
-            Task("control", self._control, loop_hz, 500),
+            Task("adaptive", self._adapt, 1.0 / params["ID_SAMPLE_S"], 3000),
+            Task("control", self._control, loop_hz, 1000),
             Task("services", self._services, loop_hz, 1000),
             Task("telemetry", self.gcs.send_streams, loop_hz, 2000),
         ], timer_us=lambda: time.perf_counter() * 1e6)
@@ -172,7 +180,21 @@ class Autopilot:
             self.control.reset()
             return
         setpoints = self.modes.run(self.nav_state)
+        self._depth_ref_m = setpoints.depth_m
         self._commands = self.control.update(setpoints, self.nav_state, self.scheduler.period_s)
+        self.adaptive.observe(self.control.u_heading, self.control.u_depth, self.scheduler.period_s)
+
+    def _adapt(self, now_s: float) -> None:
+        """Adaptive layer: identify, judge validity, retune and let the supervisors choose (seed 001 Fig. 6)."""
+        if self.nav_state is None or not self.modes.armed:
+            return
+        self.adaptive.update(now_s, self.nav_state, self.control.u_depth, self._depth_ref_m)
+        for loop, estimate in ((self.control.heading, self.adaptive.heading_estimate),
+                               (self.control.depth, self.adaptive.depth_estimate)):
+            loop.apply(estimate, now_s)
+            for event in loop.events:
+                self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, event.text(loop.name))
+            loop.events.clear()
 
     def _services(self, now_s: float) -> None:
         # The ground-station microservices talk to a peer that lives in real
@@ -294,8 +316,12 @@ class Autopilot:
         return ekf_status_report_fields(self.nav.health, self.nav.config)
 
     def named_values(self) -> dict[str, float]:
-        w = self.control.wrench
-        return {"U_DEP": float(w[2]), "U_HDG": float(w[5]), "LOAD": self.scheduler.load}
+        c = self.control
+        out = {"U_DEP": c.u_depth, "U_HDG": c.u_heading, "LOAD": self.scheduler.load,
+               "LAW_H": float(supervisor.LAW_INDEX[c.heading.switch.active]),
+               "LAW_D": float(supervisor.LAW_INDEX[c.depth.switch.active])}
+        out.update(self.adaptive.named_values())
+        return out
 
     def mission_current_message(self):
         state = mavlink.MISSION_STATE_ACTIVE if self.modes.mode.number == AUTO else mavlink.MISSION_STATE_NOT_STARTED

@@ -1,21 +1,27 @@
 """Control layer (seed 001 Fig. 5, bottom): one law per loop, then allocation.
 
 Set-points and the navigation state go in; normalised thruster commands come
-out. Depth and heading each run a law behind the Controller interface (the
-fixed PID for now; the adaptive layer swaps in self-tuning and predictive
-laws). Loop outputs are forces and moments in SI units; the allocator turns
-the wrench into thruster commands and reports saturation back as the
-``limited`` flag of the next update (anti-windup).
+out. Heading and depth each run seed 001's supervisory switch (Fig. 8): the
+fixed PID, the self-tuning PID and the predictive PID behind one Controller
+interface, in the paper's control units, chosen from the adaptive layer's
+validity judgement and capped by HDG_LAW / DEP_LAW. Surge speed and station
+keeping run fixed PIDs in SI units. The allocator turns the wrench into
+thruster commands and reports saturation back as the ``limited`` flag of the
+next update (anti-windup).
 """
 
 from __future__ import annotations
 
 import math
 
+from ..adaptive.models import DEPTH_SCALE, HEADING_SCALE, NOMINAL_DEPTH, NOMINAL_HEADING
 from ..params import ParamDef
 from .allocation import Allocator
 from .base import LoopState
 from .pid import FixedPid, PidGains
+from .predictive import PredictivePid
+from .selftuning import SelfTuningPid
+from .supervisor import FIXED, LAW_INDEX, PREDICTIVE, SELFTUNING, SupervisorySwitch
 
 PARAMS = [
     ParamDef("DEP_KP", 150.0, 0.0, 5000.0, "N/m", "depth loop proportional gain"),
@@ -33,15 +39,79 @@ PARAMS = [
     ParamDef("POS_KI", 0.5, 0.0, 100.0, "N/(m s)", "station-keeping integral gain (holds against a current)"),
     ParamDef("POS_KD", 150.0, 0.0, 5000.0, "N/(m/s)", "station-keeping damping on the measured velocity"),
     ParamDef("POS_IMAX", 60.0, 0.0, 500.0, "N", "station-keeping integrator limit"),
+    ParamDef("HDG_LAW", 2, 0, 2, "", "heading law: 0 fixed PID only, 1 up to self-tuning, 2 up to predictive PID",
+             is_int=True),
+    ParamDef("DEP_LAW", 1, 0, 1, "", "depth law: 0 fixed PID only, 1 up to self-tuning (no delay: no predictor)",
+             is_int=True),
 ]
+
+_CAP = {0: FIXED, 1: SELFTUNING, 2: PREDICTIVE}
+
+
+class InControlUnits:
+    """A law in SI output units (N, N m) seen in the paper's control units."""
+
+    def __init__(self, law, unit):
+        self.law, self.unit, self.name = law, unit, law.name
+
+    def reset(self, output: float = 0.0) -> None:
+        self.law.reset(output * self.unit())
+
+    def update(self, reference, state, dt_s, limited=False) -> float:
+        return self.law.update(reference, state, dt_s, limited) / self.unit()
+
+    def report(self) -> dict[str, float]:
+        return self.law.report()
+
+
+class LoopLaws:
+    """One loop's supervisory switch with its cap (HDG_LAW / DEP_LAW) and the fixed-PID fallback flag."""
+
+    def __init__(self, name: str, switch: SupervisorySwitch, cap_param: str, params):
+        self.name, self.switch, self.cap_param, self.params = name, switch, cap_param, params
+        self.fallback = False                  # a failsafe asked for the fixed PID
+        self.events: list = []
+        switch.on_switch = self.events.append
+
+    def cap(self) -> int:
+        return 0 if self.fallback else int(self.params[self.cap_param])
+
+    def apply(self, estimate, time_s: float) -> None:
+        """Route an identified model to the laws and let the switch choose under the cap."""
+        if LAW_INDEX[self.switch.active] > self.cap():
+            self.switch.force(_CAP[self.cap()], time_s, "capped")
+        if estimate is None:
+            return
+        if estimate.valid:
+            for law in (self.switch.laws.get(SELFTUNING), self.switch.laws.get(PREDICTIVE)):
+                if law is not None:
+                    law.set_model(estimate.K, estimate.tau_s, estimate.delay_s)
+        pp = self.switch.laws.get(PREDICTIVE)
+        cap = self.cap()
+        ident_ok = estimate.valid and cap >= 1
+        predictor_ok = ident_ok and cap >= 2 and bool(pp is not None and pp.predictor_valid)
+        self.switch.select(ident_ok, predictor_ok, time_s)
 
 
 class ControlLayer:
     def __init__(self, params, allocator: Allocator):
         self.params = params
         self.allocator = allocator
-        self.depth = FixedPid("depth_pid", self._depth_gains())
-        self.heading = FixedPid("heading_pid", self._heading_gains(), angle=True)
+        self.depth_pid = FixedPid("depth_pid", self._depth_gains())
+        self.heading_pid = FixedPid("heading_pid", self._heading_gains(), angle=True)
+        sv_dwell = params["SV_DWELL_S"]
+        self.heading = LoopLaws("heading", SupervisorySwitch(
+            InControlUnits(self.heading_pid, lambda: params["CU_MOMENT_NM"]),
+            SelfTuningPid.from_params(params, NOMINAL_HEADING, scale=HEADING_SCALE, angular=True),
+            PredictivePid.from_params(params, NOMINAL_HEADING, loop="heading", scale=HEADING_SCALE, angular=True),
+            dwell_s=sv_dwell), "HDG_LAW", params)
+        self.depth = LoopLaws("depth", SupervisorySwitch(
+            InControlUnits(self.depth_pid, lambda: params["CU_FORCE_N"]),
+            # No predictor on depth: seed 001 identified no delay there (Table 4, d = 0).
+            SelfTuningPid.from_params(params, NOMINAL_DEPTH, scale=DEPTH_SCALE, name="selftuning"),
+            dwell_s=sv_dwell), "DEP_LAW", params)
+        self.u_heading = 0.0                 # control units, for the adaptive layer and telemetry
+        self.u_depth = 0.0
         self.speed = FixedPid("speed_pid", self._speed_gains())
         self.north = FixedPid("north_pid", self._position_gains())
         self.east = FixedPid("east_pid", self._position_gains())
@@ -68,32 +138,38 @@ class ControlLayer:
 
     def _on_param(self, name: str, value: float) -> None:
         if name.startswith("DEP_"):
-            self.depth.gains = self._depth_gains()
+            self.depth_pid.gains = self._depth_gains()
         elif name.startswith("HDG_"):
-            self.heading.gains = self._heading_gains()
+            self.heading_pid.gains = self._heading_gains()
         elif name.startswith("SPD_"):
             self.speed.gains = self._speed_gains()
         elif name.startswith("POS_"):
             self.north.gains = self.east.gains = self._position_gains()
 
     def reset(self) -> None:
-        for law in (self.depth, self.heading, self.speed, self.north, self.east):
+        for law in (self.depth.switch, self.heading.switch, self.speed, self.north, self.east):
             law.reset()
+        self.u_heading = self.u_depth = 0.0
         self.limited = False
 
     def update(self, setpoints, nav, dt_s: float) -> list[float]:
         """Thruster commands in [-1, 1] for this cycle."""
+        p = self.params
         heave = setpoints.heave_n
+        self.u_depth = heave / p["CU_FORCE_N"]
         if setpoints.depth_m is not None:
-            heave = self.depth.update(setpoints.depth_m, LoopState(nav.depth_m, nav.depth_rate_m_s, nav.time_s),
-                                      dt_s, self.limited)
+            self.u_depth = self.depth.switch.update(
+                setpoints.depth_m, LoopState(nav.depth_m, nav.depth_rate_m_s, nav.time_s), dt_s, self.limited)
+            heave = self.u_depth * p["CU_FORCE_N"]
         yaw_moment = 0.0
+        self.u_heading = 0.0
         if setpoints.heading_rad is not None:
             # Velocity feedback on (rate - feed-forward rate): a commanded turn is not damped away.
-            yaw_moment = self.heading.update(
+            self.u_heading = self.heading.switch.update(
                 setpoints.heading_rad,
                 LoopState(nav.yaw_rad, nav.body_rate_rad_s[2] - setpoints.yaw_rate_ff_rad_s, nav.time_s),
                 dt_s, self.limited)
+            yaw_moment = self.u_heading * p["CU_MOMENT_NM"]
         surge, sway = setpoints.surge_n, setpoints.sway_n
         if setpoints.hold_ne_m is not None:
             surge, sway = self._station_keep(setpoints.hold_ne_m, nav, dt_s)
@@ -119,8 +195,8 @@ class ControlLayer:
         return c * f_n + s * f_e, -s * f_n + c * f_e
 
     def report(self) -> dict[str, float]:
-        out = {f"dep_{k}": v for k, v in self.depth.report().items()}
-        out.update({f"hdg_{k}": v for k, v in self.heading.report().items()})
+        out = {f"dep_{k}": v for k, v in self.depth.switch.report().items()}
+        out.update({f"hdg_{k}": v for k, v in self.heading.switch.report().items()})
         out["limited"] = float(self.limited)
         return out
 

@@ -36,17 +36,26 @@ class PidGains:
 class FixedPid:
     """u = kp e + ki int(e) - kd rate (+ feed-forward), e = reference - value."""
 
-    def __init__(self, name: str, gains: PidGains, angle: bool = False):
+    def __init__(self, name: str, gains: PidGains, angle: bool = False, bump_tc_s: float = 2.0):
         self.name = name
         self.gains = gains
         self.angle = angle
+        self.bump_tc_s = bump_tc_s
         self._i_term = 0.0
+        self._bump = 0.0
+        self._bump_to: float | None = None
         self._last = {"p": 0.0, "i": 0.0, "d": 0.0, "error": 0.0, "output": 0.0}
 
     def reset(self, output: float = 0.0) -> None:
-        """Preset the integrator so that, with zero error and rate, the output is ``output``."""
+        """Start so that the next output is ``output`` (bumpless transfer from another law).
+
+        The integrator takes what it can hold; the rest is an offset found at
+        the next update and faded out with time constant ``bump_tc_s``.
+        """
         g = self.gains
         self._i_term = max(-g.i_max, min(g.i_max, output)) if g.ki > 0.0 else 0.0
+        self._bump = 0.0
+        self._bump_to = output if math.isfinite(output) else 0.0
 
     def update(self, reference: float, state: LoopState, dt_s: float, limited: bool = False,
                feed_forward: float = 0.0) -> float:
@@ -65,7 +74,13 @@ class FixedPid:
             # Anti-windup: while saturated only a step that reduces |I| is taken.
             if not saturated or (step * self._i_term < 0.0):
                 self._i_term = max(-g.i_max, min(g.i_max, self._i_term + step))
-        out = max(-g.out_max, min(g.out_max, p + self._i_term + d + feed_forward))
+        raw = p + self._i_term + d + feed_forward
+        if self._bump_to is not None:
+            self._bump = self._bump_to - raw
+            self._bump_to = None
+        elif self._bump and dt_s > 0.0:
+            self._bump *= math.exp(-dt_s / self.bump_tc_s)
+        out = max(-g.out_max, min(g.out_max, raw + self._bump))
         self._last = {"p": p, "i": self._i_term, "d": d, "error": error, "output": out}
         return out
 

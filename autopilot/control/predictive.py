@@ -50,6 +50,7 @@ PARAMS = [
     ParamDef("PP_CHECK_S", 3.0, 0.1, 30.0, "s", "Horizon of the model check behind the predictor's validity"),
 ]
 
+_MERGE_S = 0.1          # s, the input record's block length (see _advance)
 _HISTORY_MAX_S = 30.0   # longest delay the predictor can bridge
 
 
@@ -160,7 +161,16 @@ class PredictivePid:
         t = state.time_s
         if self._pending is not None and t > self._pending[0]:
             t0, u0 = self._pending
-            self._inputs.append((t0, t - t0, u0))
+            dur = t - t0
+            last = self._inputs[-1] if self._inputs else None
+            if last is not None and abs(last[0] + last[1] - t0) < 1e-9 and last[1] + dur <= _MERGE_S + 1e-9:
+                # Inputs are booked in blocks of up to _MERGE_S (their mean held over the block):
+                # the model's tau is seconds, so this costs nothing in accuracy and keeps each
+                # prediction to a few dozen exact steps instead of one per control cycle.
+                total = last[1] + dur
+                self._inputs[-1] = (last[0], total, (last[2] * last[1] + u0 * dur) / total)
+            else:
+                self._inputs.append((t0, dur, u0))
         self._pending = None
         keep = self.model.delay_s + self.check_s + 2.0 * max(dt_s, 0.0) + 1.0
         while self._inputs and self._inputs[0][0] + self._inputs[0][1] < t - min(keep, _HISTORY_MAX_S):
