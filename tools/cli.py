@@ -1,25 +1,35 @@
-"""auv: the project's tools (run a scenario, benchmarks, ...)."""
+"""auv: the project's tools. `auv TOOL --help` tells each one's options."""
 
 from __future__ import annotations
 
-import argparse
+import importlib
 import sys
 
-from . import run as run_tool
-from .bench import cli as bench_cli
+# tool name -> (module, one-line help); each module has main(argv) -> exit code.
+TOOLS = {
+    "run": ("tools.run", "a SITL + autopilot dive (or scenario) end to end, judged from ground truth"),
+    "bench": ("tools.bench.cli", "benchmarks: figures against a baseline measured in the same run"),
+    "ident": ("tools.ident", "identify the heading / depth loops from a .tlog (seed 001 Tables 2-5)"),
+}
+
+
+def usage() -> str:
+    lines = ["usage: auv TOOL [options]", "", "tools:"]
+    lines += [f"  {name:10s} {text}" for name, (_, text) in TOOLS.items()]
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="auv", description=__doc__)
-    sub = parser.add_subparsers(dest="tool", required=True)
-    p_run = sub.add_parser("run", help="a SITL + autopilot dive end to end", description=run_tool.__doc__)
-    run_tool.add_arguments(p_run)
-    p_bench = sub.add_parser("bench", help="benchmarks", description=bench_cli.__doc__)
-    bench_cli.add_arguments(p_bench)
-    args = parser.parse_args(argv)
-    if args.tool == "run":
-        return run_tool.main(args)
-    return bench_cli.main(args)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(usage())
+        return 0 if argv else 2
+    name, rest = argv[0], argv[1:]
+    if name not in TOOLS:
+        print(f"auv: unknown tool {name!r}\n\n{usage()}", file=sys.stderr)
+        return 2
+    module = importlib.import_module(TOOLS[name][0])
+    return module.main(rest)
 
 
 if __name__ == "__main__":

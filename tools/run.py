@@ -77,7 +77,10 @@ def run(args) -> dict:
     return summary
 
 
-def main(args) -> int:
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="auv run", description=__doc__)
+    add_arguments(parser)
+    args = parser.parse_args(argv)
     try:
         summary = run(args)
     except (RuntimeError, TimeoutError, OSError) as exc:

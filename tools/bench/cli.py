@@ -1,6 +1,7 @@
-"""auv bench NAME: benchmarks that print their figures (and, with --json, one
-JSON object on the last line of stdout). Figures are compared with a
-baseline measured in the same run, never with a stored number."""
+"""auv bench NAME [--json] [options]: benchmarks that print their figures and,
+with --json, one JSON object on the last line of stdout. Figures are compared
+with a baseline measured in the same run, never with a stored number. Exit
+status 1 when a target is missed."""
 
 from __future__ import annotations
 
@@ -8,21 +9,36 @@ import importlib
 import json
 import sys
 
+# name -> module; each module has run(**options) -> dict and print_human(result, out),
+# or its own main(argv).
 BENCHES = {
     "loop": "tools.bench.loop",
+    "nav": "tools.bench.nav",
 }
 
 
-def add_arguments(p) -> None:
-    p.add_argument("name", nargs="?", default="loop", choices=sorted(BENCHES))
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--duration", type=float, default=None, help="simulated seconds, where the benchmark takes it")
-
-
-def main(args) -> int:
-    module = importlib.import_module(BENCHES[args.name])
-    result = module.run(duration_s=args.duration) if args.duration else module.run()
+def run_module(module, argv: list[str]) -> int:
+    """The common face of a benchmark module: human figures, then JSON with --json."""
+    if not hasattr(module, "print_human"):
+        return module.main(argv)
+    result = module.run()
     module.print_human(result, sys.stdout)
-    if args.json:
+    if "--json" in argv:
         print(json.dumps(result))
     return 0 if result.get("ok", True) else 1
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0].startswith("-"):
+        print(__doc__ + "\n\nbenchmarks: " + ", ".join(sorted(BENCHES)), file=sys.stderr if argv else sys.stdout)
+        return 0 if not argv else 2
+    name, rest = argv[0], argv[1:]
+    if name not in BENCHES:
+        print(f"auv bench: unknown benchmark {name!r}; have {', '.join(sorted(BENCHES))}", file=sys.stderr)
+        return 2
+    return run_module(importlib.import_module(BENCHES[name]), rest)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

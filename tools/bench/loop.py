@@ -110,7 +110,6 @@ def print_human(r: dict, out=sys.stdout) -> None:
 
 
 if __name__ == "__main__":
-    result = run()
-    print_human(result)
-    if "--json" in sys.argv:
-        print(json.dumps(result))
+    from tools.bench.cli import run_module
+
+    sys.exit(run_module(sys.modules[__name__], sys.argv[1:]))
