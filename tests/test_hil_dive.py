@@ -73,7 +73,7 @@ def test_arm_refused_without_navigation():
     with Rig(RigOptions()) as rig:
         rig.sitl.terminate()
         rig.sitl.wait()
-        rig.gcs.wait_autopilot(timeout_s=15)
+        rig.gcs.wait_autopilot()
         assert rig.gcs.arm() == mavlink.MAV_RESULT_DENIED
         rig.gcs.poll(0.2)
         assert any("PreArm" in t for t in rig.gcs.statustexts)

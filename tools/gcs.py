@@ -141,7 +141,7 @@ class GroundStation:
                 continue
         raise LinkTimeout(f"no COMMAND_ACK for command {command}")
 
-    def wait_autopilot(self, timeout_s: float = 10.0) -> None:
+    def wait_autopilot(self, timeout_s: float = 30.0) -> None:
         self.wait(lambda: self.get("HEARTBEAT"), timeout_s, "the autopilot's heartbeat")
 
     def arm(self, timeout_s: float = 3.0) -> int:

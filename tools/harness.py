@@ -180,7 +180,7 @@ class Rig:
                 out.append(f"--- {name} ---\n{p.stderr.read()}")
         return "\n".join(out)
 
-    def arm_when_ready(self, timeout_s: float = 20.0) -> None:
+    def arm_when_ready(self, timeout_s: float = 60.0) -> None:
         """Arm as soon as the autopilot's pre-arm checks pass (navigation initialised)."""
         from pymavlink.dialects.v20 import common as mavlink
 

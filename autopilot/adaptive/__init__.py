@@ -2,15 +2,11 @@
 
 Identification works in "model units" (heading in degrees, K in deg/s per
 control unit as the paper reports it; depth in metres): see models.py.
+Modules: rls (recursive estimators), online (the per-loop identifier the
+autopilot runs), buoyancy, layer (the task the scheduler calls), batch
+(offline fits for `auv ident`; it pulls in scipy.optimize, so the flight
+program does not import it).
 """
-
-from .batch import (DelayScan, ModelFit, fit_angle_arx, fit_angle_arx2b, fit_fused_arx, fit_output_error,
-                    fit_rate_arx, scan_delays)
-from .buoyancy import BuoyancyEstimate, ResidualBuoyancyEstimator, residual_buoyancy
-from .models import DEPTH_SCALE, HEADING_SCALE, NOMINAL_DEPTH, NOMINAL_HEADING, LoopModel
-from .online import IdentConfig, IdentEstimate, OnlineIdentifier
-from .rls import ArmaxEstimator, RecursiveLeastSquares, fuse_regressions
-from .telemetry import U_DEP, U_HDG, estimate_values
 
 
 def all_params():

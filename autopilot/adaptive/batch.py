@@ -28,7 +28,7 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.signal import lfilter
 
-from .models import gain_from_b1, tau_from_a2
+from .models import gain_from_b1, rate_model_params, tau_from_a2
 from .rls import fuse_regressions
 
 DEFAULT_DELAYS = tuple(range(10))
@@ -111,13 +111,6 @@ def fit_angle_arx2b(y, u, delay_steps: int, sample_s: float, k0: int | None = No
     (a1, a2, b1, b2), v = _lstsq(H, Z)
     return ModelFit("angle_arx2b", delay_steps, sample_s, gain_from_b1(b1 + b2, a2, sample_s),
                     tau_from_a2(a2, sample_s), v, len(Z), {"a1": a1, "a2": a2, "b1": b1, "b2": b2})
-
-
-def rate_model_params(a: float, b: float, sample_s: float) -> tuple[float, float]:
-    """(K, tau) of r_k = a r_k-1 + b u_k-1-d: tau = -T/ln a, K = b / (1 - a)."""
-    if not (0.0 < a < 1.0):
-        return math.nan, math.nan
-    return b / (1.0 - a), sample_s / -math.log(a)
 
 
 def fit_rate_arx(rate, u, delay_steps: int, sample_s: float, k0: int | None = None) -> ModelFit:

@@ -93,6 +93,13 @@ def rate_coefficients(K: float, tau_s: float, sample_s: float) -> tuple[float, f
     return a, K * (1.0 - a)
 
 
+def rate_model_params(a: float, b: float, sample_s: float) -> tuple[float, float]:
+    """(K, tau) of r_k = a r_k-1 + b u_k-1-d: tau = -T/ln a, K = b / (1 - a)."""
+    if not (0.0 < a < 1.0):
+        return math.nan, math.nan
+    return b / (1.0 - a), sample_s / -math.log(a)
+
+
 def zoh_step(y: float, rate: float, u: float, h_s: float, K: float, tau_s: float) -> tuple[float, float]:
     """Exact propagation of y' = rate, tau rate' = -rate + K u over h_s with u held."""
     p = math.exp(-h_s / tau_s)

@@ -41,8 +41,7 @@ import numpy as np
 
 from autopilot.params import ParamDef
 
-from .batch import rate_model_params
-from .models import gain_from_b1, tau_from_a2
+from .models import gain_from_b1, rate_model_params, tau_from_a2
 from .rls import ArmaxEstimator
 
 MODELS = ("rate", "angle", "angle2b")

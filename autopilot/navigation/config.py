@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Mapping
 
-from scipy.stats import chi2
+from scipy.special import gammainc, gammaincinv   # scipy.stats costs seconds of start-up
 
 from autopilot.params import ParamDef
 
@@ -69,7 +69,8 @@ PARAMS = [ParamDef(name=n, default=float(d), min=float(lo), max=float(hi), units
 
 def gate_nis(sigma: float, dof: int) -> float:
     """Chi-square threshold on NIS with the same tail probability as |N(0,1)| > sigma."""
-    return float(chi2.ppf(chi2.cdf(sigma * sigma, 1), dof))
+    # chi2.ppf(chi2.cdf(s^2, 1), dof), with chi2.cdf(x, k) = P(k/2, x/2) (regularised gamma).
+    return float(2.0 * gammaincinv(dof / 2.0, gammainc(0.5, sigma * sigma / 2.0)))
 
 
 @dataclass(frozen=True)
