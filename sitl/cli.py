@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import signal
 import sys
 
 from .dynamics import Plant, initial_state
 from .environment import Environment
+from .params import SimParamError, load_fault_schedule
+from .sea import CurrentSettings
+from .sensors import SensorConfigError
 from .server import SimServer
 from .vehicle import VehicleError, load_vehicle
 
@@ -19,6 +23,24 @@ def parse_address(text: str) -> tuple[str, int]:
         return host or "127.0.0.1", int(port)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not HOST:PORT") from None
+
+
+def parse_vector(text: str) -> tuple[float, float, float]:
+    try:
+        v = tuple(float(c) for c in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not N,E,D") from None
+    if len(v) != 3:
+        raise argparse.ArgumentTypeError(f"{text!r} is not N,E,D")
+    return v
+
+
+def parse_step(text: str) -> tuple[float, tuple[float, float, float]]:
+    t, _, vec = text.partition(":")
+    try:
+        return float(t), parse_vector(vec)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not TIME:N,E,D") from None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -36,6 +58,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="sensor noise seed")
     p.add_argument("--depth", type=float, default=0.0, help="initial depth (m)")
     p.add_argument("--heading", type=float, default=0.0, help="initial heading (deg)")
+    p.add_argument("--current", type=parse_vector, default=(0.0, 0.0, 0.0), metavar="N,E,D",
+                   help="water current in the earth frame (m/s), default 0,0,0")
+    p.add_argument("--current-step", type=parse_step, default=None, metavar="T:N,E,D",
+                   help="step the current to N,E,D at T s (seed 000: 20:4,4,0.5)")
+    p.add_argument("--current-gm", type=parse_vector, default=None, metavar="SPEED_STD,DIR_STD_DEG,TAU",
+                   help="Gauss-Markov variation of the current's speed (m/s) and direction (deg), correlation time (s)")
+    p.add_argument("--seafloor", type=float, default=None, help="seafloor depth (m), default 60")
+    p.add_argument("--faults", default=None, metavar="FILE",
+                   help="fault schedule: YAML list of {time_s, param, value} with SIM_* parameter names")
     p.add_argument("--json", action="store_true", help="print the run's statistics as one JSON line at exit")
     return p
 
@@ -46,15 +77,25 @@ def main(argv: list[str] | None = None) -> int:
         print(f"auv-sitl: refusing to bind {args.sim[0]}: only loopback (127.0.0.0/8) is allowed", file=sys.stderr)
         return 2
     env = Environment()
+    if args.seafloor is not None:
+        env.seafloor_depth_m = args.seafloor
+    current = CurrentSettings(base_ned_m_s=args.current)
+    if args.current_step:
+        current.step_time_s, current.step_ned_m_s = args.current_step
+    if args.current_gm:
+        current.gm_speed_sigma_m_s = args.current_gm[0]
+        current.gm_direction_sigma_rad = math.radians(args.current_gm[1])
+        current.gm_time_constant_s = args.current_gm[2]
     try:
         vehicle = load_vehicle(args.vehicle, env)
-    except VehicleError as exc:
+        faults = load_fault_schedule(args.faults) if args.faults else []
+        x0 = initial_state((0.0, 0.0, args.depth), (0.0, 0.0, math.radians(args.heading)))
+        server = SimServer(Plant(vehicle, env), x0, args.sim, args.monitor, args.frame_rate, args.physics_rate,
+                           lockstep=not args.realtime, duration_s=args.duration, timeout_s=args.timeout,
+                           seed=args.seed, current=current, faults=faults)
+    except (VehicleError, SimParamError, SensorConfigError) as exc:
         print(f"auv-sitl: {exc}", file=sys.stderr)
         return 2
-    import math
-    x0 = initial_state((0.0, 0.0, args.depth), (0.0, 0.0, math.radians(args.heading)))
-    server = SimServer(Plant(vehicle, env), x0, args.sim, args.monitor, args.frame_rate, args.physics_rate,
-                       lockstep=not args.realtime, duration_s=args.duration, timeout_s=args.timeout, seed=args.seed)
     mode = "real time" if args.realtime else "lockstep"
     print(f"auv-sitl: {vehicle.name} on sim link {args.sim[0]}:{server.sim.address[1]} ({mode}, "
           f"{args.physics_rate:g} Hz physics, {args.frame_rate:g} Hz frames); bound to loopback only",

@@ -1,4 +1,8 @@
-"""The sea the vehicle is in: one place for density, gravity and the rest."""
+"""The sea the vehicle is in: one place for density, gravity, the bottom and the rest.
+
+The water current lives in ``sitl.sea`` (it changes with time); this object
+holds what is constant over a run.
+"""
 
 from __future__ import annotations
 
@@ -9,14 +13,19 @@ import numpy as np
 
 @dataclass
 class Environment:
-    water_density_kg_m3: float = 1025.0        # sea water at ~10 degC, 35 PSU
-    gravity_m_s2: float = 9.80665
-    surface_pressure_pa: float = 101325.0
-    seafloor_depth_m: float = 60.0
+    water_density_kg_m3: float = 1025.0        # sea water at ~10 degC, 35 PSU (UNESCO EOS-80 ~1025-1027)
+    gravity_m_s2: float = 9.80665              # standard gravity
+    surface_pressure_pa: float = 101325.0      # standard atmosphere
+    seafloor_depth_m: float = 60.0             # flat bottom, metres below the surface
+    water_temperature_c: float = 4.0
     # Earth magnetic field in NED, gauss (a mid-latitude field; declination 0).
     magnetic_field_ned_gauss: np.ndarray = field(default_factory=lambda: np.array([0.20, 0.0, 0.45]))
-    # Water current in the earth frame, m/s (constant; issue 3 adds steps and Gauss-Markov).
+    # Initial water current in the earth frame, m/s (sitl.sea.Sea takes it from here).
     current_ned_m_s: np.ndarray = field(default_factory=lambda: np.zeros(3))
     # Geodetic origin of the local NED frame (Trondheimsfjord).
     origin_lat_deg: float = 63.44
     origin_lon_deg: float = 10.40
+
+    def pressure_pa(self, depth_m: float) -> float:
+        """Absolute pressure at a depth (hydrostatic, constant density); above the surface, the air's."""
+        return self.surface_pressure_pa + self.water_density_kg_m3 * self.gravity_m_s2 * max(depth_m, 0.0)

@@ -1,69 +1,273 @@
 """Sensors: what the vehicle's instruments read, from the true state.
 
-Each reading is the truth plus white Gaussian noise drawn from one seeded
-generator, so a fixed seed repeats a run and another seed changes only the
-noise. Units are those of the MAVLink messages that carry them (docs/ARCHITECTURE.md).
+Every sensor is a ``Channel``: it samples at its own rate, adds a bias
+(fixed + drawn at turn-on + a random walk where the part has one) and white
+Gaussian noise, quantises to the part's resolution, and delivers the sample
+``latency_s`` after it was taken. Each channel draws from its own seeded
+stream (``SeedSequence.spawn``; sitl.noise), so a fixed seed repeats a run
+and another seed changes only the noise. Faults set at run time (SIM_*
+parameters, sitl.params): dropout (no new samples), stuck (the last output
+repeated), a bias step added to each axis, and a noise scale.
+
+Units are those of the MAVLink messages that carry them (docs/PLANT.md):
+accelerometer m/s^2 (specific force, body FRD), gyro rad/s (body FRD),
+magnetometer gauss (body FRD), pressure hPa, DVL m/s (body FRD, over the
+bottom) and altitude m, GPS position error m (NED).
+
+Parameters come from the vehicle YAML's ``sensors`` section; every figure
+there names its datasheet (or says that it is assumed).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from .dynamics import quat_to_rotation
 from .environment import Environment
+from .noise import NormalStream
+
+# The order of the spawned noise streams; never reorder (it would change every run's noise).
+STREAMS = ("accel", "gyro", "compass", "pressure", "dvl", "gps", "sea")
+
+
+class SensorConfigError(ValueError):
+    """A sensors section that cannot be used."""
+
+
+class Channel:
+    """One instrument with ``dim`` axes. ``offer(t, truth_fn)`` samples when due;
+    ``take(t)`` returns the newest sample whose latency has passed (or None)."""
+
+    def __init__(self, name: str, dim: int, rate_hz: float, noise_std, seed, *, bias=0.0,
+                 turn_on_bias_sigma=0.0, bias_rw=0.0, quant=0.0, latency_s: float = 0.0):
+        if not rate_hz > 0:
+            raise SensorConfigError(f"{name}: rate_hz must be > 0")
+        if latency_s < 0:
+            raise SensorConfigError(f"{name}: latency_s must be >= 0")
+        self.name = name
+        self.dim = dim
+        self.rate_hz = float(rate_hz)
+        self.period_s = 1.0 / self.rate_hz
+        self.latency_s = float(latency_s)
+        self.noise_std = self._axes(noise_std, "noise")
+        self.bias_rw = self._axes(bias_rw, "bias random walk")       # units / sqrt(s)
+        self.quant = self._axes(quant, "quantisation")
+        self.noise = NormalStream(seed)
+        tob = self._axes(turn_on_bias_sigma, "turn-on bias")
+        fixed = self._axes(bias, "bias")
+        self.bias = [b + s * self.noise.next() if s else b for b, s in zip(fixed, tob)]
+        self.next_sample_s = 0.0
+        self.pending: list[tuple[float, list[float]]] = []
+        self.last: list[float] | None = None
+        # faults (SIM_* parameters)
+        self.dropout = False
+        self.stuck = False
+        self.bias_step = [0.0] * dim
+        self.noise_scale = 1.0
+
+    def _axes(self, value, what: str) -> list[float]:
+        if isinstance(value, (int, float)):
+            return [float(value)] * self.dim
+        value = [float(v) for v in value]
+        if len(value) != self.dim:
+            raise SensorConfigError(f"{self.name}: {what} needs 1 or {self.dim} numbers")
+        return value
+
+    def measure(self, truth) -> list[float]:
+        """One noisy, biased, quantised reading of ``truth`` (advances the bias random walk)."""
+        out = []
+        sqrt_dt = math.sqrt(self.period_s)
+        ns = self.noise_scale
+        for i in range(self.dim):
+            if self.bias_rw[i]:
+                self.bias[i] += self.bias_rw[i] * sqrt_dt * self.noise.next()
+            y = truth[i] + self.bias[i] + self.bias_step[i]
+            if self.noise_std[i]:
+                y += ns * self.noise_std[i] * self.noise.next()
+            q = self.quant[i]
+            if q:
+                y = q * round(y / q)
+            out.append(y)
+        return out
+
+    def offer(self, t_s: float, truth_fn) -> None:
+        """Take a sample if one is due at t_s (truth_fn() gives the true values, called only then)."""
+        if t_s + 1e-9 < self.next_sample_s:
+            return
+        # Keep the schedule on the rate's grid even if frames do not divide it.
+        self.next_sample_s += self.period_s * max(1, math.floor((t_s + 1e-9 - self.next_sample_s) / self.period_s) + 1)
+        if self.dropout:
+            return
+        if self.stuck and self.last is not None:
+            value = list(self.last)
+        else:
+            value = self.measure(truth_fn())
+        self.pending.append((t_s + self.latency_s, value))
+
+    def take(self, t_s: float) -> list[float] | None:
+        """The newest sample delivered by t_s, once; None when nothing new arrived."""
+        if not self.pending or self.pending[0][0] > t_s + 1e-9:
+            return None
+        out = None
+        while self.pending and self.pending[0][0] <= t_s + 1e-9:
+            out = self.pending.pop(0)[1]
+        self.last = out
+        return out
 
 
 @dataclass
-class ImuReading:
-    accel_m_s2: np.ndarray     # specific force, body FRD
-    gyro_rad_s: np.ndarray     # body FRD
-    mag_gauss: np.ndarray      # body FRD
-    abs_pressure_hpa: float
-    temperature_c: float
+class SensorFrame:
+    """What is new at one frame; None for a sensor with nothing new."""
+
+    accel_m_s2: list | None = None
+    gyro_rad_s: list | None = None
+    mag_gauss: list | None = None
+    abs_pressure_hpa: float | None = None
+    temperature_c: float = 4.0
+    dvl_velocity_m_s: list | None = None        # None in the frame when no DVL ping; NaNs when no lock
+    dvl_new: bool = False
+    dvl_bottom_lock: bool = False
+    dvl_variance_m2_s2: float = float("nan")
+    altitude_m: float = float("nan")
+    gps_new: bool = False
+    gps_fix: bool = False
+    gps_error_ned_m: list | None = None
+    gps_h_std_m: float = float("nan")
+    gps_v_std_m: float = float("nan")
 
 
-@dataclass
-class DvlReading:
-    velocity_body_m_s: np.ndarray
-    variance_m2_s2: float
-    altitude_m: float
-    bottom_lock: bool
+def _get(cfg: dict, key: str, default):
+    v = cfg.get(key, default)
+    return default if v is None else v
 
 
 class SensorSuite:
-    def __init__(self, config: dict, env: Environment, seed: int = 0):
+    """All instruments of a vehicle. ``sample(t, x, nu_dot_fn)`` -> SensorFrame."""
+
+    def __init__(self, config: dict, env: Environment, seed: int | np.random.SeedSequence = 0):
         self.env = env
-        self.rng = np.random.default_rng(seed)
-        imu = config.get("imu", {})
-        self.gyro_noise = float(imu.get("gyro_noise_rad_s", 0.0))
-        self.accel_noise = float(imu.get("accel_noise_m_s2", 0.0))
-        self.mag_noise = float(config.get("compass", {}).get("noise_gauss", 0.0))
-        self.pressure_noise_hpa = float(config.get("pressure", {}).get("noise_hpa", 0.0))
-        dvl = config.get("dvl", {})
-        self.dvl_noise = float(dvl.get("noise_m_s", 0.0))
-        self.dvl_rate_hz = float(dvl.get("rate_hz", 10.0))
-        self.dvl_max_altitude_m = float(dvl.get("max_altitude_m", 80.0))
+        ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+        children = dict(zip(STREAMS, ss.spawn(len(STREAMS))))
+        self.sea_seed = children["sea"]
+        try:
+            self._build(config or {}, children)
+        except (TypeError, ValueError) as exc:
+            if isinstance(exc, SensorConfigError):
+                raise
+            raise SensorConfigError(f"sensors: {exc}") from None
 
-    def imu(self, x: np.ndarray, x_dot: np.ndarray) -> ImuReading:
-        R = quat_to_rotation(x[3:7])
-        nu, nu_dot = x[7:13], x_dot[7:13]
-        # Specific force = body acceleration of the CG minus gravity, in body axes.
-        accel = nu_dot[:3] + np.cross(nu[3:], nu[:3]) - R[2] * self.env.gravity_m_s2
-        depth_m = x[2]
-        pressure_pa = self.env.surface_pressure_pa + self.env.water_density_kg_m3 * self.env.gravity_m_s2 * max(depth_m, 0.0)
-        n = self.rng.standard_normal(10)
-        return ImuReading(
-            accel_m_s2=accel + self.accel_noise * n[0:3],
-            gyro_rad_s=nu[3:] + self.gyro_noise * n[3:6],
-            mag_gauss=R.T @ self.env.magnetic_field_ned_gauss + self.mag_noise * n[6:9],
-            abs_pressure_hpa=pressure_pa / 100.0 + self.pressure_noise_hpa * n[9],
-            temperature_c=4.0,
-        )
+    def _build(self, config: dict, seeds: dict) -> None:
+        imu = config.get("imu", {}) or {}
+        rate = float(_get(imu, "rate_hz", 50.0))
+        # White noise given as a density N (units/sqrt(Hz)) becomes a per-sample std N sqrt(rate).
+        acc_std = _get(imu, "accel_noise_m_s2", None)
+        if acc_std is None:
+            acc_std = float(_get(imu, "accel_noise_density", 0.0)) * math.sqrt(rate)
+        gyr_std = _get(imu, "gyro_noise_rad_s", None)
+        if gyr_std is None:
+            gyr_std = float(_get(imu, "gyro_noise_density", 0.0)) * math.sqrt(rate)
+        lat = float(_get(imu, "latency_s", 0.0))
+        self.accel = Channel("accel", 3, rate, acc_std, seeds["accel"], latency_s=lat,
+                             bias=_get(imu, "accel_bias_m_s2", 0.0),
+                             turn_on_bias_sigma=_get(imu, "accel_turn_on_bias_sigma", 0.0),
+                             bias_rw=_get(imu, "accel_bias_random_walk", 0.0),
+                             quant=_get(imu, "accel_quant_m_s2", 0.0))
+        self.gyro = Channel("gyro", 3, rate, gyr_std, seeds["gyro"], latency_s=lat,
+                            bias=_get(imu, "gyro_bias_rad_s", 0.0),
+                            turn_on_bias_sigma=_get(imu, "gyro_turn_on_bias_sigma", 0.0),
+                            bias_rw=_get(imu, "gyro_bias_random_walk", 0.0),
+                            quant=_get(imu, "gyro_quant_rad_s", 0.0))
+        c = config.get("compass", {}) or {}
+        self.compass = Channel("compass", 3, float(_get(c, "rate_hz", 50.0)), _get(c, "noise_gauss", 0.0),
+                               seeds["compass"], bias=_get(c, "bias_gauss", 0.0),
+                               quant=_get(c, "quant_gauss", 0.0), latency_s=float(_get(c, "latency_s", 0.0)))
+        p = config.get("pressure", {}) or {}
+        self.pressure = Channel("pressure", 1, float(_get(p, "rate_hz", 50.0)), _get(p, "noise_hpa", 0.0),
+                                seeds["pressure"], bias=_get(p, "bias_hpa", 0.0),
+                                quant=_get(p, "quant_hpa", 0.0), latency_s=float(_get(p, "latency_s", 0.0)))
+        d = config.get("dvl", {}) or {}
+        self.dvl = Channel("dvl", 3, float(_get(d, "rate_hz", 10.0)), _get(d, "noise_m_s", 0.0), seeds["dvl"],
+                           bias=_get(d, "bias_m_s", 0.0), turn_on_bias_sigma=_get(d, "turn_on_bias_sigma_m_s", 0.0),
+                           quant=_get(d, "quant_m_s", 0.0), latency_s=float(_get(d, "latency_s", 0.0)))
+        self.dvl_min_altitude_m = float(_get(d, "min_altitude_m", 0.3))
+        self.dvl_max_altitude_m = float(_get(d, "max_altitude_m", 80.0))
+        self.dvl_rate_hz = self.dvl.rate_hz
+        g = config.get("gps", {}) or {}
+        self.gps_h_std_m = float(_get(g, "noise_h_m", 1.5))
+        self.gps_v_std_m = float(_get(g, "noise_v_m", 3.0))
+        self.gps = Channel("gps", 3, float(_get(g, "rate_hz", 5.0)),
+                           [self.gps_h_std_m, self.gps_h_std_m, self.gps_v_std_m], seeds["gps"],
+                           latency_s=float(_get(g, "latency_s", 0.0)))
+        self.gps_antenna_depth_m = float(_get(g, "max_depth_m", 0.3))
+        self.channels = {"accel": self.accel, "gyro": self.gyro, "compass": self.compass,
+                         "pressure": self.pressure, "dvl": self.dvl, "gps": self.gps}
+        self.temperature_c = self.env.water_temperature_c
+        self._dvl_locked: dict[float, bool] = {}
 
-    def dvl(self, x: np.ndarray) -> DvlReading:
-        altitude = self.env.seafloor_depth_m - x[2]
-        lock = 0.3 < altitude <= self.dvl_max_altitude_m
-        v = x[7:10] + self.dvl_noise * self.rng.standard_normal(3)
-        return DvlReading(v if lock else np.full(3, np.nan), self.dvl_noise**2, altitude, lock)
+    # -- the frame -----------------------------------------------------------
+    def sample(self, t_s: float, x, nu_dot_fn) -> SensorFrame:
+        """Sample every sensor that is due at t_s and collect what is delivered now.
+        x is the true state (13 floats); nu_dot_fn() gives the body acceleration
+        [u_dot .. r_dot] (called only when the accelerometer samples)."""
+        env = self.env
+        qw, qx, qy, qz = x[3], x[4], x[5], x[6]
+        u, v, w, p, q, r = x[7], x[8], x[9], x[10], x[11], x[12]
+        # third row of R (body -> NED) = NED down seen in body axes; R^T m for the compass.
+        r20 = 2 * (qx * qz - qw * qy); r21 = 2 * (qy * qz + qw * qx); r22 = 1 - 2 * (qx * qx + qy * qy)
+        depth = x[2]
+
+        def accel_truth():
+            nd = nu_dot_fn()
+            g = env.gravity_m_s2
+            # specific force at the CG = v_dot + w x v - g down_b (body axes)
+            return [nd[0] + (q * w - r * v) - g * r20,
+                    nd[1] + (r * u - p * w) - g * r21,
+                    nd[2] + (p * v - q * u) - g * r22]
+
+        def mag_truth():
+            mn, me, md = env.magnetic_field_ned_gauss
+            r00 = 1 - 2 * (qy * qy + qz * qz); r01 = 2 * (qx * qy - qw * qz); r02 = 2 * (qx * qz + qw * qy)
+            r10 = 2 * (qx * qy + qw * qz); r11 = 1 - 2 * (qx * qx + qz * qz); r12 = 2 * (qy * qz - qw * qx)
+            return [r00 * mn + r10 * me + r20 * md, r01 * mn + r11 * me + r21 * md, r02 * mn + r12 * me + r22 * md]
+
+        altitude = env.seafloor_depth_m - depth
+        lock = self.dvl_min_altitude_m < altitude <= self.dvl_max_altitude_m
+
+        self.accel.offer(t_s, accel_truth)
+        self.gyro.offer(t_s, lambda: [p, q, r])
+        self.compass.offer(t_s, mag_truth)
+        self.pressure.offer(t_s, lambda: [env.pressure_pa(depth) / 100.0])
+        dvl_due = t_s + 1e-9 >= self.dvl.next_sample_s
+        self.dvl.offer(t_s, lambda: [u, v, w])
+        if dvl_due and not self.dvl.dropout:
+            self._dvl_locked[round(t_s + self.dvl.latency_s, 6)] = lock
+        at_surface = depth < self.gps_antenna_depth_m
+        self.gps.offer(t_s, lambda: [0.0, 0.0, 0.0])
+
+        f = SensorFrame(temperature_c=self.temperature_c)
+        f.accel_m_s2 = self.accel.take(t_s)
+        f.gyro_rad_s = self.gyro.take(t_s)
+        f.mag_gauss = self.compass.take(t_s)
+        pr = self.pressure.take(t_s)
+        f.abs_pressure_hpa = pr[0] if pr is not None else None
+        dv = self.dvl.take(t_s)
+        if dv is not None:
+            f.dvl_new = True
+            locked = lock
+            for k in [k for k in self._dvl_locked if k <= t_s + 1e-6]:
+                locked = self._dvl_locked.pop(k)
+            f.dvl_bottom_lock = locked
+            nan = float("nan")
+            f.dvl_velocity_m_s = dv if locked else [nan, nan, nan]
+            f.dvl_variance_m2_s2 = (self.dvl.noise_scale * self.dvl.noise_std[0]) ** 2 if locked else nan
+            f.altitude_m = altitude
+        gp = self.gps.take(t_s)
+        if gp is not None:
+            f.gps_new = True
+            f.gps_fix = at_surface
+            f.gps_error_ned_m = gp
+            f.gps_h_std_m = self.gps_h_std_m * self.gps.noise_scale
+            f.gps_v_std_m = self.gps_v_std_m * self.gps.noise_scale
+        return f

@@ -10,6 +10,18 @@ actuator commands received are applied.
 
 Ground truth (HIL_STATE_QUATERNION) goes only to the monitor outputs (tests,
 logs, a GCS), never to the autopilot, so the autopilot cannot use it.
+
+The monitor socket also serves sitl's SIM_* parameters (sitl.params) with
+the MAVLink parameter protocol: PARAM_REQUEST_LIST, PARAM_REQUEST_READ and
+PARAM_SET, each answered with PARAM_VALUE (REAL32); a refused set is
+answered with the unchanged value and a STATUSTEXT. Every change, whether
+set over MAVLink or by the fault schedule, is logged to stderr and sent as
+a STATUSTEXT on the monitor link.
+
+Per frame the sim link carries one datagram: [ODOMETRY + DISTANCE_SENSOR
+when a DVL sample is delivered][HIL_GPS when a GPS sample is delivered]
+HIL_SENSOR (always, last: it closes the frame), whose fields_updated has
+the bits of the sensors with a new sample this frame only.
 """
 
 from __future__ import annotations
@@ -17,13 +29,16 @@ from __future__ import annotations
 import math
 import select
 import socket
+import sys
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
-from .dynamics import Plant, quat_to_euler, quat_to_rotation, step
+from .dynamics import Plant, quat_to_euler
+from .params import SENSOR_PREFIX, AXES, FaultEvent, SimParamError, SimParams
+from .sea import CurrentSettings, Sea
 from .sensors import SensorSuite
 from .thrusters import ThrusterBank
 
@@ -96,11 +111,18 @@ class UdpPeerSocket:
                     out.append(m)
 
 
+HIL_ACC = 0x7
+HIL_GYRO = 0x7 << 3
+HIL_MAG = 0x7 << 6
+HIL_ABS_PRESSURE = 1 << 9
+HIL_TEMPERATURE = 1 << 12
+
+
 class SimServer:
     def __init__(
         self,
         plant: Plant,
-        x0: np.ndarray,
+        x0,
         sim_bind: tuple[str, int],
         monitor_peers: list[tuple[str, int]] = (),
         frame_rate_hz: float = 50.0,
@@ -110,83 +132,204 @@ class SimServer:
         timeout_s: float = 0.5,
         truth_rate_hz: float = 10.0,
         seed: int = 0,
+        current: CurrentSettings | None = None,
+        faults: list[FaultEvent] = (),
+        log=None,
     ):
         substeps = physics_rate_hz / frame_rate_hz
         if substeps < 1 or abs(substeps - round(substeps)) > 1e-9:
             raise ValueError(f"physics rate {physics_rate_hz} Hz must be a whole multiple of the frame rate {frame_rate_hz} Hz")
         self.plant = plant
-        self.x = [float(v) for v in x0]
-        self.thrusters = ThrusterBank(plant.vehicle)
+        self.x = plant.constrain(x0)
+        self.dt_s = 1.0 / physics_rate_hz
+        self.thrusters = ThrusterBank(plant.vehicle, self.dt_s)
         self.sensors = SensorSuite(plant.vehicle.sensors, plant.env, seed)
+        if current is None:
+            current = CurrentSettings(base_ned_m_s=tuple(float(c) for c in plant.env.current_ned_m_s))
+        self.sea = Sea(current, self.sensors.sea_seed)
+        self.plant.set_current(self.sea.current)
         self.sim = UdpPeerSocket(sim_bind)
         self.monitor = UdpPeerSocket(("127.0.0.1", 0), monitor_peers, learn_peers=True)
         self.frame_us = int(round(1e6 / frame_rate_hz))
         self.substeps = int(round(substeps))
-        self.dt_s = 1.0 / physics_rate_hz
         self.lockstep = lockstep
         self.duration_s = duration_s
         self.timeout_s = timeout_s
         self.truth_every = max(1, int(round(frame_rate_hz / truth_rate_hz)))
-        self.dvl_every = max(1, int(round(frame_rate_hz / self.sensors.dvl_rate_hz)))
-        self.gps_every = max(1, int(round(frame_rate_hz / 5.0)))
-        self.commands = np.zeros(16)
+        self.commands = [0.0] * 16
         self.tau = [0.0] * 6
         self.time_us = 0
         self.stats = ServerStats()
         self._last_heartbeat_wall = 0.0
+        self._log = log or (lambda text: print(text, file=sys.stderr, flush=True))
+        self._last = {"accel": [0.0, 0.0, -plant.env.gravity_m_s2], "gyro": [0.0] * 3, "mag": [0.0] * 3,
+                      "pressure": plant.env.surface_pressure_pa / 100.0}
+        self.params = SimParams()
+        self._init_params(current)
+        self.params.on_change = self._param_changed
+        self.faults = sorted(faults, key=lambda e: e.time_s)
+        self._next_fault = 0
+        self.param_changes = 0
+
+    # -- parameters and faults -------------------------------------------
+    def _init_params(self, c: CurrentSettings) -> None:
+        v = self.params.values
+        v["SIM_CUR_N"], v["SIM_CUR_E"], v["SIM_CUR_D"] = (float(a) for a in c.base_ned_m_s)
+        v["SIM_CUR_STEP_T"] = float(c.step_time_s)
+        v["SIM_CUR_STP_N"], v["SIM_CUR_STP_E"], v["SIM_CUR_STP_D"] = (float(a) for a in c.step_ned_m_s)
+        v["SIM_CUR_GM_SPD"] = float(c.gm_speed_sigma_m_s)
+        v["SIM_CUR_GM_DIR"] = math.degrees(c.gm_direction_sigma_rad)
+        v["SIM_CUR_GM_TAU"] = float(c.gm_time_constant_s)
+        v["SIM_FLOOR_M"] = float(self.plant.env.seafloor_depth_m)
+        for i, a in enumerate(self.thrusters.actuators[:8]):
+            v[f"SIM_THR{i + 1}_EFF"] = a.fault_efficiency
+
+    def _param_changed(self, name: str, old: float, new: float, source: str) -> None:
+        self.apply_param(name, new)
+        self.param_changes += 1
+        text = f"{name} {old:g} -> {new:g} at {self.time_us / 1e6:.2f} s ({source})"
+        self._log(f"auv-sitl: {text}")
+        self._statustext(text, mavlink.MAV_SEVERITY_NOTICE)
+
+    def apply_param(self, name: str, value: float) -> None:
+        """Make a SIM_* value take effect on the sensors, thrusters or sea."""
+        parts = name.split("_")                      # SIM, PREFIX, FIELD
+        prefix, fld = parts[1], "_".join(parts[2:])
+        if prefix in SENSOR_PREFIX:
+            ch = self.sensors.channels[SENSOR_PREFIX[prefix]]
+            if fld == "DROP":
+                ch.dropout = value >= 0.5
+            elif fld == "STUCK":
+                ch.stuck = value >= 0.5
+            elif fld == "NOISE":
+                ch.noise_scale = value
+            elif fld == "BIAS":
+                ch.bias_step = [value]
+            elif fld.startswith("BIAS"):
+                ch.bias_step[AXES[prefix].index(fld[-1])] = value
+        elif prefix.startswith("THR"):
+            i = int(prefix[3:]) - 1
+            if i < self.thrusters.count:
+                self.thrusters.set_fault_efficiency(i, value)
+        elif prefix == "CUR":
+            v = self.params.values
+            s = self.sea.settings
+            s.base_ned_m_s = (v["SIM_CUR_N"], v["SIM_CUR_E"], v["SIM_CUR_D"])
+            s.step_time_s = v["SIM_CUR_STEP_T"]
+            s.step_ned_m_s = (v["SIM_CUR_STP_N"], v["SIM_CUR_STP_E"], v["SIM_CUR_STP_D"])
+            s.gm_speed_sigma_m_s = v["SIM_CUR_GM_SPD"]
+            s.gm_direction_sigma_rad = math.radians(v["SIM_CUR_GM_DIR"])
+            s.gm_time_constant_s = v["SIM_CUR_GM_TAU"]
+        elif prefix == "FLOOR":
+            self.plant.env.seafloor_depth_m = value
+
+    def _apply_due_faults(self) -> None:
+        t = self.time_us / 1e6
+        while self._next_fault < len(self.faults) and self.faults[self._next_fault].time_s <= t + 1e-9:
+            e = self.faults[self._next_fault]
+            self._next_fault += 1
+            self.params.set(e.param, e.value, source="fault schedule")
+
+    def _param_value(self, name: str):
+        return self.monitor.mav.param_value_encode(
+            name.encode(), self.params.get(name), mavlink.MAV_PARAM_TYPE_REAL32, len(self.params), self.params.index(name))
+
+    def _statustext(self, text: str, severity: int) -> None:
+        self.monitor.send(self.monitor.mav.statustext_encode(severity, text[:50].encode()))
+
+    def _for_me(self, m) -> bool:
+        return m.target_system in (0, 1) and m.target_component in (0, SITL_COMPONENT_ID)
+
+    def _handle_monitor(self, m) -> None:
+        kind = m.get_type()
+        if kind == "PARAM_REQUEST_LIST" and self._for_me(m):
+            for d in self.params.defs:
+                self.monitor.send(self._param_value(d.name))
+        elif kind == "PARAM_REQUEST_READ" and self._for_me(m):
+            name = _param_id(m.param_id)
+            if m.param_index >= 0:
+                if m.param_index < len(self.params):
+                    self.monitor.send(self._param_value(self.params.name_at(m.param_index)))
+            elif name in self.params:
+                self.monitor.send(self._param_value(name))
+        elif kind == "PARAM_SET" and self._for_me(m):
+            name = _param_id(m.param_id)
+            if name not in self.params:
+                self._statustext(f"unknown parameter {name}", mavlink.MAV_SEVERITY_WARNING)
+                return
+            try:
+                self.params.set(name, m.param_value, source="PARAM_SET")
+            except SimParamError as exc:
+                self._log(f"auv-sitl: refused: {exc}")
+                self._statustext(f"refused: {exc}", mavlink.MAV_SEVERITY_WARNING)
+            self.monitor.send(self._param_value(name))      # the new value, or the unchanged one
 
     # -- messages ---------------------------------------------------------
-    def _send_sensors(self, frame: int) -> bytes:
+    def _nu_dot(self) -> list[float]:
+        return self.plant.derivative(self.x, self.tau)[7:13]
+
+    def _send_sensors(self) -> bytes:
         """Send this frame's sensor messages as one datagram, HIL_SENSOR last (it
         closes the frame for the autopilot); return it so a timeout can resend it."""
         mav = self.sim.mav
-        x = np.asarray(self.x)
+        t_s = self.time_us / 1e6
+        f = self.sensors.sample(t_s, self.x, self._nu_dot)
+        nan = float("nan")
         parts = []
-        if frame % self.dvl_every == 0:
-            dvl = self.sensors.dvl(x)
-            nan = float("nan")
-            vel_cov = [dvl.variance_m2_s2 if dvl.bottom_lock else nan] + [nan] * 20
-            v = dvl.velocity_body_m_s
+        if f.dvl_new:
+            v = f.dvl_velocity_m_s
+            vel_cov = [f.dvl_variance_m2_s2] + [nan] * 20
             parts.append(mav.odometry_encode(
                 self.time_us, mavlink.MAV_FRAME_LOCAL_FRD, mavlink.MAV_FRAME_BODY_FRD,
                 nan, nan, nan, [nan] * 4, v[0], v[1], v[2], nan, nan, nan,
                 [nan] * 21, vel_cov, 0, mavlink.MAV_ESTIMATOR_TYPE_UNKNOWN,
-                100 if dvl.bottom_lock else 0).pack(mav))
-            alt_cm = int(min(max(dvl.altitude_m, 0.0) * 100, 65535))
+                100 if f.dvl_bottom_lock else 0).pack(mav))
+            alt_cm = int(min(max(f.altitude_m, 0.0) * 100, 65535)) if f.dvl_bottom_lock else 0
             parts.append(mav.distance_sensor_encode(
-                self.time_us // 1000, 30, int(self.sensors.dvl_max_altitude_m * 100), alt_cm,
+                self.time_us // 1000, int(self.sensors.dvl_min_altitude_m * 100),
+                int(self.sensors.dvl_max_altitude_m * 100), alt_cm,
                 mavlink.MAV_DISTANCE_SENSOR_ULTRASOUND, 0, mavlink.MAV_SENSOR_ROTATION_PITCH_270, 255).pack(mav))
-        if frame % self.gps_every == 0:
-            parts.append(self._gps_message().pack(mav))
-        x_dot = np.asarray(self.plant.derivative(self.x, self.tau))
-        imu = self.sensors.imu(x, x_dot)
-        a, g, m = imu.accel_m_s2, imu.gyro_rad_s, imu.mag_gauss
+        if f.gps_new:
+            parts.append(self._gps_message(f).pack(mav))
+        bits = 0
+        last = self._last
+        if f.accel_m_s2 is not None:
+            last["accel"] = f.accel_m_s2; bits |= HIL_ACC
+        if f.gyro_rad_s is not None:
+            last["gyro"] = f.gyro_rad_s; bits |= HIL_GYRO
+        if f.mag_gauss is not None:
+            last["mag"] = f.mag_gauss; bits |= HIL_MAG
+        if f.abs_pressure_hpa is not None:
+            last["pressure"] = f.abs_pressure_hpa; bits |= HIL_ABS_PRESSURE | HIL_TEMPERATURE
+        a, g, m = last["accel"], last["gyro"], last["mag"]
         parts.append(mav.hil_sensor_encode(
             self.time_us, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2],
-            imu.abs_pressure_hpa, 0.0, float("nan"), imu.temperature_c,
-            0x1FFF & ~(1 << 10 | 1 << 11), 0).pack(mav))
+            last["pressure"], 0.0, nan, f.temperature_c, bits, 0).pack(mav))
         datagram = b"".join(parts)
         self.sim.send_bytes(datagram)
         return datagram
 
-    def _lat_lon_deg(self) -> tuple[float, float]:
+    def _lat_lon_deg(self, dn_m: float = 0.0, de_m: float = 0.0) -> tuple[float, float]:
         env = self.plant.env
-        lat = env.origin_lat_deg + math.degrees(self.x[0] / EARTH_RADIUS_M)
-        lon = env.origin_lon_deg + math.degrees(self.x[1] / (EARTH_RADIUS_M * math.cos(math.radians(env.origin_lat_deg))))
+        lat = env.origin_lat_deg + math.degrees((self.x[0] + dn_m) / EARTH_RADIUS_M)
+        lon = env.origin_lon_deg + math.degrees((self.x[1] + de_m) / (EARTH_RADIUS_M * math.cos(math.radians(env.origin_lat_deg))))
         return lat, lon
 
-    def _gps_message(self):
-        at_surface = self.x[2] < 0.3                  # the antenna is clear of the water
-        lat, lon = self._lat_lon_deg()
+    def _gps_message(self, f):
+        err = f.gps_error_ned_m
+        lat, lon = self._lat_lon_deg(err[0], err[1])
         v_ned = self._velocity_ned()
+        fix = f.gps_fix
         return self.sim.mav.hil_gps_encode(
-            self.time_us, 3 if at_surface else 0, int(lat * 1e7), int(lon * 1e7), int(-self.x[2] * 1000),
-            120 if at_surface else 65535, 200 if at_surface else 65535, 65535,
+            self.time_us, 3 if fix else 0, int(lat * 1e7), int(lon * 1e7), int(-(self.x[2] + err[2]) * 1000),
+            int(min(f.gps_h_std_m * 100, 65534)) if fix else 65535,
+            int(min(f.gps_v_std_m * 100, 65534)) if fix else 65535, 65535,
             int(v_ned[0] * 100), int(v_ned[1] * 100), int(v_ned[2] * 100), 65535,
-            10 if at_surface else 0, 0, 0)
+            10 if fix else 0, 0, 0)
 
-    def _velocity_ned(self) -> np.ndarray:
-        return quat_to_rotation(np.asarray(self.x[3:7])) @ np.asarray(self.x[7:10])
+    def _velocity_ned(self) -> list[float]:
+        d = self.plant.derivative(self.x, self.tau)
+        return d[0:3]
 
     def _send_truth(self) -> None:
         lat, lon = self._lat_lon_deg()
@@ -217,26 +360,31 @@ class SimServer:
             if m.get_type() != "HIL_ACTUATOR_CONTROLS":
                 continue
             if expect_us is None or m.time_usec == expect_us:
-                controls = np.asarray(m.controls, dtype=float)
-                if np.all(np.isfinite(controls)):
+                controls = list(m.controls)
+                if all(math.isfinite(c) for c in controls):
                     self.commands = controls
                 else:
                     self.stats.bad_packets += 1           # refuse non-finite commands, keep the last
                 answered = True
             else:
                 self.stats.stale_replies += 1
-        self.monitor.receive()                            # keep the monitor socket drained
+        for m in self.monitor.receive():
+            self._handle_monitor(m)
         return answered
 
     def _wait_for_autopilot(self) -> None:
         while not self.sim.peers:
-            select.select([self.sim.sock], [], [], 0.5)
-            self.sim.receive()
+            select.select([self.sim.sock, self.monitor.sock], [], [], 0.5)
+            self._take_reply(None)
 
-    def _advance(self) -> None:
-        for _ in range(self.substeps):
-            self.tau = self.thrusters.step(self.commands, self.dt_s).tolist()
-            self.x = step(self.plant, self.x, self.tau, self.dt_s)
+    def advance(self) -> None:
+        """Integrate one frame: per physics step, the sea, the actuators, then the rigid body."""
+        plant, dt = self.plant, self.dt_s
+        t = self.time_us / 1e6
+        for k in range(self.substeps):
+            plant.set_current(self.sea.update(t + (k + 1) * dt, dt))
+            self.tau = self.thrusters.step(self.commands)
+            self.x = plant.step(self.x, self.tau, dt)
         self.time_us += self.frame_us
 
     def run(self) -> ServerStats:
@@ -249,7 +397,8 @@ class SimServer:
         while self.duration_s is None or self.time_us < self.duration_s * 1e6 - 1:
             now = time.monotonic()
             self._heartbeat(now)
-            datagram = self._send_sensors(frame)
+            self._apply_due_faults()
+            datagram = self._send_sensors()
             if frame % self.truth_every == 0:
                 self._send_truth()
             if self.lockstep:
@@ -261,7 +410,7 @@ class SimServer:
                         self.sim.send_bytes(datagram)      # the same frame again; the autopilot answers duplicates
                         deadline = time.monotonic() + self.timeout_s
                         remaining = self.timeout_s
-                    select.select([self.sim.sock], [], [], remaining)
+                    select.select([self.sim.sock, self.monitor.sock], [], [], remaining)
             else:
                 next_wall += self.frame_us / 1e6
                 while True:
@@ -269,8 +418,8 @@ class SimServer:
                     remaining = next_wall - time.monotonic()
                     if remaining <= 0:
                         break
-                    select.select([self.sim.sock], [], [], remaining)
-            self._advance()
+                    select.select([self.sim.sock, self.monitor.sock], [], [], remaining)
+            self.advance()
             frame += 1
             self.stats.frames = frame
         self._send_truth()
@@ -278,5 +427,12 @@ class SimServer:
         self.stats.wall_time_s = time.monotonic() - wall0
         self.stats.bad_packets += self.sim.bad_packets + self.monitor.bad_packets
         roll, pitch, yaw = quat_to_euler(np.asarray(self.x[3:7]))
-        self.stats.extra = {"final_depth_m": float(self.x[2]), "final_yaw_deg": math.degrees(yaw)}
+        self.stats.extra = {"final_depth_m": float(self.x[2]), "final_yaw_deg": math.degrees(yaw),
+                            "param_changes": self.param_changes}
         return self.stats
+
+
+def _param_id(raw) -> str:
+    if isinstance(raw, bytes):
+        raw = raw.decode("ascii", "replace")
+    return raw.rstrip("\x00")

@@ -1,33 +1,146 @@
-"""Thrusters: normalised command in [-1, 1] -> thrust (N) -> body wrench.
+"""Actuators: normalised command in [-1, 1] -> thrust (N, or N m) -> body wrench.
 
-First cut (issue 2): thrust demand proportional to the command, saturated
-at the thruster's forward / reverse limits, through a first-order lag
-integrated exactly over each physics step.
+Per actuator, in the order a real thruster chain applies them (each stage
+set in the vehicle YAML, docs/PLANT.md):
+
+1. transport delay: the command takes ``delay_s`` to reach the thruster
+   (a ring buffer of whole physics steps);
+2. backlash-like hysteresis, optional (seed 003 eq. 3), on the normalised
+   command, integrated exactly for a command that moves linearly over a step;
+3. dead zone: |command| < ``dead_zone`` gives nothing, above it the command
+   is rescaled so that +/-1 still means full thrust;
+4. first-order rotor lag on the normalised rotor speed n, integrated exactly
+   over each physics step (time constant ``time_constant_s``);
+5. thrust curve: ``linear`` T = n T_max, ``quadratic`` T = n|n| T_max (the
+   propeller law T = k n|n| with k = T_max / n_max^2), or a ``table`` of
+   (n, T) rows interpolated linearly; T_max is ``max_forward_n`` for n > 0
+   and ``max_reverse_n`` for n < 0 (asymmetric saturation);
+6. efficiency: the YAML's value times the run-time fault factor (0 = lost).
+
+Plain Python floats: six thrusters cost a few microseconds a step, where the
+numpy version of the walking skeleton cost ~50 us.
 """
 
 from __future__ import annotations
 
-import numpy as np
+import math
 
-from .vehicle import VehicleModel
+from .vehicle import Thruster, VehicleModel
+
+
+class _Actuator:
+    __slots__ = ("spec", "delay_steps", "buffer", "head", "hyst_in", "hyst_out", "alpha", "n",
+                 "fwd", "rev", "dz", "curve", "table_x", "table_y", "efficiency", "fault_efficiency",
+                 "thrust", "col")
+
+    def __init__(self, spec: Thruster, dt_s: float):
+        self.spec = spec
+        self.delay_steps = int(round(spec.delay_s / dt_s))
+        self.buffer = [0.0] * self.delay_steps
+        self.head = 0
+        self.hyst_in = 0.0
+        self.hyst_out = 0.0
+        self.alpha = 1.0 if spec.time_constant_s <= 0 else 1.0 - math.exp(-dt_s / spec.time_constant_s)
+        self.n = 0.0
+        self.fwd = spec.max_forward_n
+        self.rev = spec.max_reverse_n
+        self.dz = spec.dead_zone
+        self.curve = spec.curve
+        self.table_x = [a for a, _ in spec.table]
+        self.table_y = [b for _, b in spec.table]
+        self.efficiency = spec.efficiency
+        self.fault_efficiency = 1.0
+        self.thrust = 0.0
+        self.col = tuple(float(c) for c in spec.wrench_column())
+
+    def _table(self, n: float) -> float:
+        xs, ys = self.table_x, self.table_y
+        if n <= xs[0]:
+            return ys[0]
+        if n >= xs[-1]:
+            return ys[-1]
+        lo, hi = 0, len(xs) - 1
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if xs[mid] <= n:
+                lo = mid
+            else:
+                hi = mid
+        t = (n - xs[lo]) / (xs[hi] - xs[lo])
+        return ys[lo] + t * (ys[hi] - ys[lo])
+
+    def step(self, c: float) -> float:
+        if self.delay_steps:
+            buf = self.buffer
+            out = buf[self.head]
+            buf[self.head] = c
+            self.head = (self.head + 1) % self.delay_steps
+            c = out
+        h = self.spec.hysteresis
+        if h is not None:
+            c = self._hysteresis(h, c)
+        a = c if c >= 0.0 else -c
+        if a <= self.dz:
+            c = 0.0
+        elif self.dz:
+            c = (a - self.dz) / (1.0 - self.dz) * (1.0 if c > 0 else -1.0)
+        self.n += self.alpha * (c - self.n)
+        n = self.n
+        if self.curve == "linear":
+            t = n * (self.fwd if n >= 0.0 else self.rev)
+        elif self.curve == "quadratic":
+            t = n * abs(n) * (self.fwd if n >= 0.0 else self.rev)
+        else:
+            t = self._table(n)
+        t *= self.efficiency * self.fault_efficiency
+        self.thrust = t
+        return t
+
+    def _hysteresis(self, h, v1: float) -> float:
+        """Seed 003 eq. 3 over one step, v moving linearly from v0 to v1: along v,
+        dw/dv = Lambda s (c v - w) + B1 with s = sgn(dv), whose exact solution is
+        w(v1) = c v1 + s (B1 - c)/Lambda + (w0 - c v0 - s (B1 - c)/Lambda) exp(-Lambda |dv|)."""
+        v0, w0 = self.hyst_in, self.hyst_out
+        dv = v1 - v0
+        if dv == 0.0:
+            return w0
+        s = 1.0 if dv > 0 else -1.0
+        k = s * (h.b1 - h.c) / h.lam
+        w1 = h.c * v1 + k + (w0 - h.c * v0 - k) * math.exp(-h.lam * abs(dv))
+        self.hyst_in, self.hyst_out = v1, w1
+        return w1
 
 
 class ThrusterBank:
-    def __init__(self, vehicle: VehicleModel):
-        self.matrix = vehicle.thrust_matrix()                       # (6, n)
-        self.max_forward_n = np.array([t.max_forward_n for t in vehicle.thrusters])
-        self.max_reverse_n = np.array([t.max_reverse_n for t in vehicle.thrusters])
-        self.time_constant_s = np.array([t.time_constant_s for t in vehicle.thrusters])
-        self.count = len(vehicle.thrusters)
-        self.thrust_n = np.zeros(self.count)
-        self.efficiency = np.ones(self.count)                         # 0 = thruster lost
+    """All actuators of a vehicle. ``step(commands)`` -> wrench [X Y Z K M N] to hold over the step."""
 
-    def demand_n(self, commands: np.ndarray) -> np.ndarray:
-        c = np.clip(np.nan_to_num(commands[: self.count]), -1.0, 1.0)
-        return np.where(c >= 0.0, c * self.max_forward_n, c * self.max_reverse_n) * self.efficiency
+    def __init__(self, vehicle: VehicleModel, dt_s: float = 0.01):
+        self.dt_s = dt_s
+        self.actuators = [_Actuator(t, dt_s) for t in vehicle.thrusters]
+        self.count = len(self.actuators)
+        self.names = [t.name for t in vehicle.thrusters]
 
-    def step(self, commands: np.ndarray, dt_s: float) -> np.ndarray:
-        """Advance the rotor lag by dt_s; return the wrench [X Y Z K M N] to hold over the step."""
-        alpha = 1.0 - np.exp(-dt_s / self.time_constant_s)
-        self.thrust_n = self.thrust_n + alpha * (self.demand_n(commands) - self.thrust_n)
-        return self.matrix @ self.thrust_n
+    @property
+    def thrust_n(self) -> list[float]:
+        return [a.thrust for a in self.actuators]
+
+    def set_fault_efficiency(self, index: int, factor: float) -> None:
+        """Run-time efficiency factor of one actuator (1 healthy, 0 lost)."""
+        self.actuators[index].fault_efficiency = float(factor)
+
+    def step(self, commands, dt_s: float | None = None) -> list[float]:
+        """Advance every actuator by one physics step (dt fixed at construction)."""
+        if dt_s is not None and abs(dt_s - self.dt_s) > 1e-12:
+            raise ValueError(f"ThrusterBank built for dt {self.dt_s} s, stepped with {dt_s} s")
+        X = Y = Z = K = M = N = 0.0
+        n_cmd = len(commands)
+        for i, act in enumerate(self.actuators):
+            c = float(commands[i]) if i < n_cmd else 0.0
+            if not (c == c):                       # NaN -> 0
+                c = 0.0
+            c = 1.0 if c > 1.0 else -1.0 if c < -1.0 else c
+            t = act.step(c)
+            if t:
+                c0, c1, c2, c3, c4, c5 = act.col
+                X += t * c0; Y += t * c1; Z += t * c2; K += t * c3; M += t * c4; N += t * c5
+        return [X, Y, Z, K, M, N]

@@ -1,14 +1,17 @@
 """Vehicles are data: a YAML file under params/vehicles/ becomes a VehicleModel.
 
 The model holds the matrices of Fossen's equation in the form the plant needs
-(M and its inverse, diagonal added mass and damping, restoring geometry) and
-the thruster geometry. A missing or malformed entry raises VehicleError
-naming the file and the entry.
+(M and its inverse, diagonal added mass and damping, restoring geometry, the
+degrees of freedom that move) and the actuators. A missing or malformed
+entry raises VehicleError naming the file and the entry. docs/PLANT.md
+describes the schema; autopilot/control/allocation.py reads only the
+``thrusters`` list's name, position_m, direction, max_forward_n and
+max_reverse_n.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +24,9 @@ VEHICLE_DIR = Path(__file__).resolve().parent.parent / "params" / "vehicles"
 _AXES_ADDED = ("X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot")
 _AXES_LINEAR = ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r")
 _AXES_QUAD = ("X_uu", "Y_vv", "Z_ww", "K_pp", "M_qq", "N_rr")
+DOF_NAMES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
+ACTUATOR_KINDS = ("force", "moment")
+THRUST_CURVES = ("linear", "quadratic", "table")
 
 
 class VehicleError(ValueError):
@@ -28,13 +34,39 @@ class VehicleError(ValueError):
 
 
 @dataclass(frozen=True)
+class Hysteresis:
+    """Backlash-like hysteresis (seed 003 eq. 3): dw/dt = Lambda |dv/dt| (c v - w) + B1 dv/dt,
+    v the command in, w the command out (normalised units); needs c > B1 > 0 for a loop."""
+
+    c: float = 1.0
+    lam: float = 1.0
+    b1: float = 0.346
+
+
+@dataclass(frozen=True)
 class Thruster:
+    """One actuator. ``kind: force`` pushes along ``direction`` at ``position_m``;
+    ``kind: moment`` is a pure moment about ``direction`` (limits then in N m)."""
+
     name: str
     position_m: np.ndarray       # body FRD, from the centre of gravity
-    direction: np.ndarray        # unit vector of positive thrust
-    max_forward_n: float
-    max_reverse_n: float
-    time_constant_s: float
+    direction: np.ndarray        # unit vector of positive thrust (or moment axis)
+    max_forward_n: float         # thrust (N) or moment (N m) at command +1
+    max_reverse_n: float         # magnitude at command -1
+    time_constant_s: float       # first-order rotor lag; 0 = none
+    kind: str = "force"
+    curve: str = "linear"        # thrust vs normalised rotor speed n: linear T ~ n, quadratic T ~ n|n|
+    table: tuple = ()            # ((command, thrust), ...) increasing commands, for curve: table
+    dead_zone: float = 0.0       # |command| below this gives no thrust (normalised)
+    delay_s: float = 0.0         # transport delay of the command
+    hysteresis: Hysteresis | None = None
+    efficiency: float = 1.0      # 1 = healthy, 0 = lost (faults scale it at run time)
+
+    def wrench_column(self) -> np.ndarray:
+        """Body wrench [X Y Z K M N] of unit thrust."""
+        if self.kind == "moment":
+            return np.concatenate([np.zeros(3), self.direction])
+        return np.concatenate([self.direction, np.cross(self.position_m, self.direction)])
 
 
 @dataclass(frozen=True)
@@ -52,19 +84,17 @@ class VehicleModel:
     sensors: dict
     M: np.ndarray                      # (6, 6) M_RB + M_A
     M_inv: np.ndarray
+    dof_mask: tuple = (True,) * 6      # False = that DOF is held (its velocity stays 0)
+    _g: float = 9.80665
+    extra: dict = field(default_factory=dict)   # documentation-only sections (control_quantity, ...)
 
     @property
     def weight_n(self) -> float:
         return self.mass_kg * self._g
 
-    _g: float = 9.80665
-
     def thrust_matrix(self) -> np.ndarray:
-        """(6, n) map from thruster forces (N) to the body wrench [X Y Z K M N]."""
-        cols = []
-        for t in self.thrusters:
-            cols.append(np.concatenate([t.direction, np.cross(t.position_m, t.direction)]))
-        return np.array(cols).T
+        """(6, n) map from actuator outputs (N or N m) to the body wrench [X Y Z K M N]."""
+        return np.array([t.wrench_column() for t in self.thrusters]).T
 
 
 def _vector(d: dict, keys: tuple[str, ...], where: str) -> np.ndarray:
@@ -84,6 +114,49 @@ def resolve_vehicle_path(name_or_path: str | Path) -> Path:
     return VEHICLE_DIR / f"{name_or_path}.yaml"
 
 
+def _thruster(t: dict, where: str) -> Thruster:
+    direction = np.array([float(x) for x in t["direction"]])
+    norm = float(np.linalg.norm(direction))
+    if direction.shape != (3,) or not norm > 0:
+        raise VehicleError(f"{where}: direction must be three numbers, not all zero")
+    kind = str(t.get("kind", "force"))
+    curve = str(t.get("curve", "linear"))
+    if kind not in ACTUATOR_KINDS:
+        raise VehicleError(f"{where}: kind {kind!r} is not one of {ACTUATOR_KINDS}")
+    if curve not in THRUST_CURVES:
+        raise VehicleError(f"{where}: curve {curve!r} is not one of {THRUST_CURVES}")
+    table = tuple((float(a), float(b)) for a, b in t.get("table", ()))
+    if curve == "table":
+        if len(table) < 2 or any(b[0] <= a[0] for a, b in zip(table, table[1:])):
+            raise VehicleError(f"{where}: table needs >= 2 [command, thrust] rows with increasing commands")
+    hyst = None
+    if t.get("hysteresis"):
+        h = t["hysteresis"]
+        hyst = Hysteresis(float(h.get("c", 1.0)), float(h.get("lambda", 1.0)), float(h.get("b1", 0.346)))
+        if not (hyst.c > 0 and hyst.lam > 0 and hyst.c > hyst.b1):
+            raise VehicleError(f"{where}: hysteresis needs c > 0, lambda > 0 and c > b1 (seed 003 eq. 3)")
+    th = Thruster(
+        name=str(t["name"]),
+        position_m=np.array([float(x) for x in t["position_m"]]),
+        direction=direction / norm,
+        max_forward_n=float(t["max_forward_n"]),
+        max_reverse_n=float(t["max_reverse_n"]),
+        time_constant_s=float(t.get("time_constant_s", 0.0)),
+        kind=kind, curve=curve, table=table,
+        dead_zone=float(t.get("dead_zone", 0.0)),
+        delay_s=float(t.get("delay_s", 0.0)),
+        hysteresis=hyst,
+        efficiency=float(t.get("efficiency", 1.0)),
+    )
+    if th.position_m.shape != (3,):
+        raise VehicleError(f"{where}: position_m needs three numbers")
+    if th.max_forward_n < 0 or th.max_reverse_n < 0 or th.time_constant_s < 0 or th.delay_s < 0:
+        raise VehicleError(f"{where}: limits, time_constant_s and delay_s must be >= 0")
+    if not 0.0 <= th.dead_zone < 1.0 or not 0.0 <= th.efficiency <= 1.0:
+        raise VehicleError(f"{where}: dead_zone must be in [0, 1) and efficiency in [0, 1]")
+    return th
+
+
 def load_vehicle(name_or_path: str | Path, env: Environment | None = None) -> VehicleModel:
     path = resolve_vehicle_path(name_or_path)
     env = env or Environment()
@@ -93,6 +166,8 @@ def load_vehicle(name_or_path: str | Path, env: Environment | None = None) -> Ve
         raise VehicleError(f"cannot read vehicle file {path}: {exc.strerror}") from None
     except yaml.YAMLError as exc:
         raise VehicleError(f"{path}: {exc}") from None
+    if not isinstance(doc, dict):
+        raise VehicleError(f"{path}: not a mapping")
     try:
         rb = doc["rigid_body"]
         hydro = doc["hydrodynamics"]
@@ -103,25 +178,35 @@ def load_vehicle(name_or_path: str | Path, env: Environment | None = None) -> Ve
         quad = -_vector(hydro["quadratic_damping"], _AXES_QUAD, f"{path}: hydrodynamics.quadratic_damping")
         buoyancy = mass * env.gravity_m_s2 + float(rb["residual_buoyancy_n"])
         r_b = np.array([float(x) for x in rb["r_b_m"]])
-        thrusters = tuple(
-            Thruster(
-                name=str(t["name"]),
-                position_m=np.array([float(x) for x in t["position_m"]]),
-                direction=np.array([float(x) for x in t["direction"]]) / np.linalg.norm(t["direction"]),
-                max_forward_n=float(t["max_forward_n"]),
-                max_reverse_n=float(t["max_reverse_n"]),
-                time_constant_s=float(t["time_constant_s"]),
-            )
-            for t in doc["thrusters"]
-        )
+        thrusters = []
+        for i, t in enumerate(doc["thrusters"]):
+            where = f"{path}: thrusters[{i}]"
+            try:
+                thrusters.append(_thruster(t, where))
+            except KeyError as exc:
+                raise VehicleError(f"{where}: missing entry {exc.args[0]!r}") from None
+            except (TypeError, ValueError) as exc:
+                if isinstance(exc, VehicleError):
+                    raise
+                raise VehicleError(f"{where}: {exc}") from None
+        mask = doc.get("dof_mask", [1] * 6)
+        if len(mask) != 6 or any(m not in (0, 1, True, False) for m in mask):
+            raise VehicleError(f"{path}: dof_mask needs six 0/1 entries ({', '.join(DOF_NAMES)})")
+        dof_mask = tuple(bool(m) for m in mask)
     except KeyError as exc:
         raise VehicleError(f"{path}: missing entry {exc.args[0]!r}") from None
     except (TypeError, ValueError) as exc:
+        if isinstance(exc, VehicleError):
+            raise
         raise VehicleError(f"{path}: {exc}") from None
     if inertia.shape != (3,) or r_b.shape != (3,):
         raise VehicleError(f"{path}: inertia_kg_m2 and r_b_m need three numbers each")
+    if mass <= 0 or (inertia <= 0).any():
+        raise VehicleError(f"{path}: mass and inertia must be > 0")
     if (added < 0).any() or (lin < 0).any() or (quad < 0).any():
         raise VehicleError(f"{path}: added mass and damping derivatives must be <= 0 (Fossen's sign)")
+    if not thrusters:
+        raise VehicleError(f"{path}: no thrusters")
     M = np.diag(np.concatenate([[mass] * 3, inertia]) + added)
     return VehicleModel(
         name=str(doc.get("name", path.stem)),
@@ -131,11 +216,13 @@ def load_vehicle(name_or_path: str | Path, env: Environment | None = None) -> Ve
         linear_damping=lin,
         quadratic_damping=quad,
         buoyancy_n=buoyancy,
-        height_m=float(doc["rigid_body"].get("height_m", 0.5)),
+        height_m=float(rb.get("height_m", 0.5)),
         r_b_m=r_b,
-        thrusters=thrusters,
-        sensors=dict(doc.get("sensors", {})),
+        thrusters=tuple(thrusters),
+        sensors=dict(doc.get("sensors", {}) or {}),
         M=M,
         M_inv=np.linalg.inv(M),
+        dof_mask=dof_mask,
         _g=env.gravity_m_s2,
+        extra={k: doc[k] for k in ("control_quantity", "heading_dead_time") if k in doc},
     )

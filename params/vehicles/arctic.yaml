@@ -3,6 +3,9 @@
 # Body frame FRD with its origin at the centre of gravity (r_g = 0).
 # Every number says where it comes from. "seed 001" = ../shared/seeds/001_*.
 name: arctic
+# All six DOF move (seed 001 controls four; roll and pitch are left to the
+# restoring moment). 1 = free, 0 = held: surge sway heave roll pitch yaw.
+dof_mask: [1, 1, 1, 1, 1, 1]
 description: Arctic AUV (seed 001), 2 x 0.6 x 0.7 m, 280 kg, six thrusters
 
 rigid_body:
@@ -15,8 +18,12 @@ rigid_body:
   # Positive buoyancy 2.7 N (seed 001 section 7.1.2): B = m g + 2.7 N, so the
   # displaced volume is (m g + 2.7) / (rho g) = 0.27344 m^3 at rho 1025.
   residual_buoyancy_n: 2.7
-  # Centre of buoyancy above the centre of gravity (seed 001 eq. 10). Assumed
-  # 0.10 m, a typical metacentric height for a frame vehicle with top floats.
+  # Centre of buoyancy above the centre of gravity: r_B = [0 0 -BG_z] (seed 001
+  # section 3, eq. 10). Roll and pitch are passively stable through this
+  # metacentric height: restoring moment W BG_z sin(theta) (seed 001 eq. 13).
+  # BG_z = 0.10 m is assumed (seed 001 gives no number), typical of a frame
+  # vehicle with top floats; it gives natural periods of 2 pi sqrt((I - K_pdot) / (W BG_z))
+  # = 1.7 s in roll and 2 pi sqrt((I_y - M_qdot) / (W BG_z)) = 4.5 s in pitch.
   r_b_m: [0.0, 0.0, -0.10]
 
 # Hydrodynamic coefficients, Fossen's notation and sign (negative derivatives;
@@ -58,25 +65,122 @@ hydrodynamics:
     M_qq: -184.5
     N_rr: -215.3
 
+# The "control quantity" of seed 001. The paper's controllers output a
+# dimensionless control quantity U (Figs. 9, 11, 12); section 7.1.2 relates
+# it to thrust: in steady depth hold the vertical pair's mean U = 55.062
+# overcomes the 2.7 N positive buoyancy, and "U = 55.062 corresponds to a
+# propeller thrust of 0.32 kg". So 1 unit of U = 0.32 kgf x 9.80665 / 55.062
+# = 0.0570 N of vertical thrust (the pair's total). The paper's own cross-check
+# ("the combined thrust of the two propellers is 0.27 kg" = 2.65 N ~ 2.7 N)
+# agrees with the buoyancy to 2 %; the 0.32 / 0.27 kg pair is not reconciled
+# in the text. A linear scale is what the paper implies, which is why the
+# thrusters below use curve: linear. The heading channel's identified gain
+# K = 0.0286 (eq. 54) is per unit of the same U.
+control_quantity:
+  u_reference: 55.062            # seed 001 section 7.1.2, mean U in steady depth hold
+  thrust_reference_kgf: 0.32     # seed 001 section 7.1.2
+  newton_per_unit: 0.0570        # 0.32 * 9.80665 / 55.062
+  buoyancy_check_n: 2.65         # 0.27 kgf "combined thrust of the two propellers"
+
+# Seed 001 section 7.1.1 (Table 2): the heading loop's residual variance is
+# least at d = 6 samples of 0.5 s, a 3 s dead time, with tau = 3.3531 s and
+# K = 0.0286 (eq. 54); the depth loop's is least at d = 0 (Table 4). The paper
+# does not say where the delay arises. Here it is a per-thruster transport
+# delay (delay_s) on every thruster that steers: the two main thrusters AND
+# the two channel (lateral) thrusters, because at x = +/-0.55 m the lateral
+# pair makes a yaw moment too and the allocator uses it for yaw. Surge and
+# sway therefore see the same 3 s delay (seed 001 identifies neither); the
+# vertical pair has none (depth loop d = 0).
+heading_dead_time:
+  delay_s: 3.0
+  source: seed 001 section 7.1.1, Table 2 (d = 6 at 0.5 s sampling)
+  modelled_as: delay_s on main_port, main_stbd, lat_fwd, lat_aft
+
 # Six thrusters in seed 001's arrangement (section 2, Fig. 2): two horizontal
 # main thrusters (surge and yaw), two horizontal channel thrusters (sway), two
 # vertical thrusters (heave). Positions in body FRD from the centre of gravity,
 # directions as unit vectors of positive thrust. A positive vertical command
 # pushes the vehicle down. The autopilot reads this section as its frame
-# definition (ArduSub's motor matrix idea); sitl reads all of it.
+# definition (ArduSub's motor matrix idea; it reads name, position_m,
+# direction, max_forward_n, max_reverse_n); sitl reads all of it.
+# Thrust limits, lag: assumed figures for a typical 8 kgf ROV thruster (seed 001
+# gives no thruster data). curve: linear per the control-quantity scale above.
+# dead_zone 0: seed 001 gives none (a Blue Robotics Basic ESC's +/-25 us band
+# would be 0.0625). efficiency 1: healthy (SIM_THRn_EFF scales it at run time).
 thrusters:
-  # Assumed figures for a typical 8 kgf ROV thruster (no datasheet in seed 001).
-  - {name: main_port,  position_m: [-0.80, -0.20, 0.0], direction: [1, 0, 0], max_forward_n: 80.0, max_reverse_n: 60.0, time_constant_s: 0.10}
-  - {name: main_stbd,  position_m: [-0.80,  0.20, 0.0], direction: [1, 0, 0], max_forward_n: 80.0, max_reverse_n: 60.0, time_constant_s: 0.10}
-  - {name: lat_fwd,    position_m: [ 0.55,  0.00, 0.0], direction: [0, 1, 0], max_forward_n: 80.0, max_reverse_n: 60.0, time_constant_s: 0.10}
-  - {name: lat_aft,    position_m: [-0.55,  0.00, 0.0], direction: [0, 1, 0], max_forward_n: 80.0, max_reverse_n: 60.0, time_constant_s: 0.10}
-  - {name: vert_fwd,   position_m: [ 0.60,  0.00, 0.0], direction: [0, 0, 1], max_forward_n: 80.0, max_reverse_n: 60.0, time_constant_s: 0.10}
-  - {name: vert_aft,   position_m: [-0.60,  0.00, 0.0], direction: [0, 0, 1], max_forward_n: 80.0, max_reverse_n: 60.0, time_constant_s: 0.10}
+  - {name: main_port, position_m: [-0.80, -0.20, 0.0], direction: [1, 0, 0], max_forward_n: 80.0, max_reverse_n: 60.0,
+     time_constant_s: 0.10, curve: linear, dead_zone: 0.0, delay_s: 3.0, efficiency: 1.0}
+  - {name: main_stbd, position_m: [-0.80,  0.20, 0.0], direction: [1, 0, 0], max_forward_n: 80.0, max_reverse_n: 60.0,
+     time_constant_s: 0.10, curve: linear, dead_zone: 0.0, delay_s: 3.0, efficiency: 1.0}
+  - {name: lat_fwd,   position_m: [ 0.55,  0.00, 0.0], direction: [0, 1, 0], max_forward_n: 80.0, max_reverse_n: 60.0,
+     time_constant_s: 0.10, curve: linear, dead_zone: 0.0, delay_s: 3.0, efficiency: 1.0}
+  - {name: lat_aft,   position_m: [-0.55,  0.00, 0.0], direction: [0, 1, 0], max_forward_n: 80.0, max_reverse_n: 60.0,
+     time_constant_s: 0.10, curve: linear, dead_zone: 0.0, delay_s: 3.0, efficiency: 1.0}
+  - {name: vert_fwd,  position_m: [ 0.60,  0.00, 0.0], direction: [0, 0, 1], max_forward_n: 80.0, max_reverse_n: 60.0,
+     time_constant_s: 0.10, curve: linear, dead_zone: 0.0, delay_s: 0.0, efficiency: 1.0}
+  - {name: vert_aft,  position_m: [-0.60,  0.00, 0.0], direction: [0, 0, 1], max_forward_n: 80.0, max_reverse_n: 60.0,
+     time_constant_s: 0.10, curve: linear, dead_zone: 0.0, delay_s: 0.0, efficiency: 1.0}
 
-# Sensors. Noise figures are first-cut values of the right class; issue 3
-# replaces them with datasheet-sourced models (rates, bias, latency).
+# Sensors (seed 001 section 2: TCM electronic compass, DVL, OCTANS INS, depth
+# gauge). Each at its own rate; a sensor faster than the 50 Hz frame rate is
+# read once per frame. "assumed" marks a figure no cited source gives.
 sensors:
-  imu:       {rate_hz: 50, gyro_noise_rad_s: 0.00087, accel_noise_m_s2: 0.02}   # ~0.05 deg/s per sample
-  compass:   {rate_hz: 50, noise_gauss: 0.0015}                                # ~0.3 deg heading (TCM class)
-  pressure:  {rate_hz: 50, noise_hpa: 1.0}                                     # 1 hPa ~ 1 cm of sea water
-  dvl:       {rate_hz: 10, noise_m_s: 0.003, max_altitude_m: 80.0}
+  # Raw inertial sensor: the ADIS16448 figures used by the rotors_simulator
+  # Gazebo IMU plugin (ethz-asl, gazebo_imu_plugin.h, "default values for the
+  # ADIS16448 IMU", from the ADIS16448 datasheet): gyro noise density
+  # 2 * 35 deg/h/sqrt(Hz) = 3.3936e-4 rad/s/sqrt(Hz), gyro bias random walk
+  # 2 * 4 deg/h/sqrt(h) = 3.8785e-5 rad/s^2/sqrt(Hz), turn-on bias 0.5 deg/s =
+  # 0.0087 rad/s; accel noise density 2 * 2e-3 = 0.004 m/s^2/sqrt(Hz), bias
+  # random walk 2 * 3e-3 = 0.006 m/s^3/sqrt(Hz), turn-on bias 20 mg = 0.196 m/s^2.
+  # Resolution (ADIS16448 datasheet): gyro 0.04 deg/s/LSB, accel 0.833 mg/LSB.
+  # The Arctic AUV's OCTANS is a FOG INS far better than this; a MEMS part is
+  # the harder, more common case for an autopilot. Latency: one sample, taken as 0.
+  imu:
+    rate_hz: 50
+    gyro_noise_density: 3.3936e-4
+    gyro_bias_random_walk: 3.8785e-5
+    gyro_turn_on_bias_sigma: 0.0087
+    gyro_quant_rad_s: 6.98e-4
+    accel_noise_density: 0.004
+    accel_bias_random_walk: 0.006
+    accel_turn_on_bias_sigma: 0.196
+    accel_quant_m_s2: 0.00817
+    latency_s: 0.0
+  # PNI TCM electronic compass (seed 001): heading accuracy 0.3 deg rms and
+  # 0.1 deg resolution (PNI TCM user manual, specifications), as field noise
+  # |H| x 0.3 deg = 0.20 G x 0.00524 rad = 0.00105 G per axis. Rate 30 Hz
+  # (the TCM's maximum output rate is of that order; assumed). Latency assumed 0.
+  compass:
+    rate_hz: 30
+    noise_gauss: 0.00105
+    quant_gauss: 0.0
+    latency_s: 0.0
+  # Depth gauge: TE MS5837-30BA (as in the Blue Robotics Bar30): RMS resolution
+  # 0.2 mbar at OSR 8192, output resolution 0.25 mbar (rev C2 datasheet,
+  # pressure calculation), ~18 ms per conversion, so a pressure + temperature
+  # pair every ~40 ms: 20 Hz with 20 ms latency. 1 hPa ~ 1 cm of sea water.
+  pressure:
+    rate_hz: 20
+    noise_hpa: 0.2
+    quant_hpa: 0.25
+    latency_s: 0.02
+  # DVL: Nortek DVL1000 class; bottom-track range 0.3 - 75 m (Nortek DVL1000
+  # datasheet; VideoRay's integration notes: "limited to about 75 m"),
+  # long-term accuracy +/-0.1 % +/-0.1 cm/s (datasheet) as a turn-on bias of
+  # 0.001 m/s; single-ping noise 0.005 m/s, 4 Hz and 50 ms latency assumed
+  # (the datasheet's precision depends on speed and ping setup).
+  dvl:
+    rate_hz: 4
+    noise_m_s: 0.005
+    turn_on_bias_sigma_m_s: 0.001
+    min_altitude_m: 0.3
+    max_altitude_m: 75.0
+    latency_s: 0.05
+  # GPS antenna on the top: fix only at the surface (depth < 0.3 m). u-blox
+  # NEO-M8 class: 2.5 m CEP horizontal (u-blox NEO-M8 datasheet) = 2.1 m per
+  # axis; vertical 4 m assumed; 5 Hz.
+  gps:
+    rate_hz: 5
+    noise_h_m: 2.1
+    noise_v_m: 4.0
+    max_depth_m: 0.3
