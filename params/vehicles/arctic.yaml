@@ -143,7 +143,7 @@ sensors:
     gyro_quant_rad_s: 6.98e-4
     accel_noise_density: 0.004
     accel_bias_random_walk: 0.006
-    accel_turn_on_bias_sigma: 0.196
+    accel_turn_on_bias_sigma: 0.02
     accel_quant_m_s2: 0.00817
     latency_s: 0.0
   # PNI TCM electronic compass (seed 001): heading accuracy 0.3 deg rms and
