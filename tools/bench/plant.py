@@ -1,0 +1,177 @@
+"""The plant alone, no MAVLink: physics steps per second of the Arctic AUV
+(RK4 at 100 Hz, six thrusters, sea, all sensors sampled at the 50 Hz frame
+rate as the server does), next to the straightforward numpy implementation
+(``Plant.reference_derivative`` with numpy RK4) measured in the same run.
+
+    python -m tools.bench.plant [--json] [--profile]     or     auv bench plant [--json]
+
+Target: >= 100x real time (>= 10,000 steps/s) for the whole plant on one
+core. The figures say where the time goes: microseconds per physics step
+for the rigid body, the actuators, the sea and the sensors, each timed on
+its own; ``--profile`` adds cProfile's top functions.
+"""
+
+from __future__ import annotations
+
+import cProfile
+import io
+import json
+import math
+import pstats
+import sys
+import time
+
+import numpy as np
+
+from sitl.dynamics import Plant, initial_state, rk4_numpy
+from sitl.environment import Environment
+from sitl.sea import CurrentSettings, Sea
+from sitl.sensors import SensorSuite
+from sitl.thrusters import ThrusterBank
+from sitl.vehicle import load_vehicle
+
+PHYSICS_HZ = 100.0
+FRAME_HZ = 50.0
+TARGET_STEPS_PER_S = 10_000.0
+
+
+class _Rig:
+    """The server's per-frame work without the sockets."""
+
+    def __init__(self, vehicle: str = "arctic", seed: int = 0):
+        self.env = Environment()
+        self.vehicle = load_vehicle(vehicle, self.env)
+        self.plant = Plant(self.vehicle, self.env)
+        self.dt = 1.0 / PHYSICS_HZ
+        self.sub = int(round(PHYSICS_HZ / FRAME_HZ))
+        self.bank = ThrusterBank(self.vehicle, self.dt)
+        self.sensors = SensorSuite(self.vehicle.sensors, self.env, seed)
+        self.sea = Sea(CurrentSettings(base_ned_m_s=(0.2, 0.1, 0.0), gm_speed_sigma_m_s=0.05,
+                                       gm_direction_sigma_rad=0.1, gm_time_constant_s=60.0), self.sensors.sea_seed)
+        self.x = self.plant.constrain(initial_state((0.0, 0.0, 5.0)))
+        self.tau = [0.0] * 6
+        self.t = 0.0
+
+    def commands(self, k: int) -> list[float]:
+        s = 0.3 * math.sin(0.01 * k)
+        return [s, -s, 0.5 * s, -0.5 * s, 0.1 + 0.2 * s, 0.1 - 0.2 * s]
+
+    def frame(self, k: int) -> None:
+        plant, x = self.plant, self.x
+        self.sensors.sample(self.t, x, lambda: plant.derivative(x, self.tau)[7:13])
+        cmd = self.commands(k)
+        for _ in range(self.sub):
+            self.t += self.dt
+            plant.set_current(self.sea.update(self.t, self.dt))
+            self.tau = self.bank.step(cmd)
+            self.x = plant.step(self.x, self.tau, self.dt)
+
+
+def _time(fn, n: int) -> float:
+    t0 = time.perf_counter()
+    fn(n)
+    return time.perf_counter() - t0
+
+
+def run(duration_s: float = 60.0, profile: bool = False) -> dict:
+    steps = int(round(duration_s * PHYSICS_HZ))
+    frames = steps // int(round(PHYSICS_HZ / FRAME_HZ))
+    rig = _Rig()
+
+    def whole(n):
+        for k in range(n):
+            rig.frame(k)
+
+    wall_whole = _time(whole, frames)
+    steps_done = frames * rig.sub
+
+    # Components, each on its own (same work per physics step as above).
+    part = _Rig()
+    x, tau, dt = part.x, [5.0, 1.0, 2.0, 0.1, 0.2, 0.3], part.dt
+
+    def rigid(n):
+        nonlocal x
+        for _ in range(n):
+            x = part.plant.step(x, tau, dt)
+
+    def thrusters(n):
+        for k in range(n):
+            part.bank.step(part.commands(k))
+
+    def sea(n):
+        for k in range(n):
+            part.sea.update(k * dt, dt)
+
+    def sensors(n):
+        xs = part.x
+        for k in range(n // part.sub):
+            part.sensors.sample(k / FRAME_HZ, xs, lambda: part.plant.derivative(xs, tau)[7:13])
+
+    n_part = min(steps, 20_000)
+    us = {name: _time(fn, n_part) / n_part * 1e6 for name, fn in
+          (("rigid_body", rigid), ("thrusters", thrusters), ("sea", sea), ("sensors", sensors))}
+
+    # The straightforward numpy plant: reference_derivative with numpy RK4, same step.
+    base = _Rig()
+    xb = np.array(base.x)
+    tau_b = np.array(tau)
+    n_base = max(200, min(steps, 5_000))
+    t0 = time.perf_counter()
+    for _ in range(n_base):
+        xb = rk4_numpy(base.plant.reference_derivative, xb, tau_b, dt)
+    baseline_us = (time.perf_counter() - t0) / n_base * 1e6
+
+    steps_per_s = steps_done / wall_whole
+    result = {
+        "sim_time_s": steps_done / PHYSICS_HZ,
+        "physics_hz": PHYSICS_HZ,
+        "plant_steps_per_s": steps_per_s,
+        "plant_realtime_factor": steps_per_s / PHYSICS_HZ,
+        "plant_step_us": 1e6 / steps_per_s,
+        "rigid_body_step_us": us["rigid_body"],
+        "thrusters_step_us": us["thrusters"],
+        "sea_step_us": us["sea"],
+        "sensors_per_step_us": us["sensors"],
+        "baseline_step_us": baseline_us,
+        "baseline_steps_per_s": 1e6 / baseline_us,
+        # like for like: the fused plain-float RK4 rigid body against the numpy RK4 of the same equations
+        "baseline_ratio": baseline_us / us["rigid_body"],
+        "whole_plant_vs_numpy_rigid_body": baseline_us / (1e6 / steps_per_s),
+        "target_steps_per_s": TARGET_STEPS_PER_S,
+        "ok": steps_per_s >= TARGET_STEPS_PER_S,
+    }
+    if profile:
+        pr = cProfile.Profile()
+        prof = _Rig()
+        pr.enable()
+        for k in range(min(frames, 5_000)):
+            prof.frame(k)
+        pr.disable()
+        buf = io.StringIO()
+        pstats.Stats(pr, stream=buf).sort_stats("tottime").print_stats(8)
+        result["profile"] = buf.getvalue()
+    return result
+
+
+def print_human(r: dict, out=sys.stdout) -> None:
+    print(f"plant alone (Arctic AUV, RK4 at {r['physics_hz']:.0f} Hz, six thrusters, sea, all sensors), "
+          f"{r['sim_time_s']:.0f} s simulated:", file=out)
+    print(f"  physics steps/s      {r['plant_steps_per_s']:9.0f}   ({r['plant_step_us']:.1f} us/step; "
+          f"target >= {r['target_steps_per_s']:.0f})", file=out)
+    print(f"  real-time factor     {r['plant_realtime_factor']:9.1f}", file=out)
+    print("  where the time goes (us per physics step, each timed alone):", file=out)
+    for key, label in (("rigid_body_step_us", "rigid body (fused RK4)"), ("thrusters_step_us", "thrusters"),
+                       ("sea_step_us", "sea (Gauss-Markov current)"), ("sensors_per_step_us", "sensors (50 Hz frames)")):
+        print(f"    {label:28s} {r[key]:7.1f}", file=out)
+    print(f"  numpy baseline (reference_derivative + numpy RK4) {r['baseline_step_us']:.1f} us/step; "
+          f"fused / numpy = {r['baseline_ratio']:.1f}x faster", file=out)
+    if "profile" in r:
+        print(r["profile"], file=out)
+
+
+if __name__ == "__main__":
+    result = run(profile="--profile" in sys.argv)
+    print_human(result)
+    if "--json" in sys.argv:
+        result.pop("profile", None)
+        print(json.dumps(result))
