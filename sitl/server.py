@@ -284,7 +284,14 @@ class SimServer:
                 nan, nan, nan, [nan] * 4, v[0], v[1], v[2], nan, nan, nan,
                 [nan] * 21, vel_cov, 0, mavlink.MAV_ESTIMATOR_TYPE_UNKNOWN,
                 100 if f.dvl_bottom_lock else 0).pack(mav))
-            alt_cm = int(min(max(f.altitude_m, 0.0) * 100, 65535)) if f.dvl_bottom_lock else 0
+            # No lock: beyond the range the altitude is unknown (UINT16_MAX, MAVLink's "unknown");
+            # closer than the minimum, the vehicle is at most min_distance off the bottom.
+            if f.dvl_bottom_lock:
+                alt_cm = int(min(max(f.altitude_m, 0.0) * 100, 65534))
+            elif f.altitude_m < self.sensors.dvl_min_altitude_m:
+                alt_cm = int(self.sensors.dvl_min_altitude_m * 100)
+            else:
+                alt_cm = 65535
             parts.append(mav.distance_sensor_encode(
                 self.time_us // 1000, int(self.sensors.dvl_min_altitude_m * 100),
                 int(self.sensors.dvl_max_altitude_m * 100), alt_cm,
