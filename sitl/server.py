@@ -170,6 +170,7 @@ class SimServer:
         self.faults = sorted(faults, key=lambda e: e.time_s)
         self._next_fault = 0
         self.param_changes = 0
+        self._last_gps = None
 
     # -- parameters and faults -------------------------------------------
     def _init_params(self, c: CurrentSettings) -> None:
@@ -324,11 +325,15 @@ class SimServer:
 
     def _gps_message(self, f):
         err = f.gps_error_ned_m
-        lat, lon = self._lat_lon_deg(err[0], err[1])
-        v_ned = self._velocity_ned()
+        if self.sensors.gps.stuck and self._last_gps is not None:
+            lat, lon, alt_m, v_ned = self._last_gps              # a stuck receiver repeats its last fix
+        else:
+            lat, lon = self._lat_lon_deg(err[0], err[1])
+            alt_m, v_ned = -(self.x[2] + err[2]), self._velocity_ned()
+            self._last_gps = (lat, lon, alt_m, v_ned)
         fix = f.gps_fix
         return self.sim.mav.hil_gps_encode(
-            self.time_us, 3 if fix else 0, int(lat * 1e7), int(lon * 1e7), int(-(self.x[2] + err[2]) * 1000),
+            self.time_us, 3 if fix else 0, int(lat * 1e7), int(lon * 1e7), int(alt_m * 1000),
             int(min(f.gps_h_std_m * 100, 65534)) if fix else 65535,
             int(min(f.gps_v_std_m * 100, 65534)) if fix else 65535, 65535,
             int(v_ned[0] * 100), int(v_ned[1] * 100), int(v_ned[2] * 100), 65535,
