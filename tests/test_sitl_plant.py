@@ -168,3 +168,27 @@ def test_ship_equations_match_seed_003_eq_2():
     assert d[7] == pytest.approx((m_v * v * r + tau_u) / m_u, rel=1e-12)
     assert d[8] == pytest.approx(-m_u * u * r / m_v, rel=1e-12)
     assert d[12] == pytest.approx(((m_u - m_v) * u * v + tau_r) / m_r, rel=1e-12)
+
+
+def test_roll_and_pitch_are_passively_stable_with_the_predicted_period():
+    """BG_z = 0.1 m: released tilted, roll and pitch oscillate back to level;
+    the damped pitch period follows from I_y - M_qdot, B BG_z and M_q (seed 001 eq. 13)."""
+    plant = plant_of("arctic")
+    v = plant.vehicle
+    bg = -v.r_b_m[2]
+    assert bg > 0
+    x = plant.constrain(initial_state((0, 0, 20.0), (0.0, 0.05, 0.0)))
+    pitches = []
+    for _ in range(int(12 / DT)):
+        x = plant.step(x, [0.0] * 6, DT)
+        pitches.append(quat_to_euler(np.array(x[3:7]))[1])
+    p = np.array(pitches)
+    crossings = np.where(np.diff(np.sign(p)) != 0)[0]
+    period = 2 * (crossings[1] - crossings[0]) * DT
+    inertia, stiffness = v.inertia_kg_m2[1] + v.added_mass[4], v.buoyancy_n * bg
+    zeta = v.linear_damping[4] / (2 * math.sqrt(inertia * stiffness))      # small angle: linear damping
+    expected = 2 * math.pi * math.sqrt(inertia / stiffness) / math.sqrt(1 - zeta * zeta)
+    assert period == pytest.approx(expected, rel=0.05)
+    x = simulate(plant, initial_state((0, 0, 20.0), (0.3, -0.2, 0.0)), [0.0] * 6, 60.0)
+    roll, pitch, _ = quat_to_euler(np.array(x[3:7]))
+    assert abs(roll) < 0.01 and abs(pitch) < 0.01
