@@ -32,6 +32,15 @@ class NormalStream:
         self._i = i + 1
         return self._buf[i]
 
+    def take(self, n: int) -> list[float]:
+        """n standard normal samples (the same sequence as n calls of ``next``)."""
+        i = self._i
+        if i + n > len(self._buf):
+            self._buf = self._buf[i:] + self._rng.standard_normal(_BLOCK).tolist()
+            i = 0
+        self._i = i + n
+        return self._buf[i:i + n]
+
     def uniform(self) -> float:
         """One uniform sample in [0, 1) (drawn directly; used rarely)."""
         return float(self._rng.random())

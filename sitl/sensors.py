@@ -58,6 +58,10 @@ class Channel:
         tob = self._axes(turn_on_bias_sigma, "turn-on bias")
         fixed = self._axes(bias, "bias")
         self.bias = [b + s * self.noise.next() if s else b for b, s in zip(fixed, tob)]
+        sqrt_dt = math.sqrt(self.period_s)
+        self._rw_step = [k * sqrt_dt for k in self.bias_rw] if any(self.bias_rw) else None
+        self._noisy = any(self.noise_std)
+        self._quantised = any(self.quant)
         self.next_sample_s = 0.0
         self.pending: list[tuple[float, list[float]]] = []
         self.last: list[float] | None = None
@@ -77,19 +81,16 @@ class Channel:
 
     def measure(self, truth) -> list[float]:
         """One noisy, biased, quantised reading of ``truth`` (advances the bias random walk)."""
-        out = []
-        sqrt_dt = math.sqrt(self.period_s)
-        ns = self.noise_scale
-        for i in range(self.dim):
-            if self.bias_rw[i]:
-                self.bias[i] += self.bias_rw[i] * sqrt_dt * self.noise.next()
-            y = truth[i] + self.bias[i] + self.bias_step[i]
-            if self.noise_std[i]:
-                y += ns * self.noise_std[i] * self.noise.next()
-            q = self.quant[i]
-            if q:
-                y = q * round(y / q)
-            out.append(y)
+        bias = self.bias
+        if self._rw_step:
+            for i, (k, n) in enumerate(zip(self._rw_step, self.noise.take(self.dim))):
+                bias[i] += k * n
+        out = [t + b + s for t, b, s in zip(truth, bias, self.bias_step)]
+        if self._noisy:
+            ns = self.noise_scale
+            out = [y + ns * sd * n for y, sd, n in zip(out, self.noise_std, self.noise.take(self.dim))]
+        if self._quantised:
+            out = [q * round(y / q) if q else y for y, q in zip(out, self.quant)]
         return out
 
     def offer(self, t_s: float, truth_fn) -> None:

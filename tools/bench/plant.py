@@ -6,7 +6,8 @@ rate as the server does), next to the straightforward numpy implementation
     python -m tools.bench.plant [--json] [--profile]     or     auv bench plant [--json]
 
 Target: >= 100x real time (>= 10,000 steps/s) for the whole plant on one
-core. The figures say where the time goes: microseconds per physics step
+core. Every figure is the best of five repetitions (a shared machine only
+ever adds time). The figures say where the time goes: microseconds per physics step
 for the rigid body, the actuators, the sea and the sensors, each timed on
 its own; ``--profile`` adds cProfile's top functions.
 """
@@ -67,10 +68,19 @@ class _Rig:
             self.x = plant.step(self.x, self.tau, self.dt)
 
 
+REPEATS = 5
+
+
 def _time(fn, n: int) -> float:
-    t0 = time.perf_counter()
-    fn(n)
-    return time.perf_counter() - t0
+    """Best of REPEATS runs of fn over n/REPEATS items, scaled to n: the least-disturbed
+    figure on a shared machine (other processes only ever add time)."""
+    chunk = max(1, n // REPEATS)
+    best = float("inf")
+    for _ in range(REPEATS):
+        t0 = time.perf_counter()
+        fn(chunk)
+        best = min(best, time.perf_counter() - t0)
+    return best * n / chunk
 
 
 def run(duration_s: float = 60.0, profile: bool = False) -> dict:
@@ -78,12 +88,16 @@ def run(duration_s: float = 60.0, profile: bool = False) -> dict:
     frames = steps // int(round(PHYSICS_HZ / FRAME_HZ))
     rig = _Rig()
 
+    done = 0
+
     def whole(n):
-        for k in range(n):
+        nonlocal done
+        for k in range(done, done + n):
             rig.frame(k)
+        done += n
 
     wall_whole = _time(whole, frames)
-    steps_done = frames * rig.sub
+    steps_done = frames * rig.sub                 # wall_whole is scaled to all frames
 
     # Components, each on its own (same work per physics step as above).
     part = _Rig()
@@ -102,10 +116,14 @@ def run(duration_s: float = 60.0, profile: bool = False) -> dict:
         for k in range(n):
             part.sea.update(k * dt, dt)
 
+    frame_k = 0
+
     def sensors(n):
+        nonlocal frame_k
         xs = part.x
-        for k in range(n // part.sub):
+        for k in range(frame_k, frame_k + n // part.sub):
             part.sensors.sample(k / FRAME_HZ, xs, lambda: part.plant.derivative(xs, tau)[7:13])
+        frame_k += n // part.sub
 
     n_part = min(steps, 20_000)
     us = {name: _time(fn, n_part) / n_part * 1e6 for name, fn in
@@ -116,10 +134,13 @@ def run(duration_s: float = 60.0, profile: bool = False) -> dict:
     xb = np.array(base.x)
     tau_b = np.array(tau)
     n_base = max(200, min(steps, 5_000))
-    t0 = time.perf_counter()
-    for _ in range(n_base):
-        xb = rk4_numpy(base.plant.reference_derivative, xb, tau_b, dt)
-    baseline_us = (time.perf_counter() - t0) / n_base * 1e6
+
+    def baseline(n):
+        nonlocal xb
+        for _ in range(n):
+            xb = rk4_numpy(base.plant.reference_derivative, xb, tau_b, dt)
+
+    baseline_us = _time(baseline, n_base) / n_base * 1e6
 
     steps_per_s = steps_done / wall_whole
     result = {
