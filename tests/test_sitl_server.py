@@ -55,3 +55,22 @@ def test_current_step_moves_the_vehicle_at_20_s():
     for _ in range(int(20 * 50)):
         s.advance()
     assert s.plant.derivative(s.x, [0.0] * 6)[0] == pytest.approx(1.0, abs=0.1)   # carried along
+
+
+def test_param_read_by_name_and_index_and_refused_set():
+    from pymavlink.dialects.v20 import common as mavlink
+
+    s = server_for("arctic")
+    sent = []
+    s.monitor.send = lambda msg: sent.append(msg)
+    s._handle_monitor(mavlink.MAVLink_param_request_read_message(1, 200, b"SIM_CUR_N", -1))
+    s._handle_monitor(mavlink.MAVLink_param_request_read_message(1, 200, b"", 0))
+    s._handle_monitor(mavlink.MAVLink_param_request_read_message(1, 1, b"SIM_CUR_N", -1))   # the autopilot's
+    values = [m for m in sent if m.get_type() == "PARAM_VALUE"]
+    assert [(m.param_id, m.param_index) for m in values] == [
+        ("SIM_CUR_N", s.params.index("SIM_CUR_N")), (s.params.name_at(0), 0)]
+    sent.clear()
+    s._handle_monitor(mavlink.MAVLink_param_set_message(1, 200, b"SIM_THR1_EFF", 2.0, mavlink.MAV_PARAM_TYPE_REAL32))
+    kinds = [m.get_type() for m in sent]
+    assert "STATUSTEXT" in kinds and sent[-1].get_type() == "PARAM_VALUE" and sent[-1].param_value == 1.0
+    assert s.thrusters.actuators[0].fault_efficiency == 1.0
