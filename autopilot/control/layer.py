@@ -32,6 +32,8 @@ PARAMS = [
     ParamDef("HDG_KI", 2.0, 0.0, 500.0, "N m/(rad s)", "heading loop integral gain"),
     ParamDef("HDG_KD", 90.0, 0.0, 5000.0, "N m/(rad/s)", "heading loop damping on the measured yaw rate"),
     ParamDef("HDG_IMAX", 10.0, 0.0, 200.0, "N m", "heading loop integrator limit"),
+    ParamDef("HDG_IBAND_DEG", 5.0, 0.0, 180.0, "deg", "heading integral separation band (seed 001 eq. 49)"),
+    ParamDef("DEP_IBAND_M", 1.0, 0.0, 100.0, "m", "depth integral separation band (seed 001 eq. 49)"),
     ParamDef("SPD_KP", 150.0, 0.0, 5000.0, "N/(m/s)", "surge speed loop proportional gain"),
     ParamDef("SPD_KI", 40.0, 0.0, 2000.0, "N/m", "surge speed loop integral gain"),
     ParamDef("SPD_IMAX", 150.0, 0.0, 1000.0, "N", "surge speed loop integrator limit (carries the drag)"),
@@ -122,11 +124,11 @@ class ControlLayer:
 
     def _depth_gains(self) -> PidGains:
         p = self.params
-        return PidGains(p["DEP_KP"], p["DEP_KI"], p["DEP_KD"], p["DEP_IMAX"])
+        return PidGains(p["DEP_KP"], p["DEP_KI"], p["DEP_KD"], p["DEP_IMAX"], i_band=p["DEP_IBAND_M"])
 
     def _heading_gains(self) -> PidGains:
         p = self.params
-        return PidGains(p["HDG_KP"], p["HDG_KI"], p["HDG_KD"], p["HDG_IMAX"])
+        return PidGains(p["HDG_KP"], p["HDG_KI"], p["HDG_KD"], p["HDG_IMAX"], i_band=math.radians(p["HDG_IBAND_DEG"]))
 
     def _speed_gains(self) -> PidGains:
         p = self.params

@@ -5,7 +5,9 @@ The D term acts on the measured rate, not on the differentiated error (seed
 001 eq. 37: velocity feedback removes a closed-loop zero and a derivative
 kick on set-point steps). Anti-windup as in AC_PID: while the output is
 saturated here or ``limited`` further down the chain, the integrator may
-shrink but not grow. Non-finite input leaves the state alone and gives 0.
+shrink but not grow; with integral separation (seed 001 eq. 49) it stops
+while the error is outside a band, so a long slew does not wind it up.
+Non-finite input leaves the state alone and gives 0.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ class PidGains:
     kd: float = 0.0
     i_max: float = 0.0           # bound on |ki * integral|, output units
     out_max: float = math.inf    # bound on |output|
+    i_band: float = math.inf     # integrate only while |error| <= i_band (seed 001 eq. 49)
 
 
 class FixedPid:
@@ -68,7 +71,7 @@ class FixedPid:
         p = g.kp * error
         d = -g.kd * state.rate
         unclipped = p + self._i_term + d + feed_forward
-        if g.ki > 0.0 and dt_s > 0.0:
+        if g.ki > 0.0 and dt_s > 0.0 and abs(error) <= g.i_band:
             step = g.ki * error * dt_s
             saturated = limited or abs(unclipped) >= g.out_max
             # Anti-windup: while saturated only a step that reduces |I| is taken.
