@@ -141,6 +141,9 @@ class ErrorStateEKF:
         self._F = np.eye(N_STATES)
         self._Q = np.zeros((N_STATES, N_STATES))
         self._q_dt = -1.0
+        self._n_pred = 0
+        self._ht_dvl = np.zeros((N_STATES, 3))
+        self._h_yaw = np.zeros(N_STATES)
         self.omega = (0.0, 0.0, 0.0)   # last bias-corrected body rate, rad/s
         # diagnostics of the last update (filterpy style)
         self.y = None
@@ -218,7 +221,9 @@ class ErrorStateEKF:
         F[5, 7] = (r[6] * fz - r[8] * fx) * dt
         F[5, 8] = (r[7] * fx - r[6] * fy) * dt
         # dv/dba = -R dt
-        F[3:6, 12:15] = (-dt * np.array(r)).reshape(3, 3)
+        F[3, 12], F[3, 13], F[3, 14] = -r[0] * dt, -r[1] * dt, -r[2] * dt
+        F[4, 12], F[4, 13], F[4, 14] = -r[3] * dt, -r[4] * dt, -r[5] * dt
+        F[5, 12], F[5, 13], F[5, 14] = -r[6] * dt, -r[7] * dt, -r[8] * dt
         # dtheta/dtheta = I - [w]x dt
         F[6, 7] = wz * dt
         F[6, 8] = -wy * dt
@@ -226,53 +231,100 @@ class ErrorStateEKF:
         F[7, 8] = wx * dt
         F[8, 6] = wy * dt
         F[8, 7] = -wx * dt
-        P = F @ self.P @ F.T
+        P = F.dot(self.P).dot(F.T)
         P += self._Q
+        self._n_pred += 1
+        if self._n_pred & 63 == 0:
+            # BLAS sums (i, j) and (j, i) in different orders; keep P exactly symmetric
+            P += P.T
+            P *= 0.5
         self.P = P
 
     # ------------------------------------------------------------------ update
-    def fuse(self, y: np.ndarray, H: np.ndarray, R: np.ndarray, gate_nis: float) -> bool:
-        """Gate then fuse residual y (m,) with Jacobian H (m, 15) and noise R (m, m).
+    # Every numpy call costs ~1-1.5 us on small arrays here, whatever its size,
+    # so the algebra below is arranged for few calls (ndarray.dot, reshape views).
+    # The covariance update is Joseph's congruence
+    #   P+ = (I - K H) P (I - K H)' + K R K'
+    # evaluated as the product itself (not an algebraically equal rewrite such
+    # as P - K S K', which loses symmetry and definiteness to rounding: over a
+    # 30-minute survey, 10^5 such updates made P indefinite and the filter
+    # diverge). It holds for any gain K.
 
-        Returns True if fused. self.nis is set either way (the test statistic).
+    def fuse_scalar(self, y: float, h: np.ndarray, r: float, gate_nis: float) -> bool:
+        """Gate then fuse one scalar residual y with Jacobian row h (15,) and noise variance r.
+
+        NIS = y^2 / s with s = h P h' + r from the current P. Returns True if fused.
         """
         P = self.P
-        PHt = P @ H.T
-        S = H @ PHt + R
-        m = S.shape[0]
-        if m == 1:
-            s = S[0, 0]
-            Sinv = np.array([[1.0 / s]])
-        else:
-            Sinv = _inv_small(S)
-        nis = float(y @ Sinv @ y)
-        self.y, self.S, self.nis = y, S, nis
-        if not (nis <= gate_nis):  # also rejects NaN
+        PHt = P.dot(h)
+        s = float(PHt.dot(h)) + r
+        nis = y * y / s if s > 0.0 else math.inf
+        self.y, self.S, self.nis = y, s, nis
+        if not (nis <= gate_nis):  # also refuses NaN
             return False
-        K = PHt @ Sinv
-        self.K = K
-        IKH = self._I - K @ H
-        P = IKH @ P @ IKH.T
-        P += K @ R @ K.T
+        k = PHt * (1.0 / s)
+        kc = k.reshape(N_STATES, 1)
+        IKH = self._I - kc.dot(h.reshape(1, N_STATES))
+        P = IKH.dot(P).dot(IKH.T)
+        P += (kc * r).dot(k.reshape(1, N_STATES))
         self.P = P
-        self.inject(K @ y)
+        self.K = k
+        self.inject(k.tolist(), y)
         return True
 
-    def inject(self, dx: np.ndarray) -> None:
-        """Fold an error-state correction into the nominal state."""
-        d = dx.tolist()
+    def fuse(self, y, Ht: np.ndarray, R: np.ndarray, gate_nis: float) -> bool:
+        """Gate then fuse residual y (m floats) with the transposed Jacobian Ht (15, m) and noise R (m, m).
+
+        NIS = y' S^-1 y with S = H P H' + R from the current P. Returns True if fused.
+        """
+        P = self.P
+        PHt = P.dot(Ht)
+        S = Ht.T.dot(PHt)
+        S += R
+        Sinv, Sl = _inv_small(S)
+        # NIS in plain floats (m <= 3)
+        m = len(y)
+        nis = 0.0
+        for i in range(m):
+            row = Sl[i]
+            acc = 0.0
+            for j in range(m):
+                acc += row[j] * y[j]
+            nis += y[i] * acc
+        self.y, self.S, self.nis = y, S, nis
+        if not (nis <= gate_nis):
+            return False
+        K = PHt.dot(Sinv)
+        IKH = self._I - K.dot(Ht.T)
+        P = IKH.dot(P).dot(IKH.T)
+        P += K.dot(R).dot(K.T)
+        self.P = P
+        self.K = K
+        self.inject(K.dot(y).tolist())
+        return True
+
+    def inject(self, d: list, scale: float = 1.0) -> None:
+        """Fold an error-state correction (15 floats, times ``scale``) into the nominal state."""
         p, v, bg, ba = self.p, self.v, self.bg, self.ba
         for i in range(3):
-            p[i] += d[i]
-            v[i] += d[3 + i]
-            bg[i] += d[9 + i]
-            ba[i] += d[12 + i]
-        self.q = quat_mul_rotvec(self.q, d[6], d[7], d[8])
-        self.R = quat_to_dcm(*self.q)
+            p[i] += d[i] * scale
+            v[i] += d[3 + i] * scale
+            bg[i] += d[9 + i] * scale
+            ba[i] += d[12 + i] * scale
+        # q (x) [1, dtheta/2], renormalised: exact to O(dtheta^3), and dtheta < 1e-2 here
+        hx, hy, hz = 0.5 * d[6] * scale, 0.5 * d[7] * scale, 0.5 * d[8] * scale
+        w, x, y, z = self.q
+        nw = w - x * hx - y * hy - z * hz
+        nx = x + w * hx + y * hz - z * hy
+        ny = y + w * hy - x * hz + z * hx
+        nz = z + w * hz + x * hy - y * hx
+        n = 1.0 / math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+        self.q = q = (nw * n, nx * n, ny * n, nz * n)
+        self.R = quat_to_dcm(*q)
 
     # -------------------------------------------------------- measurement models
     def heading_model(self) -> tuple[float, np.ndarray]:
-        """(yaw rad, H (1, 15)) of the ZYX yaw of the nominal attitude.
+        """(yaw rad, h (15,)) of the ZYX yaw of the nominal attitude.
 
         A small earth-frame rotation dphi changes yaw = atan2(R10, R00) by
         [-R00 R20, -R10 R20, R00^2 + R10^2] . dphi / (R00^2 + R10^2); the body
@@ -281,11 +333,11 @@ class ErrorStateEKF:
         r = self.R
         den = r[0] * r[0] + r[3] * r[3]
         hn0, hn1 = -r[0] * r[6] / den, -r[3] * r[6] / den
-        H = np.zeros((1, N_STATES))
-        H[0, 6] = hn0 * r[0] + hn1 * r[3] + r[6]
-        H[0, 7] = hn0 * r[1] + hn1 * r[4] + r[7]
-        H[0, 8] = hn0 * r[2] + hn1 * r[5] + r[8]
-        return math.atan2(r[3], r[0]), H
+        h = self._h_yaw  # reused between calls (fuse does not keep it)
+        h[6] = hn0 * r[0] + hn1 * r[3] + r[6]
+        h[7] = hn0 * r[1] + hn1 * r[4] + r[7]
+        h[8] = hn0 * r[2] + hn1 * r[5] + r[8]
+        return math.atan2(r[3], r[0]), h
 
     def body_velocity(self) -> tuple:
         r, v = self.R, self.v
@@ -296,16 +348,20 @@ class ErrorStateEKF:
         )
 
     def body_velocity_model(self) -> tuple[tuple, np.ndarray]:
-        """(v_body = R' v, H (3, 15)): dv_b = R' dv + [v_b]x dtheta."""
+        """(v_body = R' v, H' (15, 3)): dv_b = R' dv + [v_b]x dtheta."""
         vb = self.body_velocity()
         r = self.R
-        H = np.zeros((3, N_STATES))
-        H[0:3, 3:6] = np.array(r).reshape(3, 3).T
-        u, w_, x = vb
-        H[0, 7], H[0, 8] = -x, w_
-        H[1, 6], H[1, 8] = x, -u
-        H[2, 6], H[2, 7] = -w_, u
-        return vb, H
+        u, v, w = vb
+        # rows of H' = columns of H: dp (0), dv (R), dtheta ([v_b]x), biases (0).
+        # The array is reused between calls (fuse does not keep it).
+        Ht = self._ht_dvl
+        Ht[3, 0], Ht[3, 1], Ht[3, 2] = r[0], r[1], r[2]
+        Ht[4, 0], Ht[4, 1], Ht[4, 2] = r[3], r[4], r[5]
+        Ht[5, 0], Ht[5, 1], Ht[5, 2] = r[6], r[7], r[8]
+        Ht[6, 1], Ht[6, 2] = w, -v
+        Ht[7, 0], Ht[7, 2] = -w, u
+        Ht[8, 0], Ht[8, 1] = v, -u
+        return vb, Ht
 
     # -------------------------------------------------------------- realignment
     def reset_position_horizontal(self, north_m: float, east_m: float, var_m2: float) -> None:
@@ -325,20 +381,30 @@ class ErrorStateEKF:
             P[i, i] = var_m2_s2
 
 
-def _inv_small(S: np.ndarray) -> np.ndarray:
-    """Inverse of a 2x2 or 3x3 symmetric matrix in closed form (LAPACK's call overhead dominates here)."""
-    if S.shape[0] == 2:
-        a, b, d = S[0, 0], S[0, 1], S[1, 1]
-        det = a * d - b * b
-        return np.array([[d, -b], [-b, a]]) / det
-    if S.shape[0] == 3:
+def _inv_small(S: np.ndarray) -> tuple[np.ndarray, list]:
+    """(inverse as array, inverse as nested list) of a symmetric 1x1..3x3 matrix, closed form.
+
+    LAPACK's call overhead dominates at this size.
+    """
+    m = S.shape[0]
+    if m == 1:
+        i = [[1.0 / float(S[0, 0])]]
+    elif m == 2:
+        (a, b), (_, d) = S.tolist()
+        r = 1.0 / (a * d - b * b)
+        i = [[d * r, -b * r], [-b * r, a * r]]
+    elif m == 3:
         (a, b, c), (_, d, e), (_, _, f) = S.tolist()
         A = d * f - e * e
         B = c * e - b * f
         C = b * e - c * d
-        det = a * A + b * B + c * C
-        D = a * f - c * c
-        E = b * c - a * e
-        Fv = a * d - b * b
-        return np.array([[A, B, C], [B, D, E], [C, E, Fv]]) / det
-    return np.linalg.inv(S)
+        r = 1.0 / (a * A + b * B + c * C)
+        D = (a * f - c * c) * r
+        E = (b * c - a * e) * r
+        Fv = (a * d - b * b) * r
+        A, B, C = A * r, B * r, C * r
+        i = [[A, B, C], [B, D, E], [C, E, Fv]]
+    else:
+        inv = np.linalg.inv(S)
+        return inv, inv.tolist()
+    return np.array(i), i

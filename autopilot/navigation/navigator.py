@@ -108,12 +108,13 @@ class Navigator:
         self._gates = cfg.gates
         self._rho_g = cfg.rho_kg_m3 * GRAVITY_M_S2
         self._dec_rad = math.radians(cfg.mag_declination_deg)
-        self._r_mag = np.array([[math.radians(cfg.mag_heading_sd_deg) ** 2]])
-        self._r_baro = np.array([[cfg.baro_sd_m ** 2]])
-        self._h_baro = np.zeros((1, N_STATES))
-        self._h_baro[0, 2] = 1.0
-        self._h_gps = np.zeros((2, N_STATES))
-        self._h_gps[0, 0] = self._h_gps[1, 1] = 1.0
+        self._r_mag = math.radians(cfg.mag_heading_sd_deg) ** 2
+        self._r_baro = cfg.baro_sd_m ** 2
+        self._h_baro = np.zeros(N_STATES)
+        self._h_baro[2] = 1.0
+        self._eye3 = np.eye(3)
+        self._ht_gps = np.zeros((N_STATES, 2))
+        self._ht_gps[0, 0] = self._ht_gps[1, 1] = 1.0
         fz = cfg.frozen_s
         self.pre = Preprocessor([
             ChannelSpec("gyro", 0.0, 35.0, cfg.jump_gyro, 20.0, fz, 5, cfg.imu_lpf_hz),
@@ -189,10 +190,14 @@ class Navigator:
         self.time_s = t
 
     # ---------------------------------------------------------------- updates
-    def _gate(self, name: str, y: np.ndarray, H: np.ndarray, R: np.ndarray) -> bool:
+    def _gate(self, name: str, y, H: np.ndarray, R) -> bool:
+        """Fuse through the gate: scalar (y float, H = h (15,), R float) or vector (H = H' (15, m))."""
         st = self._stats[name]
         gate = self._gates[name]
-        ok = self.ekf.fuse(y, H, R, gate)
+        if isinstance(y, float):
+            ok = self.ekf.fuse_scalar(y, H, R, gate)
+        else:
+            ok = self.ekf.fuse(y, H, R, gate)
         nis = self.ekf.nis
         st.ratio = math.sqrt(nis / gate) if nis >= 0.0 else math.inf
         if ok:
@@ -213,7 +218,8 @@ class Navigator:
     def update_magnetometer(self, mag_body_gauss) -> bool:
         """Fuse the tilt-compensated compass heading (+ declination). True if fused."""
         self._seen("mag")
-        m = self.pre.process("mag", self.time_s, tuple(float(x) for x in mag_body_gauss[:3]))
+        m = self.pre.process("mag", self.time_s, (float(mag_body_gauss[0]), float(mag_body_gauss[1]),
+                                                  float(mag_body_gauss[2])))
         if m is None:
             return False
         if not self.initialised:
@@ -224,12 +230,14 @@ class Navigator:
             self._try_init()
             return False
         ekf = self.ekf
-        roll, pitch, _ = euler_from_dcm(ekf.R)
+        r = ekf.R
+        roll = math.atan2(r[7], r[8])
+        pitch = -math.asin(max(-1.0, min(1.0, r[6])))
         heading, horiz = tilt_compensated_heading(roll, pitch, m[0], m[1], m[2])
         if horiz < self.config.mag_horiz_min_g:
             return False
         yaw, H = ekf.heading_model()
-        y = np.array([wrap_pi(heading + self._dec_rad - yaw)])  # angle-safe residual
+        y = wrap_pi(heading + self._dec_rad - yaw)  # angle-safe residual
         return self._gate("mag", y, H, self._r_mag)
 
     def update_pressure(self, abs_pressure_pa: float) -> bool:
@@ -244,7 +252,7 @@ class Navigator:
             self._acc["n_prs"] += 1
             self._try_init()
             return False
-        y = np.array([depth - self.ekf.p[2]])
+        y = depth - self.ekf.p[2]
         return self._gate("pressure", y, self._h_baro, self._r_baro)
 
     def update_dvl(self, velocity_body_m_s, variance_m2_s2: float, bottom_lock: bool) -> bool:
@@ -253,7 +261,8 @@ class Navigator:
         self._dvl_lock = bool(bottom_lock)
         if not bottom_lock:
             return False
-        vm = self.pre.process("dvl", self.time_s, tuple(float(x) for x in velocity_body_m_s[:3]))
+        vm = self.pre.process("dvl", self.time_s, (float(velocity_body_m_s[0]), float(velocity_body_m_s[1]),
+                                                   float(velocity_body_m_s[2])))
         if vm is None or not self.initialised:
             return False
         cfg = self.config
@@ -264,8 +273,8 @@ class Navigator:
             var = floor * floor
         var = max(var, cfg.dvl_sd_floor ** 2)
         vb, H = self.ekf.body_velocity_model()
-        y = np.array([vm[0] - vb[0], vm[1] - vb[1], vm[2] - vb[2]])
-        R = np.eye(3) * var
+        y = (vm[0] - vb[0], vm[1] - vb[1], vm[2] - vb[2])
+        R = self._eye3 * var
         ok = self._gate("dvl", y, H, R)
         if not ok and st.run >= cfg.dvl_reset_n:
             # persistently refused while the compass and depth agree: the velocity
@@ -302,9 +311,9 @@ class Navigator:
             olat, olon, _ = ned_to_geodetic(provisional, -ekf.p[0], -ekf.p[1])
             self.set_origin(olat, olon)
         n, e, _ = geodetic_to_ned(self.origin, lat, lon)
-        y = np.array([n - ekf.p[0], e - ekf.p[1]])
-        R = np.eye(2) * (std * std)
-        ok = self._gate("gps", y, self._h_gps, R)
+        y = (n - ekf.p[0], e - ekf.p[1])
+        R = np.diag((std * std, std * std))
+        ok = self._gate("gps", y, self._ht_gps, R)
         if not ok and st.run >= self.config.gps_reset_n:
             ekf.reset_position_horizontal(n, e, std * std)
             self.gps_realigns += 1
@@ -386,8 +395,8 @@ class Navigator:
         return self.ekf.P.copy()
 
     def heading_sd_rad(self) -> float:
-        _, H = self.ekf.heading_model()
-        v = float((H @ self.ekf.P @ H.T)[0, 0])
+        _, h = self.ekf.heading_model()
+        v = float(h.dot(self.ekf.P).dot(h))  # h is the EKF's scratch row; used at once
         return math.sqrt(max(v, 0.0))
 
     def _sensor_health(self, name: str, aided: bool) -> SensorHealth:
