@@ -20,8 +20,9 @@ error-state Kalman filter", eq. 237 with local angular error):
     dv'  = -R [f]x dtheta - R dba - R n_a          f = f_meas - ba
     dth' = -[w]x dtheta - dbg - n_g                w = w_meas - bg
     dbg' = n_bg,  dba' = n_ba                       (random walks)
-discretised F = I + Fc*dt (dt = 20 ms, rates < 1 rad/s: second-order terms
-are below 1e-4 of the first-order ones).
+discretised F = I + Fc*dt plus the 0.5*dt^2 position terms that match the
+position step (dt = 20 ms, rates < 1 rad/s: the other second-order terms are
+below 1e-2 of the first-order ones).
 
 Measurement updates take their own residual, Jacobian H and noise R (one small
 call per sensor, in filterpy's style). Each is gated by the chi-square test on
@@ -224,6 +225,11 @@ class ErrorStateEKF:
         F[3, 12], F[3, 13], F[3, 14] = -r[0] * dt, -r[1] * dt, -r[2] * dt
         F[4, 12], F[4, 13], F[4, 14] = -r[3] * dt, -r[4] * dt, -r[5] * dt
         F[5, 12], F[5, 13], F[5, 14] = -r[6] * dt, -r[7] * dt, -r[8] * dt
+        # dp = 0.5 dt * dv for the same inputs (the 0.5 a dt^2 term of the position step)
+        hdt = 0.5 * dt
+        for i in range(3):
+            F[i, 6], F[i, 7], F[i, 8] = hdt * F[3 + i, 6], hdt * F[3 + i, 7], hdt * F[3 + i, 8]
+            F[i, 12], F[i, 13], F[i, 14] = hdt * F[3 + i, 12], hdt * F[3 + i, 13], hdt * F[3 + i, 14]
         # dtheta/dtheta = I - [w]x dt
         F[6, 7] = wz * dt
         F[6, 8] = -wy * dt

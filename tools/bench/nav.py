@@ -51,6 +51,9 @@ class SensorNoise:
     dvl_scale: float = 0.003                     # of speed
     dvl_floor: float = 0.002                     # m/s
     gps_sd_m: float = 1.5
+    accel_bias_sd: float = 0.0                   # constant accelerometer bias drawn per axis
+    dvl_scale_bias: float = 0.0                  # systematic DVL scale-factor error (fraction)
+    mag_bias_deg: float = 0.0                    # systematic heading error (uncompensated deviation)
 
     @classmethod
     def perfect(cls) -> "SensorNoise":
@@ -65,6 +68,7 @@ class Truth:
     q: np.ndarray            # (N, 4) wxyz body->NED
     rot: Rotation
     bg: np.ndarray           # (N, 3) gyro bias rad/s
+    ba: np.ndarray           # (3,) accelerometer bias m/s^2
     gyro: np.ndarray
     accel: np.ndarray
     mag: np.ndarray
@@ -155,14 +159,17 @@ def make_truth(t, roll, pitch, yaw, v_ned, noise: SensorNoise, rng: np.random.Ge
     steps = rng.normal(0.0, 1.0, (n, 3)) * noise.gyro_bias_rw * np.sqrt(np.concatenate(([0.0], dt)))[:, None]
     bg = bg0 + np.cumsum(steps, axis=0)
     gyro = omega + bg + rng.normal(0.0, 1.0, (n, 3)) * noise.gyro_sd
-    accel = f_b + rng.normal(0.0, 1.0, (n, 3)) * noise.accel_sd
-    mag = rot.inv().apply(np.asarray(earth_field)) + rng.normal(0.0, 1.0, (n, 3)) * noise.mag_sd_g
+    ba = rng.normal(0.0, noise.accel_bias_sd, 3) if noise.accel_bias_sd > 0 else np.zeros(3)
+    accel = f_b + ba + rng.normal(0.0, 1.0, (n, 3)) * noise.accel_sd
+    # a heading bias b: the compass sees the field as if the vehicle were yawed by +b
+    field_n = Rotation.from_euler("z", -math.radians(noise.mag_bias_deg)).apply(np.asarray(earth_field))
+    mag = rot.inv().apply(field_n) + rng.normal(0.0, 1.0, (n, 3)) * noise.mag_sd_g
     depth = p[:, 2] + rng.normal(0.0, 1.0, n) * noise.depth_sd_m
     pressure = P0_PA + RHO_KG_M3 * GRAVITY_M_S2 * depth
     vb = rot.inv().apply(v_ned)
     speed = np.linalg.norm(vb, axis=1)
     dvl_sd = noise.dvl_scale * speed + noise.dvl_floor
-    dvl = vb + rng.normal(0.0, 1.0, (n, 3)) * dvl_sd[:, None]
+    dvl = vb * (1.0 + noise.dvl_scale_bias) + rng.normal(0.0, 1.0, (n, 3)) * dvl_sd[:, None]
     dvl_mask = (np.arange(n) % dvl_every) == 0
     dvl_lock = np.ones(n, bool) if dvl_max_alt_m is None else (p[:, 2] < dvl_max_alt_m)
     gps_mask = ((np.arange(n) % gps_every) == 0) & (p[:, 2] < gps_max_depth_m)
@@ -171,7 +178,7 @@ def make_truth(t, roll, pitch, yaw, v_ned, noise: SensorNoise, rng: np.random.Ge
     gps_e = p[:, 1] + rng.normal(0.0, 1.0, n) * noise.gps_sd_m
     lat = origin.lat_deg + np.degrees(gps_n / r_m)
     lon = origin.lon_deg + np.degrees(gps_e / (r_n * math.cos(math.radians(origin.lat_deg))))
-    return Truth(t=t, p=p, v=np.asarray(v_ned, float), q=q, rot=rot, bg=bg, gyro=gyro, accel=accel, mag=mag,
+    return Truth(t=t, p=p, v=np.asarray(v_ned, float), q=q, rot=rot, bg=bg, ba=ba, gyro=gyro, accel=accel, mag=mag,
                  pressure_pa=pressure, dvl_mask=dvl_mask, dvl=dvl, dvl_var=dvl_sd ** 2, dvl_lock=dvl_lock,
                  gps_mask=gps_mask, lat=lat, lon=lon, gps_std=max(noise.gps_sd_m, 1e-3), origin=origin,
                  mag_mask=np.ones(n, bool))
