@@ -23,7 +23,7 @@ _TABLE = [
     ("NAV_INIT_N", "init_samples", 10, 1, 500, "", "IMU samples averaged (at rest) to initialise", True),
     ("NAV_GB_REST", "gyro_bias_from_rest", 1, 0, 1, "", "1: initial gyro bias = mean gyro while at rest", True),
     ("NAV_GB_INIT_SD", "gyro_bias_init_sd", 0.002, 1e-6, 0.2, "rad/s", "Initial gyro bias standard deviation", False),
-    ("NAV_AB_INIT_SD", "accel_bias_init_sd", 0.02, 1e-6, 2.0, "m/s^2", "Initial accelerometer bias std", False),
+    ("NAV_AB_INIT_SD", "accel_bias_init_sd", 0.005, 1e-6, 2.0, "m/s^2", "Initial accelerometer bias std", False),
     ("NAV_POS_INIT_SD", "pos_init_sd", 0.1, 1e-4, 1000.0, "m", "Initial horizontal position std", False),
     ("NAV_VEL_INIT_SD", "vel_init_sd", 0.05, 1e-4, 10.0, "m/s", "Initial velocity std (starts at rest)", False),
     # measurement noise
@@ -81,7 +81,7 @@ class NavConfig:
     init_samples: int = 10
     gyro_bias_from_rest: int = 1
     gyro_bias_init_sd: float = 0.002
-    accel_bias_init_sd: float = 0.02
+    accel_bias_init_sd: float = 0.005
     pos_init_sd: float = 0.1
     vel_init_sd: float = 0.05
     mag_heading_sd_deg: float = 0.3

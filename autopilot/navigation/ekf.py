@@ -145,6 +145,7 @@ class ErrorStateEKF:
         self._n_pred = 0
         self._ht_dvl = np.zeros((N_STATES, 3))
         self._h_yaw = np.zeros(N_STATES)
+        self._h_mag = np.zeros(N_STATES)
         self.omega = (0.0, 0.0, 0.0)   # last bias-corrected body rate, rad/s
         # diagnostics of the last update (filterpy style)
         self.y = None
@@ -343,6 +344,37 @@ class ErrorStateEKF:
         h[6] = hn0 * r[0] + hn1 * r[3] + r[6]
         h[7] = hn0 * r[1] + hn1 * r[4] + r[7]
         h[8] = hn0 * r[2] + hn1 * r[5] + r[8]
+        return math.atan2(r[3], r[0]), h
+
+    def compass_model(self, roll: float, pitch: float, mx: float, my: float, mz: float) -> tuple[float, np.ndarray]:
+        """(predicted heading = nominal yaw, h (15,)) of a compass heading tilt-compensated
+        with the *estimated* roll/pitch.
+
+        The compass sees m_b = R' m_n; levelling it with the estimated tilt
+        T = Ry(pitch) Rx(roll) gives m_l = T m_b = m' - dphi' x m' with
+        m' = Rz(yaw)' m_n and dphi' = T dtheta, hence
+            dz = dphi'_z - (m_z / H^2) (m_x dphi'_x + m_y dphi'_y),   H^2 = m_x^2 + m_y^2:
+        a tilt error moves the measured heading by about tan(inclination) (2.2
+        at the sim's field) times itself. (mx, my, mz) is the levelled measured
+        field m_l, the linearisation point.
+
+        A yaw-only row (what PX4 and ArduPilot fuse) ignores that leak; the
+        tilt error is nearly constant, so it biases the heading and the filter
+        becomes overconfident (heading NEES 50x in the Monte-Carlo with a
+        0.02 m/s^2 accelerometer bias). This row keeps it consistent; the price
+        is that the compass also nudges roll/pitch (bounded by the DVL/depth
+        aiding, which observes tilt through velocity).
+        """
+        h2 = mx * mx + my * my
+        a, b = -mz * mx / h2, -mz * my / h2
+        cr, sr = math.cos(roll), math.sin(roll)
+        cp, sp = math.cos(pitch), math.sin(pitch)
+        # (a, b, 1) T with rows of T: (cp, sp sr, sp cr), (0, cr, -sr), (-sp, cp sr, cp cr)
+        h = self._h_mag  # reused between calls (fuse does not keep it)
+        h[6] = a * cp - sp
+        h[7] = a * sp * sr + b * cr + cp * sr
+        h[8] = a * sp * cr - b * sr + cp * cr
+        r = self.R
         return math.atan2(r[3], r[0]), h
 
     def body_velocity(self) -> tuple:

@@ -233,12 +233,14 @@ class Navigator:
         r = ekf.R
         roll = math.atan2(r[7], r[8])
         pitch = -math.asin(max(-1.0, min(1.0, r[6])))
-        heading, horiz = tilt_compensated_heading(roll, pitch, m[0], m[1], m[2])
+        mxl, myl, mzl = _level_field(roll, pitch, m)
+        horiz = math.sqrt(mxl * mxl + myl * myl)
         if horiz < self.config.mag_horiz_min_g:
             return False
-        yaw, H = ekf.heading_model()
+        heading = math.atan2(-myl, mxl)
+        yaw, h = ekf.compass_model(roll, pitch, mxl, myl, mzl)
         y = wrap_pi(heading + self._dec_rad - yaw)  # angle-safe residual
-        return self._gate("mag", y, H, self._r_mag)
+        return self._gate("mag", y, h, self._r_mag)
 
     def update_pressure(self, abs_pressure_pa: float) -> bool:
         """Fuse depth = (p - NAV_P0_PA) / (NAV_RHO_KG_M3 g). True if fused."""
@@ -362,11 +364,19 @@ class Navigator:
         for i in range(3):
             P[IBG + i, IBG + i] = cfg.gyro_bias_init_sd ** 2
             P[IBA + i, IBA + i] = var_ba
-        # heading: compass noise averaged, plus tilt error leaking through the vertical field
-        tilt_var = max(P[ITH, ITH], P[ITH + 1, ITH + 1])
-        _, _, mz_level = _level_field(roll, pitch, m)
-        tan_incl2 = (mz_level / horiz) ** 2
-        P[ITH + 2, ITH + 2] += math.radians(cfg.mag_heading_sd_deg) ** 2 / nm + tan_incl2 * tilt_var
+        self.ekf.set_state((0.0, 0.0, depth), (0.0, 0.0, 0.0), q, bg, (0.0, 0.0, 0.0), P)
+        # heading: the initial yaw makes the compass residual zero, h . dtheta = -noise,
+        # with h the full compass row (tilt error leaks in through the inclination).
+        # So dtheta_z = c . (dtheta_x, dtheta_y) - noise / h_z: yaw starts correlated
+        # with tilt and accel bias; build it by that linear map.
+        self.ekf.set_state((0.0, 0.0, depth), (0.0, 0.0, 0.0), q, bg, (0.0, 0.0, 0.0), P)
+        _, h = self.ekf.compass_model(roll, pitch, *_level_field(roll, pitch, m))
+        L = np.eye(N_STATES)
+        L[ITH + 2, ITH + 2] = 0.0
+        L[ITH + 2, ITH] = -h[ITH] / h[ITH + 2]
+        L[ITH + 2, ITH + 1] = -h[ITH + 1] / h[ITH + 2]
+        P = L @ P @ L.T
+        P[ITH + 2, ITH + 2] += math.radians(cfg.mag_heading_sd_deg) ** 2 / nm / h[ITH + 2] ** 2
         self.ekf.set_state((0.0, 0.0, depth), (0.0, 0.0, 0.0), q, bg, (0.0, 0.0, 0.0), P)
         self.ekf.omega = tuple(g - b for g, b in zip(self._gyro, bg)) if self._gyro else (0.0, 0.0, 0.0)
         self.initialised = True
