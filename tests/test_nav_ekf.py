@@ -211,3 +211,29 @@ def test_heading_across_pi_is_angle_safe():
     # measured headings really crossed the seam
     yaw_meas = [tilt_compensated_heading(0.0, 0.0, *m)[0] for m in truth.mag[::50]]
     assert min(yaw_meas) < -3.0 and max(yaw_meas) > 3.0
+
+
+def test_compass_jacobian_matches_finite_difference():
+    """Heading tilt-compensated with the *estimated* tilt, as a function of the true attitude."""
+    from autopilot.navigation.navigator import _level_field
+    m_n = np.array([0.2, 0.03, 0.45])
+    for seed in range(3):
+        e, rng = _random_ekf(10 + seed)
+        roll, pitch, yaw = euler_from_dcm(e.R)
+
+        def heading_of(dx):
+            r_true = np.array(_perturbed(e, dx).R).reshape(3, 3)
+            return tilt_compensated_heading(roll, pitch, *(r_true.T @ m_n))[0]
+
+        z0 = heading_of(np.zeros(15))
+        assert wrap_pi(z0 + math.atan2(m_n[1], m_n[0]) - yaw) == pytest.approx(0.0, abs=1e-12)
+        ml = _level_field(roll, pitch, np.array(e.R).reshape(3, 3).T @ m_n)
+        pred, h = e.compass_model(roll, pitch, *ml)
+        h = h.copy()
+        assert pred == pytest.approx(yaw)
+        for _ in range(4):
+            dx = np.zeros(15)
+            dx[6:9] = rng.normal(size=3) * 1e-6
+            assert wrap_pi(heading_of(dx) - z0) == pytest.approx(float(h @ dx), rel=1e-4, abs=1e-12)
+        # the tilt leak is real and large (tan(inclination) ~ 2.2): a yaw-only row would miss it
+        assert np.hypot(h[6], h[7]) > 1.0

@@ -19,6 +19,8 @@ _TABLE = [
      "Accelerometer white-noise density (0.02 m/s^2 per sample at 50 Hz)", False),
     ("NAV_GB_RW", "gyro_bias_rw", 2e-5, 0.0, 0.01, "rad/s^2/rtHz", "Gyro bias random walk", False),
     ("NAV_AB_RW", "accel_bias_rw", 1e-4, 0.0, 0.1, "m/s^3/rtHz", "Accelerometer bias random walk", False),
+    ("NAV_POS_RW", "pos_rw", 0.01, 0.0, 10.0, "m/rts",
+     "Horizontal position random walk: unmodelled aiding errors (DVL scale, misalignment)", False),
     # initialisation
     ("NAV_INIT_N", "init_samples", 10, 1, 500, "", "IMU samples averaged (at rest) to initialise", True),
     ("NAV_GB_REST", "gyro_bias_from_rest", 1, 0, 1, "", "1: initial gyro bias = mean gyro while at rest", True),
@@ -78,6 +80,7 @@ class NavConfig:
     accel_nd: float = 2.83e-3
     gyro_bias_rw: float = 2e-5
     accel_bias_rw: float = 1e-4
+    pos_rw: float = 0.01
     init_samples: int = 10
     gyro_bias_from_rest: int = 1
     gyro_bias_init_sd: float = 0.002

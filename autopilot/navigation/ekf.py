@@ -49,6 +49,9 @@ STATE_NAMES = (
     "bgx", "bgy", "bgz", "bax", "bay", "baz",
 )
 GRAVITY_M_S2 = 9.80665
+# states a compass heading may correct: position, velocity, yaw error (body z),
+# gyro bias z. Not roll/pitch, x/y gyro bias or accel bias (see compass_model).
+COMPASS_GAIN_MASK = np.array([1, 1, 1, 1, 1, 1, 0, 0, 1, 0, 0, 1, 0, 0, 0], dtype=float)
 
 
 def wrap_pi(a: float) -> float:
@@ -125,11 +128,13 @@ def tilt_compensated_heading(roll: float, pitch: float, mx: float, my: float, mz
 class ErrorStateEKF:
     """The 15-state error-state EKF. Noise values are continuous densities (see NavConfig)."""
 
-    def __init__(self, gyro_nd: float, accel_nd: float, gyro_bias_rw: float, accel_bias_rw: float):
+    def __init__(self, gyro_nd: float, accel_nd: float, gyro_bias_rw: float, accel_bias_rw: float,
+                 pos_rw: float = 0.0):
         self.gyro_nd = gyro_nd            # rad/s/sqrt(Hz)
         self.accel_nd = accel_nd          # m/s^2/sqrt(Hz)
         self.gyro_bias_rw = gyro_bias_rw  # rad/s^2/sqrt(Hz)
         self.accel_bias_rw = accel_bias_rw  # m/s^3/sqrt(Hz)
+        self.pos_rw = pos_rw              # m/sqrt(s), horizontal: unmodelled aiding errors
         self.g = GRAVITY_M_S2
         self.p = [0.0, 0.0, 0.0]
         self.v = [0.0, 0.0, 0.0]
@@ -173,6 +178,8 @@ class ErrorStateEKF:
         # position/velocity from accelerometer white noise: per-step velocity
         # increment variance = accel_nd^2 * dt (filterpy's piecewise white-noise model)
         Q[0:6, 0:6] = Q_discrete_white_noise(2, dt, self.accel_nd ** 2 / dt, block_size=3, order_by_dim=False)
+        Q[0, 0] += self.pos_rw ** 2 * dt
+        Q[1, 1] += self.pos_rw ** 2 * dt
         qa = self.gyro_nd ** 2 * dt
         qbg = self.gyro_bias_rw ** 2 * dt
         qba = self.accel_bias_rw ** 2 * dt
@@ -257,10 +264,13 @@ class ErrorStateEKF:
     # 30-minute survey, 10^5 such updates made P indefinite and the filter
     # diverge). It holds for any gain K.
 
-    def fuse_scalar(self, y: float, h: np.ndarray, r: float, gate_nis: float) -> bool:
+    def fuse_scalar(self, y: float, h: np.ndarray, r: float, gate_nis: float, mask: np.ndarray | None = None) -> bool:
         """Gate then fuse one scalar residual y with Jacobian row h (15,) and noise variance r.
 
         NIS = y^2 / s with s = h P h' + r from the current P. Returns True if fused.
+        ``mask`` (15,) of 0/1 zeroes the gain of states this measurement must not
+        correct (a Schmidt "consider" update: their uncertainty still enters S,
+        and Joseph's form gives the right covariance for the suboptimal gain).
         """
         P = self.P
         PHt = P.dot(h)
@@ -270,6 +280,8 @@ class ErrorStateEKF:
         if not (nis <= gate_nis):  # also refuses NaN
             return False
         k = PHt * (1.0 / s)
+        if mask is not None:
+            k *= mask
         kc = k.reshape(N_STATES, 1)
         IKH = self._I - kc.dot(h.reshape(1, N_STATES))
         P = IKH.dot(P).dot(IKH.T)
@@ -361,9 +373,11 @@ class ErrorStateEKF:
         A yaw-only row (what PX4 and ArduPilot fuse) ignores that leak; the
         tilt error is nearly constant, so it biases the heading and the filter
         becomes overconfident (heading NEES 50x in the Monte-Carlo with a
-        0.02 m/s^2 accelerometer bias). This row keeps it consistent; the price
-        is that the compass also nudges roll/pitch (bounded by the DVL/depth
-        aiding, which observes tilt through velocity).
+        0.02 m/s^2 accelerometer bias). Fusing this row with the full gain is
+        consistent but lets the compass drive roll/pitch: without DVL the tilt
+        ran away by 1 deg in 60 s. So the navigator fuses it as a Schmidt
+        "consider" update (COMPASS_GAIN_MASK): the tilt uncertainty enters S,
+        the tilt and accel-bias states get no gain.
         """
         h2 = mx * mx + my * my
         a, b = -mz * mx / h2, -mz * my / h2

@@ -27,7 +27,7 @@ import numpy as np
 
 from .config import NavConfig
 from .ekf import (
-    GRAVITY_M_S2, IBA, IBG, ITH, N_STATES, ErrorStateEKF, euler_from_dcm, quat_from_euler,
+    COMPASS_GAIN_MASK, GRAVITY_M_S2, IBA, IBG, ITH, N_STATES, ErrorStateEKF, euler_from_dcm, quat_from_euler,
     tilt_compensated_heading, wrap_pi,
 )
 from .geodesy import GeoOrigin, geodetic_to_ned, ned_to_geodetic
@@ -104,7 +104,7 @@ class Navigator:
 
     def __init__(self, config: NavConfig | None = None):
         self.config = cfg = config or NavConfig()
-        self.ekf = ErrorStateEKF(cfg.gyro_nd, cfg.accel_nd, cfg.gyro_bias_rw, cfg.accel_bias_rw)
+        self.ekf = ErrorStateEKF(cfg.gyro_nd, cfg.accel_nd, cfg.gyro_bias_rw, cfg.accel_bias_rw, cfg.pos_rw)
         self._gates = cfg.gates
         self._rho_g = cfg.rho_kg_m3 * GRAVITY_M_S2
         self._dec_rad = math.radians(cfg.mag_declination_deg)
@@ -195,7 +195,7 @@ class Navigator:
         st = self._stats[name]
         gate = self._gates[name]
         if isinstance(y, float):
-            ok = self.ekf.fuse_scalar(y, H, R, gate)
+            ok = self.ekf.fuse_scalar(y, H, R, gate, COMPASS_GAIN_MASK if name == "mag" else None)
         else:
             ok = self.ekf.fuse(y, H, R, gate)
         nis = self.ekf.nis

@@ -92,13 +92,13 @@ class Truth:
 def lawnmower_profile(dt: float, speed_m_s: float, leg_m: float, spacing_m: float, distance_m: float,
                       depth_m: float, rest_s: float = 2.0, start_depth_m: float = 0.2, dive_rate_m_s: float = 0.2,
                       ramp_s: float = 10.0, surface_at_end: bool = False, roll_amp_deg: float = 2.0,
-                      pitch_amp_deg: float = 1.0, yaw0_rad: float = 0.0):
+                      pitch_amp_deg: float = 1.0, yaw0_rad: float = 0.0, surface_hold_s: float = 10.0):
     """(t, roll, pitch, yaw, v_ned) of a survey: rest, then legs of ``leg_m`` joined by
     half-circle turns of diameter ``spacing_m`` (alternating right/left), until ``distance_m``
     of horizontal path, while diving to ``depth_m``; optional ascent at the end."""
     r_turn = 0.5 * spacing_m
     t_move = distance_m / speed_m_s + ramp_s
-    t_up = (depth_m - start_depth_m) / dive_rate_m_s + 10.0 if surface_at_end else 0.0
+    t_up = (depth_m - start_depth_m) / dive_rate_m_s + surface_hold_s if surface_at_end else 0.0
     n = int(round((rest_s + t_move + t_up) / dt)) + 1
     t = np.arange(n) * dt
     tm = np.clip(t - rest_s, 0.0, None)
