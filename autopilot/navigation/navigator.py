@@ -424,6 +424,21 @@ class Navigator:
         )
 
     @property
+    def good_to_control(self) -> bool:
+        """The control flag alone (cheap enough for every cycle; ``health`` costs ~50 us)."""
+        if not self.initialised:
+            return False
+        cfg, ekf = self.config, self.ekf
+        st = self._stats
+        over = (cfg.fs_thresh > 0.0 and st["mag"].ratio >= cfg.fs_thresh and st["dvl"].ratio >= cfg.fs_thresh)
+        if over or not self._sensor_health("pressure", True).healthy:
+            return False
+        if not all(math.isfinite(x) for x in (*ekf.p, *ekf.v, *ekf.q)):
+            return False
+        hdg = self.heading_sd_rad()
+        return bool(hdg <= math.radians(cfg.heading_sd_max_deg))  # False for NaN too
+
+    @property
     def health(self) -> NavHealth:
         """Per-sensor health and the one control flag.
 
@@ -432,8 +447,7 @@ class Navigator:
         ratio >= NAV_FS_THRESH) - ArduSub's ekf_over_threshold() with
         FS_EKF_THRESH. Persistence (ArduSub waits ~1 s) belongs to the failsafe.
         """
-        cfg, ekf = self.config, self.ekf
-        P = ekf.P
+        P = self.ekf.P
         sens = {s: self._sensor_health(s, s not in ("gyro", "accel")) for s in SENSORS}
         if self.initialised:
             pos_h = math.sqrt(max(P[0, 0] + P[1, 1], 0.0))
@@ -442,13 +456,8 @@ class Navigator:
             hdg = self.heading_sd_rad()
         else:
             pos_h = pos_v = vel = hdg = math.inf
-        finite = all(math.isfinite(x) for x in (*ekf.p, *ekf.v, *ekf.q)) and bool(np.isfinite(P).all())
-        over = cfg.fs_thresh > 0.0 and sens["mag"].test_ratio >= cfg.fs_thresh \
-            and sens["dvl"].test_ratio >= cfg.fs_thresh
-        good = (self.initialised and finite and sens["pressure"].healthy
-                and hdg <= math.radians(cfg.heading_sd_max_deg) and not over)
         return NavHealth(
-            time_s=self.time_s, initialised=self.initialised, good_to_control=bool(good),
+            time_s=self.time_s, initialised=self.initialised, good_to_control=self.good_to_control,
             **sens, dvl_bottom_lock=self._dvl_lock, origin_set=self.origin is not None,
             pos_horiz_sd_m=pos_h, pos_vert_sd_m=pos_v, vel_sd_m_s=vel, heading_sd_rad=hdg,
             gps_realigns=self.gps_realigns, dvl_realigns=self.dvl_realigns,

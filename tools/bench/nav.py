@@ -30,7 +30,7 @@ from scipy.spatial.transform import Rotation
 
 from autopilot.navigation import NavConfig, Navigator
 from autopilot.navigation.ekf import GRAVITY_M_S2, wrap_pi
-from autopilot.navigation.geodesy import GeoOrigin, ned_to_geodetic
+from autopilot.navigation.geodesy import GeoOrigin
 
 EARTH_FIELD_NED_G = (0.20, 0.0, 0.45)
 RHO_KG_M3 = 1025.0
@@ -207,7 +207,9 @@ def run_navigator(truth: Truth, config: NavConfig | None = None, cov_every: int 
     """Feed the truth's sensor samples to a Navigator in scheduler order; record estimates.
 
     hooks: optional callable(k, nav) run before step k's sensors (fault injection).
-    Costs are timed per predict and per update call (perf_counter around the call).
+    Costs are timed per predict and per update call in process CPU time
+    (time.process_time_ns, so that other processes sharing the cores do not
+    count), less the timer's own cost calibrated here.
     """
     nav = Navigator(config or NavConfig())
     if set_origin:
@@ -223,7 +225,8 @@ def run_navigator(truth: Truth, config: NavConfig | None = None, cov_every: int 
     health = []
     t_pred = t_upd = 0.0
     n_pred = n_upd = 0
-    pc = time.perf_counter
+    pc = _cpu_s
+    overhead = _timer_overhead_s()
     gyro, accel, mag = truth.gyro.tolist(), truth.accel.tolist(), truth.mag.tolist()
     prs, dvl = truth.pressure_pa.tolist(), truth.dvl.tolist()
     ts = truth.t.tolist()
@@ -268,9 +271,28 @@ def run_navigator(truth: Truth, config: NavConfig | None = None, cov_every: int 
         if health_every and k % health_every == 0:
             health.append(nav.health)
     yaw = Rotation.from_quat(np.concatenate((out_q[:, 1:], out_q[:, :1]), axis=1)).as_euler("ZYX")[:, 0]
+    t_pred -= overhead * n_pred
+    t_upd -= overhead * n_upd
     return RunResult(p=out_p, v=out_v, q=out_q, yaw=yaw, bg=out_bg, ba=out_ba, P=Ps, p_steps=P_steps,
                      health=health, predict_s=t_pred, update_s=t_upd, n_predict=n_pred, n_update=n_upd,
                      navigator=nav)
+
+
+def _cpu_s() -> float:
+    return time.process_time_ns() * 1e-9
+
+
+def _timer_overhead_s(n: int = 2000) -> float:
+    """What an empty timed interval (c0 = t(); c1 = t()) measures, s (best of 3)."""
+    best = math.inf
+    for _ in range(3):
+        tot = 0.0
+        for _ in range(n):
+            a = _cpu_s()
+            b = _cpu_s()
+            tot += b - a
+        best = min(best, tot / n)
+    return best
 
 
 def attitude_error_body(truth_q: np.ndarray, est_q: np.ndarray) -> np.ndarray:
@@ -287,12 +309,43 @@ def survey_truth(seed: int = 1, distance_m: float = 1000.0, depth_m: float = 10.
     return make_truth(*prof, noise or SensorNoise(), rng)
 
 
-def run(seed: int = 1, distance_m: float = 1000.0, depth_m: float = 10.0, config: NavConfig | None = None) -> dict:
-    """The benchmark: figures as a dict (SI units; degrees where named)."""
-    truth = survey_truth(seed, distance_m, depth_m)
+def _timed_core(nav: Navigator) -> dict:
+    """Wrap the EKF's predict and fuse calls with timers (the filter's own cost, no glue)."""
+    ekf, acc = nav.ekf, {"predict": [0.0, 0], "update": [0.0, 0]}
+    pc = _cpu_s
+    acc["overhead"] = _timer_overhead_s()
+
+    def wrap(fn, key):
+        a = acc[key]
+
+        def timed(*args):
+            c0 = pc()
+            out = fn(*args)
+            a[0] += pc() - c0
+            a[1] += 1
+            return out
+        return timed
+    ekf.predict = wrap(ekf.predict, "predict")
+    ekf.fuse_scalar = wrap(ekf.fuse_scalar, "update")
+    ekf.fuse = wrap(ekf.fuse, "update")
+    return acc
+
+
+def run(seed: int = 1, distance_m: float = 1000.0, depth_m: float = 10.0, config: NavConfig | None = None,
+        noise: SensorNoise | None = None) -> dict:
+    """The benchmark: figures as a dict (SI units; degrees where named).
+
+    predict_us / update_us: cost of one Navigator call as the scheduler pays it
+    (preprocessing, models, EKF, bookkeeping), averaged over the run; ekf_*_us:
+    the EKF's predict and fuse alone (a second, instrumented run).
+    """
+    truth = survey_truth(seed, distance_m, depth_m, noise=noise)
     t0 = time.perf_counter()
     res = run_navigator(truth, config)
     wall = time.perf_counter() - t0
+    core = {}
+    short = survey_truth(seed, min(distance_m, 100.0), depth_m, noise=noise)
+    run_navigator(short, config, hooks=lambda k, nav: core.update(_timed_core(nav)) if k == 0 else None)
     seg = np.linalg.norm(np.diff(truth.p[:, :2], axis=0), axis=1)
     travelled = float(seg.sum())
     drift = float(np.linalg.norm(res.p[-1, :2] - truth.p[-1, :2]))
@@ -311,6 +364,8 @@ def run(seed: int = 1, distance_m: float = 1000.0, depth_m: float = 10.0, config
         "gyro_bias_error_deg_s": float(np.degrees(np.linalg.norm(res.bg[-1] - truth.bg[-1]))),
         "predict_us": 1e6 * res.predict_s / max(res.n_predict, 1),
         "update_us": 1e6 * res.update_s / max(res.n_update, 1),
+        "ekf_predict_us": 1e6 * (core["predict"][0] / max(core["predict"][1], 1) - core["overhead"]),
+        "ekf_update_us": 1e6 * (core["update"][0] / max(core["update"][1], 1) - core["overhead"]),
         "pos_horiz_sd_m": h.pos_horiz_sd_m,
         "mag_rejected": h.mag.rejected,
         "dvl_rejected": h.dvl.rejected,
@@ -329,14 +384,18 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--distance-m", type=float, default=1000.0)
     ap.add_argument("--depth-m", type=float, default=10.0)
+    ap.add_argument("--dvl-scale-bias", type=float, default=0.0, help="systematic DVL scale error (fraction)")
+    ap.add_argument("--mag-bias-deg", type=float, default=0.0, help="systematic compass heading error")
     args = ap.parse_args(argv)
-    r = run(args.seed, args.distance_m, args.depth_m)
+    noise = SensorNoise(dvl_scale_bias=args.dvl_scale_bias, mag_bias_deg=args.mag_bias_deg)
+    r = run(args.seed, args.distance_m, args.depth_m, noise=noise)
     print(f"lawnmower {r['distance_m']:.0f} m at {KNOT_M_S} m/s, {r['duration_s']:.0f} s, {r['steps']} steps")
     print(f"  drift            {r['drift_m']:.2f} m = {r['drift_pct_of_distance']:.3f} % of distance (target <= 0.5)")
     print(f"  heading RMS      {r['heading_rms_deg']:.3f} deg (target <= 1)")
     print(f"  depth RMS        {r['depth_rms_m']:.4f} m (target <= 0.05)")
     print(f"  predict          {r['predict_us']:.1f} us/call (target <= 60)")
     print(f"  update           {r['update_us']:.1f} us/call (target <= 40)")
+    print(f"  EKF alone        predict {r['ekf_predict_us']:.1f} us, update {r['ekf_update_us']:.1f} us")
     print(f"  ok               {r['ok']}")
     if args.json:
         print(json.dumps(r))
