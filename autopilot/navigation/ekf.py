@@ -49,9 +49,11 @@ STATE_NAMES = (
     "bgx", "bgy", "bgz", "bax", "bay", "baz",
 )
 GRAVITY_M_S2 = 9.80665
-# states a compass heading may correct: position, velocity, yaw error (body z),
-# gyro bias z. Not roll/pitch, x/y gyro bias or accel bias (see compass_model).
-COMPASS_GAIN_MASK = np.array([1, 1, 1, 1, 1, 1, 0, 0, 1, 0, 0, 1, 0, 0, 0], dtype=float)
+# states a compass heading may correct: the yaw error (body z) and the z gyro
+# bias only. Not roll/pitch, x/y gyro bias or accel bias (see compass_model);
+# not position/velocity either: letting it correct them through their
+# correlation with yaw made the 1 km survey drift 0.16 % instead of 0.04 %.
+COMPASS_GAIN_MASK = np.array([0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 1, 0, 0, 0], dtype=float)
 
 
 def wrap_pi(a: float) -> float:
