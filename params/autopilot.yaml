@@ -13,3 +13,13 @@ DEP_KI: 10.0
 HDG_KP: 7.9
 HDG_KD: 28.0
 HDG_KI: 0.3
+
+# Navigation noise model for the IMU the Arctic AUV simulation carries
+# (ADIS16448 figures, params/vehicles/arctic.yaml sensors.imu): an EKF tuned
+# for a better IMU than it has trusts the accelerometer too long and its
+# vertical velocity wanders by centimetres per second.
+NAV_GYR_ND: 3.4e-4
+NAV_GB_RW: 3.9e-5
+NAV_ACC_ND: 0.004
+NAV_AB_RW: 0.006
+NAV_AB_INIT_SD: 0.02
