@@ -211,7 +211,7 @@ class UdpProxy:
         return s
 
     def _drain(self, sock: socket.socket, now: float) -> None:
-        while True:
+        while self.total_received() < self.max_datagrams:
             try:
                 data, addr = sock.recvfrom(65535)
             except (BlockingIOError, InterruptedError):

@@ -1,0 +1,190 @@
+"""Link impairment: tools/udpproxy.py on its own, then between the processes."""
+
+import socket
+import subprocess
+import sys
+import time
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from tools.harness import REPO, RigOptions
+from tools.scenario import ProxiedRig
+from tools.udpproxy import Impairment, UdpProxy
+
+
+def _sock():
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    s.settimeout(0.2)
+    return s
+
+
+def _collect(sock, until_quiet_s=0.3):
+    got = []
+    sock.settimeout(until_quiet_s)
+    while True:
+        try:
+            got.append(sock.recvfrom(65535)[0])
+        except socket.timeout:
+            return got
+
+
+def _send_through(imp: Impairment, n: int, seed: int, down: Impairment | None = None):
+    """n numbered datagrams client -> proxy -> server; returns (what arrived in order, stats)."""
+    server, client = _sock(), _sock()
+    with UdpProxy(("127.0.0.1", 0), server.getsockname(), imp, down, seed=seed, max_wall_s=30) as proxy:
+        got = []
+        for i in range(n):
+            client.sendto(i.to_bytes(4, "big"), proxy.address)
+            if i % 100 == 99:                # drain as we go: a full receive buffer would lose datagrams too
+                got += _collect(server, 0.05)
+        got = [int.from_bytes(d, "big") for d in got + _collect(server)]
+        stats = proxy.stats()
+    server.close()
+    client.close()
+    return got, stats
+
+
+def test_loss_is_seeded_and_near_its_rate():
+    got1, s1 = _send_through(Impairment(loss=0.2), 2000, seed=7)
+    got2, _ = _send_through(Impairment(loss=0.2), 2000, seed=7)
+    got3, _ = _send_through(Impairment(loss=0.2), 2000, seed=8)
+    assert got1 == got2                      # same seed, same datagrams dropped
+    assert got1 != got3
+    assert s1["up"]["received"] == 2000 and s1["up"]["dropped"] == 2000 - len(got1)
+    assert 0.16 < s1["up"]["dropped"] / 2000 < 0.24
+
+
+def test_duplicate_and_reorder_are_counted_and_visible():
+    got, s = _send_through(Impairment(dup=0.1, reorder=0.1), 1000, seed=3)
+    assert s["up"]["dropped"] == 0
+    assert len(got) == 1000 + s["up"]["duplicated"] and s["up"]["duplicated"] > 50
+    assert set(got) == set(range(1000))
+    inversions = sum(1 for a, b in zip(got, got[1:]) if b < a)
+    assert s["up"]["reordered"] > 50 and inversions >= s["up"]["reordered"] // 2
+
+
+def test_replies_come_back_to_their_client_with_the_down_impairment():
+    server, a, b = _sock(), _sock(), _sock()
+    with UdpProxy(("127.0.0.1", 0), server.getsockname(), Impairment(), Impairment(loss=1.0), seed=1) as proxy:
+        a.sendto(b"from a", proxy.address)
+        b.sendto(b"from b", proxy.address)
+        seen = {}
+        for _ in range(2):
+            data, addr = server.recvfrom(100)
+            seen[data] = addr
+        assert seen[b"from a"] != seen[b"from b"]          # one upstream socket per client
+        server.sendto(b"reply", seen[b"from a"])
+        assert _collect(a, 0.2) == []                       # the down direction loses everything
+        assert proxy.stats()["down"]["dropped"] == 1
+    with UdpProxy(("127.0.0.1", 0), server.getsockname(), seed=1) as proxy:
+        a.sendto(b"again", proxy.address)
+        data, addr = server.recvfrom(100)
+        server.sendto(b"reply", addr)
+        assert _collect(a, 0.5) == [b"reply"]
+    for s in (server, a, b):
+        s.close()
+
+
+def test_the_proxy_stops_by_itself():
+    server, client = _sock(), _sock()
+    proxy = UdpProxy(("127.0.0.1", 0), server.getsockname(), max_datagrams=5, max_wall_s=20).start()
+    for i in range(20):
+        client.sendto(b"x", proxy.address)
+    proxy._thread.join(timeout=10)
+    assert not proxy._thread.is_alive() and proxy.stop_reason == "max_datagrams"
+    assert proxy.stats()["up"]["received"] == 5
+    proxy.close()
+    proxy = UdpProxy(("127.0.0.1", 0), server.getsockname(), max_wall_s=0.2).start()
+    proxy._thread.join(timeout=10)
+    assert proxy.stop_reason == "max_wall_s"
+    proxy.close()
+    server.close()
+    client.close()
+
+
+def test_command_line_forwards_and_prints_counts():
+    server, client = _sock(), _sock()
+    listen = _sock()
+    port = listen.getsockname()[1]
+    listen.close()
+    p = subprocess.Popen([sys.executable, "-m", "tools.udpproxy", "--listen", f"127.0.0.1:{port}",
+                          "--target", f"127.0.0.1:{server.getsockname()[1]}", "--loss", "0,0", "--delay-ms", "5",
+                          "--seed", "4", "--idle-s", "1.0", "--json"], cwd=REPO, stdout=subprocess.PIPE, text=True)
+    got = []
+    for _ in range(50):
+        client.sendto(b"hello", ("127.0.0.1", port))
+        try:
+            got.append(server.recvfrom(100)[0])
+            break
+        except socket.timeout:
+            continue
+    out, _ = p.communicate(timeout=20)
+    import json
+    stats = json.loads(out.strip().splitlines()[-1])
+    assert got == [b"hello"] and stats["up"]["forwarded"] >= 1 and stats["up"]["delayed"] >= 1
+    assert stats["stop_reason"] == "idle_s"
+    server.close()
+    client.close()
+
+
+def test_refuses_non_loopback_and_bad_rates():
+    with pytest.raises(ValueError):
+        UdpProxy(("0.0.0.0", 0), ("127.0.0.1", 9))
+    with pytest.raises(ValueError):
+        Impairment(loss=1.5)
+
+
+# -- between the processes ------------------------------------------------------
+DIVE = {"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0}
+
+
+def _dive(duration_s: float, sim_link=None, gcs_link=None, retries: int = 3):
+    # A short sitl reply timeout: each lost datagram costs 5 ms of wall time, not 0.5 s.
+    opts = RigOptions(duration_s=duration_s, params=DIVE, sitl_args=["--timeout", "0.005"] if sim_link else [])
+    rig = ProxiedRig(opts, sim_link, gcs_link, proxy_seed=11)
+    with rig:
+        rig.gcs.wait_autopilot(20)
+        deadline = time.monotonic() + 30
+        while rig.gcs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout_s=5, retries=retries) != 0:
+            assert time.monotonic() < deadline, "never armed"
+            rig.gcs.poll(0.05)
+        mode = rig.gcs.set_mode(2, timeout_s=5) if retries <= 3 else rig.gcs.command(
+            mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2, timeout_s=5, retries=retries)
+        rig.run_until(duration_s, wall_timeout_s=120)
+        stats = rig.wait_sitl(timeout_s=120)
+        hb = rig.gcs.wait_message("HEARTBEAT", 5)
+    return rig, stats, mode, hb
+
+
+@pytest.fixture(scope="module")
+def clean_dive():
+    return _dive(50.0)
+
+
+def test_depth_hold_survives_20_percent_loss_on_the_sim_link(clean_dive):
+    loss = Impairment(loss=0.2)
+    rig, stats, mode, _ = _dive(50.0, sim_link=(loss, loss))
+    assert mode == mavlink.MAV_RESULT_ACCEPTED
+    assert stats["sim_time_s"] == pytest.approx(50.0) and stats["frames"] == 2500      # the run completed
+    assert stats["lockstep_timeouts"] > 100                                           # counted, not stalled
+    link = rig.link_stats()["sim"]
+    assert link["up"]["dropped"] > 100 and link["down"]["dropped"] > 100
+    late = [d for t, d, _ in rig.truth if t >= 40.0]
+    assert late and max(abs(d - 5.0) for d in late) <= 0.2
+    # Lockstep: a lost datagram costs wall time, not the trajectory (only the
+    # wall-clock moment the ground station armed differs between the runs).
+    clean = {round(t, 3): d for t, d, _ in clean_dive[0].truth}
+    same = [abs(clean[round(t, 3)] - d) for t, d, _ in rig.truth if round(t, 3) in clean]
+    assert len(same) > 400 and max(same) < 0.05
+
+
+def test_commands_get_their_ack_through_20_percent_loss_on_the_gcs_link():
+    loss = Impairment(loss=0.2)
+    rig, stats, mode, hb = _dive(20.0, gcs_link=(loss, loss), retries=10)
+    assert mode == mavlink.MAV_RESULT_ACCEPTED
+    assert hb.custom_mode == 2 and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    link = rig.link_stats()["gcs"]
+    assert link["up"]["dropped"] > 10 and link["down"]["received"] >= 2
+    assert stats["lockstep_timeouts"] == 0
