@@ -10,7 +10,7 @@ from pathlib import Path
 
 from .app import Autopilot, all_param_defs
 from .control.allocation import load_frame
-from .links.udp import MavlinkUdp
+from .links.udp import MavlinkUdp, load_signing_key
 from .params import ParamError, ParamRegistry
 
 VEHICLE_DIR = Path(__file__).resolve().parent.parent / "params" / "vehicles"
@@ -43,6 +43,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--realtime", action="store_true", help="run on the wall clock instead of lockstep")
     p.add_argument("--param", type=parse_param, action="append", default=[], metavar="NAME=VALUE",
                    help="override a parameter default; repeatable")
+    p.add_argument("--signing-key", metavar="FILE", default=None,
+                   help="MAVLink 2 signing on the ground-station link: FILE holds the 32-byte key, or a passphrase "
+                        "(hashed with SHA-256 as MAVProxy's 'signing key' does). Unsigned packets other than "
+                        "HEARTBEAT are refused and counted")
     p.add_argument("--stats-json", action="store_true",
                    help="at exit, print the scheduler's task figures and cycle times as one JSON line")
     return p
@@ -62,6 +66,8 @@ def main(argv: list[str] | None = None) -> int:
         frame = load_frame(vehicle)
         sim = MavlinkUdp(("127.0.0.1", 0), [args.sim])
         gcs = MavlinkUdp(args.gcs_bind, gcs_outputs)
+        if args.signing_key:
+            gcs.setup_signing(load_signing_key(args.signing_key))
     except (OSError, ValueError) as exc:
         print(f"auv-autopilot: {exc}", file=sys.stderr)
         return 2
@@ -78,7 +84,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         pass
     if args.stats_json:
-        print(json.dumps(app.statistics()), flush=True)
+        stats = app.statistics()
+        stats["gcs_signing"] = gcs.signing_stats()
+        print(json.dumps(stats), flush=True)
     return 0
 
 
