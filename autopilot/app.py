@@ -194,6 +194,8 @@ class Autopilot:
                 return mavlink.MAV_RESULT_ACCEPTED
             return mavlink.MAV_RESULT_DENIED
         if command == mavlink.MAV_CMD_DO_SET_MODE:
+            if not (math.isfinite(p[0]) and math.isfinite(p[1])):
+                return mavlink.MAV_RESULT_DENIED            # int(NaN) would raise out of the link loop
             if not (int(p[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED):
                 return mavlink.MAV_RESULT_DENIED
             ok, why = self.modes.set_mode(int(p[1]), self.nav_state, self.nav_ok())

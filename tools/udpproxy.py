@@ -144,6 +144,10 @@ class UdpProxy:
     def __exit__(self, *exc) -> None:
         self.close()
 
+    def clients(self) -> list[tuple[str, int]]:
+        """The client addresses seen so far (e.g. the autopilot's sim-link socket)."""
+        return list(self._upstream)
+
     def stats(self) -> dict:
         return {"up": asdict(self.up.stats), "down": asdict(self.down.stats), "clients": len(self._upstream),
                 "refused_clients": self.refused_clients, "stop_reason": self.stop_reason}

@@ -1,0 +1,420 @@
+"""Robustness: fuzz both of the autopilot's ports, impair its links, check signing.
+
+The fuzzer (``Fuzzer``) makes datagrams of these kinds, from a seeded
+random stream, in equal shares:
+
+- ``random``: random bytes, 0-300 long, sometimes starting with a MAVLink
+  start byte (0xFD / 0xFE) so the parser gets past its first check;
+- ``truncated``: a well-formed frame cut short;
+- ``oversized``: a well-formed frame followed by garbage, or a frame whose
+  length byte claims more payload than follows, up to 2 kB;
+- ``bad_crc``: a well-formed frame with a checksum byte flipped;
+- ``unknown_id``: a MAVLink 2 frame with a message id no dialect has;
+- ``hostile``: a well-formed message with hostile values: NaN / inf /
+  out-of-range COMMAND_LONG params (arm, set mode, others), SET_MODE with
+  unknown modes, PARAM_SET with non-finite values, mission messages with huge
+  sequence numbers, guided set-points with NaN (GCS port); HIL_SENSOR,
+  ODOMETRY, DISTANCE_SENSOR and HIL_GPS with NaN / inf / absurd fields (sim
+  port).
+
+Every hostile message is one the autopilot must refuse: none is a valid
+command, so the mode and the armed state must not change.
+
+    python -m tools.bench.robustness [--json] [--frames N]     or     auv bench robustness [--json]
+
+Faults (faults_injected / faults_detected / max_detection_latency_s) need
+sitl's SIM_* fault parameters and the fault diagnosis (issue 5); until they
+land the figures are 0 and ``faults_note`` says so.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import random
+import socket
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from pymavlink.dialects.v20 import common as mavlink
+
+KINDS = ("random", "truncated", "oversized", "bad_crc", "unknown_id", "hostile")
+NASTY = (math.nan, math.inf, -math.inf, 1e30, -1e30, 3.4e38, -3.4e38)
+BENCH_FRAMES_PER_PORT = 100_000
+
+
+def _hostile_float(rng: random.Random) -> float:
+    return rng.choice(NASTY)
+
+
+class Fuzzer:
+    """Seeded datagram generator for one port (``target`` 'gcs' or 'sim')."""
+
+    def __init__(self, target: str, seed: int = 0, system_id: int = 255, component_id: int = 190):
+        if target not in ("gcs", "sim"):
+            raise ValueError("target is 'gcs' or 'sim'")
+        self.target = target
+        self.rng = random.Random(f"{seed}:{target}")
+        # Impersonate the ground station / sitl (their ids), so the packets reach the handlers.
+        sysid, compid = (system_id, component_id) if target == "gcs" else (1, mavlink.MAV_COMP_ID_IMU)
+        self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self.counts = {k: 0 for k in KINDS}
+
+    # -- well-formed messages ------------------------------------------------
+    def _gcs_message(self):
+        r, m = self.rng, self.mav
+        choice = r.randrange(9)
+        nasty = _hostile_float
+        if choice == 0:      # arm / disarm with a param1 that is neither 1 nor 0
+            return m.command_long_encode(1, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, r.randrange(256),
+                                         r.choice([math.nan, math.inf, -math.inf, 2.0, -1.0, 0.5, 1e30]),
+                                         *[nasty(r) for _ in range(6)])
+        if choice == 1:      # set mode: non-finite flags, or an unknown custom mode
+            if r.random() < 0.5:
+                p1, p2 = nasty(r), r.choice([2.0, 0.0, 19.0, nasty(r)])
+            else:
+                p1 = float(mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED)
+                p2 = r.choice([math.nan, math.inf, -math.inf, -1.0, 5.0, 99.0, 1e9, 1e30, 4294967296.0])
+            return m.command_long_encode(1, 1, mavlink.MAV_CMD_DO_SET_MODE, r.randrange(256), p1, p2,
+                                         *[nasty(r) for _ in range(5)])
+        if choice == 2:      # any other command, hostile params (never a real ARM / SET_MODE)
+            cmd = r.randrange(65536)
+            if cmd in (mavlink.MAV_CMD_COMPONENT_ARM_DISARM, mavlink.MAV_CMD_DO_SET_MODE):
+                cmd = 65535
+            return m.command_long_encode(r.choice([0, 1]), r.choice([0, 1]), cmd, 255,
+                                         *[nasty(r) for _ in range(7)])
+        if choice == 3:      # the same as COMMAND_INT (x, y are int32)
+            cmd = r.randrange(65536)
+            return m.command_int_encode(1, 1, r.randrange(256), cmd, 0, 0, *[nasty(r) for _ in range(4)],
+                                        r.choice([2**31 - 1, -2**31]), r.choice([2**31 - 1, -2**31]), nasty(r))
+        if choice == 4:      # legacy SET_MODE with an unknown custom mode
+            return m.set_mode_encode(1, r.randrange(256), r.choice([5, 99, 2**31, 2**32 - 1]))
+        if choice == 5:      # parameter set with a non-finite or absurd value
+            name = r.choice([b"DH_DEPTH_M", b"DEP_KP", b"HDG_KP", b"SCHED_LOOP_RATE", b"X" * 16,
+                             bytes(r.randrange(1, 256) for _ in range(16))])
+            return m.param_set_encode(1, 1, name, r.choice(NASTY), r.randrange(256))
+        if choice == 6:      # parameter reads with huge indices
+            return m.param_request_read_encode(1, 1, b"", r.choice([32767, -32768, 30000]))
+        if choice == 7:      # mission protocol with huge sequence numbers / counts
+            k = r.randrange(3)
+            if k == 0:
+                return m.mission_count_encode(1, 1, 65535, r.randrange(256))
+            if k == 1:
+                return m.mission_item_int_encode(1, 1, 65535, r.randrange(256), r.randrange(65536), 0, 1,
+                                                 *[nasty(r) for _ in range(4)], 2**31 - 1, -2**31, nasty(r),
+                                                 r.randrange(256))
+            return m.mission_set_current_encode(1, 1, 65535)
+        # guided set-points with NaN / inf
+        return m.set_position_target_local_ned_encode(0, 1, 1, r.randrange(256), r.randrange(65536),
+                                                      *[nasty(r) for _ in range(11)])
+
+    def _sim_message(self):
+        r, m = self.rng, self.mav
+        choice = r.randrange(4)
+        nasty = _hostile_float
+
+        def maybe(good: float) -> float:
+            return nasty(r) if r.random() < 0.5 else good
+
+        if choice == 0:
+            # A sensor frame with hostile fields, stamped 0 (in the past): it must not fly the vehicle.
+            return m.hil_sensor_encode(0, maybe(0.0), maybe(0.0), maybe(-9.81), maybe(0.0), maybe(0.0),
+                                       maybe(0.0), maybe(0.2), maybe(0.0), maybe(0.4), nasty(r), nasty(r), nasty(r),
+                                       nasty(r), r.choice([0x1FFF, 0xFFFFFFFF, 1 << 9, 0x7]), r.randrange(256))
+        if choice == 1:
+            nan = math.nan
+            return m.odometry_encode(0, mavlink.MAV_FRAME_LOCAL_FRD, mavlink.MAV_FRAME_BODY_FRD, nan, nan, nan,
+                                     [nan] * 4, nasty(r), maybe(0.0), maybe(0.0), nan, nan, nan, [nan] * 21,
+                                     [nasty(r)] + [nan] * 20, r.randrange(256), 0, r.choice([100, -1, 1]))
+        if choice == 2:
+            return m.distance_sensor_encode(0, 0, 65535, r.choice([0, 65535]), 0, 0,
+                                            mavlink.MAV_SENSOR_ROTATION_PITCH_270, 255)
+        return m.hil_gps_encode(0, 3, r.choice([2**31 - 1, -2**31, 900000001]), r.choice([2**31 - 1, -2**31]),
+                                -2**31, r.choice([0, 1, 65535]), 65535, 65535, -32768, 32767, -32768, 65535, 255, 0, 0)
+
+    def well_formed(self) -> bytes:
+        msg = self._gcs_message() if self.target == "gcs" else self._sim_message()
+        return msg.pack(self.mav)
+
+    # -- datagrams -------------------------------------------------------------
+    def next(self) -> tuple[str, bytes]:
+        r = self.rng
+        kind = KINDS[r.randrange(len(KINDS))]
+        self.counts[kind] += 1
+        if kind == "random":
+            data = bytearray(r.randbytes(r.randrange(301)))
+            if data and r.random() < 0.5:
+                data[0] = r.choice([0xFD, 0xFE])
+            return kind, bytes(data)
+        frame = bytearray(self.well_formed())
+        if kind == "truncated":
+            return kind, bytes(frame[: r.randrange(1, len(frame))])
+        if kind == "oversized":
+            if r.random() < 0.5:
+                return kind, bytes(frame + r.randbytes(r.randrange(1, 2000)))
+            frame[1] = 255                                    # claims 255 payload bytes
+            return kind, bytes(frame + r.randbytes(r.randrange(0, 300)))
+        if kind == "bad_crc":
+            i = len(frame) - 1 - r.randrange(2)
+            frame[i] ^= 1 << r.randrange(8)
+            return kind, bytes(frame)
+        if kind == "unknown_id":
+            payload = r.randbytes(r.randrange(1, 64))
+            msgid = r.choice([0xFFFFFF, 0xABCDE, 60000, 42424])
+            header = bytes([0xFD, len(payload), 0, 0, r.randrange(256), self.mav.srcSystem, self.mav.srcComponent,
+                            msgid & 0xFF, (msgid >> 8) & 0xFF, msgid >> 16])
+            return kind, header + payload + r.randbytes(2)
+        return kind, bytes(frame)
+
+
+def fuzz(addr: tuple[str, int], fuzzer: Fuzzer, frames: int, max_wall_s: float, pace_every: int = 200,
+         on_pause=None) -> dict:
+    """Send up to ``frames`` fuzz datagrams to ``addr`` within ``max_wall_s``; returns what was sent.
+    ``on_pause`` is called every ``pace_every`` datagrams (drain telemetry, let the target read)."""
+    if not addr[0].startswith("127."):
+        raise ValueError("fuzz only loopback addresses")
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    s.setblocking(False)
+    sent = 0
+    t0 = time.monotonic()
+    try:
+        while sent < frames and time.monotonic() - t0 < max_wall_s:
+            _, data = fuzzer.next()
+            try:
+                s.sendto(data, addr)
+            except BlockingIOError:
+                time.sleep(0.001)
+                continue
+            except OSError:
+                pass
+            sent += 1
+            if sent % pace_every == 0:
+                if on_pause is not None:
+                    on_pause()
+                else:
+                    time.sleep(0.001)
+            # drain whatever the target sends back to us (it learns us as a peer)
+            if sent % 64 == 0:
+                try:
+                    while s.recv(65535):
+                        pass
+                except OSError:
+                    pass
+    finally:
+        s.close()
+    return {"sent": sent, "wall_s": time.monotonic() - t0, "kinds": dict(fuzzer.counts)}
+
+
+# -- the campaign -------------------------------------------------------------------
+def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float = 60.0) -> dict:
+    """Arm, hold depth, fuzz the GCS port then the sim port, and judge the autopilot.
+
+    The autopilot's sim socket is found through a transparent UdpProxy on the sim
+    link (the proxy knows its client); the fuzzer then sends to it directly.
+    """
+    from tools.gcs import LinkTimeout
+    from tools.harness import RigOptions
+    from tools.scenario import ProxiedRig
+    from tools.udpproxy import Impairment
+
+    opts = RigOptions(params={"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0}, autopilot_args=["--stats-json"])
+    rig = ProxiedRig(opts, sim_link=(Impairment(), Impairment()))
+    out: dict = {"frames_per_port": frames_per_port}
+    with rig:
+        gcs = rig.gcs
+        rig.arm_when_ready()
+        if gcs.set_mode(2) != mavlink.MAV_RESULT_ACCEPTED:
+            raise RuntimeError("ALT_HOLD refused")
+        rig.run_until(60.0, wall_timeout_s=120)               # settled at 5 m: the fuzz starts from a hold
+        before = gcs.wait_message("HEARTBEAT", 5)
+        gcs_addr = gcs.peers[1]
+        sim_addr = rig.sim_proxy.clients()[0]
+        t_start = rig.sim_time_s()
+        results = {}
+        for port, addr in (("gcs", gcs_addr), ("sim", sim_addr)):
+            results[port] = fuzz(addr, Fuzzer(port, seed), frames_per_port, max_wall_s, on_pause=lambda: gcs.poll(0.0))
+        t_end = rig.sim_time_s()
+        try:
+            after = gcs.wait_message("HEARTBEAT", 5)
+            ack = gcs.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2)
+        except LinkTimeout:
+            after, ack = None, None
+        try:
+            rig.run_until(t_end + 5.0, wall_timeout_s=30)        # the dive goes on after the fuzz
+            stalled = False
+        except TimeoutError:
+            stalled = True
+        sys_status = gcs.get("SYS_STATUS")
+        alive = rig.autopilot.poll() is None                     # before the rig stops it
+        truth = [s for s in rig.truth if s[0] >= t_start]
+    sitl_out = rig.sitl.stdout.read().strip().splitlines()
+    try:
+        sitl_stats = json.loads(sitl_out[-1]) if sitl_out else {}
+    except ValueError:
+        sitl_stats = {}
+    ap_out = rig.autopilot.stdout.read().strip().splitlines()
+    try:
+        ap_stats = json.loads(ap_out[-1]) if ap_out else {}
+    except ValueError:
+        ap_stats = {}
+    task_errors = sum(t["errors"] for t in ap_stats.get("tasks", {}).values()) if ap_stats else -1
+    out.update({
+        "fuzz": results,
+        "fuzz_frames": sum(r["sent"] for r in results.values()),
+        "crashes": 0 if alive else 1,
+        "autopilot_exit_code": rig.autopilot.returncode,
+        "stalled_after": stalled,
+        "heartbeat_after": after is not None,
+        "ack_after": ack,
+        "mode_before": before.custom_mode, "armed_before": bool(before.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED),
+        "mode_after": after.custom_mode if after else None,
+        "armed_after": bool(after.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED) if after else None,
+        "sim_bad_packets": ap_stats.get("sim_bad_packets"),
+        "gcs_bad_packets": ap_stats.get("gcs_bad_packets"),
+        "task_errors": task_errors,
+        "sys_status_drop_count": sys_status.errors_comm if sys_status else None,
+        "max_depth_error_during_fuzz_m": max((abs(d - 5.0) for _, d, _ in truth), default=math.nan),
+        "sim_time_during_fuzz_s": t_end - t_start,
+        "sitl_bad_packets": sitl_stats.get("bad_packets"),        # non-finite commands sitl refused
+        "sitl_stats": sitl_stats,
+        "autopilot_stats": ap_stats,
+        "stderr_tail": rig.stderr()[-3000:],
+    })
+    return out
+
+
+def loss_survival(rates=(0.1, 0.2, 0.3), duration_s: float = 50.0, seed: int = 0) -> list[dict]:
+    """Depth hold through sim-link loss (both directions) and commands through GCS-link loss."""
+    from tools.harness import RigOptions
+    from tools.scenario import ProxiedRig
+    from tools.udpproxy import Impairment
+
+    rows = []
+    for rate in rates:
+        imp = Impairment(loss=rate)
+        opts = RigOptions(duration_s=duration_s, seed=seed, params={"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0},
+                          sitl_args=["--timeout", "0.005"])
+        rig = ProxiedRig(opts, (imp, imp), (imp, imp), proxy_seed=seed)
+        row = {"loss": rate}
+        try:
+            with rig:
+                rig.gcs.wait_autopilot(20)
+                deadline = time.monotonic() + 60
+                while rig.gcs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout_s=10, retries=20) != 0:
+                    if time.monotonic() > deadline:
+                        raise TimeoutError("never armed")
+                    rig.gcs.poll(0.05)
+                mode = rig.gcs.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2,
+                                       timeout_s=10, retries=20)
+                rig.run_until(duration_s, wall_timeout_s=300)
+                stats = rig.wait_sitl(300)
+            late = [abs(d - 5.0) for t, d, _ in rig.truth if t >= duration_s - 10.0]
+            row.update(mode_ack=mode, lockstep_timeouts=stats.get("lockstep_timeouts"),
+                       depth_error_max_m=max(late) if late else math.nan,
+                       completed=abs(stats.get("sim_time_s", 0) - duration_s) < 0.1)
+            row["ok"] = bool(row["completed"] and mode == 0 and row["depth_error_max_m"] <= 0.2)
+        except Exception as exc:                                  # a rate that fails is a figure, not a crash
+            row.update(ok=False, error=f"{type(exc).__name__}: {exc}")
+        rows.append(row)
+    return rows
+
+
+def unsigned_refusal(attempts: int = 20) -> dict:
+    """Signing on: unsigned and wrongly signed commands from other stations are refused and counted."""
+    from tools.gcs import GroundStation, LinkTimeout
+    from tools.harness import Rig, RigOptions
+
+    key = hashlib.sha256(b"auvpilot bench").digest()
+    with tempfile.TemporaryDirectory() as tmp:
+        keyfile = Path(tmp) / "key"
+        keyfile.write_bytes(key)
+        rig = Rig(RigOptions(autopilot_args=["--signing-key", str(keyfile), "--stats-json"]))
+        acked = 0
+        with rig, GroundStation() as intruder:
+            m = rig.gcs.mav.signing
+            m.secret_key, m.sign_outgoing = key, True
+            m.timestamp = int((time.time() - 1420070400) * 100_000)
+            m.allow_unsigned_callback = lambda mav, msg_id: True
+            rig.gcs.wait_autopilot(20)
+            intruder.peers[1] = rig.gcs.peers[1]
+            for _ in range(attempts):
+                try:
+                    intruder.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout_s=0.1, retries=1)
+                    acked += 1
+                except LinkTimeout:
+                    pass
+            signed_ok = rig.gcs.command(mavlink.MAV_CMD_REQUEST_MESSAGE, 0) is not None
+        lines = rig.autopilot.stdout.read().strip().splitlines()
+    signing = json.loads(lines[-1]).get("gcs_signing", {}) if lines else {}
+    return {"unsigned_sent": attempts, "unsigned_acked": acked, "unsigned_refused": signing.get("refused", 0),
+            "signed_command_answered": signed_ok}
+
+
+def run(frames_per_port: int = BENCH_FRAMES_PER_PORT, loss_rates=(0.1, 0.2, 0.3), seed: int = 0,
+        duration_s: float | None = None) -> dict:
+    camp = fuzz_campaign(frames_per_port, seed, max_wall_s=max(60.0, frames_per_port / 500.0))
+    loss = loss_survival(loss_rates, duration_s=duration_s or 50.0, seed=seed)
+    sig = unsigned_refusal()
+    ok = (camp["crashes"] == 0 and camp["heartbeat_after"] and camp["ack_after"] == 0 and camp["task_errors"] == 0
+          and camp["mode_after"] == camp["mode_before"] and camp["armed_after"] == camp["armed_before"]
+          and sig["unsigned_acked"] == 0 and sig["unsigned_refused"] >= sig["unsigned_sent"])
+    return {
+        "fuzz_frames": camp["fuzz_frames"],
+        "fuzz_frames_gcs": camp["fuzz"]["gcs"]["sent"],
+        "fuzz_frames_sim": camp["fuzz"]["sim"]["sent"],
+        "fuzz_rate_frames_s": camp["fuzz_frames"] / max(1e-9, sum(r["wall_s"] for r in camp["fuzz"].values())),
+        "crashes": camp["crashes"],
+        "task_errors": camp["task_errors"],
+        "gcs_bad_packets": camp["gcs_bad_packets"],
+        "sim_bad_packets": camp["sim_bad_packets"],
+        "state_unchanged": camp["mode_after"] == camp["mode_before"] and camp["armed_after"] == camp["armed_before"],
+        "max_depth_error_during_fuzz_m": camp["max_depth_error_during_fuzz_m"],
+        "faults_injected": 0,
+        "faults_detected": 0,
+        "max_detection_latency_s": 0.0,
+        "faults_note": "sitl SIM_* faults and fault diagnosis not on main yet (issue 5): nothing injected",
+        "loss_rates_survived": [r["loss"] for r in loss if r.get("ok")],
+        "loss": loss,
+        "unsigned_refused": sig["unsigned_refused"],
+        "unsigned_acked": sig["unsigned_acked"],
+        "ok": bool(ok),
+    }
+
+
+def print_human(result: dict, out=sys.stdout) -> None:
+    print(f"fuzz: {result['fuzz_frames']} frames (gcs {result['fuzz_frames_gcs']}, sim {result['fuzz_frames_sim']}) "
+          f"at {result['fuzz_rate_frames_s']:.0f} frames/s; crashes {result['crashes']}, task errors "
+          f"{result['task_errors']}; dropped and counted: gcs {result['gcs_bad_packets']}, sim "
+          f"{result['sim_bad_packets']}; mode/armed unchanged: {result['state_unchanged']}; worst depth error "
+          f"while fuzzed {result['max_depth_error_during_fuzz_m']:.3f} m", file=out)
+    print(f"faults: injected {result['faults_injected']}, detected {result['faults_detected']}, max detection "
+          f"latency {result['max_detection_latency_s']:.2f} s ({result['faults_note']})", file=out)
+    for r in result["loss"]:
+        extra = r.get("error") or (f"depth error {r['depth_error_max_m']:.3f} m, {r['lockstep_timeouts']} "
+                                   f"lockstep timeouts, mode ack {r['mode_ack']}")
+        print(f"loss {r['loss']:.0%} each way on both links: {'survived' if r.get('ok') else 'FAILED'} ({extra})",
+              file=out)
+    print(f"signing: {result['unsigned_refused']} unsigned refused, {result['unsigned_acked']} answered", file=out)
+    print("PASS" if result["ok"] else "FAIL", file=out)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m tools.bench.robustness", description=__doc__.split("\n\n")[0])
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--frames", type=int, default=BENCH_FRAMES_PER_PORT, help="fuzz datagrams per port")
+    p.add_argument("--seed", type=int, default=0)
+    args = p.parse_args(argv)
+    result = run(frames_per_port=args.frames, seed=args.seed)
+    print_human(result, sys.stdout)
+    if args.json:
+        print(json.dumps(result))
+    return 0 if result["ok"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
