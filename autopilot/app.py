@@ -45,6 +45,9 @@ PARAMS = [
 ]
 
 N_CONTROLS = 16
+# Lockstep frames are one period apart (a re-sent frame repeats its time). A frame stamped
+# before the last answered one, or this far after it, is not from the plant's clock: refused.
+MAX_FRAME_STEP_S = 5.0
 
 
 def all_param_defs() -> list[ParamDef]:
@@ -70,6 +73,7 @@ class Autopilot:
         self._last_frame_wall = time.monotonic()
         self.sim_link_timeouts = 0
         self.duplicate_frames = 0
+        self.refused_frames = 0
         self._sim_link_lost = False
         loop_hz = params["SCHED_LOOP_RATE"]
         self.scheduler = Scheduler(loop_hz, [
@@ -135,6 +139,14 @@ class Autopilot:
                 self.duplicate_frames += 1                  # sitl re-sent a frame: answer it again, run nothing
                 self.sim.send_bytes(self._last_reply)
                 return
+            if self._last_answered_usec >= 0 and not (
+                    0 < self.inbox.frame_time_usec - self._last_answered_usec <= MAX_FRAME_STEP_S * 1e6):
+                # One forged far-future stamp would otherwise stop the clock (and navigation,
+                # telemetry) for good; a stamp in the past would run an extra control cycle.
+                self.refused_frames += 1
+                self.inbox.time_s = self._last_answered_usec * 1e-6
+                self.inbox.frame_time_usec = self._last_answered_usec
+                return
             self.clock.advance_to(self.inbox.time_s)
             self.scheduler.tick(self.clock.now())
             self._reply(self.inbox.frame_time_usec)
@@ -147,6 +159,7 @@ class Autopilot:
             "cycle_median_us": float(np.median(cycles)),
             "cycle_p99_us": float(np.percentile(cycles, 99)),
             "duplicate_frames": self.duplicate_frames,
+            "refused_frames": self.refused_frames,
             "sim_link_timeouts": self.sim_link_timeouts,
             "sim_bad_packets": self.sim.bad_packets,
             "gcs_bad_packets": self.gcs.link.bad_packets,
@@ -158,7 +171,7 @@ class Autopilot:
         return self.scheduler.load
 
     def dropped_packets(self) -> int:
-        return self.sim.bad_packets + self.gcs.link.bad_packets
+        return self.sim.bad_packets + self.gcs.link.bad_packets + self.refused_frames
 
     def commands(self) -> list[float]:
         return [float(c) for c in self._commands]

@@ -21,6 +21,7 @@ def campaign():
 def test_the_autopilot_survives_and_keeps_answering(campaign):
     assert campaign["crashes"] == 0, campaign["stderr_tail"]
     assert campaign["heartbeat_after"] and not campaign["stalled_after"]
+    assert campaign["streams_after"]                  # a forged far-future frame must not stop the clock
     assert campaign["ack_after"] == mavlink.MAV_RESULT_ACCEPTED          # a valid command still works
     assert campaign["task_errors"] == 0
 
@@ -39,6 +40,8 @@ def test_what_it_dropped_is_counted(campaign):
     # At least the bad-CRC and truncated frames are counted, on both ports.
     assert campaign["gcs_bad_packets"] >= 300 and campaign["sim_bad_packets"] >= 300
     assert campaign["sys_status_drop_count"] > 0
+    # Forged sensor frames stamped in the past or far in the future are refused, not flown.
+    assert campaign["refused_frames"] > 10
 
 
 def test_the_fuzzer_is_seeded_and_covers_every_kind():

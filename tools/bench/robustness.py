@@ -121,8 +121,10 @@ class Fuzzer:
             return nasty(r) if r.random() < 0.5 else good
 
         if choice == 0:
-            # A sensor frame with hostile fields, stamped 0 (in the past): it must not fly the vehicle.
-            return m.hil_sensor_encode(0, maybe(0.0), maybe(0.0), maybe(-9.81), maybe(0.0), maybe(0.0),
+            # A sensor frame with hostile fields, stamped in the past or far in the future: it must not
+            # fly the vehicle nor stop its clock.
+            stamp = r.choice([0, 1, 10**15, 2**64 - 1])
+            return m.hil_sensor_encode(stamp, maybe(0.0), maybe(0.0), maybe(-9.81), maybe(0.0), maybe(0.0),
                                        maybe(0.0), maybe(0.2), maybe(0.0), maybe(0.4), nasty(r), nasty(r), nasty(r),
                                        nasty(r), r.choice([0x1FFF, 0xFFFFFFFF, 1 << 9, 0x7]), r.randrange(256))
         if choice == 1:
@@ -245,12 +247,16 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
         except LinkTimeout:
             after, ack = None, None
         try:
-            rig.run_until(t_end + 5.0, wall_timeout_s=30)        # the dive goes on after the fuzz
+            rig.run_until(t_end + 10.0, wall_timeout_s=30)       # the dive goes on after the fuzz
             stalled = False
         except TimeoutError:
             stalled = True
         sys_status = gcs.get("SYS_STATUS")
         alive = rig.autopilot.poll() is None                     # before the rig stops it
+        try:
+            streaming = gcs.wait_message("ATTITUDE", 3) is not None  # the streams still run
+        except LinkTimeout:
+            streaming = False
         truth = [s for s in rig.truth if s[0] >= t_start]
     sitl_out = rig.sitl.stdout.read().strip().splitlines()
     try:
@@ -270,6 +276,7 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
         "autopilot_exit_code": rig.autopilot.returncode,
         "stalled_after": stalled,
         "heartbeat_after": after is not None,
+        "streams_after": streaming,
         "ack_after": ack,
         "mode_before": before.custom_mode, "armed_before": bool(before.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED),
         "mode_after": after.custom_mode if after else None,
@@ -277,6 +284,7 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
         "sim_bad_packets": ap_stats.get("sim_bad_packets"),
         "gcs_bad_packets": ap_stats.get("gcs_bad_packets"),
         "task_errors": task_errors,
+        "refused_frames": ap_stats.get("refused_frames"),
         "sys_status_drop_count": sys_status.errors_comm if sys_status else None,
         "max_depth_error_during_fuzz_m": max((abs(d - 5.0) for _, d, _ in truth), default=math.nan),
         "sim_time_during_fuzz_s": t_end - t_start,
@@ -372,6 +380,7 @@ def run(frames_per_port: int = BENCH_FRAMES_PER_PORT, loss_rates=(0.1, 0.2, 0.3)
         "task_errors": camp["task_errors"],
         "gcs_bad_packets": camp["gcs_bad_packets"],
         "sim_bad_packets": camp["sim_bad_packets"],
+        "sim_refused_frames": camp["refused_frames"],
         "state_unchanged": camp["mode_after"] == camp["mode_before"] and camp["armed_after"] == camp["armed_before"],
         "max_depth_error_during_fuzz_m": camp["max_depth_error_during_fuzz_m"],
         "faults_injected": 0,
