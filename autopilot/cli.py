@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import signal
 import sys
 from pathlib import Path
@@ -11,9 +12,15 @@ from pathlib import Path
 from .app import Autopilot, all_param_defs
 from .control.allocation import load_frame
 from .links.udp import MavlinkUdp, load_signing_key
-from .params import ParamError, ParamRegistry
+from .params import ParamError, ParamRegistry, load_yaml_defaults
 
-VEHICLE_DIR = Path(__file__).resolve().parent.parent / "params" / "vehicles"
+PARAMS_DIR = Path(__file__).resolve().parent.parent / "params"
+VEHICLE_DIR = PARAMS_DIR / "vehicles"
+
+
+def default_state_dir() -> Path:
+    base = os.environ.get("XDG_STATE_HOME") or os.path.join(os.path.expanduser("~"), ".local", "state")
+    return Path(base) / "auvpilot"
 
 
 def parse_address(text: str) -> tuple[str, int]:
@@ -42,7 +49,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--vehicle", default="arctic", help="frame (thruster geometry): a vehicle name or YAML path")
     p.add_argument("--realtime", action="store_true", help="run on the wall clock instead of lockstep")
     p.add_argument("--param", type=parse_param, action="append", default=[], metavar="NAME=VALUE",
-                   help="override a parameter default; repeatable")
+                   help="override a parameter default for this run; repeatable")
+    p.add_argument("--defaults", default=str(PARAMS_DIR / "autopilot.yaml"),
+                   help="YAML file of parameter defaults (default params/autopilot.yaml)")
+    p.add_argument("--state-dir", default=None,
+                   help="where the user's parameters and the mission are kept (default $XDG_STATE_HOME/auvpilot)")
     p.add_argument("--signing-key", metavar="FILE", default=None,
                    help="MAVLink 2 signing on the ground-station link: FILE holds the 32-byte key, or a passphrase "
                         "(hashed with SHA-256 as MAVProxy's 'signing key' does). Unsigned packets other than "
@@ -56,9 +67,13 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     gcs_outputs = args.gcs or [("127.0.0.1", 14550)]
     params = ParamRegistry(all_param_defs())
+    state_dir = Path(args.state_dir) if args.state_dir else default_state_dir()
     try:
-        params.load_overrides(dict(args.param), "--param")
-    except ParamError as exc:
+        state_dir.mkdir(parents=True, exist_ok=True)
+        if args.defaults:
+            load_yaml_defaults(params, args.defaults)
+        params.set_defaults(dict(args.param), "--param")
+    except (ParamError, OSError) as exc:
         print(f"auv-autopilot: {exc}", file=sys.stderr)
         return 2
     vehicle = Path(args.vehicle) if args.vehicle.endswith((".yaml", ".yml")) else VEHICLE_DIR / f"{args.vehicle}.yaml"
@@ -71,12 +86,20 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, ValueError) as exc:
         print(f"auv-autopilot: {exc}", file=sys.stderr)
         return 2
-    app = Autopilot(params, frame, sim, gcs, lockstep=not args.realtime)
+    app = Autopilot(params, frame, sim, gcs, lockstep=not args.realtime, state_dir=state_dir)
+    try:
+        app.param_store.load(params)
+    except ParamError as exc:
+        # Never overwritten silently: the next save keeps the bad file aside (ParamStore).
+        print(f"auv-autopilot: saved parameters not loaded: {exc}", file=sys.stderr)
+    app.param_store.attach(params)
+    app.load_mission()
     app.scheduler.keep_cycle_times = args.stats_json
     outs = ", ".join(f"{h}:{p}" for h, p in gcs_outputs)
     print(f"auv-autopilot: sim link to {args.sim[0]}:{args.sim[1]}, ground stations {outs} "
           f"(socket {gcs.address[0]}:{gcs.address[1]}), {'real time' if args.realtime else 'lockstep'}; "
-          f"bound to loopback only", file=sys.stderr, flush=True)
+          f"{'MAVLink 2 signing on the ground-station link; ' if gcs.signing else ''}bound to loopback only",
+          file=sys.stderr, flush=True)
     stopping = []
     signal.signal(signal.SIGTERM, lambda *_: stopping.append(1))
     try:
@@ -87,6 +110,12 @@ def main(argv: list[str] | None = None) -> int:
         stats = app.statistics()
         stats["gcs_signing"] = gcs.signing_stats()
         print(json.dumps(stats), flush=True)
+    if app.reboot_requested:
+        # MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: start again from the saved state, as a board would.
+        sim.sock.close()
+        gcs.sock.close()
+        print("auv-autopilot: rebooting", file=sys.stderr, flush=True)
+        os.execv(sys.executable, [sys.executable, "-m", "autopilot", *(argv if argv is not None else sys.argv[1:])])
     return 0
 
 

@@ -1,21 +1,27 @@
 """Control layer (seed 001 Fig. 5, bottom): one law per loop, then allocation.
 
 Set-points and the navigation state go in; normalised thruster commands come
-out. Depth and heading each run a law behind the Controller interface (the
-fixed PID for now; the adaptive layer swaps in self-tuning and predictive
-laws). Loop outputs are forces and moments in SI units; the allocator turns
-the wrench into thruster commands and reports saturation back as the
-``limited`` flag of the next update (anti-windup).
+out. Heading and depth each run seed 001's supervisory switch (Fig. 8): the
+fixed PID, the self-tuning PID and the predictive PID behind one Controller
+interface, in the paper's control units, chosen from the adaptive layer's
+validity judgement and capped by HDG_LAW / DEP_LAW. Surge speed and station
+keeping run fixed PIDs in SI units. The allocator turns the wrench into
+thruster commands and reports saturation back as the ``limited`` flag of the
+next update (anti-windup).
 """
 
 from __future__ import annotations
 
 import math
 
+from ..adaptive.models import DEPTH_SCALE, HEADING_SCALE, NOMINAL_DEPTH, NOMINAL_HEADING
 from ..params import ParamDef
 from .allocation import Allocator
 from .base import LoopState
 from .pid import FixedPid, PidGains
+from .predictive import PredictivePid
+from .selftuning import SelfTuningPid
+from .supervisor import FIXED, LAW_INDEX, PREDICTIVE, SELFTUNING, SupervisorySwitch
 
 PARAMS = [
     ParamDef("DEP_KP", 150.0, 0.0, 5000.0, "N/m", "depth loop proportional gain"),
@@ -26,15 +32,89 @@ PARAMS = [
     ParamDef("HDG_KI", 2.0, 0.0, 500.0, "N m/(rad s)", "heading loop integral gain"),
     ParamDef("HDG_KD", 90.0, 0.0, 5000.0, "N m/(rad/s)", "heading loop damping on the measured yaw rate"),
     ParamDef("HDG_IMAX", 10.0, 0.0, 200.0, "N m", "heading loop integrator limit"),
+    ParamDef("SPD_KP", 150.0, 0.0, 5000.0, "N/(m/s)", "surge speed loop proportional gain"),
+    ParamDef("SPD_KI", 40.0, 0.0, 2000.0, "N/m", "surge speed loop integral gain"),
+    ParamDef("SPD_IMAX", 150.0, 0.0, 1000.0, "N", "surge speed loop integrator limit (carries the drag)"),
+    ParamDef("POS_KP", 20.0, 0.0, 1000.0, "N/m", "station-keeping proportional gain (surge and sway)"),
+    ParamDef("POS_KI", 0.5, 0.0, 100.0, "N/(m s)", "station-keeping integral gain (holds against a current)"),
+    ParamDef("POS_KD", 150.0, 0.0, 5000.0, "N/(m/s)", "station-keeping damping on the measured velocity"),
+    ParamDef("POS_IMAX", 60.0, 0.0, 500.0, "N", "station-keeping integrator limit"),
+    ParamDef("HDG_LAW", 2, 0, 2, "", "heading law: 0 fixed PID only, 1 up to self-tuning, 2 up to predictive PID",
+             is_int=True),
+    ParamDef("DEP_LAW", 1, 0, 1, "", "depth law: 0 fixed PID only, 1 up to self-tuning (no delay: no predictor)",
+             is_int=True),
 ]
+
+_CAP = {0: FIXED, 1: SELFTUNING, 2: PREDICTIVE}
+
+
+class InControlUnits:
+    """A law in SI output units (N, N m) seen in the paper's control units."""
+
+    def __init__(self, law, unit):
+        self.law, self.unit, self.name = law, unit, law.name
+
+    def reset(self, output: float = 0.0) -> None:
+        self.law.reset(output * self.unit())
+
+    def update(self, reference, state, dt_s, limited=False) -> float:
+        return self.law.update(reference, state, dt_s, limited) / self.unit()
+
+    def report(self) -> dict[str, float]:
+        return self.law.report()
+
+
+class LoopLaws:
+    """One loop's supervisory switch with its cap (HDG_LAW / DEP_LAW) and the fixed-PID fallback flag."""
+
+    def __init__(self, name: str, switch: SupervisorySwitch, cap_param: str, params):
+        self.name, self.switch, self.cap_param, self.params = name, switch, cap_param, params
+        self.fallback = False                  # a failsafe asked for the fixed PID
+        self.events: list = []
+        switch.on_switch = self.events.append
+
+    def cap(self) -> int:
+        return 0 if self.fallback else int(self.params[self.cap_param])
+
+    def apply(self, estimate, time_s: float) -> None:
+        """Route an identified model to the laws and let the switch choose under the cap."""
+        if LAW_INDEX[self.switch.active] > self.cap():
+            self.switch.force(_CAP[self.cap()], time_s, "capped")
+        if estimate is None:
+            return
+        if estimate.valid:
+            for law in (self.switch.laws.get(SELFTUNING), self.switch.laws.get(PREDICTIVE)):
+                if law is not None:
+                    law.set_model(estimate.K, estimate.tau_s, estimate.delay_s)
+        pp = self.switch.laws.get(PREDICTIVE)
+        cap = self.cap()
+        ident_ok = estimate.valid and cap >= 1
+        predictor_ok = ident_ok and cap >= 2 and bool(pp is not None and pp.predictor_valid)
+        self.switch.select(ident_ok, predictor_ok, time_s)
 
 
 class ControlLayer:
     def __init__(self, params, allocator: Allocator):
         self.params = params
         self.allocator = allocator
-        self.depth = FixedPid("depth_pid", self._depth_gains())
-        self.heading = FixedPid("heading_pid", self._heading_gains(), angle=True)
+        self.depth_pid = FixedPid("depth_pid", self._depth_gains())
+        self.heading_pid = FixedPid("heading_pid", self._heading_gains(), angle=True)
+        sv_dwell = params["SV_DWELL_S"]
+        self.heading = LoopLaws("heading", SupervisorySwitch(
+            InControlUnits(self.heading_pid, lambda: params["CU_MOMENT_NM"]),
+            SelfTuningPid.from_params(params, NOMINAL_HEADING, scale=HEADING_SCALE, angular=True),
+            PredictivePid.from_params(params, NOMINAL_HEADING, loop="heading", scale=HEADING_SCALE, angular=True),
+            dwell_s=sv_dwell), "HDG_LAW", params)
+        self.depth = LoopLaws("depth", SupervisorySwitch(
+            InControlUnits(self.depth_pid, lambda: params["CU_FORCE_N"]),
+            # No predictor on depth: seed 001 identified no delay there (Table 4, d = 0).
+            SelfTuningPid.from_params(params, NOMINAL_DEPTH, scale=DEPTH_SCALE, name="selftuning"),
+            dwell_s=sv_dwell), "DEP_LAW", params)
+        self.u_heading = 0.0                 # control units, for the adaptive layer and telemetry
+        self.u_depth = 0.0
+        self.speed = FixedPid("speed_pid", self._speed_gains())
+        self.north = FixedPid("north_pid", self._position_gains())
+        self.east = FixedPid("east_pid", self._position_gains())
         self.limited = False
         self.wrench = (0.0,) * 6
         self.commands = [0.0] * allocator.count
@@ -48,39 +128,75 @@ class ControlLayer:
         p = self.params
         return PidGains(p["HDG_KP"], p["HDG_KI"], p["HDG_KD"], p["HDG_IMAX"])
 
+    def _speed_gains(self) -> PidGains:
+        p = self.params
+        return PidGains(p["SPD_KP"], p["SPD_KI"], 0.0, p["SPD_IMAX"])
+
+    def _position_gains(self) -> PidGains:
+        p = self.params
+        return PidGains(p["POS_KP"], p["POS_KI"], p["POS_KD"], p["POS_IMAX"])
+
     def _on_param(self, name: str, value: float) -> None:
         if name.startswith("DEP_"):
-            self.depth.gains = self._depth_gains()
+            self.depth_pid.gains = self._depth_gains()
         elif name.startswith("HDG_"):
-            self.heading.gains = self._heading_gains()
+            self.heading_pid.gains = self._heading_gains()
+        elif name.startswith("SPD_"):
+            self.speed.gains = self._speed_gains()
+        elif name.startswith("POS_"):
+            self.north.gains = self.east.gains = self._position_gains()
 
     def reset(self) -> None:
-        self.depth.reset()
-        self.heading.reset()
+        for law in (self.depth.switch, self.heading.switch, self.speed, self.north, self.east):
+            law.reset()
+        self.u_heading = self.u_depth = 0.0
         self.limited = False
 
     def update(self, setpoints, nav, dt_s: float) -> list[float]:
         """Thruster commands in [-1, 1] for this cycle."""
+        p = self.params
         heave = setpoints.heave_n
+        self.u_depth = heave / p["CU_FORCE_N"]
         if setpoints.depth_m is not None:
-            heave = self.depth.update(setpoints.depth_m, LoopState(nav.depth_m, nav.depth_rate_m_s, nav.time_s),
-                                      dt_s, self.limited)
+            self.u_depth = self.depth.switch.update(
+                setpoints.depth_m, LoopState(nav.depth_m, nav.depth_rate_m_s, nav.time_s), dt_s, self.limited)
+            heave = self.u_depth * p["CU_FORCE_N"]
         yaw_moment = 0.0
+        self.u_heading = 0.0
         if setpoints.heading_rad is not None:
-            yaw_moment = self.heading.update(setpoints.heading_rad, LoopState(nav.yaw_rad, nav.body_rate_rad_s[2], nav.time_s),
-                                             dt_s, self.limited)
+            # Velocity feedback on (rate - feed-forward rate): a commanded turn is not damped away.
+            self.u_heading = self.heading.switch.update(
+                setpoints.heading_rad,
+                LoopState(nav.yaw_rad, nav.body_rate_rad_s[2] - setpoints.yaw_rate_ff_rad_s, nav.time_s),
+                dt_s, self.limited)
+            yaw_moment = self.u_heading * p["CU_MOMENT_NM"]
+        surge, sway = setpoints.surge_n, setpoints.sway_n
+        if setpoints.hold_ne_m is not None:
+            surge, sway = self._station_keep(setpoints.hold_ne_m, nav, dt_s)
+        elif setpoints.surge_speed_m_s is not None:
+            u = nav.velocity_body_m_s[0]
+            surge += self.speed.update(setpoints.surge_speed_m_s, LoopState(u, 0.0, nav.time_s), dt_s, self.limited)
         # Heave and yaw are demanded in the earth-level sense; at small roll and
         # pitch (passively stable frame) body axes are close enough.
-        wrench = (setpoints.surge_n, setpoints.sway_n, heave, 0.0, 0.0, yaw_moment)
+        wrench = (surge, sway, heave, 0.0, 0.0, yaw_moment)
         if not all(map(math.isfinite, wrench)):
             wrench = (0.0,) * 6
         self.wrench = wrench
         self.commands, self.limited = self.allocator.allocate(wrench)
         return self.commands
 
+    def _station_keep(self, target_ne_m, nav, dt_s: float) -> tuple[float, float]:
+        """North/east PID on position with velocity damping, rotated into body surge/sway."""
+        n, e, _ = nav.position_ned_m
+        vn, ve, _ = nav.velocity_ned_m_s
+        f_n = self.north.update(target_ne_m[0], LoopState(n, vn, nav.time_s), dt_s, self.limited)
+        f_e = self.east.update(target_ne_m[1], LoopState(e, ve, nav.time_s), dt_s, self.limited)
+        c, s = math.cos(nav.yaw_rad), math.sin(nav.yaw_rad)
+        return c * f_n + s * f_e, -s * f_n + c * f_e
+
     def report(self) -> dict[str, float]:
-        out = {f"dep_{k}": v for k, v in self.depth.report().items()}
-        out.update({f"hdg_{k}": v for k, v in self.heading.report().items()})
+        out = {f"dep_{k}": v for k, v in self.depth.switch.report().items()}
+        out.update({f"hdg_{k}": v for k, v in self.heading.switch.report().items()})
         out["limited"] = float(self.limited)
         return out
 

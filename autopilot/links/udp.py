@@ -19,7 +19,7 @@ import socket
 import time
 from pathlib import Path
 
-from pymavlink.dialects.v20 import common as mavlink
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 MAX_LEARNED_PEERS = 16
 SIGNING_EPOCH_S = 1420070400          # MAVLink 2 signing timestamps count 10 us from 2015-01-01
