@@ -31,6 +31,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--vehicle", default="arctic")
     p.add_argument("--seed", type=int, default=0, help="sensor noise seed")
     p.add_argument("--tlog", default=None, help="telemetry log path (default logs/run-<time>.tlog)")
+    p.add_argument("--scenario", default=None,
+                   help="run a scenario file (a name under params/scenarios/ or a YAML path) instead of the dive")
 
 
 def heading_error_deg(target_deg: float, yaw_rad: float) -> float:
@@ -81,6 +83,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="auv run", description=__doc__)
     add_arguments(parser)
     args = parser.parse_args(argv)
+    if args.scenario:
+        from . import scenario
+        forwarded = [args.scenario] + (["--json"] if args.json else []) + (["--tlog", args.tlog] if args.tlog else [])
+        return scenario.main(forwarded)
     try:
         summary = run(args)
     except (RuntimeError, TimeoutError, OSError) as exc:

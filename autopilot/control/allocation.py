@@ -25,6 +25,7 @@ class ThrusterGeometry:
     direction: tuple[float, float, float]
     max_forward_n: float
     max_reverse_n: float
+    kind: str = "force"          # "moment": a pure moment about ``direction`` (seed 002's tau_q, tau_r)
 
 
 def load_frame(path: Path) -> list[ThrusterGeometry]:
@@ -33,9 +34,12 @@ def load_frame(path: Path) -> list[ThrusterGeometry]:
     out = []
     for i, t in enumerate(doc.get("thrusters", [])):
         try:
-            out.append(ThrusterGeometry(str(t["name"]), tuple(map(float, t["position_m"])),
+            kind = str(t.get("kind", "force"))
+            if kind not in ("force", "moment"):
+                raise ValueError(f"kind {kind!r} is neither force nor moment")
+            out.append(ThrusterGeometry(str(t["name"]), tuple(map(float, t.get("position_m", (0, 0, 0)))),
                                         tuple(map(float, t["direction"])),
-                                        float(t["max_forward_n"]), float(t["max_reverse_n"])))
+                                        float(t["max_forward_n"]), float(t["max_reverse_n"]), kind))
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f"{path}: thruster {i}: {exc}") from None
     if not out:
@@ -48,7 +52,10 @@ class Allocator:
         cols = []
         for t in thrusters:
             d = np.array(t.direction) / np.linalg.norm(t.direction)
-            cols.append(np.concatenate([d, np.cross(t.position_m, d)]))
+            if t.kind == "moment":
+                cols.append(np.concatenate([np.zeros(3), d]))
+            else:
+                cols.append(np.concatenate([d, np.cross(t.position_m, d)]))
         self.B = np.array(cols).T                                    # (6, n)
         self.B_pinv = np.linalg.pinv(self.B)
         self.max_forward_n = np.array([t.max_forward_n for t in thrusters])

@@ -14,6 +14,8 @@ import sys
 BENCHES = {
     "loop": "tools.bench.loop",
     "nav": "tools.bench.nav",
+    "plant": "tools.bench.plant",
+    "robustness": "tools.bench.robustness",
 }
 
 
