@@ -1,0 +1,368 @@
+"""Coordination and management layer, part two: fault diagnosis (seed 001 section 5, Fig. 5-6).
+
+"The coordination and management layer monitors the status of the system at
+all times, performs fault diagnosis procedures" from current and historical
+data. ``FaultMonitor.update`` is called once per cycle with a ``FaultInputs``
+snapshot; each fault is a condition evaluated on that snapshot, debounced
+(it must hold ``FS_PERSIST_S`` before onset, be absent ``FS_CLEAR_S`` before
+it clears) and mapped to one configured ``Action`` (ArduSub's FS_* idea, one
+action parameter per fault). The shell applies the actions (docs/FAULTS.md).
+
+The thruster check is model based: a nominal 1-DOF model per axis,
+(m - X_udot) v' = tau - (linear + quadratic damping) v + coupling + restoring
+(seed 001 eq. 1-5, 10; Fossen's notation, numbers from the vehicle file),
+predicts the force that explains the measured velocity change; the
+unexplained part, normalised by the commanded force, is the residual.
+
+Pure logic: time comes in the inputs, nothing here reads a clock.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+from pathlib import Path
+
+import yaml
+
+from ..params import ParamDef
+
+
+class Action(IntEnum):
+    """Failsafe actions, in increasing severity (worst_action is the max)."""
+
+    DISABLED = 0      # the fault is not checked
+    WARN = 1          # STATUSTEXT only
+    FIXED_PID = 2     # the control layer falls back to its fixed PID laws
+    HOLD = 3          # POSHOLD if a position is known, else ALT_HOLD at the current depth
+    SURFACE = 4       # SURFACE mode
+    CUT_THRUST = 5    # disarm: float up on the positive buoyancy (last resort)
+
+
+ACTION_TEXT = {0: "off", 1: "warn", 2: "fixed PID", 3: "hold", 4: "surface", 5: "cut thrust"}
+
+_ACT = dict(min=0, max=5, units="", is_int=True)
+PARAMS = [
+    ParamDef("FS_GCS_ENABLE", 1, description="GCS heartbeat lost (armed, after a first one): 0 off 1 warn 2 fixed PID "
+             "3 hold 4 surface 5 cut thrust", **_ACT),
+    ParamDef("FS_GCS_TIMEOUT", 5.0, 0.5, 600.0, "s", "GCS heartbeat older than this (wall clock) = lost"),
+    ParamDef("FS_EKF_ACTION", 4, description="navigation no longer good to control: action (see FS_GCS_ENABLE)", **_ACT),
+    ParamDef("FS_DEPTH_ACTION", 5, description="depth (pressure) sensor unhealthy or stuck: action", **_ACT),
+    ParamDef("FS_COMPASS_ACT", 1, description="compass unhealthy or stuck: action", **_ACT),
+    ParamDef("FS_DVL_ACTION", 1, description="DVL lost (was healthy, now unhealthy / no bottom lock): action", **_ACT),
+    ParamDef("FS_IMU_ACTION", 5, description="gyro or accelerometer unhealthy or stuck: action", **_ACT),
+    ParamDef("FS_THR_ACTION", 4, description="thrust does not match the command (model residual): action", **_ACT),
+    ParamDef("FS_DMAX_ACTION", 4, description="deeper than FS_DEPTH_MAX: action", **_ACT),
+    ParamDef("FS_SIM_ACTION", 1, description="sim link lost (no sensor frames): action", **_ACT),
+    ParamDef("FS_PERSIST_S", 0.5, 0.0, 10.0, "s", "a fault condition must hold this long before onset"),
+    ParamDef("FS_CLEAR_S", 2.0, 0.0, 60.0, "s", "a fault clears after its condition is absent this long"),
+    ParamDef("FS_DEPTH_MAX", 100.0, 1.0, 11000.0, "m", "depth limit (Arctic AUV operating depth, seed 001 sec. 2)"),
+    ParamDef("FS_THR_THRESH", 0.3, 0.05, 2.0, "", "thruster fault when |unexplained / commanded force| exceeds this"),
+    ParamDef("FS_THR_MIN", 0.2, 0.01, 1.0, "",
+             "thruster check only while the commanded axis force exceeds this share of the axis capability"),
+    ParamDef("FS_THR_TAU_S", 0.15, 0.02, 5.0, "s", "time constant of each of the two residual low-pass stages"),
+    ParamDef("FS_THR_AXES", 6, 0, 7, "", "thruster check axes bitmask: 1 surge, 2 heave, 4 yaw", is_int=True),
+]
+
+# fault name -> (action parameter, clock, STATUSTEXT label)
+FAULTS = {
+    "depth_sensor": ("FS_DEPTH_ACTION", "sim", "depth sensor"),
+    "imu": ("FS_IMU_ACTION", "sim", "IMU"),
+    "compass": ("FS_COMPASS_ACT", "sim", "compass"),
+    "dvl": ("FS_DVL_ACTION", "sim", "DVL lost"),
+    "ekf": ("FS_EKF_ACTION", "sim", "EKF not good"),
+    "depth_limit": ("FS_DMAX_ACTION", "sim", "depth limit"),
+    "thruster": ("FS_THR_ACTION", "sim", "thruster"),
+    "gcs": ("FS_GCS_ENABLE", "wall", "GCS lost"),
+    "sim_link": ("FS_SIM_ACTION", "wall", "sim link lost"),
+}
+
+_SURFACE_BAND_M = 1.0   # the hull is 0.7 m tall: above this depth the hydrostatics are not the model's
+_MAX_GAP_S = 0.25       # a longer gap between cycles restarts the residual filters
+
+
+# --------------------------------------------------------------------------- nominal model
+
+@dataclass(frozen=True)
+class AxisModel:
+    """One axis of (m - X_udot) v' = tau + linear v + quadratic |v| v + restoring (Fossen's signs)."""
+
+    name: str
+    index: int             # position in the wrench (X Y Z K M N) and in nu (u v w p q r)
+    inertia: float         # rigid + added, kg or kg m^2
+    linear: float          # X_u, Z_w, N_r (negative)
+    quadratic: float       # X_uu, Z_ww, N_rr (negative)
+    restoring: float       # constant force in body axes when level (heave: W - B, FRD), N
+    capability: float      # force the frame can give on this axis alone (min of forward/reverse), N or N m
+
+
+@dataclass(frozen=True)
+class NominalModel:
+    mass_kg: float
+    added: tuple           # (-X_udot, -Y_vdot, -Z_wdot, -K_pdot, -M_qdot, -N_rdot), positive
+    inertia_kg_m2: tuple   # (I_x, I_y, I_z)
+    thruster_tau_s: float  # mean rotor lag
+    axes: tuple            # AxisModel for surge, heave, yaw
+
+
+def load_nominal_model(path: str | Path) -> NominalModel:
+    """The thruster check's model from a vehicle file's rigid_body, hydrodynamics and thrusters sections.
+
+    Data only (the autopilot never imports sitl). Raises ValueError naming what is missing.
+    """
+    try:
+        doc = yaml.safe_load(Path(path).read_text())
+        rb, hy, th = doc["rigid_body"], doc["hydrodynamics"], doc["thrusters"]
+        m = float(rb["mass_kg"])
+        inertia = tuple(float(x) for x in rb["inertia_kg_m2"])
+        am = hy["added_mass"]
+        added = tuple(-float(am[k]) for k in ("X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot"))
+        lin, quad = hy["linear_damping"], hy["quadratic_damping"]
+        buoy = float(rb.get("residual_buoyancy_n", 0.0))
+        tau = sum(float(t.get("time_constant_s", 0.0)) for t in th) / len(th)
+        # Axis capability: every thruster pushing its best way on this axis (its lower limit).
+        cap = [0.0] * 6
+        for t in th:
+            d, r = [float(x) for x in t["direction"]], [float(x) for x in t["position_m"]]
+            col = d + [r[1] * d[2] - r[2] * d[1], r[2] * d[0] - r[0] * d[2], r[0] * d[1] - r[1] * d[0]]
+            f = min(float(t["max_forward_n"]), float(t["max_reverse_n"]))
+            cap = [c + abs(b) * f for c, b in zip(cap, col)]
+        axes = (
+            AxisModel("surge", 0, m + added[0], float(lin["X_u"]), float(quad["X_uu"]), 0.0, cap[0]),
+            AxisModel("heave", 2, m + added[2], float(lin["Z_w"]), float(quad["Z_ww"]), -buoy, cap[2]),
+            AxisModel("yaw", 5, inertia[2] + added[5], float(lin["N_r"]), float(quad["N_rr"]), 0.0, cap[5]),
+        )
+    except (yaml.YAMLError, KeyError, TypeError, ValueError, ZeroDivisionError) as exc:
+        raise ValueError(f"{path}: vehicle file lacks what the thruster check needs: {exc!r}") from None
+    return NominalModel(m, added, inertia, tau, axes)
+
+
+def sent_wrench(allocator, commands) -> tuple:
+    """The body wrench (X Y Z K M N) that normalised ``commands`` stand for (after allocation's scaling)."""
+    forces = [c * (fwd if c >= 0.0 else rev) for c, fwd, rev in zip(commands, allocator._fwd, allocator._rev)]
+    return tuple(float(sum(b * f for b, f in zip(row, forces))) for row in allocator.B)
+
+
+# --------------------------------------------------------------------------- inputs and events
+
+@dataclass(frozen=True)
+class FaultInputs:
+    """What the shell knows this cycle (SI units, body FRD)."""
+
+    time_s: float                                  # autopilot (simulated) time of the cycle
+    wall_time_s: float                             # monotonic wall clock (GCS and sim-link faults)
+    nav: object | None                             # NavHealth, None before navigation is initialised
+    depth_m: float | None = None                   # navigation depth
+    gcs_last_heartbeat_wall_s: float | None = None  # wall time of the last GCS HEARTBEAT, None if never
+    sim_link_lost: bool = False
+    armed: bool = False
+    wrench: tuple = (0.0,) * 6                     # previous cycle's wrench as sent (sent_wrench)
+    wrench_limited: bool = False                   # allocation scaled that cycle's demand
+    velocity_body_m_s: tuple | None = None         # navigation (u, v, w)
+    body_rate_rad_s: tuple | None = None           # navigation (p, q, r)
+
+
+@dataclass(frozen=True)
+class FaultEvent:
+    fault: str
+    onset: bool            # True: fault declared; False: cleared
+    action: Action         # the configured action (at onset: what the shell must do)
+    time_s: float          # autopilot time of the cycle that decided
+    latency_s: float       # onset: condition first seen -> onset; clear: absent -> cleared (fault's clock)
+    text: str              # STATUSTEXT, <= 50 characters
+
+
+@dataclass
+class _Debounce:
+    cond_since: float | None = None
+    absent_since: float | None = None
+    active: bool = False
+    last: bool = False
+
+    def step(self, cond: bool | None, t: float, persist_s: float, clear_s: float) -> str | None:
+        if cond is None:                        # not decidable this cycle: the last verdict stands
+            cond = self.last
+        self.last = cond
+        if not self.active:
+            if not cond:
+                self.cond_since = None
+                return None
+            if self.cond_since is None:
+                self.cond_since = t
+            if t - self.cond_since >= persist_s:
+                self.active, self.absent_since = True, None
+                return "onset"
+            return None
+        if cond:
+            self.absent_since = None
+            return None
+        if self.absent_since is None:
+            self.absent_since = t
+        if t - self.absent_since >= clear_s:
+            self.active, self.cond_since = False, None
+            return "clear"
+        return None
+
+
+class _LowPass2:
+    """Two first-order stages, exact discretisation (a critically damped second-order low-pass)."""
+
+    __slots__ = ("a", "b")
+
+    def __init__(self) -> None:
+        self.a = self.b = 0.0
+
+    def step(self, x: float, alpha: float) -> float:
+        self.a += alpha * (x - self.a)
+        self.b += alpha * (self.a - self.b)
+        return self.b
+
+
+# --------------------------------------------------------------------------- the monitor
+
+class FaultMonitor:
+    def __init__(self, params, model: NominalModel | None = None):
+        self.params = params
+        self.model = model
+        self._deb = {name: _Debounce() for name in FAULTS}
+        self.active: dict[str, float] = {}           # fault -> time_s of onset
+        self._actions: dict[str, Action] = {}
+        self.counts = {name: 0 for name in FAULTS}
+        self.latency_s: dict[str, float] = {}
+        self._ekf_was_good = False
+        self._dvl_was_healthy = False
+        self._prev: tuple | None = None               # (time_s, nu (6), thrust lag state (6))
+        self._res = {ax.name: _LowPass2() for ax in model.axes} if model else {}
+        self._ref = {ax.name: _LowPass2() for ax in model.axes} if model else {}
+        self.ratio: dict[str, float] = {}             # normalised residual per axis, last judged (telemetry)
+        self._axis_bad: dict[str, bool] = {}          # last verdict per axis (kept while not judgeable)
+        self.limited_cycles = 0
+
+    # -- conditions (True: fault present, False: absent, None: cannot tell) --
+    def _conditions(self, x: FaultInputs) -> dict[str, bool | None]:
+        p, h = self.params, x.nav
+        c: dict[str, bool | None] = {}
+        if h is not None and h.initialised:
+            c["depth_sensor"] = not h.pressure.healthy or h.pressure.frozen
+            c["imu"] = not (h.gyro.healthy and h.accel.healthy) or h.gyro.frozen or h.accel.frozen
+            c["compass"] = not h.mag.healthy or h.mag.frozen
+            self._dvl_was_healthy |= h.dvl.healthy
+            c["dvl"] = self._dvl_was_healthy and not h.dvl.healthy
+            self._ekf_was_good |= h.good_to_control
+            c["ekf"] = self._ekf_was_good and not h.good_to_control
+        else:
+            c.update(depth_sensor=False, imu=False, compass=False, dvl=False, ekf=False)
+        c["depth_limit"] = x.depth_m is not None and x.depth_m > p["FS_DEPTH_MAX"]
+        hb = x.gcs_last_heartbeat_wall_s
+        c["gcs"] = x.armed and hb is not None and x.wall_time_s - hb > p["FS_GCS_TIMEOUT"]   # ArduSub's rule
+        c["sim_link"] = bool(x.sim_link_lost)
+        c["thruster"] = self._thruster_condition(x)
+        return c
+
+    def _thruster_condition(self, x: FaultInputs) -> bool | None:
+        m, p = self.model, self.params
+        if m is None or x.velocity_body_m_s is None or x.body_rate_rad_s is None:
+            return None
+        nu = (*x.velocity_body_m_s[:3], *x.body_rate_rad_s[:3])
+        prev = self._prev
+        if prev is not None and x.time_s == prev[0]:
+            return None                                   # no new cycle (idle call in lockstep)
+        lag = prev[2] if prev is not None else tuple(x.wrench)
+        if prev is None or not 0.0 < x.time_s - prev[0] <= _MAX_GAP_S or not all(map(math.isfinite, nu)):
+            self._prev = (x.time_s, nu, lag)
+            for f in (*self._res.values(), *self._ref.values()):
+                f.a = f.b = 0.0
+            return None
+        if x.wrench_limited:
+            self.limited_cycles += 1
+        dt = x.time_s - prev[0]
+        # Rotor lag over the cycle (exact first order), the force taken as the interval's mean.
+        k = 1.0 - math.exp(-dt / m.thruster_tau_s) if m.thruster_tau_s > 0.0 else 1.0
+        end = tuple(l0 + k * (w - l0) for l0, w in zip(lag, x.wrench))
+        force = [0.5 * (a + b) for a, b in zip(lag, end)]
+        self._prev = (x.time_s, nu, end)
+        u, v, w, pr, q, r = (0.5 * (a + b) for a, b in zip(prev[1], nu))
+        mass, ad, (ix, iy, _) = m.mass_kg, m.added, m.inertia_kg_m2
+        # Coriolis and centripetal terms (rigid + added, diagonal, origin at CG; Fossen 2021 eq. 6.43, 6.46).
+        coupling = {"surge": (mass + ad[1]) * r * v - (mass + ad[2]) * q * w,
+                    "heave": (mass + ad[0]) * q * u - (mass + ad[1]) * pr * v,
+                    "yaw": -(ad[1] - ad[0]) * u * v - (iy - ix + ad[4] - ad[3]) * pr * q}
+        alpha = 1.0 - math.exp(-dt / p["FS_THR_TAU_S"])
+        mask, thresh, fmin = int(p["FS_THR_AXES"]), p["FS_THR_THRESH"], p["FS_THR_MIN"]
+        for bit, ax in zip((1, 2, 4), m.axes):
+            i = ax.index
+            v_mean = (prev[1][i] + nu[i]) * 0.5
+            model_force = (ax.linear * v_mean + ax.quadratic * abs(v_mean) * v_mean + ax.restoring
+                           + coupling[ax.name])
+            # unexplained force = inertia * measured acceleration - (commanded + modelled forces)
+            residual = ax.inertia * (nu[i] - prev[1][i]) / dt - force[i] - model_force
+            res = self._res[ax.name].step(residual, alpha)
+            ref = self._ref[ax.name].step(force[i], alpha)
+            if not bit & mask:
+                self._axis_bad.pop(ax.name, None)
+                continue
+            if abs(ref) < fmin * ax.capability or (
+                    ax.name == "heave" and (x.depth_m is None or x.depth_m < _SURFACE_BAND_M)):
+                continue                                  # too little commanded (or at the surface) to judge
+            self.ratio[ax.name] = res / ref
+            self._axis_bad[ax.name] = abs(res / ref) > thresh
+        if not self._axis_bad:
+            return None
+        return any(self._axis_bad.values())
+
+    # -- the cycle ------------------------------------------------------------
+    def update(self, x: FaultInputs) -> list[FaultEvent]:
+        """Evaluate every fault on this cycle's inputs; return onset and clear events."""
+        p = self.params
+        persist, clear = p["FS_PERSIST_S"], p["FS_CLEAR_S"]
+        events = []
+        for name, cond in self._conditions(x).items():
+            pname, clock, label = FAULTS[name]
+            action = Action(int(p[pname]))
+            deb = self._deb[name]
+            t = x.wall_time_s if clock == "wall" else x.time_s
+            if action == Action.DISABLED:
+                cond = False
+                clear_s = 0.0                              # a disabled fault clears at once
+            else:
+                clear_s = clear
+            started = deb.cond_since
+            absent = deb.absent_since
+            change = deb.step(cond, t, persist, clear_s)
+            if change == "onset":
+                self.active[name] = x.time_s
+                self._actions[name] = action
+                self.counts[name] += 1
+                self.latency_s[name] = t - started if started is not None else 0.0
+                events.append(FaultEvent(name, True, action, x.time_s, self.latency_s[name],
+                                         self._text(name, label, action, x)))
+            elif change == "clear":
+                self.active.pop(name, None)
+                self._actions.pop(name, None)
+                events.append(FaultEvent(name, False, action, x.time_s, t - absent if absent is not None else 0.0,
+                                         f"Cleared: {label}"[:50]))
+        return events
+
+    def _text(self, name: str, label: str, action: Action, x: FaultInputs) -> str:
+        detail = ""
+        bad = [a for a, b in self._axis_bad.items() if b]
+        if name == "thruster" and bad:
+            axis = max(bad, key=lambda a: abs(self.ratio[a]))
+            detail = f" {axis} {100 * self.ratio[axis]:+.0f}%"
+        elif name == "depth_limit" and x.depth_m is not None:
+            detail = f" {x.depth_m:.1f}m"
+        return f"Failsafe: {label}{detail} ({ACTION_TEXT[int(action)]})"[:50]
+
+    def action_of(self, name: str) -> Action:
+        """The configured action of an active fault (read live: a changed FS_* param applies)."""
+        return Action(int(self.params[FAULTS[name][0]]))
+
+    def worst_action(self) -> Action:
+        """The most severe action among the active faults (DISABLED when none)."""
+        return max((self.action_of(n) for n in self.active), default=Action.DISABLED)
+
+    def report(self) -> dict:
+        return {"counts": dict(self.counts), "latency_s": dict(self.latency_s),
+                "active": {n: {"since_s": t, "action": int(self.action_of(n))} for n, t in self.active.items()},
+                "thr_ratio": dict(self.ratio), "thr_limited_cycles": self.limited_cycles}

@@ -1,0 +1,295 @@
+"""Fault diagnosis of the coordination layer (autopilot/coordination/faults.py)."""
+
+import dataclasses
+import math
+import random
+from pathlib import Path
+
+import pytest
+import yaml
+
+from autopilot.control.allocation import Allocator, load_frame
+from autopilot.coordination.faults import (
+    FAULTS, PARAMS, Action, FaultInputs, FaultMonitor, load_nominal_model, sent_wrench,
+)
+from autopilot.navigation.navigator import NavHealth, SensorHealth
+from autopilot.params import ParamRegistry
+
+VEHICLE = Path(__file__).resolve().parent.parent / "params" / "vehicles" / "arctic.yaml"
+DT = 0.02   # the 50 Hz loop
+
+
+def sensor(healthy=True, frozen=False, present=True):
+    return SensorHealth(present=present, healthy=healthy, test_ratio=0.1, fused=10, rejected=0, pre_rejected=0,
+                        frozen=frozen)
+
+
+def health(t=0.0, **changes):
+    h = NavHealth(time_s=t, initialised=True, good_to_control=True, gyro=sensor(), accel=sensor(), mag=sensor(),
+                  pressure=sensor(), dvl=sensor(), gps=sensor(healthy=False), dvl_bottom_lock=True,
+                  origin_set=True, pos_horiz_sd_m=0.5, pos_vert_sd_m=0.05, vel_sd_m_s=0.01, heading_sd_rad=0.01,
+                  gps_realigns=0, dvl_realigns=0, preprocess={})
+    return dataclasses.replace(h, **changes)
+
+
+def registry(**values):
+    reg = ParamRegistry(PARAMS)
+    for name, value in values.items():
+        reg.set(name, value)
+    return reg
+
+
+def inputs(t, nav=None, **kw):
+    kw.setdefault("depth_m", 10.0)
+    kw.setdefault("armed", True)
+    return FaultInputs(time_s=t, wall_time_s=kw.pop("wall", t), nav=nav if nav is not None else health(t), **kw)
+
+
+def drive(mon, t0, t1, make):
+    """Call update every cycle on [t0, t1); return [(t, event)]."""
+    out = []
+    n = int(round((t1 - t0) / DT))
+    for k in range(n):
+        t = t0 + k * DT
+        out += [(t, e) for e in mon.update(make(t))]
+    return out
+
+
+NAV_FAULTS = [
+    ("depth_sensor", dict(pressure=sensor(healthy=False), good_to_control=False)),
+    ("depth_sensor", dict(pressure=sensor(frozen=True))),
+    ("imu", dict(gyro=sensor(healthy=False))),
+    ("imu", dict(accel=sensor(frozen=True))),
+    ("compass", dict(mag=sensor(healthy=False))),
+    ("compass", dict(mag=sensor(frozen=True))),
+    ("dvl", dict(dvl=sensor(healthy=False), dvl_bottom_lock=False)),
+    ("ekf", dict(good_to_control=False)),
+]
+
+
+@pytest.mark.parametrize("fault,bad", NAV_FAULTS)
+def test_nav_fault_fires_within_a_second_and_clears_with_hysteresis(fault, bad):
+    mon = FaultMonitor(registry())
+    assert drive(mon, 0.0, 5.0, lambda t: inputs(t)) == []
+    events = drive(mon, 5.0, 8.0, lambda t: inputs(t, health(t, **bad)))
+    onsets = [(t, e) for t, e in events if e.onset]
+    assert fault in [e.fault for _, e in onsets]
+    t_on, ev = next((t, e) for t, e in onsets if e.fault == fault)
+    assert 5.0 + 0.5 - 1e-9 <= t_on <= 6.0              # persistence respected, detected within 1 s
+    assert ev.action == Action(int(mon.params[FAULTS[fault][0]]))
+    assert fault in mon.active and len(ev.text) <= 50 and ev.text.startswith("Failsafe")
+    # healthy again: still active for FS_CLEAR_S (2 s), cleared after
+    events = drive(mon, 8.0, 9.9, lambda t: inputs(t))
+    assert not [e for _, e in events if e.fault == fault] and fault in mon.active
+    events = drive(mon, 9.9, 10.5, lambda t: inputs(t))
+    clears = [(t, e) for t, e in events if e.fault == fault]
+    assert len(clears) == 1 and not clears[0][1].onset and fault not in mon.active
+    assert clears[0][0] >= 10.0 - 1e-9
+
+
+@pytest.mark.parametrize("fault,bad", NAV_FAULTS)
+def test_a_short_glitch_does_not_fire(fault, bad):
+    mon = FaultMonitor(registry())
+    drive(mon, 0.0, 5.0, lambda t: inputs(t))
+    for _ in range(5):   # 0.2 s bad, 0.3 s good, repeated: never 0.5 s in a row
+        events = drive(mon, 5.0, 5.2, lambda t: inputs(t, health(t, **bad)))
+        events += drive(mon, 5.2, 5.5, lambda t: inputs(t))
+        assert not [e for _, e in events if e.fault == fault]
+    assert not mon.active
+
+
+def test_action_follows_its_parameter():
+    mon = FaultMonitor(registry(FS_DEPTH_ACTION=3))
+    ev = [e for _, e in drive(mon, 0.0, 2.0, lambda t: inputs(t, health(t, pressure=sensor(frozen=True))))]
+    assert [e.action for e in ev if e.fault == "depth_sensor"] == [Action.HOLD]
+    assert mon.worst_action() == Action.HOLD
+    mon.params.set("FS_DEPTH_ACTION", 4)            # a change applies to the active fault at once
+    assert mon.worst_action() == Action.SURFACE
+    mon.params.set("FS_DEPTH_ACTION", 0)            # disabled: cleared at the next cycle
+    ev = mon.update(inputs(2.0, health(2.0, pressure=sensor(frozen=True))))
+    assert [(e.fault, e.onset) for e in ev] == [("depth_sensor", False)]
+    assert mon.worst_action() == Action.DISABLED
+    assert drive(mon, 2.02, 4.0, lambda t: inputs(t, health(t, pressure=sensor(frozen=True)))) == []
+
+
+def test_defaults_follow_the_brief():
+    reg = registry()
+    assert reg["FS_DEPTH_ACTION"] == Action.CUT_THRUST and reg["FS_DMAX_ACTION"] == Action.SURFACE
+    assert reg["FS_DVL_ACTION"] == Action.WARN and reg["FS_THR_ACTION"] == Action.SURFACE
+    assert reg["FS_EKF_ACTION"] in (Action.HOLD, Action.SURFACE) and reg["FS_GCS_ENABLE"] in (1, 3)
+    assert reg["FS_DEPTH_MAX"] == 100.0 and reg["FS_PERSIST_S"] == 0.5
+    assert all(len(d.name) <= 16 for d in PARAMS)
+    assert {FAULTS[f][0] for f in FAULTS} <= set(reg.names())
+
+
+def test_parameters_do_not_clash_with_the_rest_of_the_autopilot():
+    from autopilot.app import all_param_defs
+    ParamRegistry([*all_param_defs(), *PARAMS])     # raises on a duplicate name
+
+
+def test_dvl_and_ekf_only_after_they_were_good():
+    mon = FaultMonitor(registry())
+    never = health(0.0, dvl=sensor(healthy=False), dvl_bottom_lock=False, good_to_control=False)
+    assert drive(mon, 0.0, 5.0, lambda t: inputs(t, dataclasses.replace(never, time_s=t))) == []
+    assert mon.update(inputs(5.0, None)) == []      # navigation not initialised: nothing to judge
+
+
+def test_depth_limit_at_fs_depth_max():
+    mon = FaultMonitor(registry())
+    assert drive(mon, 0.0, 3.0, lambda t: inputs(t, depth_m=99.8)) == []
+    ev = drive(mon, 3.0, 4.0, lambda t: inputs(t, depth_m=100.3))
+    (t_on, e), = ev
+    assert e.fault == "depth_limit" and e.action == Action.SURFACE and 3.5 - 1e-9 <= t_on <= 4.0
+    assert "100.3m" in e.text and len(e.text) <= 50
+    mon = FaultMonitor(registry(FS_DEPTH_MAX=50.0))
+    assert [e.fault for _, e in drive(mon, 0.0, 1.0, lambda t: inputs(t, depth_m=60.0))] == ["depth_limit"]
+
+
+def test_gcs_timeout_only_armed_and_after_a_first_heartbeat():
+    reg = registry(FS_GCS_ENABLE=3, FS_GCS_TIMEOUT=5.0)
+    # never heard: no failsafe however long
+    mon = FaultMonitor(reg)
+    assert drive(mon, 0.0, 20.0, lambda t: inputs(t, gcs_last_heartbeat_wall_s=None)) == []
+    # heard once at wall 100 s, disarmed: no failsafe
+    mon = FaultMonitor(reg)
+    assert drive(mon, 0.0, 20.0, lambda t: inputs(t, wall=100.0 + t, armed=False,
+                                                  gcs_last_heartbeat_wall_s=100.0)) == []
+    # armed: lost after FS_GCS_TIMEOUT of wall time (+ persistence), whatever the sim time does
+    mon = FaultMonitor(reg)
+    ev = drive(mon, 0.0, 10.0, lambda t: inputs(1.0, wall=100.0 + t, gcs_last_heartbeat_wall_s=100.0))
+    (t_on, e), = ev
+    assert e.fault == "gcs" and e.action == Action.HOLD and 5.5 - 1e-9 <= t_on <= 6.5
+    assert e.latency_s == pytest.approx(0.5, abs=0.03)
+    # heartbeats again at 1 Hz: cleared after the hysteresis
+    ev = drive(mon, 10.0, 13.0, lambda t: inputs(1.0, wall=100.0 + t, gcs_last_heartbeat_wall_s=100.0 + math.floor(t)))
+    assert [(e.fault, e.onset) for _, e in ev] == [("gcs", False)]
+
+
+def test_sim_link_lost_on_the_wall_clock():
+    mon = FaultMonitor(registry(FS_SIM_ACTION=5))
+    # lockstep without frames: sim time stands still, the shell keeps calling from its idle loop
+    ev = drive(mon, 0.0, 2.0, lambda t: inputs(7.0, wall=50.0 + t, sim_link_lost=True))
+    assert [(e.fault, e.action) for _, e in ev] == [("sim_link", Action.CUT_THRUST)]
+
+
+def test_worst_action_picks_the_most_severe():
+    mon = FaultMonitor(registry())
+    bad = dict(dvl=sensor(healthy=False), dvl_bottom_lock=False, pressure=sensor(frozen=True))
+    drive(mon, 0.0, 1.0, lambda t: inputs(t))
+    drive(mon, 1.0, 3.0, lambda t: inputs(t, health(t, **bad), depth_m=101.0))
+    assert set(mon.active) == {"dvl", "depth_sensor", "depth_limit"}
+    assert mon.worst_action() == Action.CUT_THRUST
+    bad.pop("pressure")                             # the depth sensor recovers: surface is the worst left
+    drive(mon, 3.0, 6.0, lambda t: inputs(t, health(t, **bad), depth_m=101.0))
+    assert set(mon.active) == {"dvl", "depth_limit"} and mon.worst_action() == Action.SURFACE
+    rep = mon.report()
+    assert rep["counts"]["depth_sensor"] == 1 and rep["counts"]["gcs"] == 0
+    assert rep["latency_s"]["depth_limit"] == pytest.approx(0.5, abs=0.03)
+
+
+# --------------------------------------------------------------------------- thruster residual
+
+def test_model_loader_reads_the_vehicle_file():
+    m = load_nominal_model(VEHICLE)
+    surge, heave, yaw = m.axes
+    assert heave.inertia == pytest.approx(280.0 + 239.9) and yaw.inertia == pytest.approx(101.73 + 35.7)
+    assert heave.linear == -104.0 and yaw.quadratic == -215.3 and heave.restoring == -2.7
+    assert heave.capability == pytest.approx(120.0) and m.thruster_tau_s == pytest.approx(0.1)
+    with pytest.raises(ValueError):
+        load_nominal_model(Path(__file__))
+
+
+def test_sent_wrench_is_what_the_thrusters_were_told():
+    alloc = Allocator(load_frame(VEHICLE))
+    demand = (30.0, -10.0, 40.0, 0.0, 0.0, 5.0)
+    cmds, limited = alloc.allocate(demand)
+    assert not limited and sent_wrench(alloc, cmds) == pytest.approx(demand, abs=1e-9)
+    cmds, limited = alloc.allocate((0.0, 0.0, 400.0, 0.0, 0.0, 0.0))
+    assert limited and sent_wrench(alloc, cmds)[2] == pytest.approx(160.0)
+
+
+def _plant_constants(axis):
+    """The plant's 1-DOF constants straight from the YAML (not through the module's loader)."""
+    doc = yaml.safe_load(VEHICLE.read_text())
+    rb, hy = doc["rigid_body"], doc["hydrodynamics"]
+    if axis == "heave":
+        return (rb["mass_kg"] - hy["added_mass"]["Z_wdot"], hy["linear_damping"]["Z_w"],
+                hy["quadratic_damping"]["Z_ww"], -rb["residual_buoyancy_n"], 2)
+    if axis == "yaw":
+        return (rb["inertia_kg_m2"][2] - hy["added_mass"]["N_rdot"], hy["linear_damping"]["N_r"],
+                hy["quadratic_damping"]["N_rr"], 0.0, 5)
+    return (rb["mass_kg"] - hy["added_mass"]["X_udot"], hy["linear_damping"]["X_u"],
+            hy["quadratic_damping"]["X_uu"], 0.0, 0)
+
+
+def simulate(axis, duration_s, efficiency=1.0, fault_at_s=0.0, seed=0, params=None):
+    """1-DOF closed loop (PD on position/heading, steps every 20 s) with 0.1 s rotor lag, 8 substeps per
+    cycle; velocity noise 3 mm/s, rate noise 0.05 deg/s. Returns (onset times, times the fault was active)."""
+    inertia, lin, quad, restoring, idx = _plant_constants(axis)
+    mon = FaultMonitor(registry(**(params or {})), load_nominal_model(VEHICLE))
+    rng = random.Random(seed)
+    sv, sr = 0.003, math.radians(0.05)
+    pos, vel, thrust, cmd = 10.0 if axis == "heave" else 0.0, 0.0, 0.0, 0.0
+    sub = 8
+    h = DT / sub
+    onsets = []
+    for k in range(int(round(duration_s / DT))):
+        t = k * DT
+        eff = efficiency if t >= fault_at_s else 1.0
+        for _ in range(sub):
+            thrust += (1.0 - math.exp(-h / 0.1)) * (cmd - thrust)
+            acc = (eff * thrust + lin * vel + quad * abs(vel) * vel + restoring) / inertia
+            vel += h * acc
+            pos += h * vel
+        t += DT
+        nu = [rng.gauss(0.0, sv) for _ in range(3)] + [rng.gauss(0.0, sr) for _ in range(3)]
+        nu[idx] += vel
+        wrench = [0.0] * 6
+        wrench[idx] = cmd
+        depth = pos if axis == "heave" else 10.0
+        for e in mon.update(inputs(t, velocity_body_m_s=tuple(nu[:3]), body_rate_rad_s=tuple(nu[3:]),
+                                   wrench=tuple(wrench), depth_m=depth)):
+            if e.fault == "thruster" and e.onset:
+                onsets.append((t, e))
+        step = int(t / 20.0) % 2
+        if axis == "heave":
+            cmd = max(-120.0, min(120.0, 150.0 * ((14.0 if step else 10.0) - pos) - 400.0 * nu[idx] + 2.7))
+        elif axis == "yaw":
+            cmd = max(-90.0, min(90.0, 40.0 * ((0.5 if step else -0.5) - pos) - 90.0 * nu[idx]))
+        else:   # surge: a speed loop stepping 0.2 <-> 0.5 m/s
+            cmd = max(-120.0, min(120.0, 300.0 * ((0.5 if step else 0.2) - nu[idx]) + 60.0))
+    return onsets, mon
+
+
+@pytest.mark.parametrize("axis", ["heave", "yaw"])
+@pytest.mark.parametrize("fault_at_s", [20.5, 41.0])
+def test_half_thrust_is_detected_within_a_second(axis, fault_at_s):
+    onsets, mon = simulate(axis, fault_at_s + 3.0, efficiency=0.5, fault_at_s=fault_at_s)
+    assert onsets, mon.report()
+    t_on, e = onsets[0]
+    assert fault_at_s < t_on <= fault_at_s + 1.0
+    assert e.action == Action.SURFACE and axis in e.text and len(e.text) <= 50
+    assert mon.ratio[axis] == pytest.approx(-0.5, abs=0.15)
+
+
+def test_surge_check_when_enabled():
+    onsets, _ = simulate("surge", 24.0, efficiency=0.5, fault_at_s=20.5, params={"FS_THR_AXES": 7})
+    assert onsets and 20.5 < onsets[0][0] <= 21.5
+    onsets, _ = simulate("surge", 24.0, efficiency=0.5, fault_at_s=20.5)     # default: surge not checked
+    assert not onsets
+
+
+@pytest.mark.parametrize("axis,seed", [("heave", 1), ("yaw", 2)])
+def test_full_thrust_with_noise_does_not_fire_in_600_s(axis, seed):
+    onsets, mon = simulate(axis, 600.0, seed=seed)
+    assert not onsets, onsets[0]
+    assert axis in mon.ratio                           # the check was judging all along, not asleep
+    assert mon.report()["counts"]["thruster"] == 0
+
+
+def test_no_verdict_without_commanded_force():
+    # hovering with a dead thruster and nothing commanded: nothing to judge, nothing declared
+    mon = FaultMonitor(registry(), load_nominal_model(VEHICLE))
+    ev = drive(mon, 0.0, 30.0, lambda t: inputs(t, velocity_body_m_s=(0.0, 0.0, 0.0),
+                                                 body_rate_rad_s=(0.0, 0.0, 0.0), wrench=(0.0,) * 6))
+    assert ev == [] and mon.ratio == {}
