@@ -273,10 +273,13 @@ def test_half_thrust_is_detected_within_a_second(axis, fault_at_s):
 
 
 def test_surge_check_when_enabled():
-    onsets, _ = simulate("surge", 24.0, efficiency=0.5, fault_at_s=20.5, params={"FS_THR_AXES": 7})
+    still = {"FS_THR_AXES": 7, "FS_THR_CURR": 0.0}     # surge is judgeable only in still water
+    onsets, _ = simulate("surge", 24.0, efficiency=0.5, fault_at_s=20.5, params=still)
     assert onsets and 20.5 < onsets[0][0] <= 21.5
-    onsets, _ = simulate("surge", 24.0, efficiency=0.5, fault_at_s=20.5)     # default: surge not checked
-    assert not onsets
+    onsets, _ = simulate("surge", 24.0, efficiency=0.5, fault_at_s=20.5, params={"FS_THR_CURR": 0.0})
+    assert not onsets                                 # default axes: surge not checked
+    onsets, _ = simulate("surge", 24.0, efficiency=0.5, fault_at_s=20.5, params={"FS_THR_AXES": 7})
+    assert not onsets   # at 0.2-0.5 m/s a 0.1 m/s current could explain it: no verdict
 
 
 @pytest.mark.parametrize("axis,seed", [("heave", 1), ("yaw", 2)])

@@ -40,6 +40,7 @@ class Action(IntEnum):
     CUT_THRUST = 5    # disarm: float up on the positive buoyancy (last resort)
 
 
+_ACTIONS = tuple(Action)
 ACTION_TEXT = {0: "off", 1: "warn", 2: "fixed PID", 3: "hold", 4: "surface", 5: "cut thrust"}
 
 _ACT = dict(min=0, max=5, units="", is_int=True)
@@ -62,6 +63,8 @@ PARAMS = [
     ParamDef("FS_THR_MIN", 0.2, 0.01, 1.0, "",
              "thruster check only while the commanded axis force exceeds this share of the axis capability"),
     ParamDef("FS_THR_TAU_S", 0.15, 0.02, 5.0, "s", "time constant of each of the two residual low-pass stages"),
+    ParamDef("FS_THR_CURR", 0.1, 0.0, 3.0, "m/s",
+             "largest water current assumed: bounds the model error of using velocity over ground"),
     ParamDef("FS_THR_AXES", 6, 0, 7, "", "thruster check axes bitmask: 1 surge, 2 heave, 4 yaw", is_int=True),
 ]
 
@@ -161,6 +164,8 @@ class FaultInputs:
     wrench_limited: bool = False                   # allocation scaled that cycle's demand
     velocity_body_m_s: tuple | None = None         # navigation (u, v, w)
     body_rate_rad_s: tuple | None = None           # navigation (p, q, r)
+    roll_rad: float = 0.0                          # navigation attitude (projects the current on heave)
+    pitch_rad: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -233,8 +238,7 @@ class FaultMonitor:
         self._ekf_was_good = False
         self._dvl_was_healthy = False
         self._prev: tuple | None = None               # (time_s, nu (6), thrust lag state (6))
-        self._res = {ax.name: _LowPass2() for ax in model.axes} if model else {}
-        self._ref = {ax.name: _LowPass2() for ax in model.axes} if model else {}
+        self._filters = [_LowPass2() for _ in range(9)]   # per axis: residual, commanded force, error bound
         self.ratio: dict[str, float] = {}             # normalised residual per axis, last judged (telemetry)
         self._axis_bad: dict[str, bool] = {}          # last verdict per axis (kept while not judgeable)
         self.limited_cycles = 0
@@ -257,56 +261,70 @@ class FaultMonitor:
         hb = x.gcs_last_heartbeat_wall_s
         c["gcs"] = x.armed and hb is not None and x.wall_time_s - hb > p["FS_GCS_TIMEOUT"]   # ArduSub's rule
         c["sim_link"] = bool(x.sim_link_lost)
-        c["thruster"] = self._thruster_condition(x)
+        c["thruster"] = self._thruster_condition(x) if p["FS_THR_ACTION"] else False
         return c
 
     def _thruster_condition(self, x: FaultInputs) -> bool | None:
-        m, p = self.model, self.params
+        m = self.model
         if m is None or x.velocity_body_m_s is None or x.body_rate_rad_s is None:
             return None
+        t, wr, prev = x.time_s, x.wrench, self._prev
         nu = (*x.velocity_body_m_s[:3], *x.body_rate_rad_s[:3])
-        prev = self._prev
-        if prev is not None and x.time_s == prev[0]:
+        cmd = (wr[0], wr[2], wr[5])                       # surge, heave, yaw: the axes of m.axes
+        if prev is not None and t == prev[0]:
             return None                                   # no new cycle (idle call in lockstep)
-        lag = prev[2] if prev is not None else tuple(x.wrench)
-        if prev is None or not 0.0 < x.time_s - prev[0] <= _MAX_GAP_S or not all(map(math.isfinite, nu)):
-            self._prev = (x.time_s, nu, lag)
-            for f in (*self._res.values(), *self._ref.values()):
+        if prev is None or not 0.0 < t - prev[0] <= _MAX_GAP_S or not all(map(math.isfinite, (*nu, *cmd))):
+            self._prev = (t, nu, cmd)
+            for f in self._filters:
                 f.a = f.b = 0.0
             return None
         if x.wrench_limited:
             self.limited_cycles += 1
-        dt = x.time_s - prev[0]
-        # Rotor lag over the cycle (exact first order), the force taken as the interval's mean.
+        p = self.params
+        dt, nu0, lag = t - prev[0], prev[1], prev[2]
+        # Rotor lag over the cycle (exact first order); the force is taken as the interval's mean.
         k = 1.0 - math.exp(-dt / m.thruster_tau_s) if m.thruster_tau_s > 0.0 else 1.0
-        end = tuple(l0 + k * (w - l0) for l0, w in zip(lag, x.wrench))
-        force = [0.5 * (a + b) for a, b in zip(lag, end)]
-        self._prev = (x.time_s, nu, end)
-        u, v, w, pr, q, r = (0.5 * (a + b) for a, b in zip(prev[1], nu))
+        end = (lag[0] + k * (cmd[0] - lag[0]), lag[1] + k * (cmd[1] - lag[1]), lag[2] + k * (cmd[2] - lag[2]))
+        self._prev = (t, nu, end)
+        u, v, w, pr, q, r = [0.5 * (a + b) for a, b in zip(nu0, nu)]
         mass, ad, (ix, iy, _) = m.mass_kg, m.added, m.inertia_kg_m2
-        # Coriolis and centripetal terms (rigid + added, diagonal, origin at CG; Fossen 2021 eq. 6.43, 6.46).
-        coupling = {"surge": (mass + ad[1]) * r * v - (mass + ad[2]) * q * w,
-                    "heave": (mass + ad[0]) * q * u - (mass + ad[1]) * pr * v,
-                    "yaw": -(ad[1] - ad[0]) * u * v - (iy - ix + ad[4] - ad[3]) * pr * q}
+        # Coriolis and centripetal terms, rigid + added mass, diagonal, origin at the CG
+        # (Fossen 2021 eq. 6.43 and 6.46, the right-hand side of seed 001 eq. 1).
+        coupling = ((mass + ad[1]) * r * v - (mass + ad[2]) * q * w,
+                    (mass + ad[0]) * q * u - (mass + ad[1]) * pr * v,
+                    -(ad[1] - ad[0]) * u * v - (iy - ix + ad[4] - ad[3]) * pr * q)
+        # Navigation gives velocity over the ground; damping and the added-mass terms act on
+        # the velocity through the water (nu_r = nu - current). A current up to FS_THR_CURR
+        # changes nu_r by at most c on the body x and y axes and c |sin tilt| on z: bound the
+        # resulting model error (an adaptive threshold, as in model-based fault detection).
+        c = p["FS_THR_CURR"]
+        sp, cp = math.sin(x.pitch_rad), math.cos(x.pitch_rad)
+        dz = c * math.sqrt(sp * sp + (cp * math.sin(x.roll_rad)) ** 2)
+        dv = (c, dz, 0.0)
+        bound_c = (ad[1] * abs(r) * c + ad[2] * abs(q) * dz,
+                   ad[0] * abs(q) * c + ad[1] * abs(pr) * c,
+                   (ad[1] - ad[0]) * (c * math.sqrt(u * u + v * v) + 0.5 * c * c))   # |u_r v_r - u v|
         alpha = 1.0 - math.exp(-dt / p["FS_THR_TAU_S"])
         mask, thresh, fmin = int(p["FS_THR_AXES"]), p["FS_THR_THRESH"], p["FS_THR_MIN"]
-        for bit, ax in zip((1, 2, 4), m.axes):
+        fl = self._filters
+        for j, ax in enumerate(m.axes):
             i = ax.index
-            v_mean = (prev[1][i] + nu[i]) * 0.5
-            model_force = (ax.linear * v_mean + ax.quadratic * abs(v_mean) * v_mean + ax.restoring
-                           + coupling[ax.name])
-            # unexplained force = inertia * measured acceleration - (commanded + modelled forces)
-            residual = ax.inertia * (nu[i] - prev[1][i]) / dt - force[i] - model_force
-            res = self._res[ax.name].step(residual, alpha)
-            ref = self._ref[ax.name].step(force[i], alpha)
-            if not bit & mask:
+            vm = 0.5 * (nu0[i] + nu[i])
+            force = 0.5 * (lag[j] + end[j])
+            modelled = ax.linear * vm + ax.quadratic * abs(vm) * vm + ax.restoring + coupling[j]
+            # unexplained force = inertia x measured acceleration - (commanded + modelled forces)
+            res = fl[3 * j].step(ax.inertia * (nu[i] - nu0[i]) / dt - force - modelled, alpha)
+            ref = fl[3 * j + 1].step(force, alpha)
+            d = dv[j]
+            # the same (positive) filter on the bound keeps it a bound on the filtered error
+            unc = fl[3 * j + 2].step(-ax.linear * d - ax.quadratic * (2.0 * abs(vm) * d + d * d) + bound_c[j], alpha)
+            if not mask & (1 << j):
                 self._axis_bad.pop(ax.name, None)
-                continue
-            if abs(ref) < fmin * ax.capability or (
-                    ax.name == "heave" and (x.depth_m is None or x.depth_m < _SURFACE_BAND_M)):
-                continue                                  # too little commanded (or at the surface) to judge
-            self.ratio[ax.name] = res / ref
-            self._axis_bad[ax.name] = abs(res / ref) > thresh
+            elif abs(ref) >= fmin * ax.capability and unc <= 0.5 * thresh * abs(ref) and (
+                    ax.name != "heave" or (x.depth_m is not None and x.depth_m >= _SURFACE_BAND_M)):
+                # else: too little commanded, too uncertain, or at the surface: no verdict
+                self.ratio[ax.name] = res / ref
+                self._axis_bad[ax.name] = abs(res) - unc > thresh * abs(ref)
         if not self._axis_bad:
             return None
         return any(self._axis_bad.values())
@@ -319,7 +337,7 @@ class FaultMonitor:
         events = []
         for name, cond in self._conditions(x).items():
             pname, clock, label = FAULTS[name]
-            action = Action(int(p[pname]))
+            action = _ACTIONS[int(p[pname])]
             deb = self._deb[name]
             t = x.wall_time_s if clock == "wall" else x.time_s
             if action == Action.DISABLED:
