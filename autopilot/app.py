@@ -34,7 +34,9 @@ from .clock import LockstepClock, MonotonicClock
 from .control import layer as control_layer
 from .control.allocation import Allocator
 from .coordination import modes as modes_module
-from .coordination.modes import AUTO, GUIDED, ModeManager
+from .coordination import faults as faults_module
+from .coordination.faults import Action, FaultInputs, FaultMonitor, load_nominal_model, sent_wrench
+from .coordination.modes import AUTO, GUIDED, SURFACE, ModeManager
 from .guidance.executor import CurrentChanged, ItemReached, MissionFinished
 from .links.gcs import DEFAULT_STREAMS_HZ, STREAM_IDS, GroundStationLink
 from .links.param_protocol import ParamProtocol, ftp_nak_reply, preflight_storage
@@ -74,14 +76,14 @@ PX4_MODES = {(1, 0): modes_module.MANUAL, (2, 0): modes_module.ALT_HOLD, (3, 0):
 
 def all_param_defs() -> list[ParamDef]:
     """Every parameter the autopilot declares, in a stable order (the MAVLink index)."""
-    return [*PARAMS, *modes_module.PARAMS, *control_layer.PARAMS, *adaptive_layer.PARAMS, *adaptive_params(),
+    return [*PARAMS, *modes_module.PARAMS, *faults_module.PARAMS, *control_layer.PARAMS, *adaptive_layer.PARAMS, *adaptive_params(),
             *selftuning.PARAMS, *predictive.PARAMS, *supervisor.PARAMS, *NAV_PARAMS, *mission_items.PARAMS,
             *guidance.PARAMS]
 
 
 class Autopilot:
     def __init__(self, params: ParamRegistry, frame, sim: MavlinkUdp, gcs: MavlinkUdp, lockstep: bool = True,
-                 state_dir: Path | None = None):
+                 state_dir: Path | None = None, vehicle_file: Path | None = None):
         self.params = params
         self.lockstep = lockstep
         self.clock = LockstepClock() if lockstep else MonotonicClock()
@@ -94,6 +96,13 @@ class Autopilot:
         self.modes = ModeManager(params, context=self)
         self.control = control_layer.ControlLayer(params, Allocator(frame))
         self.adaptive = AdaptiveLayer(params)
+        model = None
+        if vehicle_file is not None:
+            try:
+                model = load_nominal_model(vehicle_file)
+            except ValueError as exc:
+                print(f"auv-autopilot: thruster check off: {exc}", file=sys.stderr)
+        self.faults = FaultMonitor(params, model)
         self._depth_ref_m: float | None = None
         self.gcs = GroundStationLink(gcs, self)
         self.param_service = ParamProtocol(params, gcs.send, self.gcs.statustext)
@@ -174,9 +183,44 @@ class Autopilot:
             elif isinstance(event, MissionFinished):
                 self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, "Mission complete")
         self.modes.mode.events.clear()
+        self._diagnose(now_s)
         for event in self.modes.events:
             self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, event)
         self.modes.events.clear()
+
+    def _diagnose(self, now_s: float) -> None:
+        """Fault diagnosis and the failsafe actions (seed 001 Fig. 6: fault -> emergency response)."""
+        nav = self.nav_state
+        inputs = FaultInputs(
+            time_s=now_s, wall_time_s=time.monotonic(),
+            nav=self.nav.health if self.nav.initialised else None,
+            depth_m=nav.depth_m if nav else None, gcs_last_heartbeat_wall_s=self.gcs.last_heartbeat_s,
+            sim_link_lost=self._sim_link_lost, armed=self.modes.armed,
+            wrench=sent_wrench(self.control.allocator, self._commands), wrench_limited=self.control.limited,
+            velocity_body_m_s=nav.velocity_body_m_s if nav else None,
+            body_rate_rad_s=nav.body_rate_rad_s if nav else None,
+            roll_rad=nav.roll_rad if nav else 0.0, pitch_rad=nav.pitch_rad if nav else 0.0)
+        for event in self.faults.update(inputs):
+            severity = mavlink.MAV_SEVERITY_CRITICAL if event.onset and event.action >= Action.FIXED_PID \
+                else mavlink.MAV_SEVERITY_WARNING
+            self.gcs.statustext(severity, event.text)
+            if event.onset and self.modes.armed:
+                self._failsafe(event.action)
+        fallback = any(self.faults.action_of(n) == Action.FIXED_PID for n in self.faults.active)
+        self.control.heading.fallback = self.control.depth.fallback = fallback
+
+    def _failsafe(self, action: Action) -> None:
+        nav = self.nav_state
+        if action == Action.HOLD and self.modes.failsafe_hold(nav):
+            return
+        if action in (Action.HOLD, Action.SURFACE):
+            ok, _ = self.modes.set_mode(SURFACE, nav, nav is not None, self.position_ok())
+            if ok:
+                return
+            action = Action.CUT_THRUST                # cannot hold or surface under control: float up
+        if action == Action.CUT_THRUST:
+            self.modes.disarm()
+            self.gcs.statustext(mavlink.MAV_SEVERITY_EMERGENCY, "Thrust cut: floating up")
 
     def _control(self, now_s: float) -> None:
         if not self.modes.armed or self.nav_state is None:
@@ -295,11 +339,12 @@ class Autopilot:
             "gcs_refused": self.gcs.refused,
             "armed": self.modes.armed,
             "mode": self.modes.mode.number,
+            "faults": self.faults.report(),
         })
         return rep
 
     def failsafe_active(self) -> bool:
-        return False
+        return bool(self.faults.active)
 
     def load(self) -> float:
         return self.scheduler.load

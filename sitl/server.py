@@ -419,6 +419,7 @@ class SimServer:
                     remaining = deadline - time.monotonic()
                     if remaining <= 0:
                         self.stats.lockstep_timeouts += 1
+                        self._heartbeat(time.monotonic())  # still alive while the autopilot is not
                         self.sim.send_bytes(datagram)      # the same frame again; the autopilot answers duplicates
                         deadline = time.monotonic() + self.timeout_s
                         remaining = self.timeout_s

@@ -122,9 +122,10 @@ def test_defaults_follow_the_brief():
     assert {FAULTS[f][0] for f in FAULTS} <= set(reg.names())
 
 
-def test_parameters_do_not_clash_with_the_rest_of_the_autopilot():
+def test_parameters_are_in_the_autopilot_registry_once():
     from autopilot.app import all_param_defs
-    ParamRegistry([*all_param_defs(), *PARAMS])     # raises on a duplicate name
+    reg = ParamRegistry(all_param_defs())           # raises on a duplicate name
+    assert all(d.name in reg for d in PARAMS)
 
 
 def test_dvl_and_ekf_only_after_they_were_good():

@@ -83,6 +83,7 @@ FAULTS = {
 
 _SURFACE_BAND_M = 1.0   # the hull is 0.7 m tall: above this depth the hydrostatics are not the model's
 _MAX_GAP_S = 0.25       # a longer gap between cycles restarts the residual filters
+_VEL_SD_MAX_M_S = 0.02  # without the DVL, trust the velocity only this tight (DVL-aided: 0.005-0.015)
 
 
 # --------------------------------------------------------------------------- nominal model
@@ -232,16 +233,16 @@ class FaultMonitor:
         self.model = model
         self._deb = {name: _Debounce() for name in FAULTS}
         self.active: dict[str, float] = {}           # fault -> time_s of onset
-        self._actions: dict[str, Action] = {}
         self.counts = {name: 0 for name in FAULTS}
         self.latency_s: dict[str, float] = {}
         self._ekf_was_good = False
         self._dvl_was_healthy = False
-        self._prev: tuple | None = None               # (time_s, nu (6), thrust lag state (6))
+        self._prev: tuple | None = None               # (time_s, nu (6), rotor-lagged X, Z, N)
         self._filters = [_LowPass2() for _ in range(9)]   # per axis: residual, commanded force, error bound
         self.ratio: dict[str, float] = {}             # normalised residual per axis, last judged (telemetry)
         self._axis_bad: dict[str, bool] = {}          # last verdict per axis (kept while not judgeable)
         self.limited_cycles = 0
+        self._realigns: tuple | None = None
 
     # -- conditions (True: fault present, False: absent, None: cannot tell) --
     def _conditions(self, x: FaultInputs) -> dict[str, bool | None]:
@@ -268,12 +269,19 @@ class FaultMonitor:
         m = self.model
         if m is None or x.velocity_body_m_s is None or x.body_rate_rad_s is None:
             return None
-        t, wr, prev = x.time_s, x.wrench, self._prev
+        t, wr, prev, h = x.time_s, x.wrench, self._prev, x.nav
         nu = (*x.velocity_body_m_s[:3], *x.body_rate_rad_s[:3])
         cmd = (wr[0], wr[2], wr[5])                       # surge, heave, yaw: the axes of m.axes
         if prev is not None and t == prev[0]:
             return None                                   # no new cycle (idle call in lockstep)
-        if prev is None or not 0.0 < t - prev[0] <= _MAX_GAP_S or not all(map(math.isfinite, (*nu, *cmd))):
+        # The velocities must be trustworthy and continuous: navigation good to control, velocity
+        # aided by the DVL (or still tight), and no realignment (a DVL or GPS reset steps the
+        # velocity) since the last cycle.
+        nav_ok = h is not None and h.good_to_control and (h.dvl.healthy or h.vel_sd_m_s <= _VEL_SD_MAX_M_S)
+        realigns = (h.dvl_realigns, h.gps_realigns) if h is not None else None
+        jumped, self._realigns = realigns != self._realigns, realigns
+        if (prev is None or not nav_ok or jumped or not 0.0 < t - prev[0] <= _MAX_GAP_S
+                or not all(map(math.isfinite, (*nu, *cmd)))):
             self._prev = (t, nu, cmd)
             for f in self._filters:
                 f.a = f.b = 0.0
@@ -320,11 +328,16 @@ class FaultMonitor:
             unc = fl[3 * j + 2].step(-ax.linear * d - ax.quadratic * (2.0 * abs(vm) * d + d * d) + bound_c[j], alpha)
             if not mask & (1 << j):
                 self._axis_bad.pop(ax.name, None)
-            elif abs(ref) >= fmin * ax.capability and unc <= 0.5 * thresh * abs(ref) and (
+            elif abs(ref) >= fmin * ax.capability and (
                     ax.name != "heave" or (x.depth_m is not None and x.depth_m >= _SURFACE_BAND_M)):
-                # else: too little commanded, too uncertain, or at the surface: no verdict
+                # else too little commanded, or at the surface: no verdict. A verdict either way
+                # must hold for every current up to the bound; in between, the last one stands.
                 self.ratio[ax.name] = res / ref
-                self._axis_bad[ax.name] = abs(res) - unc > thresh * abs(ref)
+                limit = thresh * abs(ref)
+                if abs(res) - unc > limit:
+                    self._axis_bad[ax.name] = True
+                elif abs(res) + unc < limit:
+                    self._axis_bad[ax.name] = False
         if not self._axis_bad:
             return None
         return any(self._axis_bad.values())
@@ -350,14 +363,12 @@ class FaultMonitor:
             change = deb.step(cond, t, persist, clear_s)
             if change == "onset":
                 self.active[name] = x.time_s
-                self._actions[name] = action
                 self.counts[name] += 1
                 self.latency_s[name] = t - started if started is not None else 0.0
                 events.append(FaultEvent(name, True, action, x.time_s, self.latency_s[name],
                                          self._text(name, label, action, x)))
             elif change == "clear":
                 self.active.pop(name, None)
-                self._actions.pop(name, None)
                 events.append(FaultEvent(name, False, action, x.time_s, t - absent if absent is not None else 0.0,
                                          f"Cleared: {label}"[:50]))
         return events

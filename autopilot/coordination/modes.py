@@ -136,11 +136,12 @@ class PosHoldMode(_HeadingHoldMode):
 
     def enter(self, nav) -> bool:
         self._entry_heading_rad = nav.yaw_rad
-        self._at = nav.position_ned_m[:2]
+        self._at = nav.position_ned_m[:2] if self.context is None or self.context.position_ok() else None
         self._depth_m = nav.depth_m
         return True
 
     def run(self, nav) -> Setpoints:
+        # Without a position (a failsafe hold before any origin) it holds depth and heading only.
         return Setpoints(depth_m=self._depth_m, heading_rad=self._entry_heading_rad, hold_ne_m=self._at)
 
 
@@ -218,6 +219,16 @@ class ModeManager:
 
     def names(self) -> dict[int, str]:
         return {n: m.name for n, m in self.modes.items()}
+
+    def failsafe_hold(self, nav) -> bool:
+        """Hold here (position if known, else depth and heading): a failsafe's HOLD action."""
+        mode = self.modes[POSHOLD]
+        if nav is None or not mode.enter(nav):
+            return False
+        if mode is not self.mode:
+            self.events.append("Mode POSHOLD (failsafe)")
+        self.mode = mode
+        return True
 
     def set_mode(self, number: int, nav, nav_ok: bool, position_ok: bool = True) -> tuple[bool, str]:
         mode = self.modes.get(number)
