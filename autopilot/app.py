@@ -60,6 +60,7 @@ PARAMS = [
 ]
 
 N_CONTROLS = 16
+HEALTH_PERIOD_S = 0.1     # fault persistence is 0.5 s: a 0.1 s old health keeps detection within 1 s
 # Lockstep frames are one period apart (a re-sent frame repeats its time). A frame stamped
 # before the last answered one, or this far after it, is not from the plant's clock: refused.
 MAX_FRAME_STEP_S = 5.0
@@ -103,6 +104,8 @@ class Autopilot:
             except ValueError as exc:
                 print(f"auv-autopilot: thruster check off: {exc}", file=sys.stderr)
         self.faults = FaultMonitor(params, model)
+        self._health = None                  # NavHealth, refreshed at HEALTH_PERIOD_S (it costs ~100 us)
+        self._health_time_s = -1.0
         self._depth_ref_m: float | None = None
         self.gcs = GroundStationLink(gcs, self)
         self.param_service = ParamProtocol(params, gcs.send, self.gcs.statustext)
@@ -166,8 +169,16 @@ class Autopilot:
         ib.clear_new()
         self.nav_state = nav.state if nav.initialised else None
 
+    def nav_health(self, now_s: float | None = None):
+        """The navigation health, at most HEALTH_PERIOD_S old (it is too costly for every cycle)."""
+        now_s = self.clock.now() if now_s is None else now_s
+        if self._health is None or not 0.0 <= now_s - self._health_time_s < HEALTH_PERIOD_S:
+            self._health = self.nav.health
+            self._health_time_s = now_s
+        return self._health
+
     def nav_ok(self) -> bool:
-        return self.nav_state is not None and self.nav.health.good_to_control
+        return self.nav_state is not None and self.nav.good_to_control
 
     def position_ok(self) -> bool:
         return self.nav.origin is not None
@@ -193,7 +204,7 @@ class Autopilot:
         nav = self.nav_state
         inputs = FaultInputs(
             time_s=now_s, wall_time_s=time.monotonic(),
-            nav=self.nav.health if self.nav.initialised else None,
+            nav=self.nav_health(now_s) if self.nav.initialised else None,
             depth_m=nav.depth_m if nav else None, gcs_last_heartbeat_wall_s=self.gcs.last_heartbeat_s,
             sim_link_lost=self._sim_link_lost, armed=self.modes.armed,
             wrench=sent_wrench(self.control.allocator, self._commands), wrench_limited=self.control.limited,
@@ -364,14 +375,14 @@ class Autopilot:
         return self.to_geo(*self.nav_state.position_ned_m[:2])
 
     def sensor_bits(self) -> tuple[int, int, int]:
-        present, enabled, health = sys_status_sensor_bits(self.nav.health)
+        present, enabled, health = sys_status_sensor_bits(self.nav_health())
         # MAVProxy prints "fence breach" unless the geofence bit is healthy; there is no fence.
         fence = mavlink.MAV_SYS_STATUS_GEOFENCE
         motors = mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
         return present | fence | motors, enabled | fence | motors, health | fence | motors
 
     def ekf_status_fields(self) -> dict:
-        return ekf_status_report_fields(self.nav.health, self.nav.config)
+        return ekf_status_report_fields(self.nav_health(), self.nav.config)
 
     def named_values(self) -> dict[str, float]:
         c = self.control
