@@ -222,7 +222,7 @@ def _plant_constants(axis):
             hy["quadratic_damping"]["X_uu"], 0.0, 0)
 
 
-def simulate(axis, duration_s, efficiency=1.0, fault_at_s=0.0, seed=0, params=None):
+def simulate(axis, duration_s, efficiency=1.0, fault_at_s=0.0, seed=0, params=None, nav_changes=None):
     """1-DOF closed loop (PD on position/heading, steps every 20 s) with 0.1 s rotor lag, 8 substeps per
     cycle; velocity noise 3 mm/s, rate noise 0.05 deg/s. Returns (onset times, times the fault was active)."""
     inertia, lin, quad, restoring, idx = _plant_constants(axis)
@@ -247,7 +247,7 @@ def simulate(axis, duration_s, efficiency=1.0, fault_at_s=0.0, seed=0, params=No
         wrench = [0.0] * 6
         wrench[idx] = cmd
         depth = pos if axis == "heave" else 10.0
-        for e in mon.update(inputs(t, velocity_body_m_s=tuple(nu[:3]), body_rate_rad_s=tuple(nu[3:]),
+        for e in mon.update(inputs(t, health(t, **(nav_changes or {})), velocity_body_m_s=tuple(nu[:3]), body_rate_rad_s=tuple(nu[3:]),
                                    wrench=tuple(wrench), depth_m=depth)):
             if e.fault == "thruster" and e.onset:
                 onsets.append((t, e))
@@ -296,3 +296,15 @@ def test_no_verdict_without_commanded_force():
     ev = drive(mon, 0.0, 30.0, lambda t: inputs(t, velocity_body_m_s=(0.0, 0.0, 0.0),
                                                  body_rate_rad_s=(0.0, 0.0, 0.0), wrench=(0.0,) * 6))
     assert ev == [] and mon.ratio == {}
+
+
+@pytest.mark.parametrize("nav_changes", [
+    dict(good_to_control=False),                                  # navigation not good
+    dict(dvl=sensor(healthy=False), vel_sd_m_s=0.05),             # velocity dead-reckoned, loose
+])
+def test_thruster_check_needs_trustworthy_velocities(nav_changes):
+    onsets, mon = simulate("heave", 24.0, efficiency=0.5, fault_at_s=20.5, nav_changes=nav_changes)
+    assert not onsets and "heave" not in mon.ratio
+    onsets, _ = simulate("heave", 24.0, efficiency=0.5, fault_at_s=20.5,
+                         nav_changes=dict(dvl=sensor(healthy=False), vel_sd_m_s=0.01))   # no DVL, still tight
+    assert onsets

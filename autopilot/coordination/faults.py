@@ -83,6 +83,7 @@ FAULTS = {
 
 _SURFACE_BAND_M = 1.0   # the hull is 0.7 m tall: above this depth the hydrostatics are not the model's
 _MAX_GAP_S = 0.25       # a longer gap between cycles restarts the residual filters
+_VEL_SD_MAX_M_S = 0.02  # without the DVL, trust the velocity only this tight (DVL-aided: 0.005-0.015)
 
 
 # --------------------------------------------------------------------------- nominal model
@@ -183,12 +184,19 @@ class _Debounce:
     cond_since: float | None = None
     absent_since: float | None = None
     active: bool = False
-    last: bool = False
+    last_t: float | None = None
 
     def step(self, cond: bool | None, t: float, persist_s: float, clear_s: float) -> str | None:
-        if cond is None:                        # not decidable this cycle: the last verdict stands
-            cond = self.last
-        self.last = cond
+        last_t, self.last_t = self.last_t, t
+        if cond is None:
+            # Not decidable this cycle: the state stands and the clocks stop, so persistence
+            # and hysteresis count only cycles that were actually judged.
+            if last_t is not None:
+                if self.cond_since is not None:
+                    self.cond_since += t - last_t
+                if self.absent_since is not None:
+                    self.absent_since += t - last_t
+            return None
         if not self.active:
             if not cond:
                 self.cond_since = None
@@ -232,16 +240,18 @@ class FaultMonitor:
         self.model = model
         self._deb = {name: _Debounce() for name in FAULTS}
         self.active: dict[str, float] = {}           # fault -> time_s of onset
-        self._actions: dict[str, Action] = {}
         self.counts = {name: 0 for name in FAULTS}
         self.latency_s: dict[str, float] = {}
         self._ekf_was_good = False
         self._dvl_was_healthy = False
-        self._prev: tuple | None = None               # (time_s, nu (6), thrust lag state (6))
+        self._prev: tuple | None = None               # (time_s, nu (6), rotor-lagged X, Z, N)
         self._filters = [_LowPass2() for _ in range(9)]   # per axis: residual, commanded force, error bound
         self.ratio: dict[str, float] = {}             # normalised residual per axis, last judged (telemetry)
-        self._axis_bad: dict[str, bool] = {}          # last verdict per axis (kept while not judgeable)
+        self._axis = {ax.name: _Debounce() for ax in model.axes} if model else {}   # per-axis verdicts
         self.limited_cycles = 0
+        self._realigns: tuple | None = None
+        self._axis_judged = False
+        self._thr_latency = 0.0
 
     # -- conditions (True: fault present, False: absent, None: cannot tell) --
     def _conditions(self, x: FaultInputs) -> dict[str, bool | None]:
@@ -261,23 +271,36 @@ class FaultMonitor:
         hb = x.gcs_last_heartbeat_wall_s
         c["gcs"] = x.armed and hb is not None and x.wall_time_s - hb > p["FS_GCS_TIMEOUT"]   # ArduSub's rule
         c["sim_link"] = bool(x.sim_link_lost)
-        c["thruster"] = self._thruster_condition(x) if p["FS_THR_ACTION"] else False
+        if p["FS_THR_ACTION"]:
+            c["thruster"] = self._thruster_condition(x)
+        else:
+            c["thruster"] = False
+            self._axis = {name: _Debounce() for name in self._axis}   # start afresh when re-enabled
         return c
 
     def _thruster_condition(self, x: FaultInputs) -> bool | None:
         m = self.model
         if m is None or x.velocity_body_m_s is None or x.body_rate_rad_s is None:
             return None
-        t, wr, prev = x.time_s, x.wrench, self._prev
+        t, wr, prev, h = x.time_s, x.wrench, self._prev, x.nav
         nu = (*x.velocity_body_m_s[:3], *x.body_rate_rad_s[:3])
         cmd = (wr[0], wr[2], wr[5])                       # surge, heave, yaw: the axes of m.axes
         if prev is not None and t == prev[0]:
             return None                                   # no new cycle (idle call in lockstep)
-        if prev is None or not 0.0 < t - prev[0] <= _MAX_GAP_S or not all(map(math.isfinite, (*nu, *cmd))):
+        # The velocities must be trustworthy and continuous: navigation good to control, velocity
+        # aided by the DVL (or still tight), and no realignment (a DVL or GPS reset steps the
+        # velocity) since the last cycle.
+        nav_ok = h is not None and h.good_to_control and (h.dvl.healthy or h.vel_sd_m_s <= _VEL_SD_MAX_M_S)
+        realigns = (h.dvl_realigns, h.gps_realigns) if h is not None else None
+        jumped, self._realigns = realigns != self._realigns, realigns
+        if (prev is None or not nav_ok or jumped or not 0.0 < t - prev[0] <= _MAX_GAP_S
+                or not all(map(math.isfinite, (*nu, *cmd)))):
             self._prev = (t, nu, cmd)
             for f in self._filters:
                 f.a = f.b = 0.0
-            return None
+            for d in self._axis.values():
+                d.step(None, t, 0.0, 0.0)                 # unjudged time does not count
+            return any(d.active for d in self._axis.values()) if self._axis_judged else None
         if x.wrench_limited:
             self.limited_cycles += 1
         p = self.params
@@ -306,6 +329,7 @@ class FaultMonitor:
                    (ad[1] - ad[0]) * (c * math.sqrt(u * u + v * v) + 0.5 * c * c))   # |u_r v_r - u v|
         alpha = 1.0 - math.exp(-dt / p["FS_THR_TAU_S"])
         mask, thresh, fmin = int(p["FS_THR_AXES"]), p["FS_THR_THRESH"], p["FS_THR_MIN"]
+        persist, clear = p["FS_PERSIST_S"], p["FS_CLEAR_S"]
         fl = self._filters
         for j, ax in enumerate(m.axes):
             i = ax.index
@@ -318,16 +342,26 @@ class FaultMonitor:
             d = dv[j]
             # the same (positive) filter on the bound keeps it a bound on the filtered error
             unc = fl[3 * j + 2].step(-ax.linear * d - ax.quadratic * (2.0 * abs(vm) * d + d * d) + bound_c[j], alpha)
+            verdict = None
+            deb = self._axis[ax.name]
             if not mask & (1 << j):
-                self._axis_bad.pop(ax.name, None)
-            elif abs(ref) >= fmin * ax.capability and unc <= 0.5 * thresh * abs(ref) and (
+                deb.active, deb.cond_since = False, None
+                continue
+            if abs(ref) >= fmin * ax.capability and (
                     ax.name != "heave" or (x.depth_m is not None and x.depth_m >= _SURFACE_BAND_M)):
-                # else: too little commanded, too uncertain, or at the surface: no verdict
+                # else too little commanded, or at the surface: no verdict. A verdict either way
+                # must hold for every current up to the bound; in between, the last one stands.
                 self.ratio[ax.name] = res / ref
-                self._axis_bad[ax.name] = abs(res) - unc > thresh * abs(ref)
-        if not self._axis_bad:
-            return None
-        return any(self._axis_bad.values())
+                limit = thresh * abs(ref)
+                if abs(res) - unc > limit:
+                    verdict = True
+                elif abs(res) + unc < limit:
+                    verdict = False
+            started = deb.cond_since
+            if deb.step(verdict, t, persist, clear) == "onset":   # each axis debounced on judged cycles
+                self._thr_latency = t - started if started is not None else 0.0
+            self._axis_judged |= verdict is not None
+        return any(d.active for d in self._axis.values()) if self._axis_judged else None
 
     # -- the cycle ------------------------------------------------------------
     def update(self, x: FaultInputs) -> list[FaultEvent]:
@@ -340,31 +374,28 @@ class FaultMonitor:
             action = _ACTIONS[int(p[pname])]
             deb = self._deb[name]
             t = x.wall_time_s if clock == "wall" else x.time_s
+            persist_s, clear_s = (0.0, 0.0) if name == "thruster" else (persist, clear)  # per axis already
             if action == Action.DISABLED:
-                cond = False
-                clear_s = 0.0                              # a disabled fault clears at once
-            else:
-                clear_s = clear
+                cond, clear_s = False, 0.0                 # a disabled fault clears at once
             started = deb.cond_since
             absent = deb.absent_since
-            change = deb.step(cond, t, persist, clear_s)
+            change = deb.step(cond, t, persist_s, clear_s)
             if change == "onset":
                 self.active[name] = x.time_s
-                self._actions[name] = action
                 self.counts[name] += 1
-                self.latency_s[name] = t - started if started is not None else 0.0
+                self.latency_s[name] = self._thr_latency if name == "thruster" else (
+                    t - started if started is not None else 0.0)
                 events.append(FaultEvent(name, True, action, x.time_s, self.latency_s[name],
                                          self._text(name, label, action, x)))
             elif change == "clear":
                 self.active.pop(name, None)
-                self._actions.pop(name, None)
                 events.append(FaultEvent(name, False, action, x.time_s, t - absent if absent is not None else 0.0,
                                          f"Cleared: {label}"[:50]))
         return events
 
     def _text(self, name: str, label: str, action: Action, x: FaultInputs) -> str:
         detail = ""
-        bad = [a for a, b in self._axis_bad.items() if b]
+        bad = [a for a, d in self._axis.items() if d.active and a in self.ratio]
         if name == "thruster" and bad:
             axis = max(bad, key=lambda a: abs(self.ratio[a]))
             detail = f" {axis} {100 * self.ratio[axis]:+.0f}%"
