@@ -308,3 +308,89 @@ def test_thruster_check_needs_trustworthy_velocities(nav_changes):
     onsets, _ = simulate("heave", 24.0, efficiency=0.5, fault_at_s=20.5,
                          nav_changes=dict(dvl=sensor(healthy=False), vel_sd_m_s=0.01))   # no DVL, still tight
     assert onsets
+
+
+# --------------------------------------------------------------------------- closed loop on the real plant
+
+def closed_loop(duration_s, current=(0.0, 0.0, 0.0), fail=None, fail_at_s=math.inf, seed=0):
+    """sitl's plant, thrusters and sensors with the autopilot's navigator, control layer and monitor,
+    in process (lockstep at 50 Hz, physics at 100 Hz): depth, heading and speed steps every 30 s."""
+    import numpy as np
+
+    from autopilot.control import layer as control_layer
+    from autopilot.coordination.modes import Setpoints
+    from autopilot.navigation import PARAMS as NAV_PARAMS
+    from autopilot.navigation import NavConfig, Navigator
+    from sitl.dynamics import Plant, initial_state, step
+    from sitl.environment import Environment
+    from sitl.sensors import SensorSuite
+    from sitl.thrusters import ThrusterBank
+    from sitl.vehicle import load_vehicle
+
+    env = Environment(current_ned_m_s=np.array(current, float))
+    vehicle = load_vehicle(VEHICLE, env)
+    plant, bank, sensors = Plant(vehicle, env), ThrusterBank(vehicle), SensorSuite(vehicle.sensors, env, seed)
+    reg = ParamRegistry([*control_layer.PARAMS, *NAV_PARAMS, *PARAMS])
+    nav = Navigator(NavConfig.from_params(reg))
+    ctl = control_layer.ControlLayer(reg, Allocator(load_frame(VEHICLE)))
+    mon = FaultMonitor(reg, load_nominal_model(VEHICLE))
+    x, tau, commands, onsets, armed = list(map(float, initial_state((0.0, 0.0, 2.0)))), [0.0] * 6, [0.0] * 6, [], False
+    for frame in range(int(round(duration_s / DT))):
+        t = frame * DT
+        if t >= fail_at_s:
+            bank.efficiency[fail] = 0.0
+        xa = np.asarray(x)
+        imu = sensors.imu(xa, np.asarray(plant.derivative(x, tau)))
+        nav.predict(t, imu.gyro_rad_s, imu.accel_m_s2)
+        nav.update_magnetometer(imu.mag_gauss)
+        nav.update_pressure(imu.abs_pressure_hpa * 100.0)
+        if frame % 5 == 0:
+            d = sensors.dvl(xa)
+            nav.update_dvl(d.velocity_body_m_s, d.variance_m2_s2, d.bottom_lock)
+        if nav.initialised:
+            h, st = nav.health, nav.state
+            armed = armed or (h.good_to_control and t > 2.0)
+            for e in mon.update(FaultInputs(
+                    time_s=t, wall_time_s=t, nav=h, depth_m=st.depth_m, armed=armed,
+                    wrench=sent_wrench(ctl.allocator, commands), wrench_limited=ctl.limited,
+                    velocity_body_m_s=st.velocity_body_m_s, body_rate_rad_s=st.body_rate_rad_s,
+                    roll_rad=st.roll_rad, pitch_rad=st.pitch_rad)):
+                if e.onset:
+                    onsets.append((t, e))
+            if armed:
+                seg = int(t // 30) % 5
+                sp = Setpoints(depth_m=[5.0, 10.0, 10.0, 20.0, 20.0][seg],
+                               heading_rad=math.radians([0, 0, 90, 90, -60][seg]),
+                               surge_speed_m_s=[None, 0.3, 0.5, None, 0.6][seg])
+                commands = ctl.update(sp, st, DT)
+        for _ in range(2):
+            tau = bank.step(np.asarray(commands), 0.01).tolist()
+            x = step(plant, x, tau, 0.01)
+    return onsets, mon
+
+
+def test_closed_loop_vertical_thruster_loss_is_detected_within_a_second():
+    onsets, mon = closed_loop(33.0, fail=4, fail_at_s=30.5)       # vert_fwd dies as the dive to 10 m starts
+    assert [e.fault for _, e in onsets] == ["thruster"], [e.text for _, e in onsets]
+    t_on, e = onsets[0]
+    assert 30.5 < t_on <= 31.5 and "heave" in e.text
+    assert mon.ratio["heave"] == pytest.approx(-0.5, abs=0.1)
+
+
+def test_closed_loop_in_a_current_does_not_fire():
+    onsets, mon = closed_loop(150.0, current=(0.1, 0.05, 0.0))    # dive, cruise at 0.3-0.6 m/s, turns
+    assert not onsets, [e.text for _, e in onsets]
+    assert {"heave", "yaw"} <= set(mon.ratio)                     # both axes were judged on the way
+
+
+def test_undecidable_cycles_do_not_count_toward_persistence_or_hysteresis():
+    from autopilot.coordination.faults import _Debounce
+    d = _Debounce()
+    assert d.step(True, 0.0, 0.5, 2.0) is None
+    assert all(d.step(None, k * DT, 0.5, 2.0) is None for k in range(1, 100))   # 2 s without a verdict
+    assert d.step(True, 2.0, 0.5, 2.0) is None and not d.active                  # only 0.02 s judged bad
+    changes = [(k * DT, d.step(True, k * DT, 0.5, 2.0)) for k in range(101, 130)]
+    t_on = next(t for t, c in changes if c == "onset")
+    assert t_on == pytest.approx(2.48, abs=0.03)
+    d.step(False, 3.0, 0.5, 2.0)
+    assert all(d.step(None, 3.0 + k * DT, 0.5, 2.0) is None for k in range(1, 500)) and d.active
