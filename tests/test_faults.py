@@ -247,7 +247,8 @@ def simulate(axis, duration_s, efficiency=1.0, fault_at_s=0.0, seed=0, params=No
         wrench = [0.0] * 6
         wrench[idx] = cmd
         depth = pos if axis == "heave" else 10.0
-        for e in mon.update(inputs(t, health(t, **(nav_changes or {})), velocity_body_m_s=tuple(nu[:3]), body_rate_rad_s=tuple(nu[3:]),
+        nav = health(t, **(nav_changes or {}))
+        for e in mon.update(inputs(t, nav, velocity_body_m_s=tuple(nu[:3]), body_rate_rad_s=tuple(nu[3:]),
                                    wrench=tuple(wrench), depth_m=depth)):
             if e.fault == "thruster" and e.onset:
                 onsets.append((t, e))

@@ -48,7 +48,8 @@ PARAMS = [
     ParamDef("FS_GCS_ENABLE", 1, description="GCS heartbeat lost (armed, after a first one): 0 off 1 warn 2 fixed PID "
              "3 hold 4 surface 5 cut thrust", **_ACT),
     ParamDef("FS_GCS_TIMEOUT", 5.0, 0.5, 600.0, "s", "GCS heartbeat older than this (wall clock) = lost"),
-    ParamDef("FS_EKF_ACTION", 4, description="navigation no longer good to control: action (see FS_GCS_ENABLE)", **_ACT),
+    ParamDef("FS_EKF_ACTION", 4, description="navigation no longer good to control: action (as FS_GCS_ENABLE)",
+             **_ACT),
     ParamDef("FS_DEPTH_ACTION", 5, description="depth (pressure) sensor unhealthy or stuck: action", **_ACT),
     ParamDef("FS_COMPASS_ACT", 1, description="compass unhealthy or stuck: action", **_ACT),
     ParamDef("FS_DVL_ACTION", 1, description="DVL lost (was healthy, now unhealthy / no bottom lock): action", **_ACT),
