@@ -48,7 +48,8 @@ PARAMS = [
     ParamDef("FS_GCS_ENABLE", 1, description="GCS heartbeat lost (armed, after a first one): 0 off 1 warn 2 fixed PID "
              "3 hold 4 surface 5 cut thrust", **_ACT),
     ParamDef("FS_GCS_TIMEOUT", 5.0, 0.5, 600.0, "s", "GCS heartbeat older than this (wall clock) = lost"),
-    ParamDef("FS_EKF_ACTION", 4, description="navigation no longer good to control: action (see FS_GCS_ENABLE)", **_ACT),
+    ParamDef("FS_EKF_ACTION", 4, description="navigation no longer good to control: action (as FS_GCS_ENABLE)",
+             **_ACT),
     ParamDef("FS_DEPTH_ACTION", 5, description="depth (pressure) sensor unhealthy or stuck: action", **_ACT),
     ParamDef("FS_COMPASS_ACT", 1, description="compass unhealthy or stuck: action", **_ACT),
     ParamDef("FS_DVL_ACTION", 1, description="DVL lost (was healthy, now unhealthy / no bottom lock): action", **_ACT),
@@ -184,12 +185,19 @@ class _Debounce:
     cond_since: float | None = None
     absent_since: float | None = None
     active: bool = False
-    last: bool = False
+    last_t: float | None = None
 
     def step(self, cond: bool | None, t: float, persist_s: float, clear_s: float) -> str | None:
-        if cond is None:                        # not decidable this cycle: the last verdict stands
-            cond = self.last
-        self.last = cond
+        last_t, self.last_t = self.last_t, t
+        if cond is None:
+            # Not decidable this cycle: the state stands and the clocks stop, so persistence
+            # and hysteresis count only cycles that were actually judged.
+            if last_t is not None:
+                if self.cond_since is not None:
+                    self.cond_since += t - last_t
+                if self.absent_since is not None:
+                    self.absent_since += t - last_t
+            return None
         if not self.active:
             if not cond:
                 self.cond_since = None
@@ -240,9 +248,11 @@ class FaultMonitor:
         self._prev: tuple | None = None               # (time_s, nu (6), rotor-lagged X, Z, N)
         self._filters = [_LowPass2() for _ in range(9)]   # per axis: residual, commanded force, error bound
         self.ratio: dict[str, float] = {}             # normalised residual per axis, last judged (telemetry)
-        self._axis_bad: dict[str, bool] = {}          # last verdict per axis (kept while not judgeable)
+        self._axis = {ax.name: _Debounce() for ax in model.axes} if model else {}   # per-axis verdicts
         self.limited_cycles = 0
         self._realigns: tuple | None = None
+        self._axis_judged = False
+        self._thr_latency = 0.0
 
     # -- conditions (True: fault present, False: absent, None: cannot tell) --
     def _conditions(self, x: FaultInputs) -> dict[str, bool | None]:
@@ -262,7 +272,11 @@ class FaultMonitor:
         hb = x.gcs_last_heartbeat_wall_s
         c["gcs"] = x.armed and hb is not None and x.wall_time_s - hb > p["FS_GCS_TIMEOUT"]   # ArduSub's rule
         c["sim_link"] = bool(x.sim_link_lost)
-        c["thruster"] = self._thruster_condition(x) if p["FS_THR_ACTION"] else False
+        if p["FS_THR_ACTION"]:
+            c["thruster"] = self._thruster_condition(x)
+        else:
+            c["thruster"] = False
+            self._axis = {name: _Debounce() for name in self._axis}   # start afresh when re-enabled
         return c
 
     def _thruster_condition(self, x: FaultInputs) -> bool | None:
@@ -285,7 +299,9 @@ class FaultMonitor:
             self._prev = (t, nu, cmd)
             for f in self._filters:
                 f.a = f.b = 0.0
-            return None
+            for d in self._axis.values():
+                d.step(None, t, 0.0, 0.0)                 # unjudged time does not count
+            return any(d.active for d in self._axis.values()) if self._axis_judged else None
         if x.wrench_limited:
             self.limited_cycles += 1
         p = self.params
@@ -314,6 +330,7 @@ class FaultMonitor:
                    (ad[1] - ad[0]) * (c * math.sqrt(u * u + v * v) + 0.5 * c * c))   # |u_r v_r - u v|
         alpha = 1.0 - math.exp(-dt / p["FS_THR_TAU_S"])
         mask, thresh, fmin = int(p["FS_THR_AXES"]), p["FS_THR_THRESH"], p["FS_THR_MIN"]
+        persist, clear = p["FS_PERSIST_S"], p["FS_CLEAR_S"]
         fl = self._filters
         for j, ax in enumerate(m.axes):
             i = ax.index
@@ -326,21 +343,26 @@ class FaultMonitor:
             d = dv[j]
             # the same (positive) filter on the bound keeps it a bound on the filtered error
             unc = fl[3 * j + 2].step(-ax.linear * d - ax.quadratic * (2.0 * abs(vm) * d + d * d) + bound_c[j], alpha)
+            verdict = None
+            deb = self._axis[ax.name]
             if not mask & (1 << j):
-                self._axis_bad.pop(ax.name, None)
-            elif abs(ref) >= fmin * ax.capability and (
+                deb.active, deb.cond_since = False, None
+                continue
+            if abs(ref) >= fmin * ax.capability and (
                     ax.name != "heave" or (x.depth_m is not None and x.depth_m >= _SURFACE_BAND_M)):
                 # else too little commanded, or at the surface: no verdict. A verdict either way
                 # must hold for every current up to the bound; in between, the last one stands.
                 self.ratio[ax.name] = res / ref
                 limit = thresh * abs(ref)
                 if abs(res) - unc > limit:
-                    self._axis_bad[ax.name] = True
+                    verdict = True
                 elif abs(res) + unc < limit:
-                    self._axis_bad[ax.name] = False
-        if not self._axis_bad:
-            return None
-        return any(self._axis_bad.values())
+                    verdict = False
+            started = deb.cond_since
+            if deb.step(verdict, t, persist, clear) == "onset":   # each axis debounced on judged cycles
+                self._thr_latency = t - started if started is not None else 0.0
+            self._axis_judged |= verdict is not None
+        return any(d.active for d in self._axis.values()) if self._axis_judged else None
 
     # -- the cycle ------------------------------------------------------------
     def update(self, x: FaultInputs) -> list[FaultEvent]:
@@ -353,18 +375,17 @@ class FaultMonitor:
             action = _ACTIONS[int(p[pname])]
             deb = self._deb[name]
             t = x.wall_time_s if clock == "wall" else x.time_s
+            persist_s, clear_s = (0.0, 0.0) if name == "thruster" else (persist, clear)  # per axis already
             if action == Action.DISABLED:
-                cond = False
-                clear_s = 0.0                              # a disabled fault clears at once
-            else:
-                clear_s = clear
+                cond, clear_s = False, 0.0                 # a disabled fault clears at once
             started = deb.cond_since
             absent = deb.absent_since
-            change = deb.step(cond, t, persist, clear_s)
+            change = deb.step(cond, t, persist_s, clear_s)
             if change == "onset":
                 self.active[name] = x.time_s
                 self.counts[name] += 1
-                self.latency_s[name] = t - started if started is not None else 0.0
+                self.latency_s[name] = self._thr_latency if name == "thruster" else (
+                    t - started if started is not None else 0.0)
                 events.append(FaultEvent(name, True, action, x.time_s, self.latency_s[name],
                                          self._text(name, label, action, x)))
             elif change == "clear":
@@ -375,7 +396,7 @@ class FaultMonitor:
 
     def _text(self, name: str, label: str, action: Action, x: FaultInputs) -> str:
         detail = ""
-        bad = [a for a, b in self._axis_bad.items() if b]
+        bad = [a for a, d in self._axis.items() if d.active and a in self.ratio]
         if name == "thruster" and bad:
             axis = max(bad, key=lambda a: abs(self.ratio[a]))
             detail = f" {axis} {100 * self.ratio[axis]:+.0f}%"
