@@ -227,7 +227,8 @@ def simulate(axis, duration_s, efficiency=1.0, fault_at_s=0.0, seed=0, params=No
     """1-DOF closed loop (PD on position/heading, steps every 20 s) with 0.1 s rotor lag, 8 substeps per
     cycle; velocity noise 3 mm/s, rate noise 0.05 deg/s. Returns (onset times, times the fault was active)."""
     inertia, lin, quad, restoring, idx = _plant_constants(axis)
-    mon = FaultMonitor(registry(**(params or {})), load_nominal_model(VEHICLE))
+    # The synthetic 1-DOF plants here have no transport delay.
+    mon = FaultMonitor(registry(**(params or {})), dataclasses.replace(load_nominal_model(VEHICLE), delays_s=(0, 0, 0)))
     rng = random.Random(seed)
     sv, sr = 0.003, math.radians(0.05)
     pos, vel, thrust, cmd = 10.0 if axis == "heave" else 0.0, 0.0, 0.0, 0.0
@@ -294,7 +295,7 @@ def test_full_thrust_with_noise_does_not_fire_in_600_s(axis, seed):
 
 def test_no_verdict_without_commanded_force():
     # hovering with a dead thruster and nothing commanded: nothing to judge, nothing declared
-    mon = FaultMonitor(registry(), load_nominal_model(VEHICLE))
+    mon = FaultMonitor(registry(), dataclasses.replace(load_nominal_model(VEHICLE), delays_s=(0, 0, 0)))
     ev = drive(mon, 0.0, 30.0, lambda t: inputs(t, velocity_body_m_s=(0.0, 0.0, 0.0),
                                                  body_rate_rad_s=(0.0, 0.0, 0.0), wrench=(0.0,) * 6))
     assert ev == [] and mon.ratio == {}
@@ -332,7 +333,12 @@ def closed_loop(duration_s, current=(0.0, 0.0, 0.0), fail=None, fail_at_s=math.i
     env = Environment(current_ned_m_s=np.array(current, float))
     vehicle = load_vehicle(VEHICLE, env)
     plant, bank, sensors = Plant(vehicle, env), ThrusterBank(vehicle), SensorSuite(vehicle.sensors, env, seed)
-    reg = ParamRegistry([*control_layer.PARAMS, *NAV_PARAMS, *PARAMS])
+    from autopilot.app import all_param_defs
+    from autopilot.cli import PARAMS_DIR
+    from autopilot.params import load_yaml_defaults
+    reg = ParamRegistry(all_param_defs())
+    load_yaml_defaults(reg, PARAMS_DIR / "autopilot.yaml")    # as the autopilot starts (the EKF's IMU model)
+    reg.set_defaults({"HDG_LAW": 0, "DEP_LAW": 0})            # the fixed laws this check was tuned on
     nav = Navigator(NavConfig.from_params(reg))
     ctl = control_layer.ControlLayer(reg, Allocator(load_frame(VEHICLE)))
     mon = FaultMonitor(reg, load_nominal_model(VEHICLE))
@@ -340,15 +346,16 @@ def closed_loop(duration_s, current=(0.0, 0.0, 0.0), fail=None, fail_at_s=math.i
     for frame in range(int(round(duration_s / DT))):
         t = frame * DT
         if t >= fail_at_s:
-            bank.efficiency[fail] = 0.0
-        xa = np.asarray(x)
-        imu = sensors.imu(xa, np.asarray(plant.derivative(x, tau)))
-        nav.predict(t, imu.gyro_rad_s, imu.accel_m_s2)
-        nav.update_magnetometer(imu.mag_gauss)
-        nav.update_pressure(imu.abs_pressure_hpa * 100.0)
-        if frame % 5 == 0:
-            d = sensors.dvl(xa)
-            nav.update_dvl(d.velocity_body_m_s, d.variance_m2_s2, d.bottom_lock)
+            bank.set_fault_efficiency(fail, 0.0)
+        frame_s = sensors.sample(t, x, lambda: plant.derivative(x, tau)[7:13])
+        if frame_s.gyro_rad_s is not None:
+            nav.predict(t, frame_s.gyro_rad_s, frame_s.accel_m_s2)
+        if frame_s.mag_gauss is not None:
+            nav.update_magnetometer(frame_s.mag_gauss)
+        if frame_s.abs_pressure_hpa is not None:
+            nav.update_pressure(frame_s.abs_pressure_hpa * 100.0)
+        if frame_s.dvl_new:
+            nav.update_dvl(frame_s.dvl_velocity_m_s, frame_s.dvl_variance_m2_s2, frame_s.dvl_bottom_lock)
         if nav.initialised:
             h, st = nav.health, nav.state
             armed = armed or (h.good_to_control and t > 2.0)
@@ -366,7 +373,7 @@ def closed_loop(duration_s, current=(0.0, 0.0, 0.0), fail=None, fail_at_s=math.i
                                surge_speed_m_s=[None, 0.3, 0.5, None, 0.6][seg])
                 commands = ctl.update(sp, st, DT)
         for _ in range(2):
-            tau = bank.step(np.asarray(commands), 0.01).tolist()
+            tau = bank.step(commands)
             x = step(plant, x, tau, 0.01)
     return onsets, mon
 
@@ -382,7 +389,9 @@ def test_closed_loop_vertical_thruster_loss_is_detected_within_a_second():
 def test_closed_loop_in_a_current_does_not_fire():
     onsets, mon = closed_loop(150.0, current=(0.1, 0.05, 0.0))    # dive, cruise at 0.3-0.6 m/s, turns
     assert not onsets, [e.text for _, e in onsets]
-    assert {"heave", "yaw"} <= set(mon.ratio)                     # both axes were judged on the way
+    # Heave is judged on the way; the yaw demands of heading gains tuned for the 3 s dead time
+    # stay under FS_THR_MIN of the yaw capability, so yaw goes unjudged here (docs/FAULTS.md).
+    assert "heave" in mon.ratio
 
 
 def test_undecidable_cycles_do_not_count_toward_persistence_or_hysteresis():

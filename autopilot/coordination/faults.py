@@ -20,6 +20,7 @@ Pure logic: time comes in the inputs, nothing here reads a clock.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 from enum import IntEnum
 from pathlib import Path
@@ -109,6 +110,7 @@ class NominalModel:
     inertia_kg_m2: tuple   # (I_x, I_y, I_z)
     thruster_tau_s: float  # mean rotor lag
     axes: tuple            # AxisModel for surge, heave, yaw
+    delays_s: tuple = (0.0, 0.0, 0.0)   # transport delay of the thrust on each of those axes
 
 
 def load_nominal_model(path: str | Path) -> NominalModel:
@@ -128,11 +130,14 @@ def load_nominal_model(path: str | Path) -> NominalModel:
         tau = sum(float(t.get("time_constant_s", 0.0)) for t in th) / len(th)
         # Axis capability: every thruster pushing its best way on this axis (its lower limit).
         cap = [0.0] * 6
+        delay = [0.0] * 6
         for t in th:
             d, r = [float(x) for x in t["direction"]], [float(x) for x in t["position_m"]]
             col = d + [r[1] * d[2] - r[2] * d[1], r[2] * d[0] - r[0] * d[2], r[0] * d[1] - r[1] * d[0]]
             f = min(float(t["max_forward_n"]), float(t["max_reverse_n"]))
             cap = [c + abs(b) * f for c, b in zip(cap, col)]
+            # An axis's thrust arrives as late as its slowest contributor (seed 001's 3 s heading dead time).
+            delay = [max(dl, float(t.get("delay_s", 0.0))) if abs(b) > 1e-9 else dl for dl, b in zip(delay, col)]
         axes = (
             AxisModel("surge", 0, m + added[0], float(lin["X_u"]), float(quad["X_uu"]), 0.0, cap[0]),
             AxisModel("heave", 2, m + added[2], float(lin["Z_w"]), float(quad["Z_ww"]), -buoy, cap[2]),
@@ -140,7 +145,7 @@ def load_nominal_model(path: str | Path) -> NominalModel:
         )
     except (yaml.YAMLError, KeyError, TypeError, ValueError, ZeroDivisionError) as exc:
         raise ValueError(f"{path}: vehicle file lacks what the thruster check needs: {exc!r}") from None
-    return NominalModel(m, added, inertia, tau, axes)
+    return NominalModel(m, added, inertia, tau, axes, (delay[0], delay[2], delay[5]))
 
 
 def sent_wrench(allocator, commands) -> tuple:
@@ -246,6 +251,7 @@ class FaultMonitor:
         self._ekf_was_good = False
         self._dvl_was_healthy = False
         self._prev: tuple | None = None               # (time_s, nu (6), rotor-lagged X, Z, N)
+        self._cmd_hist: deque = deque()               # (time_s, (X, Z, N) sent): the transport delay
         self._filters = [_LowPass2() for _ in range(9)]   # per axis: residual, commanded force, error bound
         self.ratio: dict[str, float] = {}             # normalised residual per axis, last judged (telemetry)
         self._axis = {ax.name: _Debounce() for ax in model.axes} if model else {}   # per-axis verdicts
@@ -279,13 +285,31 @@ class FaultMonitor:
             self._axis = {name: _Debounce() for name in self._axis}   # start afresh when re-enabled
         return c
 
+    def _delayed_command(self, t: float, cmd: tuple) -> tuple:
+        """Each axis's command as the thrusters deliver it now: sent delays_s ago (NaN if not yet known)."""
+        hist = self._cmd_hist
+        if not hist or t > hist[-1][0]:
+            hist.append((t, cmd))
+        delays = self.model.delays_s
+        while len(hist) > 1 and hist[1][0] <= t - max(delays) - 1e-9:
+            hist.popleft()
+        out = []
+        for j, delay in enumerate(delays):
+            value = math.nan
+            for ts, c in reversed(hist):
+                if ts <= t - delay + 1e-9:
+                    value = c[j]
+                    break
+            out.append(value)
+        return tuple(out)
+
     def _thruster_condition(self, x: FaultInputs) -> bool | None:
         m = self.model
         if m is None or x.velocity_body_m_s is None or x.body_rate_rad_s is None:
             return None
         t, wr, prev, h = x.time_s, x.wrench, self._prev, x.nav
         nu = (*x.velocity_body_m_s[:3], *x.body_rate_rad_s[:3])
-        cmd = (wr[0], wr[2], wr[5])                       # surge, heave, yaw: the axes of m.axes
+        cmd = self._delayed_command(t, (wr[0], wr[2], wr[5]))   # surge, heave, yaw: the axes of m.axes
         if prev is not None and t == prev[0]:
             return None                                   # no new cycle (idle call in lockstep)
         # The velocities must be trustworthy and continuous: navigation good to control, velocity
