@@ -28,7 +28,7 @@ import numpy as np
 from .config import NavConfig
 from .ekf import (
     COMPASS_GAIN_MASK, GRAVITY_M_S2, IBA, IBG, ITH, N_STATES, ErrorStateEKF, euler_from_dcm, quat_from_euler,
-    tilt_compensated_heading, wrap_pi,
+    quat_to_dcm, tilt_compensated_heading, wrap_pi,
 )
 from .geodesy import GeoOrigin, geodetic_to_ned, ned_to_geodetic
 from .preprocess import ChannelSpec, Preprocessor
@@ -132,6 +132,7 @@ class Navigator:
         self._acc = {"gyro": [0.0] * 3, "accel": [0.0] * 3, "mag": [0.0] * 3, "pressure": 0.0,
                      "n_imu": 0, "n_mag": 0, "n_prs": 0, "t0": None}
         self._dvl_lock = False
+        self._dvl_before_init = None
         self.gps_realigns = 0
         self.dvl_realigns = 0
         self.imu_substituted = 0
@@ -265,7 +266,10 @@ class Navigator:
             return False
         vm = self.pre.process("dvl", self.time_s, (float(velocity_body_m_s[0]), float(velocity_body_m_s[1]),
                                                    float(velocity_body_m_s[2])))
-        if vm is None or not self.initialised:
+        if vm is None:
+            return False
+        if not self.initialised:
+            self._dvl_before_init = vm          # a vehicle drifting in a current starts with that velocity
             return False
         cfg = self.config
         speed = math.sqrt(vm[0] * vm[0] + vm[1] * vm[1] + vm[2] * vm[2])
@@ -377,7 +381,13 @@ class Navigator:
         L[ITH + 2, ITH + 1] = -h[ITH + 1] / h[ITH + 2]
         P = L @ P @ L.T
         P[ITH + 2, ITH + 2] += math.radians(cfg.mag_heading_sd_deg) ** 2 / nm / h[ITH + 2] ** 2
-        self.ekf.set_state((0.0, 0.0, depth), (0.0, 0.0, 0.0), q, bg, (0.0, 0.0, 0.0), P)
+        v0 = (0.0, 0.0, 0.0)
+        if self._dvl_before_init is not None:
+            # Start at the DVL's velocity over the bottom rather than at rest.
+            r = quat_to_dcm(*q)
+            vb = self._dvl_before_init
+            v0 = tuple(r[3 * i] * vb[0] + r[3 * i + 1] * vb[1] + r[3 * i + 2] * vb[2] for i in range(3))
+        self.ekf.set_state((0.0, 0.0, depth), v0, q, bg, (0.0, 0.0, 0.0), P)
         self.ekf.omega = tuple(g - b for g, b in zip(self._gyro, bg)) if self._gyro else (0.0, 0.0, 0.0)
         self.initialised = True
 
