@@ -4,9 +4,13 @@ The frame's thrust matrix B (6 x n: thruster forces in N -> [X Y Z K M N])
 comes from the vehicle file's ``thrusters`` section (the frame definition,
 like ArduSub's motor matrix). The minimum-norm solution f = B^+ tau is exact
 for every wrench the frame can produce; the axes it cannot produce (roll on
-a frame with every thruster in one plane) are zeroed. Saturation scales the
-whole vector, so the wrench keeps its direction and ``limited`` tells the
-control laws to stop winding up.
+a frame with every thruster in one plane) are zeroed. Surge has the lowest
+priority (as in ArduSub's motor mixing, attitude before throttle): the
+thrusters first make heave, sway and the moments, and surge gets what
+authority is left, so a vehicle at full speed can still steer and hold
+depth. If the priority part alone saturates, it is scaled as a whole, so the
+wrench keeps its direction; either way ``limited`` tells the control laws to
+stop winding up.
 """
 
 from __future__ import annotations
@@ -73,10 +77,22 @@ class Allocator:
         return [a * X + b * Y + c * Z + d * K + e * M + f * N for a, b, c, d, e, f in self._rows]
 
     def allocate(self, wrench) -> tuple[list[float], bool]:
-        """Normalised commands in [-1, 1] and whether they had to be scaled down."""
-        commands = [f / (fwd if f >= 0.0 else rev) for f, fwd, rev in zip(self.forces(wrench), self._fwd, self._rev)]
+        """Normalised commands in [-1, 1] and whether the demand had to be cut."""
+        X = wrench[0]
+        base = self.forces((0.0, *wrench[1:]))
+        surge = [row[0] * X for row in self._rows]
+        # Largest share alpha of the surge demand that fits beside the rest, per thruster.
+        alpha = 1.0
+        for b, ds, fwd, rev in zip(base, surge, self._fwd, self._rev):
+            if ds > 0.0:
+                alpha = min(alpha, max(0.0, (fwd - b) / ds))
+            elif ds < 0.0:
+                alpha = min(alpha, max(0.0, (-rev - b) / ds))
+        forces = [b + alpha * ds for b, ds in zip(base, surge)]
+        commands = [f / (fwd if f >= 0.0 else rev) for f, fwd, rev in zip(forces, self._fwd, self._rev)]
         worst = max(abs(c) for c in commands)
-        limited = worst > 1.0
-        if limited:
+        limited = alpha < 1.0
+        if worst > 1.0 + 1e-12:
             commands = [c / worst for c in commands]
+            limited = True
         return commands, limited

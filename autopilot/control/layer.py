@@ -34,9 +34,11 @@ PARAMS = [
     ParamDef("HDG_IMAX", 10.0, 0.0, 200.0, "N m", "heading loop integrator limit"),
     ParamDef("HDG_IBAND_DEG", 5.0, 0.0, 180.0, "deg", "heading integral separation band (seed 001 eq. 49)"),
     ParamDef("DEP_IBAND_M", 1.0, 0.0, 100.0, "m", "depth integral separation band (seed 001 eq. 49)"),
-    ParamDef("SPD_KP", 150.0, 0.0, 5000.0, "N/(m/s)", "surge speed loop proportional gain"),
-    ParamDef("SPD_KI", 40.0, 0.0, 2000.0, "N/m", "surge speed loop integral gain"),
-    ParamDef("SPD_IMAX", 150.0, 0.0, 1000.0, "N", "surge speed loop integrator limit (carries the drag)"),
+    ParamDef("SPD_KP", 30.0, 0.0, 5000.0, "N/(m/s)", "surge speed loop proportional gain"),
+    ParamDef("SPD_KI", 3.0, 0.0, 2000.0, "N/m", "surge speed loop integral gain"),
+    ParamDef("SPD_IMAX", 60.0, 0.0, 1000.0, "N", "surge speed loop integrator limit"),
+    ParamDef("SPD_FF_LIN", 60.7, 0.0, 1e4, "N/(m/s)", "surge feed-forward, linear drag (-X_u of the vehicle file)"),
+    ParamDef("SPD_FF_QUAD", 215.0, 0.0, 1e5, "N/(m/s)^2", "surge feed-forward, quadratic drag (-X_uu)"),
     ParamDef("POS_KP", 20.0, 0.0, 1000.0, "N/m", "station-keeping proportional gain (surge and sway)"),
     ParamDef("POS_KI", 0.5, 0.0, 100.0, "N/(m s)", "station-keeping integral gain (holds against a current)"),
     ParamDef("POS_KD", 150.0, 0.0, 5000.0, "N/(m/s)", "station-keeping damping on the measured velocity"),
@@ -176,8 +178,11 @@ class ControlLayer:
         if setpoints.hold_ne_m is not None:
             surge, sway = self._station_keep(setpoints.hold_ne_m, nav, dt_s)
         elif setpoints.surge_speed_m_s is not None:
-            u = nav.velocity_body_m_s[0]
-            surge += self.speed.update(setpoints.surge_speed_m_s, LoopState(u, 0.0, nav.time_s), dt_s, self.limited)
+            u, u_d = nav.velocity_body_m_s[0], setpoints.surge_speed_m_s
+            # Feed-forward of the drag at the set speed: with the 3 s thrust delay of the
+            # horizontal thrusters a PI alone would have to be slow or would oscillate.
+            surge += p["SPD_FF_LIN"] * u_d + p["SPD_FF_QUAD"] * u_d * abs(u_d)
+            surge += self.speed.update(u_d, LoopState(u, 0.0, nav.time_s), dt_s, self.limited)
         # Heave and yaw are demanded in the earth-level sense; at small roll and
         # pitch (passively stable frame) body axes are close enough.
         wrench = (surge, sway, heave, 0.0, 0.0, yaw_moment)

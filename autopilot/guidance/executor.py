@@ -42,7 +42,7 @@ from autopilot.params import ParamDef
 
 PARAMS = [
     ParamDef("WPNAV_LAW", 0, 0, 1, "", "Path law: 0 L1 on a virtual vehicle (seed 003), 1 lookahead LOS", is_int=True),
-    ParamDef("WPNAV_SPEED", 1.0, 0.0, 10.0, "m/s", "Mission surge speed until a DO_CHANGE_SPEED"),
+    ParamDef("WPNAV_SPEED", 0.5, 0.0, 10.0, "m/s", "Mission surge speed until a DO_CHANGE_SPEED (Arctic AUV: ~1 knot; top ~0.7)"),
     ParamDef("WPNAV_RADIUS", 3.0, 0.1, 100.0, "m", "Acceptance radius when an item gives none"),
     ParamDef("WPNAV_DEPTH_TOL", 0.5, 0.05, 20.0, "m", "Depth error within which a target depth counts as reached"),
     ParamDef("WPNAV_DPROF", 1, 0, 1, "", "Depth between waypoints: 0 step to the next depth, 1 linear along track", is_int=True),
