@@ -151,7 +151,7 @@ def test_change_speed():
     items = [wp(0, 20, 0), do(1, DO_CHANGE_SPEED, 1, 0.4), wp(2, 40, 0), do(3, DO_CHANGE_SPEED, 1, -1), wp(4, 60, 0)]
     ex, sub, log, trace = run(items)
     speeds = {r[4].seq: r[4].surge_speed_m_s for r in trace if r[4].hold_ne_m is None}
-    assert speeds[0] == 1.0 and speeds[2] == 0.4 and speeds[4] == 0.4
+    assert speeds[0] == pytest.approx(0.5) and speeds[2] == 0.4 and speeds[4] == 0.4   # WPNAV_SPEED, then 0.4 kept
 
 
 def test_loiter_time_and_unlimited():
@@ -216,7 +216,7 @@ def test_speed_param_is_live_until_a_change_speed():
     ex.load([wp(0, 100, 0)])
     sub = Sub()
     ex.start(sub.nav())
-    assert ex.update(sub.nav())[0].surge_speed_m_s == 1.0
+    assert ex.update(sub.nav())[0].surge_speed_m_s == pytest.approx(0.5)
     reg.set("WPNAV_SPEED", 1.5)
     sub.step(ex.update(sub.nav())[0])
     assert ex.update(sub.nav())[0].surge_speed_m_s == 1.5
