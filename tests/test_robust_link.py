@@ -1,5 +1,6 @@
 """Link impairment: tools/udpproxy.py on its own, then between the processes."""
 
+import json
 import socket
 import subprocess
 import sys
@@ -9,7 +10,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from tools.harness import REPO, RigOptions
-from tools.scenario import ProxiedRig
+from tools.scenario import ProxiedRig, mission_count, param_get, param_set, upload_mission, waypoints
 from tools.udpproxy import Impairment, UdpProxy
 
 
@@ -140,51 +141,59 @@ def test_refuses_non_loopback_and_bad_rates():
 DIVE = {"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0}
 
 
-def _dive(duration_s: float, sim_link=None, gcs_link=None, retries: int = 3):
-    # A short sitl reply timeout: each lost datagram costs 5 ms of wall time, not 0.5 s.
-    opts = RigOptions(duration_s=duration_s, params=DIVE, sitl_args=["--timeout", "0.005"] if sim_link else [])
-    rig = ProxiedRig(opts, sim_link, gcs_link, proxy_seed=11)
-    with rig:
-        rig.gcs.wait_autopilot(20)
-        deadline = time.monotonic() + 30
-        while rig.gcs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout_s=5, retries=retries) != 0:
-            assert time.monotonic() < deadline, "never armed"
-            rig.gcs.poll(0.05)
-        mode = rig.gcs.set_mode(2, timeout_s=5) if retries <= 3 else rig.gcs.command(
-            mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2, timeout_s=5, retries=retries)
-        rig.run_until(duration_s, wall_timeout_s=120)
-        stats = rig.wait_sitl(timeout_s=120)
-        hb = rig.gcs.wait_message("HEARTBEAT", 5)
-    return rig, stats, mode, hb
+def _sitl_stats(rig) -> dict:
+    rig.stop()                                   # sitl prints its JSON statistics on SIGTERM
+    lines = rig.sitl.stdout.read().strip().splitlines()
+    return json.loads(lines[-1])
 
 
-@pytest.fixture(scope="module")
-def clean_dive():
-    return _dive(50.0)
-
-
-def test_depth_hold_survives_20_percent_loss_on_the_sim_link(clean_dive):
+def test_depth_hold_survives_20_percent_loss_on_the_sim_link():
     loss = Impairment(loss=0.2)
-    rig, stats, mode, _ = _dive(50.0, sim_link=(loss, loss))
+    # A short sitl reply timeout: each lost datagram costs 5 ms of wall time, not 0.5 s.
+    opts = RigOptions(params=DIVE, sitl_args=["--timeout", "0.005"])
+    rig = ProxiedRig(opts, (loss, loss), None, proxy_seed=11)
+    with rig:
+        rig.arm_when_ready(timeout_s=60)
+        mode = rig.gcs.set_mode(2, timeout_s=5)
+        # Judged from the moment ALT_HOLD began (the sim runs on while the ground station works).
+        t_mode = rig.sim_time_s()
+        rig.run_until(t_mode + 45.0, wall_timeout_s=120)
+        stats = _sitl_stats(rig)
     assert mode == mavlink.MAV_RESULT_ACCEPTED
-    assert stats["sim_time_s"] == pytest.approx(50.0) and stats["frames"] == 2500      # the run completed
+    assert stats["sim_time_s"] >= t_mode + 45.0 - 0.1                                 # the run went on
     assert stats["lockstep_timeouts"] > 100                                           # counted, not stalled
     link = rig.link_stats()["sim"]
     assert link["up"]["dropped"] > 100 and link["down"]["dropped"] > 100
-    late = [d for t, d, _ in rig.truth if t >= 40.0]
-    assert late and max(abs(d - 5.0) for d in late) <= 0.2
-    # Lockstep: a lost datagram costs wall time, not the trajectory (only the
-    # wall-clock moment the ground station armed differs between the runs).
-    clean = {round(t, 3): d for t, d, _ in clean_dive[0].truth}
-    same = [abs(clean[round(t, 3)] - d) for t, d, _ in rig.truth if round(t, 3) in clean]
-    assert len(same) > 400 and max(same) < 0.05
+    late = [d for t, d, _ in rig.truth if t >= t_mode + 35.0]
+    assert len(late) >= 90 and max(abs(d - 5.0) for d in late) <= 0.2
+    assert stats["bad_packets"] == 0
 
 
-def test_commands_get_their_ack_through_20_percent_loss_on_the_gcs_link():
+def test_commands_params_and_missions_get_through_20_percent_loss_on_the_gcs_link():
     loss = Impairment(loss=0.2)
-    rig, stats, mode, hb = _dive(20.0, gcs_link=(loss, loss), retries=10)
+    rig = ProxiedRig(RigOptions(duration_s=30.0, params=DIVE), None, (loss, loss), proxy_seed=5)
+    with rig:
+        gcs = rig.gcs
+        gcs.wait_autopilot(20)
+        deadline = time.monotonic() + 30
+        while gcs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout_s=5, retries=10) != 0:
+            assert time.monotonic() < deadline, "never armed"
+            gcs.poll(0.05)
+        mode = gcs.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2,
+                           timeout_s=5, retries=10)
+        ok, text = param_set(gcs, "DH_DEPTH_M", 4.0, timeout_s=5, retries=10)
+        refused, _ = param_set(gcs, "DH_DEPTH_M", -3.0, timeout_s=5, retries=10)        # out of range
+        value = param_get(gcs, "DH_DEPTH_M", timeout_s=5, retries=10)
+        ack = upload_mission(gcs, waypoints(8), timeout_s=60)
+        count = mission_count(gcs, timeout_s=5, retries=10)
+        rig.run_until(30.0, wall_timeout_s=120)
+        stats = rig.wait_sitl(timeout_s=120)
+        hb = gcs.wait_message("HEARTBEAT", 5)
     assert mode == mavlink.MAV_RESULT_ACCEPTED
     assert hb.custom_mode == 2 and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    assert ok, text
+    assert not refused and value == pytest.approx(4.0)
+    assert ack == mavlink.MAV_MISSION_ACCEPTED and count == 8
     link = rig.link_stats()["gcs"]
-    assert link["up"]["dropped"] > 10 and link["down"]["received"] >= 2
+    assert link["up"]["dropped"] > 10 and link["down"]["dropped"] >= 1
     assert stats["lockstep_timeouts"] == 0

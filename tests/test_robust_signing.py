@@ -11,6 +11,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.links.udp import SIGNING_EPOCH_S, MavlinkUdp, load_signing_key
 from tools.gcs import GroundStation, LinkTimeout
 from tools.harness import Rig, RigOptions
+from tools.scenario import mission_count, param_get, param_set, upload_mission, waypoints
 
 KEY = hashlib.sha256(b"auvpilot test key").digest()
 OTHER_KEY = hashlib.sha256(b"not the key").digest()
@@ -116,7 +117,7 @@ def test_signed_ground_station_commands_unsigned_one_cannot(tmp_path):
     keyfile = tmp_path / "gcs.key"
     keyfile.write_text("auvpilot signing passphrase\n")
     key = hashlib.sha256(b"auvpilot signing passphrase").digest()
-    opts = RigOptions(autopilot_args=["--signing-key", str(keyfile), "--stats-json"])
+    opts = RigOptions(params={"DH_DEPTH_M": 5.0}, autopilot_args=["--signing-key", str(keyfile), "--stats-json"])
     with Rig(opts) as rig, GroundStation() as intruder, GroundStation() as wrong:
         _sign(rig.gcs.mav, key)
         _sign(wrong.mav, OTHER_KEY, link_id=3)
@@ -136,11 +137,23 @@ def test_signed_ground_station_commands_unsigned_one_cannot(tmp_path):
                 gs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, timeout_s=1.0)
         hb = rig.gcs.wait_message("HEARTBEAT", 5)
         assert hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED and hb.custom_mode == 2
+        # Parameter sets and mission uploads: refused unsigned, done signed.
+        for gs in (intruder, wrong):
+            gs.send(gs.mav.param_set_encode(1, 1, b"DH_DEPTH_M", 9.0, mavlink.MAV_PARAM_TYPE_REAL32))
+            gs.send(gs.mav.mission_count_encode(1, 1, 3, 0))
+        rig.gcs.poll(0.3)
+        assert param_get(rig.gcs, "DH_DEPTH_M") == pytest.approx(5.0)
+        assert mission_count(rig.gcs) == 0
+        assert param_set(rig.gcs, "DH_DEPTH_M", 4.0)[0]
+        assert upload_mission(rig.gcs, waypoints(3)) == mavlink.MAV_MISSION_ACCEPTED
+        assert mission_count(rig.gcs) == 3
+        for gs in (intruder, wrong):
+            assert gs.poll(0.2) == 0                                  # heard nothing: not a peer
         # An unsigned heartbeat is admitted: the watcher is learned and gets (signed) telemetry.
         intruder.send(intruder.mav.heartbeat_encode(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0))
         assert intruder.wait_message("HEARTBEAT", 5).custom_mode == 2
     stats = json.loads(rig.autopilot.stdout.read().strip().splitlines()[-1])
     signing = stats["gcs_signing"]
-    assert signing["signing"] is True and signing["refused"] >= 12          # 3 tries x 2 commands x 2 stations
+    assert signing["signing"] is True and signing["refused"] >= 16   # 3 tries x 2 commands + 2 messages, x 2 stations
     assert signing["bad_signatures"] >= 6 and signing["signed_accepted"] > 0
     assert stats["gcs_bad_packets"] >= signing["refused"]

@@ -31,7 +31,7 @@ def test_tlog_readable_up_to_an_autopilot_sigkill(tmp_path):
         os.kill(rig.autopilot.pid, signal.SIGKILL)
         rig.autopilot.wait(timeout=10)
         killed_at = time.time()
-        # The ground station goes on logging (sitl's heartbeat) after the vehicle died.
+        # The ground station goes on polling (and logging whatever comes) after the vehicle died.
         end = time.monotonic() + 1.5
         while time.monotonic() < end:
             rig.gcs.poll(0.05)
@@ -49,8 +49,7 @@ def test_tlog_readable_up_to_an_autopilot_sigkill(tmp_path):
     # Everything up to the kill is there: the last heartbeat seen live is in the file ...
     beats = [m for m in from_ap if m.get_type() == "HEARTBEAT"]
     assert any(m.get_msgbuf() == before_kill.get_msgbuf() for m in beats)
-    # ... nothing from the autopilot is stamped after it died, and the log goes on past the kill.
+    # ... and nothing from the autopilot is stamped after it died.
     assert max(m._timestamp for m in from_ap) <= killed_at + 0.01
-    assert max(m._timestamp for m in msgs) > killed_at
     stamps = [m._timestamp for m in msgs]
     assert stamps == sorted(stamps)

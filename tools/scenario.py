@@ -454,6 +454,97 @@ def _param_set(gcs, name: str, value: float, timeout_s: float = 3.0, retries: in
     return False, f"no PARAM_VALUE for {name}"
 
 
+def param_set(gcs, name: str, value: float, timeout_s: float = 3.0, retries: int = 5) -> tuple[bool, str]:
+    """PARAM_SET over ``gcs`` (a tools.gcs.GroundStation), retried; (accepted, text)."""
+    return _param_set(gcs, name, value, timeout_s, retries)
+
+
+def param_get(gcs, name: str, timeout_s: float = 3.0, retries: int = 5) -> float | None:
+    """PARAM_REQUEST_READ by name, retried; the value, or None when nothing answered."""
+    from .gcs import AUTOPILOT_COMPONENT, LinkTimeout
+
+    for _ in range(retries):
+        gcs.send(gcs.mav.param_request_read_encode(1, AUTOPILOT_COMPONENT, name.encode(), -1))
+        try:
+            return gcs.wait_message("PARAM_VALUE", timeout_s / retries,
+                                    condition=lambda m: m.param_id.rstrip("\x00") == name).param_value
+        except LinkTimeout:
+            continue
+    return None
+
+
+def upload_mission(gcs, items: list, timeout_s: float = 20.0, silence_s: float = 0.5) -> int | None:
+    """Upload MISSION_ITEM_INT messages (seq 0..n-1) the way MAVSDK does: MISSION_COUNT, then
+    answer every MISSION_REQUEST_INT, until MISSION_ACK. Through a lossy link the vehicle
+    re-requests what it missed; the client resends the count (or the last item) after
+    ``silence_s`` without an answer. Returns the ack's MAV_MISSION_RESULT, or None on timeout."""
+    from .gcs import AUTOPILOT_COMPONENT
+
+    state = {"ack": None, "request": None}
+
+    def grab(m):
+        if m.get_srcComponent() != AUTOPILOT_COMPONENT:
+            return
+        if m.get_type() == "MISSION_ACK" and m.mission_type == 0:
+            state["ack"] = m.type
+        elif m.get_type() in ("MISSION_REQUEST_INT", "MISSION_REQUEST") and m.mission_type == 0:
+            state["request"] = m.seq
+
+    gcs.handlers.append(grab)
+    try:
+        deadline = time.monotonic() + timeout_s
+        last_sent = None
+        started = False
+        quiet_since = time.monotonic()
+        while time.monotonic() < deadline:
+            if state["ack"] is not None:
+                return state["ack"]
+            seq, state["request"] = state["request"], None
+            if seq is not None and 0 <= seq < len(items):
+                started = True
+                gcs.send(items[seq])
+                last_sent = items[seq]
+                quiet_since = time.monotonic()
+            elif time.monotonic() - quiet_since > silence_s:
+                # Nothing heard: the count (or our last item, or its ack) was lost.
+                if not started:
+                    gcs.send(gcs.mav.mission_count_encode(1, AUTOPILOT_COMPONENT, len(items), 0))
+                elif last_sent is not None:
+                    gcs.send(last_sent)              # a duplicate makes the vehicle repeat its request / ack
+                quiet_since = time.monotonic()
+            gcs.poll(0.02)
+        return None
+    finally:
+        gcs.handlers.remove(grab)
+
+
+def mission_count(gcs, timeout_s: float = 5.0, retries: int = 5) -> int | None:
+    """MISSION_REQUEST_LIST -> MISSION_COUNT.count (the download is then cancelled with an ack)."""
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from .gcs import AUTOPILOT_COMPONENT, LinkTimeout
+
+    for _ in range(retries):
+        gcs.send(gcs.mav.mission_request_list_encode(1, AUTOPILOT_COMPONENT, 0))
+        try:
+            n = gcs.wait_message("MISSION_COUNT", timeout_s / retries).count
+        except LinkTimeout:
+            continue
+        gcs.send(gcs.mav.mission_ack_encode(1, AUTOPILOT_COMPONENT, mavlink.MAV_MISSION_OPERATION_CANCELLED, 0))
+        return n
+    return None
+
+
+def waypoints(n: int, depth_m: float = 5.0, lat_deg: float = 63.44, lon_deg: float = 10.40, mav=None) -> list:
+    """n NAV_WAYPOINT MISSION_ITEM_INT messages 10 m apart northwards, at depth_m."""
+    from pymavlink.dialects.v20 import common as mavlink
+
+    return [mavlink.MAVLink_mission_item_int_message(
+        1, 1, seq, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mavlink.MAV_CMD_NAV_WAYPOINT, int(seq == 0), 1,
+        0.0, 2.0, 0.0, math.nan, int(round((lat_deg + seq * 9e-5) * 1e7)), int(round(lon_deg * 1e7)), -depth_m, 0)
+        for seq in range(n)]
+
+
 def _perform(rig: Rig, action: Action) -> tuple[bool, str]:
     from pymavlink.dialects.v20 import common as mavlink
 
