@@ -30,6 +30,10 @@ def test_what_it_refused_changed_nothing(campaign):
     assert (campaign["mode_before"], campaign["armed_before"]) == (2, True)
     assert campaign["mode_after"] == campaign["mode_before"]
     assert campaign["armed_after"] == campaign["armed_before"]
+    # Parameters the fuzzer tried to set to NaN / inf / absurd values, and the (empty) mission.
+    assert campaign["params_before"]["DH_DEPTH_M"] == 5.0
+    assert campaign["params_after"] == campaign["params_before"]
+    assert campaign["mission_count_before"] == 0 and campaign["mission_count_after"] == 0
     # No NaN reached the thrusters: sitl refuses (and counts) non-finite commands.
     assert campaign["sitl_bad_packets"] == 0
     assert campaign["max_depth_error_during_fuzz_m"] <= 0.2

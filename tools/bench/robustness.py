@@ -45,6 +45,7 @@ from pymavlink.dialects.v20 import common as mavlink
 KINDS = ("random", "truncated", "oversized", "bad_crc", "unknown_id", "hostile")
 NASTY = (math.nan, math.inf, -math.inf, 1e30, -1e30, 3.4e38, -3.4e38)
 BENCH_FRAMES_PER_PORT = 100_000
+WATCHED_PARAMS = ("DH_DEPTH_M", "DEP_KP", "HDG_KP", "SCHED_LOOP_RATE")   # the fuzzer's PARAM_SET targets
 
 
 def _hostile_float(rng: random.Random) -> float:
@@ -221,7 +222,7 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
     """
     from tools.gcs import LinkTimeout
     from tools.harness import RigOptions
-    from tools.scenario import ProxiedRig
+    from tools.scenario import ProxiedRig, mission_count, param_get
     from tools.udpproxy import Impairment
 
     opts = RigOptions(params={"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0}, autopilot_args=["--stats-json"])
@@ -234,6 +235,8 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
             raise RuntimeError("ALT_HOLD refused")
         rig.run_until(60.0, wall_timeout_s=120)               # settled at 5 m: the fuzz starts from a hold
         before = gcs.wait_message("HEARTBEAT", 5)
+        params_before = {n: param_get(gcs, n) for n in WATCHED_PARAMS}
+        mission_before = mission_count(gcs)
         gcs_addr = gcs.peers[1]
         sim_addr = rig.sim_proxy.clients()[0]
         t_start = rig.sim_time_s()
@@ -244,8 +247,11 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
         try:
             after = gcs.wait_message("HEARTBEAT", 5)
             ack = gcs.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2)
+            params_after = {n: param_get(gcs, n) for n in WATCHED_PARAMS}
+            mission_after = mission_count(gcs)
         except LinkTimeout:
             after, ack = None, None
+            params_after, mission_after = {}, None
         try:
             rig.run_until(t_end + 10.0, wall_timeout_s=30)       # the dive goes on after the fuzz
             stalled = False
@@ -281,6 +287,8 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
         "mode_before": before.custom_mode, "armed_before": bool(before.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED),
         "mode_after": after.custom_mode if after else None,
         "armed_after": bool(after.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED) if after else None,
+        "params_before": params_before, "params_after": params_after,
+        "mission_count_before": mission_before, "mission_count_after": mission_after,
         "sim_bad_packets": ap_stats.get("sim_bad_packets"),
         "gcs_bad_packets": ap_stats.get("gcs_bad_packets"),
         "task_errors": task_errors,
@@ -370,6 +378,7 @@ def run(frames_per_port: int = BENCH_FRAMES_PER_PORT, loss_rates=(0.1, 0.2, 0.3)
     sig = unsigned_refusal()
     ok = (camp["crashes"] == 0 and camp["heartbeat_after"] and camp["ack_after"] == 0 and camp["task_errors"] == 0
           and camp["mode_after"] == camp["mode_before"] and camp["armed_after"] == camp["armed_before"]
+          and camp["params_after"] == camp["params_before"]
           and sig["unsigned_acked"] == 0 and sig["unsigned_refused"] >= sig["unsigned_sent"])
     return {
         "fuzz_frames": camp["fuzz_frames"],
@@ -381,7 +390,9 @@ def run(frames_per_port: int = BENCH_FRAMES_PER_PORT, loss_rates=(0.1, 0.2, 0.3)
         "gcs_bad_packets": camp["gcs_bad_packets"],
         "sim_bad_packets": camp["sim_bad_packets"],
         "sim_refused_frames": camp["refused_frames"],
-        "state_unchanged": camp["mode_after"] == camp["mode_before"] and camp["armed_after"] == camp["armed_before"],
+        "state_unchanged": bool(camp["mode_after"] == camp["mode_before"] and camp["armed_after"] == camp["armed_before"]
+                                and camp["params_after"] == camp["params_before"]
+                                and camp["mission_count_after"] == camp["mission_count_before"]),
         "max_depth_error_during_fuzz_m": camp["max_depth_error_during_fuzz_m"],
         "faults_injected": 0,
         "faults_detected": 0,
