@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Mapping
 
-from scipy.stats import chi2
+from scipy.special import gammainc, gammaincinv   # scipy.stats costs seconds of start-up
 
 from autopilot.params import ParamDef
 
@@ -19,11 +19,13 @@ _TABLE = [
      "Accelerometer white-noise density (0.02 m/s^2 per sample at 50 Hz)", False),
     ("NAV_GB_RW", "gyro_bias_rw", 2e-5, 0.0, 0.01, "rad/s^2/rtHz", "Gyro bias random walk", False),
     ("NAV_AB_RW", "accel_bias_rw", 1e-4, 0.0, 0.1, "m/s^3/rtHz", "Accelerometer bias random walk", False),
+    ("NAV_POS_RW", "pos_rw", 0.01, 0.0, 10.0, "m/rts",
+     "Horizontal position random walk: unmodelled aiding errors (DVL scale, misalignment)", False),
     # initialisation
     ("NAV_INIT_N", "init_samples", 10, 1, 500, "", "IMU samples averaged (at rest) to initialise", True),
     ("NAV_GB_REST", "gyro_bias_from_rest", 1, 0, 1, "", "1: initial gyro bias = mean gyro while at rest", True),
     ("NAV_GB_INIT_SD", "gyro_bias_init_sd", 0.002, 1e-6, 0.2, "rad/s", "Initial gyro bias standard deviation", False),
-    ("NAV_AB_INIT_SD", "accel_bias_init_sd", 0.02, 1e-6, 2.0, "m/s^2", "Initial accelerometer bias std", False),
+    ("NAV_AB_INIT_SD", "accel_bias_init_sd", 0.005, 1e-6, 2.0, "m/s^2", "Initial accelerometer bias std", False),
     ("NAV_POS_INIT_SD", "pos_init_sd", 0.1, 1e-4, 1000.0, "m", "Initial horizontal position std", False),
     ("NAV_VEL_INIT_SD", "vel_init_sd", 0.05, 1e-4, 10.0, "m/s", "Initial velocity std (starts at rest)", False),
     # measurement noise
@@ -69,7 +71,8 @@ PARAMS = [ParamDef(name=n, default=float(d), min=float(lo), max=float(hi), units
 
 def gate_nis(sigma: float, dof: int) -> float:
     """Chi-square threshold on NIS with the same tail probability as |N(0,1)| > sigma."""
-    return float(chi2.ppf(chi2.cdf(sigma * sigma, 1), dof))
+    # chi2.ppf(chi2.cdf(s^2, 1), dof), with chi2.cdf(x, k) = P(k/2, x/2) (regularised gamma).
+    return float(2.0 * gammaincinv(dof / 2.0, gammainc(0.5, sigma * sigma / 2.0)))
 
 
 @dataclass(frozen=True)
@@ -78,10 +81,11 @@ class NavConfig:
     accel_nd: float = 2.83e-3
     gyro_bias_rw: float = 2e-5
     accel_bias_rw: float = 1e-4
+    pos_rw: float = 0.01
     init_samples: int = 10
     gyro_bias_from_rest: int = 1
     gyro_bias_init_sd: float = 0.002
-    accel_bias_init_sd: float = 0.02
+    accel_bias_init_sd: float = 0.005
     pos_init_sd: float = 0.1
     vel_init_sd: float = 0.05
     mag_heading_sd_deg: float = 0.3

@@ -27,7 +27,7 @@ import numpy as np
 
 from .config import NavConfig
 from .ekf import (
-    GRAVITY_M_S2, IBA, IBG, ITH, N_STATES, ErrorStateEKF, euler_from_dcm, quat_from_euler,
+    COMPASS_GAIN_MASK, GRAVITY_M_S2, IBA, IBG, ITH, N_STATES, ErrorStateEKF, euler_from_dcm, quat_from_euler,
     tilt_compensated_heading, wrap_pi,
 )
 from .geodesy import GeoOrigin, geodetic_to_ned, ned_to_geodetic
@@ -104,16 +104,17 @@ class Navigator:
 
     def __init__(self, config: NavConfig | None = None):
         self.config = cfg = config or NavConfig()
-        self.ekf = ErrorStateEKF(cfg.gyro_nd, cfg.accel_nd, cfg.gyro_bias_rw, cfg.accel_bias_rw)
+        self.ekf = ErrorStateEKF(cfg.gyro_nd, cfg.accel_nd, cfg.gyro_bias_rw, cfg.accel_bias_rw, cfg.pos_rw)
         self._gates = cfg.gates
         self._rho_g = cfg.rho_kg_m3 * GRAVITY_M_S2
         self._dec_rad = math.radians(cfg.mag_declination_deg)
-        self._r_mag = np.array([[math.radians(cfg.mag_heading_sd_deg) ** 2]])
-        self._r_baro = np.array([[cfg.baro_sd_m ** 2]])
-        self._h_baro = np.zeros((1, N_STATES))
-        self._h_baro[0, 2] = 1.0
-        self._h_gps = np.zeros((2, N_STATES))
-        self._h_gps[0, 0] = self._h_gps[1, 1] = 1.0
+        self._r_mag = math.radians(cfg.mag_heading_sd_deg) ** 2
+        self._r_baro = cfg.baro_sd_m ** 2
+        self._h_baro = np.zeros(N_STATES)
+        self._h_baro[2] = 1.0
+        self._eye3 = np.eye(3)
+        self._ht_gps = np.zeros((N_STATES, 2))
+        self._ht_gps[0, 0] = self._ht_gps[1, 1] = 1.0
         fz = cfg.frozen_s
         self.pre = Preprocessor([
             ChannelSpec("gyro", 0.0, 35.0, cfg.jump_gyro, 20.0, fz, 5, cfg.imu_lpf_hz),
@@ -189,10 +190,14 @@ class Navigator:
         self.time_s = t
 
     # ---------------------------------------------------------------- updates
-    def _gate(self, name: str, y: np.ndarray, H: np.ndarray, R: np.ndarray) -> bool:
+    def _gate(self, name: str, y, H: np.ndarray, R) -> bool:
+        """Fuse through the gate: scalar (y float, H = h (15,), R float) or vector (H = H' (15, m))."""
         st = self._stats[name]
         gate = self._gates[name]
-        ok = self.ekf.fuse(y, H, R, gate)
+        if isinstance(y, float):
+            ok = self.ekf.fuse_scalar(y, H, R, gate, COMPASS_GAIN_MASK if name == "mag" else None)
+        else:
+            ok = self.ekf.fuse(y, H, R, gate)
         nis = self.ekf.nis
         st.ratio = math.sqrt(nis / gate) if nis >= 0.0 else math.inf
         if ok:
@@ -213,7 +218,8 @@ class Navigator:
     def update_magnetometer(self, mag_body_gauss) -> bool:
         """Fuse the tilt-compensated compass heading (+ declination). True if fused."""
         self._seen("mag")
-        m = self.pre.process("mag", self.time_s, tuple(float(x) for x in mag_body_gauss[:3]))
+        m = self.pre.process("mag", self.time_s, (float(mag_body_gauss[0]), float(mag_body_gauss[1]),
+                                                  float(mag_body_gauss[2])))
         if m is None:
             return False
         if not self.initialised:
@@ -224,13 +230,17 @@ class Navigator:
             self._try_init()
             return False
         ekf = self.ekf
-        roll, pitch, _ = euler_from_dcm(ekf.R)
-        heading, horiz = tilt_compensated_heading(roll, pitch, m[0], m[1], m[2])
+        r = ekf.R
+        roll = math.atan2(r[7], r[8])
+        pitch = -math.asin(max(-1.0, min(1.0, r[6])))
+        mxl, myl, mzl = _level_field(roll, pitch, m)
+        horiz = math.sqrt(mxl * mxl + myl * myl)
         if horiz < self.config.mag_horiz_min_g:
             return False
-        yaw, H = ekf.heading_model()
-        y = np.array([wrap_pi(heading + self._dec_rad - yaw)])  # angle-safe residual
-        return self._gate("mag", y, H, self._r_mag)
+        heading = math.atan2(-myl, mxl)
+        yaw, h = ekf.compass_model(roll, pitch, mxl, myl, mzl)
+        y = wrap_pi(heading + self._dec_rad - yaw)  # angle-safe residual
+        return self._gate("mag", y, h, self._r_mag)
 
     def update_pressure(self, abs_pressure_pa: float) -> bool:
         """Fuse depth = (p - NAV_P0_PA) / (NAV_RHO_KG_M3 g). True if fused."""
@@ -244,7 +254,7 @@ class Navigator:
             self._acc["n_prs"] += 1
             self._try_init()
             return False
-        y = np.array([depth - self.ekf.p[2]])
+        y = depth - self.ekf.p[2]
         return self._gate("pressure", y, self._h_baro, self._r_baro)
 
     def update_dvl(self, velocity_body_m_s, variance_m2_s2: float, bottom_lock: bool) -> bool:
@@ -253,7 +263,8 @@ class Navigator:
         self._dvl_lock = bool(bottom_lock)
         if not bottom_lock:
             return False
-        vm = self.pre.process("dvl", self.time_s, tuple(float(x) for x in velocity_body_m_s[:3]))
+        vm = self.pre.process("dvl", self.time_s, (float(velocity_body_m_s[0]), float(velocity_body_m_s[1]),
+                                                   float(velocity_body_m_s[2])))
         if vm is None or not self.initialised:
             return False
         cfg = self.config
@@ -264,8 +275,8 @@ class Navigator:
             var = floor * floor
         var = max(var, cfg.dvl_sd_floor ** 2)
         vb, H = self.ekf.body_velocity_model()
-        y = np.array([vm[0] - vb[0], vm[1] - vb[1], vm[2] - vb[2]])
-        R = np.eye(3) * var
+        y = (vm[0] - vb[0], vm[1] - vb[1], vm[2] - vb[2])
+        R = self._eye3 * var
         ok = self._gate("dvl", y, H, R)
         if not ok and st.run >= cfg.dvl_reset_n:
             # persistently refused while the compass and depth agree: the velocity
@@ -302,9 +313,9 @@ class Navigator:
             olat, olon, _ = ned_to_geodetic(provisional, -ekf.p[0], -ekf.p[1])
             self.set_origin(olat, olon)
         n, e, _ = geodetic_to_ned(self.origin, lat, lon)
-        y = np.array([n - ekf.p[0], e - ekf.p[1]])
-        R = np.eye(2) * (std * std)
-        ok = self._gate("gps", y, self._h_gps, R)
+        y = (n - ekf.p[0], e - ekf.p[1])
+        R = np.diag((std * std, std * std))
+        ok = self._gate("gps", y, self._ht_gps, R)
         if not ok and st.run >= self.config.gps_reset_n:
             ekf.reset_position_horizontal(n, e, std * std)
             self.gps_realigns += 1
@@ -353,11 +364,19 @@ class Navigator:
         for i in range(3):
             P[IBG + i, IBG + i] = cfg.gyro_bias_init_sd ** 2
             P[IBA + i, IBA + i] = var_ba
-        # heading: compass noise averaged, plus tilt error leaking through the vertical field
-        tilt_var = max(P[ITH, ITH], P[ITH + 1, ITH + 1])
-        _, _, mz_level = _level_field(roll, pitch, m)
-        tan_incl2 = (mz_level / horiz) ** 2
-        P[ITH + 2, ITH + 2] += math.radians(cfg.mag_heading_sd_deg) ** 2 / nm + tan_incl2 * tilt_var
+        self.ekf.set_state((0.0, 0.0, depth), (0.0, 0.0, 0.0), q, bg, (0.0, 0.0, 0.0), P)
+        # heading: the initial yaw makes the compass residual zero, h . dtheta = -noise,
+        # with h the full compass row (tilt error leaks in through the inclination).
+        # So dtheta_z = c . (dtheta_x, dtheta_y) - noise / h_z: yaw starts correlated
+        # with tilt and accel bias; build it by that linear map.
+        self.ekf.set_state((0.0, 0.0, depth), (0.0, 0.0, 0.0), q, bg, (0.0, 0.0, 0.0), P)
+        _, h = self.ekf.compass_model(roll, pitch, *_level_field(roll, pitch, m))
+        L = np.eye(N_STATES)
+        L[ITH + 2, ITH + 2] = 0.0
+        L[ITH + 2, ITH] = -h[ITH] / h[ITH + 2]
+        L[ITH + 2, ITH + 1] = -h[ITH + 1] / h[ITH + 2]
+        P = L @ P @ L.T
+        P[ITH + 2, ITH + 2] += math.radians(cfg.mag_heading_sd_deg) ** 2 / nm / h[ITH + 2] ** 2
         self.ekf.set_state((0.0, 0.0, depth), (0.0, 0.0, 0.0), q, bg, (0.0, 0.0, 0.0), P)
         self.ekf.omega = tuple(g - b for g, b in zip(self._gyro, bg)) if self._gyro else (0.0, 0.0, 0.0)
         self.initialised = True
@@ -386,8 +405,8 @@ class Navigator:
         return self.ekf.P.copy()
 
     def heading_sd_rad(self) -> float:
-        _, H = self.ekf.heading_model()
-        v = float((H @ self.ekf.P @ H.T)[0, 0])
+        _, h = self.ekf.heading_model()
+        v = float(h.dot(self.ekf.P).dot(h))  # h is the EKF's scratch row; used at once
         return math.sqrt(max(v, 0.0))
 
     def _sensor_health(self, name: str, aided: bool) -> SensorHealth:
@@ -405,6 +424,21 @@ class Navigator:
         )
 
     @property
+    def good_to_control(self) -> bool:
+        """The control flag alone (cheap enough for every cycle; ``health`` costs ~50 us)."""
+        if not self.initialised:
+            return False
+        cfg, ekf = self.config, self.ekf
+        st = self._stats
+        over = (cfg.fs_thresh > 0.0 and st["mag"].ratio >= cfg.fs_thresh and st["dvl"].ratio >= cfg.fs_thresh)
+        if over or not self._sensor_health("pressure", True).healthy:
+            return False
+        if not all(math.isfinite(x) for x in (*ekf.p, *ekf.v, *ekf.q)):
+            return False
+        hdg = self.heading_sd_rad()
+        return bool(hdg <= math.radians(cfg.heading_sd_max_deg))  # False for NaN too
+
+    @property
     def health(self) -> NavHealth:
         """Per-sensor health and the one control flag.
 
@@ -413,8 +447,7 @@ class Navigator:
         ratio >= NAV_FS_THRESH) - ArduSub's ekf_over_threshold() with
         FS_EKF_THRESH. Persistence (ArduSub waits ~1 s) belongs to the failsafe.
         """
-        cfg, ekf = self.config, self.ekf
-        P = ekf.P
+        P = self.ekf.P
         sens = {s: self._sensor_health(s, s not in ("gyro", "accel")) for s in SENSORS}
         if self.initialised:
             pos_h = math.sqrt(max(P[0, 0] + P[1, 1], 0.0))
@@ -423,13 +456,8 @@ class Navigator:
             hdg = self.heading_sd_rad()
         else:
             pos_h = pos_v = vel = hdg = math.inf
-        finite = all(math.isfinite(x) for x in (*ekf.p, *ekf.v, *ekf.q)) and bool(np.isfinite(P).all())
-        over = cfg.fs_thresh > 0.0 and sens["mag"].test_ratio >= cfg.fs_thresh \
-            and sens["dvl"].test_ratio >= cfg.fs_thresh
-        good = (self.initialised and finite and sens["pressure"].healthy
-                and hdg <= math.radians(cfg.heading_sd_max_deg) and not over)
         return NavHealth(
-            time_s=self.time_s, initialised=self.initialised, good_to_control=bool(good),
+            time_s=self.time_s, initialised=self.initialised, good_to_control=self.good_to_control,
             **sens, dvl_bottom_lock=self._dvl_lock, origin_set=self.origin is not None,
             pos_horiz_sd_m=pos_h, pos_vert_sd_m=pos_v, vel_sd_m_s=vel, heading_sd_rad=hdg,
             gps_realigns=self.gps_realigns, dvl_realigns=self.dvl_realigns,

@@ -30,7 +30,7 @@ from scipy.spatial.transform import Rotation
 
 from autopilot.navigation import NavConfig, Navigator
 from autopilot.navigation.ekf import GRAVITY_M_S2, wrap_pi
-from autopilot.navigation.geodesy import GeoOrigin, ned_to_geodetic
+from autopilot.navigation.geodesy import GeoOrigin
 
 EARTH_FIELD_NED_G = (0.20, 0.0, 0.45)
 RHO_KG_M3 = 1025.0
@@ -51,6 +51,9 @@ class SensorNoise:
     dvl_scale: float = 0.003                     # of speed
     dvl_floor: float = 0.002                     # m/s
     gps_sd_m: float = 1.5
+    accel_bias_sd: float = 0.0                   # constant accelerometer bias drawn per axis
+    dvl_scale_bias: float = 0.0                  # systematic DVL scale-factor error (fraction)
+    mag_bias_deg: float = 0.0                    # systematic heading error (uncompensated deviation)
 
     @classmethod
     def perfect(cls) -> "SensorNoise":
@@ -65,6 +68,7 @@ class Truth:
     q: np.ndarray            # (N, 4) wxyz body->NED
     rot: Rotation
     bg: np.ndarray           # (N, 3) gyro bias rad/s
+    ba: np.ndarray           # (3,) accelerometer bias m/s^2
     gyro: np.ndarray
     accel: np.ndarray
     mag: np.ndarray
@@ -88,13 +92,13 @@ class Truth:
 def lawnmower_profile(dt: float, speed_m_s: float, leg_m: float, spacing_m: float, distance_m: float,
                       depth_m: float, rest_s: float = 2.0, start_depth_m: float = 0.2, dive_rate_m_s: float = 0.2,
                       ramp_s: float = 10.0, surface_at_end: bool = False, roll_amp_deg: float = 2.0,
-                      pitch_amp_deg: float = 1.0, yaw0_rad: float = 0.0):
+                      pitch_amp_deg: float = 1.0, yaw0_rad: float = 0.0, surface_hold_s: float = 10.0):
     """(t, roll, pitch, yaw, v_ned) of a survey: rest, then legs of ``leg_m`` joined by
     half-circle turns of diameter ``spacing_m`` (alternating right/left), until ``distance_m``
     of horizontal path, while diving to ``depth_m``; optional ascent at the end."""
     r_turn = 0.5 * spacing_m
     t_move = distance_m / speed_m_s + ramp_s
-    t_up = (depth_m - start_depth_m) / dive_rate_m_s + 10.0 if surface_at_end else 0.0
+    t_up = (depth_m - start_depth_m) / dive_rate_m_s + surface_hold_s if surface_at_end else 0.0
     n = int(round((rest_s + t_move + t_up) / dt)) + 1
     t = np.arange(n) * dt
     tm = np.clip(t - rest_s, 0.0, None)
@@ -155,14 +159,17 @@ def make_truth(t, roll, pitch, yaw, v_ned, noise: SensorNoise, rng: np.random.Ge
     steps = rng.normal(0.0, 1.0, (n, 3)) * noise.gyro_bias_rw * np.sqrt(np.concatenate(([0.0], dt)))[:, None]
     bg = bg0 + np.cumsum(steps, axis=0)
     gyro = omega + bg + rng.normal(0.0, 1.0, (n, 3)) * noise.gyro_sd
-    accel = f_b + rng.normal(0.0, 1.0, (n, 3)) * noise.accel_sd
-    mag = rot.inv().apply(np.asarray(earth_field)) + rng.normal(0.0, 1.0, (n, 3)) * noise.mag_sd_g
+    ba = rng.normal(0.0, noise.accel_bias_sd, 3) if noise.accel_bias_sd > 0 else np.zeros(3)
+    accel = f_b + ba + rng.normal(0.0, 1.0, (n, 3)) * noise.accel_sd
+    # a heading bias b: the compass sees the field as if the vehicle were yawed by +b
+    field_n = Rotation.from_euler("z", -math.radians(noise.mag_bias_deg)).apply(np.asarray(earth_field))
+    mag = rot.inv().apply(field_n) + rng.normal(0.0, 1.0, (n, 3)) * noise.mag_sd_g
     depth = p[:, 2] + rng.normal(0.0, 1.0, n) * noise.depth_sd_m
     pressure = P0_PA + RHO_KG_M3 * GRAVITY_M_S2 * depth
     vb = rot.inv().apply(v_ned)
     speed = np.linalg.norm(vb, axis=1)
     dvl_sd = noise.dvl_scale * speed + noise.dvl_floor
-    dvl = vb + rng.normal(0.0, 1.0, (n, 3)) * dvl_sd[:, None]
+    dvl = vb * (1.0 + noise.dvl_scale_bias) + rng.normal(0.0, 1.0, (n, 3)) * dvl_sd[:, None]
     dvl_mask = (np.arange(n) % dvl_every) == 0
     dvl_lock = np.ones(n, bool) if dvl_max_alt_m is None else (p[:, 2] < dvl_max_alt_m)
     gps_mask = ((np.arange(n) % gps_every) == 0) & (p[:, 2] < gps_max_depth_m)
@@ -171,7 +178,7 @@ def make_truth(t, roll, pitch, yaw, v_ned, noise: SensorNoise, rng: np.random.Ge
     gps_e = p[:, 1] + rng.normal(0.0, 1.0, n) * noise.gps_sd_m
     lat = origin.lat_deg + np.degrees(gps_n / r_m)
     lon = origin.lon_deg + np.degrees(gps_e / (r_n * math.cos(math.radians(origin.lat_deg))))
-    return Truth(t=t, p=p, v=np.asarray(v_ned, float), q=q, rot=rot, bg=bg, gyro=gyro, accel=accel, mag=mag,
+    return Truth(t=t, p=p, v=np.asarray(v_ned, float), q=q, rot=rot, bg=bg, ba=ba, gyro=gyro, accel=accel, mag=mag,
                  pressure_pa=pressure, dvl_mask=dvl_mask, dvl=dvl, dvl_var=dvl_sd ** 2, dvl_lock=dvl_lock,
                  gps_mask=gps_mask, lat=lat, lon=lon, gps_std=max(noise.gps_sd_m, 1e-3), origin=origin,
                  mag_mask=np.ones(n, bool))
@@ -200,7 +207,9 @@ def run_navigator(truth: Truth, config: NavConfig | None = None, cov_every: int 
     """Feed the truth's sensor samples to a Navigator in scheduler order; record estimates.
 
     hooks: optional callable(k, nav) run before step k's sensors (fault injection).
-    Costs are timed per predict and per update call (perf_counter around the call).
+    Costs are timed per predict and per update call in process CPU time
+    (time.process_time_ns, so that other processes sharing the cores do not
+    count), less the timer's own cost calibrated here.
     """
     nav = Navigator(config or NavConfig())
     if set_origin:
@@ -216,7 +225,8 @@ def run_navigator(truth: Truth, config: NavConfig | None = None, cov_every: int 
     health = []
     t_pred = t_upd = 0.0
     n_pred = n_upd = 0
-    pc = time.perf_counter
+    pc = _cpu_s
+    overhead = _timer_overhead_s()
     gyro, accel, mag = truth.gyro.tolist(), truth.accel.tolist(), truth.mag.tolist()
     prs, dvl = truth.pressure_pa.tolist(), truth.dvl.tolist()
     ts = truth.t.tolist()
@@ -261,9 +271,28 @@ def run_navigator(truth: Truth, config: NavConfig | None = None, cov_every: int 
         if health_every and k % health_every == 0:
             health.append(nav.health)
     yaw = Rotation.from_quat(np.concatenate((out_q[:, 1:], out_q[:, :1]), axis=1)).as_euler("ZYX")[:, 0]
+    t_pred -= overhead * n_pred
+    t_upd -= overhead * n_upd
     return RunResult(p=out_p, v=out_v, q=out_q, yaw=yaw, bg=out_bg, ba=out_ba, P=Ps, p_steps=P_steps,
                      health=health, predict_s=t_pred, update_s=t_upd, n_predict=n_pred, n_update=n_upd,
                      navigator=nav)
+
+
+def _cpu_s() -> float:
+    return time.process_time_ns() * 1e-9
+
+
+def _timer_overhead_s(n: int = 2000) -> float:
+    """What an empty timed interval (c0 = t(); c1 = t()) measures, s (best of 3)."""
+    best = math.inf
+    for _ in range(3):
+        tot = 0.0
+        for _ in range(n):
+            a = _cpu_s()
+            b = _cpu_s()
+            tot += b - a
+        best = min(best, tot / n)
+    return best
 
 
 def attitude_error_body(truth_q: np.ndarray, est_q: np.ndarray) -> np.ndarray:
@@ -280,12 +309,43 @@ def survey_truth(seed: int = 1, distance_m: float = 1000.0, depth_m: float = 10.
     return make_truth(*prof, noise or SensorNoise(), rng)
 
 
-def run(seed: int = 1, distance_m: float = 1000.0, depth_m: float = 10.0, config: NavConfig | None = None) -> dict:
-    """The benchmark: figures as a dict (SI units; degrees where named)."""
-    truth = survey_truth(seed, distance_m, depth_m)
+def _timed_core(nav: Navigator) -> dict:
+    """Wrap the EKF's predict and fuse calls with timers (the filter's own cost, no glue)."""
+    ekf, acc = nav.ekf, {"predict": [0.0, 0], "update": [0.0, 0]}
+    pc = _cpu_s
+    acc["overhead"] = _timer_overhead_s()
+
+    def wrap(fn, key):
+        a = acc[key]
+
+        def timed(*args):
+            c0 = pc()
+            out = fn(*args)
+            a[0] += pc() - c0
+            a[1] += 1
+            return out
+        return timed
+    ekf.predict = wrap(ekf.predict, "predict")
+    ekf.fuse_scalar = wrap(ekf.fuse_scalar, "update")
+    ekf.fuse = wrap(ekf.fuse, "update")
+    return acc
+
+
+def run(seed: int = 1, distance_m: float = 1000.0, depth_m: float = 10.0, config: NavConfig | None = None,
+        noise: SensorNoise | None = None) -> dict:
+    """The benchmark: figures as a dict (SI units; degrees where named).
+
+    predict_us / update_us: cost of one Navigator call as the scheduler pays it
+    (preprocessing, models, EKF, bookkeeping), averaged over the run; ekf_*_us:
+    the EKF's predict and fuse alone (a second, instrumented run).
+    """
+    truth = survey_truth(seed, distance_m, depth_m, noise=noise)
     t0 = time.perf_counter()
     res = run_navigator(truth, config)
     wall = time.perf_counter() - t0
+    core = {}
+    short = survey_truth(seed, min(distance_m, 100.0), depth_m, noise=noise)
+    run_navigator(short, config, hooks=lambda k, nav: core.update(_timed_core(nav)) if k == 0 else None)
     seg = np.linalg.norm(np.diff(truth.p[:, :2], axis=0), axis=1)
     travelled = float(seg.sum())
     drift = float(np.linalg.norm(res.p[-1, :2] - truth.p[-1, :2]))
@@ -304,6 +364,8 @@ def run(seed: int = 1, distance_m: float = 1000.0, depth_m: float = 10.0, config
         "gyro_bias_error_deg_s": float(np.degrees(np.linalg.norm(res.bg[-1] - truth.bg[-1]))),
         "predict_us": 1e6 * res.predict_s / max(res.n_predict, 1),
         "update_us": 1e6 * res.update_s / max(res.n_update, 1),
+        "ekf_predict_us": 1e6 * (core["predict"][0] / max(core["predict"][1], 1) - core["overhead"]),
+        "ekf_update_us": 1e6 * (core["update"][0] / max(core["update"][1], 1) - core["overhead"]),
         "pos_horiz_sd_m": h.pos_horiz_sd_m,
         "mag_rejected": h.mag.rejected,
         "dvl_rejected": h.dvl.rejected,
@@ -322,14 +384,18 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--distance-m", type=float, default=1000.0)
     ap.add_argument("--depth-m", type=float, default=10.0)
+    ap.add_argument("--dvl-scale-bias", type=float, default=0.0, help="systematic DVL scale error (fraction)")
+    ap.add_argument("--mag-bias-deg", type=float, default=0.0, help="systematic compass heading error")
     args = ap.parse_args(argv)
-    r = run(args.seed, args.distance_m, args.depth_m)
+    noise = SensorNoise(dvl_scale_bias=args.dvl_scale_bias, mag_bias_deg=args.mag_bias_deg)
+    r = run(args.seed, args.distance_m, args.depth_m, noise=noise)
     print(f"lawnmower {r['distance_m']:.0f} m at {KNOT_M_S} m/s, {r['duration_s']:.0f} s, {r['steps']} steps")
     print(f"  drift            {r['drift_m']:.2f} m = {r['drift_pct_of_distance']:.3f} % of distance (target <= 0.5)")
     print(f"  heading RMS      {r['heading_rms_deg']:.3f} deg (target <= 1)")
     print(f"  depth RMS        {r['depth_rms_m']:.4f} m (target <= 0.05)")
     print(f"  predict          {r['predict_us']:.1f} us/call (target <= 60)")
     print(f"  update           {r['update_us']:.1f} us/call (target <= 40)")
+    print(f"  EKF alone        predict {r['ekf_predict_us']:.1f} us, update {r['ekf_update_us']:.1f} us")
     print(f"  ok               {r['ok']}")
     if args.json:
         print(json.dumps(r))
