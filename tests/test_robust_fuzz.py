@@ -20,7 +20,7 @@ def campaign():
 
 def test_the_autopilot_survives_and_keeps_answering(campaign):
     assert campaign["crashes"] == 0, campaign["stderr_tail"]
-    assert campaign["heartbeat_after"] and not campaign["stalled_after"]
+    assert campaign["heartbeat_after"] and not campaign["stalled_after"], campaign["after_error"]
     assert campaign["streams_after"]                  # a forged far-future frame must not stop the clock
     assert campaign["ack_after"] == mavlink.MAV_RESULT_ACCEPTED          # a valid command still works
     assert campaign["task_errors"] == 0

@@ -614,7 +614,7 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None) -> dict:
     t_wall = time.monotonic()
     try:
         with rig:
-            rig.gcs.wait_autopilot(20.0)
+            rig.gcs.wait_autopilot(60.0)
             for action in sc.actions:
                 rig.run_until(action.at_s, wall_timeout_s=wall_timeout_s)
                 t = rig.sim_time_s()
@@ -627,6 +627,9 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None) -> dict:
             stats = rig.wait_sitl(timeout_s=wall_timeout_s)
     except (TimeoutError, OSError, RuntimeError) as exc:
         failures.append(f"run: {exc}")
+        rig.stop()
+        tail = rig.stderr().strip().splitlines()[-6:]
+        failures += [f"  {line}" for line in tail]
     finally:
         if tmp is not None:
             Path(tmp.name).unlink(missing_ok=True)

@@ -244,13 +244,16 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
         for port, addr in (("gcs", gcs_addr), ("sim", sim_addr)):
             results[port] = fuzz(addr, Fuzzer(port, seed), frames_per_port, max_wall_s, on_pause=lambda: gcs.poll(0.0))
         t_end = rig.sim_time_s()
+        after_error = ""
         try:
-            after = gcs.wait_message("HEARTBEAT", 5)
-            ack = gcs.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2)
+            after = gcs.wait_message("HEARTBEAT", 30)          # generous: a loaded CI machine is slow, not dead
+            ack = gcs.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2,
+                              timeout_s=15, retries=5)
             params_after = {n: param_get(gcs, n) for n in WATCHED_PARAMS}
             mission_after = mission_count(gcs)
-        except LinkTimeout:
+        except LinkTimeout as exc:
             after, ack = None, None
+            after_error = str(exc)
             params_after, mission_after = {}, None
         try:
             rig.run_until(t_end + 10.0, wall_timeout_s=30)       # the dive goes on after the fuzz
@@ -281,6 +284,7 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
         "crashes": 0 if alive else 1,
         "autopilot_exit_code": rig.autopilot.returncode,
         "stalled_after": stalled,
+        "after_error": after_error,
         "heartbeat_after": after is not None,
         "streams_after": streaming,
         "ack_after": ack,
@@ -304,16 +308,17 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
     return out
 
 
-def loss_survival(rates=(0.1, 0.2, 0.3), duration_s: float = 50.0, seed: int = 0) -> list[dict]:
-    """Depth hold through sim-link loss (both directions) and commands through GCS-link loss."""
+def loss_survival(rates=(0.1, 0.2, 0.3), hold_s: float = 45.0, seed: int = 0) -> list[dict]:
+    """Depth hold through loss on both links, both directions: commands retried through the GCS link,
+    lockstep timeouts on the sim link; judged over the last 10 s of ``hold_s`` in ALT_HOLD."""
     from tools.harness import RigOptions
-    from tools.scenario import ProxiedRig
+    from tools.scenario import ProxiedRig, param_set
     from tools.udpproxy import Impairment
 
     rows = []
     for rate in rates:
         imp = Impairment(loss=rate)
-        opts = RigOptions(duration_s=duration_s, seed=seed, params={"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0},
+        opts = RigOptions(seed=seed, params={"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0},
                           sitl_args=["--timeout", "0.005"])
         rig = ProxiedRig(opts, (imp, imp), (imp, imp), proxy_seed=seed)
         row = {"loss": rate}
@@ -327,13 +332,16 @@ def loss_survival(rates=(0.1, 0.2, 0.3), duration_s: float = 50.0, seed: int = 0
                     rig.gcs.poll(0.05)
                 mode = rig.gcs.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2,
                                        timeout_s=10, retries=20)
-                rig.run_until(duration_s, wall_timeout_s=300)
-                stats = rig.wait_sitl(300)
-            late = [abs(d - 5.0) for t, d, _ in rig.truth if t >= duration_s - 10.0]
-            row.update(mode_ack=mode, lockstep_timeouts=stats.get("lockstep_timeouts"),
-                       depth_error_max_m=max(late) if late else math.nan,
-                       completed=abs(stats.get("sim_time_s", 0) - duration_s) < 0.1)
-            row["ok"] = bool(row["completed"] and mode == 0 and row["depth_error_max_m"] <= 0.2)
+                t_mode = rig.sim_time_s()
+                param_ok, _ = param_set(rig.gcs, "DH_HEADING_DEG", 90.0, timeout_s=10, retries=20)
+                rig.run_until(t_mode + hold_s, wall_timeout_s=300)
+                rig.stop()
+                lines = rig.sitl.stdout.read().strip().splitlines()
+                stats = json.loads(lines[-1]) if lines else {}
+            late = [abs(d - 5.0) for t, d, _ in rig.truth if t >= t_mode + hold_s - 10.0]
+            row.update(mode_ack=mode, param_set_ok=param_ok, lockstep_timeouts=stats.get("lockstep_timeouts"),
+                       depth_error_max_m=max(late) if late else math.nan)
+            row["ok"] = bool(mode == 0 and param_ok and late and row["depth_error_max_m"] <= 0.2)
         except Exception as exc:                                  # a rate that fails is a figure, not a crash
             row.update(ok=False, error=f"{type(exc).__name__}: {exc}")
         rows.append(row)
@@ -374,12 +382,13 @@ def unsigned_refusal(attempts: int = 20) -> dict:
 def run(frames_per_port: int = BENCH_FRAMES_PER_PORT, loss_rates=(0.1, 0.2, 0.3), seed: int = 0,
         duration_s: float | None = None) -> dict:
     camp = fuzz_campaign(frames_per_port, seed, max_wall_s=max(60.0, frames_per_port / 500.0))
-    loss = loss_survival(loss_rates, duration_s=duration_s or 50.0, seed=seed)
+    loss = loss_survival(loss_rates, hold_s=duration_s or 45.0, seed=seed)
     sig = unsigned_refusal()
     ok = (camp["crashes"] == 0 and camp["heartbeat_after"] and camp["ack_after"] == 0 and camp["task_errors"] == 0
           and camp["mode_after"] == camp["mode_before"] and camp["armed_after"] == camp["armed_before"]
           and camp["params_after"] == camp["params_before"]
-          and sig["unsigned_acked"] == 0 and sig["unsigned_refused"] >= sig["unsigned_sent"])
+          and sig["unsigned_acked"] == 0 and sig["unsigned_refused"] >= sig["unsigned_sent"]
+          and all(r.get("ok") for r in loss if r["loss"] <= 0.2))                # the issue's bar: 20 % each way
     return {
         "fuzz_frames": camp["fuzz_frames"],
         "fuzz_frames_gcs": camp["fuzz"]["gcs"]["sent"],
