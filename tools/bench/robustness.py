@@ -22,9 +22,10 @@ command, so the mode and the armed state must not change.
 
     python -m tools.bench.robustness [--json] [--frames N]     or     auv bench robustness [--json]
 
-Faults (faults_injected / faults_detected / max_detection_latency_s) need
-sitl's SIM_* fault parameters and the fault diagnosis (issue 5); until they
-land the figures are 0 and ``faults_note`` says so.
+Faults (``fault_detection``): sitl's SIM_* sensor faults on a schedule
+(``sitl --faults``); a fault counts as detected when the autopilot's
+SYS_STATUS health bit for that sensor clears (there is no fault diagnosis
+layer yet, issue 5; navigation health is what reports).
 """
 
 from __future__ import annotations
@@ -379,11 +380,69 @@ def unsigned_refusal(attempts: int = 20) -> dict:
             "signed_command_answered": signed_ok}
 
 
+# (time_s, SIM_* parameter, value, the SYS_STATUS sensor bit whose health must clear). Each fault
+# lasts 10 s and is cleared before the next; the vehicle holds 5 m in ALT_HOLD throughout.
+FAULTS = (
+    (30.0, "SIM_BARO_DROP", mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE),
+    (50.0, "SIM_MAG_STUCK", mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG),
+    (70.0, "SIM_GYR_STUCK", mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO),
+    (90.0, "SIM_ACC_DROP", mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL),
+)
+FAULT_LENGTH_S = 10.0
+
+
+def fault_detection(faults=FAULTS, seed: int = 0) -> dict:
+    """Inject sitl SIM_* sensor faults on a schedule (sitl --faults) and time how long the autopilot
+    takes to report each one: its SYS_STATUS health bit for that sensor clears. Latency resolution is
+    SYS_STATUS's period (1 s of simulated time)."""
+    import yaml
+
+    from tools.harness import Rig, RigOptions
+
+    schedule = []
+    for t, name, _ in faults:
+        schedule += [{"time_s": t, "param": name, "value": 1}, {"time_s": t + FAULT_LENGTH_S, "param": name, "value": 0}]
+    duration = max(t for t, _, _ in faults) + FAULT_LENGTH_S + 10.0
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "faults.yaml"
+        path.write_text(yaml.safe_dump(schedule))
+        rig = Rig(RigOptions(duration_s=duration, seed=seed, params={"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0},
+                             sitl_args=["--faults", str(path)]))
+        health: list[tuple[float, int]] = []
+
+        def record(m):
+            if m.get_type() == "SYS_STATUS" and m.get_srcComponent() == mavlink.MAV_COMP_ID_AUTOPILOT1:
+                health.append((rig.sim_time_s(), m.onboard_control_sensors_health))
+
+        rig.gcs.handlers.append(record)
+        with rig:
+            rig.arm_when_ready(timeout_s=60)
+            rig.gcs.set_mode(2)
+            rig.run_until(duration, wall_timeout_s=300)
+            stats = rig.wait_sitl(300)
+    rows = []
+    for t, name, bit in faults:
+        before = [h for ts, h in health if t - 5.0 <= ts < t]
+        healthy_before = bool(before) and all(h & bit for h in before)
+        seen = [ts for ts, h in health if t <= ts <= t + FAULT_LENGTH_S and not h & bit]
+        cleared = [ts for ts, h in health if ts > t + FAULT_LENGTH_S and h & bit]
+        rows.append({"time_s": t, "param": name, "healthy_before": healthy_before, "detected": bool(seen),
+                     "latency_s": (seen[0] - t) if seen else None, "recovered": bool(cleared),
+                     "recovery_s": (cleared[0] - t - FAULT_LENGTH_S) if cleared else None})
+    truth = [(ts, d) for ts, d, _ in rig.truth if ts >= 25.0]
+    detected = [r for r in rows if r["detected"] and r["healthy_before"]]
+    return {"faults": rows, "faults_injected": len(rows), "faults_detected": len(detected),
+            "max_detection_latency_s": max((r["latency_s"] for r in detected), default=0.0),
+            "max_depth_error_with_faults_m": max((abs(d - 5.0) for _, d in truth), default=math.nan),
+            "sitl_param_changes": stats.get("param_changes")}
+
+
 def run(frames_per_port: int = BENCH_FRAMES_PER_PORT, loss_rates=(0.1, 0.2, 0.3), seed: int = 0,
         duration_s: float | None = None) -> dict:
     camp = fuzz_campaign(frames_per_port, seed, max_wall_s=max(60.0, frames_per_port / 500.0))
     loss = loss_survival(loss_rates, hold_s=duration_s or 45.0, seed=seed)
     sig = unsigned_refusal()
+    faults = fault_detection(seed=seed)
     ok = (camp["crashes"] == 0 and camp["heartbeat_after"] and camp["ack_after"] == 0 and camp["task_errors"] == 0
           and camp["mode_after"] == camp["mode_before"] and camp["armed_after"] == camp["armed_before"]
           and camp["params_after"] == camp["params_before"]
@@ -403,10 +462,13 @@ def run(frames_per_port: int = BENCH_FRAMES_PER_PORT, loss_rates=(0.1, 0.2, 0.3)
                                 and camp["params_after"] == camp["params_before"]
                                 and camp["mission_count_after"] == camp["mission_count_before"]),
         "max_depth_error_during_fuzz_m": camp["max_depth_error_during_fuzz_m"],
-        "faults_injected": 0,
-        "faults_detected": 0,
-        "max_detection_latency_s": 0.0,
-        "faults_note": "sitl SIM_* faults and fault diagnosis not on main yet (issue 5): nothing injected",
+        "faults_injected": faults["faults_injected"],
+        "faults_detected": faults["faults_detected"],
+        "max_detection_latency_s": faults["max_detection_latency_s"],
+        "faults_note": "sensor faults by sitl SIM_* schedule; detected = the autopilot's SYS_STATUS health bit "
+                       "for that sensor clears (1 s resolution); no fault diagnosis layer yet (issue 5)",
+        "faults": faults["faults"],
+        "max_depth_error_with_faults_m": faults["max_depth_error_with_faults_m"],
         "loss_rates_survived": [r["loss"] for r in loss if r.get("ok")],
         "loss": loss,
         "unsigned_refused": sig["unsigned_refused"],
@@ -422,7 +484,12 @@ def print_human(result: dict, out=sys.stdout) -> None:
           f"{result['sim_bad_packets']}; mode/armed unchanged: {result['state_unchanged']}; worst depth error "
           f"while fuzzed {result['max_depth_error_during_fuzz_m']:.3f} m", file=out)
     print(f"faults: injected {result['faults_injected']}, detected {result['faults_detected']}, max detection "
-          f"latency {result['max_detection_latency_s']:.2f} s ({result['faults_note']})", file=out)
+          f"latency {result['max_detection_latency_s']:.2f} s; worst depth error with faults "
+          f"{result['max_depth_error_with_faults_m']:.3f} m ({result['faults_note']})", file=out)
+    for f in result["faults"]:
+        lat = f"{f['latency_s']:.1f} s" if f["latency_s"] is not None else "not detected"
+        rec = f"{f['recovery_s']:.1f} s" if f["recovery_s"] is not None else "not recovered"
+        print(f"  {f['param']} at {f['time_s']:.0f} s: {lat}, healthy again after clearing: {rec}", file=out)
     for r in result["loss"]:
         extra = r.get("error") or (f"depth error {r['depth_error_max_m']:.3f} m, {r['lockstep_timeouts']} "
                                    f"lockstep timeouts, mode ack {r['mode_ack']}")

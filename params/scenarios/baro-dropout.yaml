@@ -1,0 +1,22 @@
+# Depth hold through a 10 s pressure-sensor dropout (sitl SIM_BARO_DROP): the
+# EKF coasts on the IMU and the DVL, the vehicle must stay near 5 m and the
+# fault schedule must reach sitl (passed through as sitl --faults).
+name: baro-dropout
+description: ALT_HOLD at 5 m / 90 deg, pressure sensor silent from 30 s to 40 s
+vehicle: arctic
+duration_s: 50
+seed: 0
+params:
+  DH_DEPTH_M: 5.0
+  DH_HEADING_DEG: 90.0
+faults:
+  - {time_s: 30, param: SIM_BARO_DROP, value: 1}
+  - {time_s: 40, param: SIM_BARO_DROP, value: 0}
+actions:
+  - {at_s: 0, arm: true}
+  - {at_s: 0, mode: ALT_HOLD}
+pass:
+  - depth_error_m: {target: 5.0, max: 0.3, after_s: 28}
+  - heading_error_deg: {target: 90.0, max: 5.0, after_s: 28}
+  - lockstep_timeouts: {max: 0}
+  - sim_time_s: {min: 49.9}
