@@ -34,7 +34,9 @@ from .clock import LockstepClock, MonotonicClock
 from .control import layer as control_layer
 from .control.allocation import Allocator
 from .coordination import modes as modes_module
-from .coordination.modes import AUTO, GUIDED, ModeManager
+from .coordination import faults as faults_module
+from .coordination.faults import Action, FaultInputs, FaultMonitor, load_nominal_model, sent_wrench
+from .coordination.modes import AUTO, GUIDED, SURFACE, ModeManager
 from .guidance.executor import CurrentChanged, ItemReached, MissionFinished
 from .links.gcs import DEFAULT_STREAMS_HZ, STREAM_IDS, GroundStationLink
 from .links.param_protocol import ParamProtocol, ftp_nak_reply, preflight_storage
@@ -58,6 +60,7 @@ PARAMS = [
 ]
 
 N_CONTROLS = 16
+HEALTH_PERIOD_S = 0.1     # fault persistence is 0.5 s: a 0.1 s old health keeps detection within 1 s
 # Lockstep frames are one period apart (a re-sent frame repeats its time). A frame stamped
 # before the last answered one, or this far after it, is not from the plant's clock: refused.
 MAX_FRAME_STEP_S = 5.0
@@ -74,14 +77,14 @@ PX4_MODES = {(1, 0): modes_module.MANUAL, (2, 0): modes_module.ALT_HOLD, (3, 0):
 
 def all_param_defs() -> list[ParamDef]:
     """Every parameter the autopilot declares, in a stable order (the MAVLink index)."""
-    return [*PARAMS, *modes_module.PARAMS, *control_layer.PARAMS, *adaptive_layer.PARAMS, *adaptive_params(),
+    return [*PARAMS, *modes_module.PARAMS, *faults_module.PARAMS, *control_layer.PARAMS, *adaptive_layer.PARAMS, *adaptive_params(),
             *selftuning.PARAMS, *predictive.PARAMS, *supervisor.PARAMS, *NAV_PARAMS, *mission_items.PARAMS,
             *guidance.PARAMS]
 
 
 class Autopilot:
     def __init__(self, params: ParamRegistry, frame, sim: MavlinkUdp, gcs: MavlinkUdp, lockstep: bool = True,
-                 state_dir: Path | None = None):
+                 state_dir: Path | None = None, vehicle_file: Path | None = None):
         self.params = params
         self.lockstep = lockstep
         self.clock = LockstepClock() if lockstep else MonotonicClock()
@@ -94,6 +97,15 @@ class Autopilot:
         self.modes = ModeManager(params, context=self)
         self.control = control_layer.ControlLayer(params, Allocator(frame))
         self.adaptive = AdaptiveLayer(params)
+        model = None
+        if vehicle_file is not None:
+            try:
+                model = load_nominal_model(vehicle_file)
+            except ValueError as exc:
+                print(f"auv-autopilot: thruster check off: {exc}", file=sys.stderr)
+        self.faults = FaultMonitor(params, model)
+        self._health = None                  # NavHealth, refreshed at HEALTH_PERIOD_S (it costs ~100 us)
+        self._health_time_s = -1.0
         self._depth_ref_m: float | None = None
         self.gcs = GroundStationLink(gcs, self)
         self.param_service = ParamProtocol(params, gcs.send, self.gcs.statustext)
@@ -157,8 +169,16 @@ class Autopilot:
         ib.clear_new()
         self.nav_state = nav.state if nav.initialised else None
 
+    def nav_health(self, now_s: float | None = None):
+        """The navigation health, at most HEALTH_PERIOD_S old (it is too costly for every cycle)."""
+        now_s = self.clock.now() if now_s is None else now_s
+        if self._health is None or not 0.0 <= now_s - self._health_time_s < HEALTH_PERIOD_S:
+            self._health = self.nav.health
+            self._health_time_s = now_s
+        return self._health
+
     def nav_ok(self) -> bool:
-        return self.nav_state is not None and self.nav.health.good_to_control
+        return self.nav_state is not None and self.nav.good_to_control
 
     def position_ok(self) -> bool:
         return self.nav.origin is not None
@@ -174,9 +194,44 @@ class Autopilot:
             elif isinstance(event, MissionFinished):
                 self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, "Mission complete")
         self.modes.mode.events.clear()
+        self._diagnose(now_s)
         for event in self.modes.events:
             self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, event)
         self.modes.events.clear()
+
+    def _diagnose(self, now_s: float) -> None:
+        """Fault diagnosis and the failsafe actions (seed 001 Fig. 6: fault -> emergency response)."""
+        nav = self.nav_state
+        inputs = FaultInputs(
+            time_s=now_s, wall_time_s=time.monotonic(),
+            nav=self.nav_health(now_s) if self.nav.initialised else None,
+            depth_m=nav.depth_m if nav else None, gcs_last_heartbeat_wall_s=self.gcs.last_heartbeat_s,
+            sim_link_lost=self._sim_link_lost, armed=self.modes.armed,
+            wrench=sent_wrench(self.control.allocator, self._commands), wrench_limited=self.control.limited,
+            velocity_body_m_s=nav.velocity_body_m_s if nav else None,
+            body_rate_rad_s=nav.body_rate_rad_s if nav else None,
+            roll_rad=nav.roll_rad if nav else 0.0, pitch_rad=nav.pitch_rad if nav else 0.0)
+        for event in self.faults.update(inputs):
+            severity = mavlink.MAV_SEVERITY_CRITICAL if event.onset and event.action >= Action.FIXED_PID \
+                else mavlink.MAV_SEVERITY_WARNING
+            self.gcs.statustext(severity, event.text)
+            if event.onset and self.modes.armed:
+                self._failsafe(event.action)
+        fallback = any(self.faults.action_of(n) == Action.FIXED_PID for n in self.faults.active)
+        self.control.heading.fallback = self.control.depth.fallback = fallback
+
+    def _failsafe(self, action: Action) -> None:
+        nav = self.nav_state
+        if action == Action.HOLD and self.modes.failsafe_hold(nav):
+            return
+        if action in (Action.HOLD, Action.SURFACE):
+            ok, _ = self.modes.set_mode(SURFACE, nav, nav is not None, self.position_ok())
+            if ok:
+                return
+            action = Action.CUT_THRUST                # cannot hold or surface under control: float up
+        if action == Action.CUT_THRUST:
+            self.modes.disarm()
+            self.gcs.statustext(mavlink.MAV_SEVERITY_EMERGENCY, "Thrust cut: floating up")
 
     def _control(self, now_s: float) -> None:
         if not self.modes.armed or self.nav_state is None:
@@ -295,11 +350,12 @@ class Autopilot:
             "gcs_refused": self.gcs.refused,
             "armed": self.modes.armed,
             "mode": self.modes.mode.number,
+            "faults": self.faults.report(),
         })
         return rep
 
     def failsafe_active(self) -> bool:
-        return False
+        return bool(self.faults.active)
 
     def load(self) -> float:
         return self.scheduler.load
@@ -319,14 +375,14 @@ class Autopilot:
         return self.to_geo(*self.nav_state.position_ned_m[:2])
 
     def sensor_bits(self) -> tuple[int, int, int]:
-        present, enabled, health = sys_status_sensor_bits(self.nav.health)
+        present, enabled, health = sys_status_sensor_bits(self.nav_health())
         # MAVProxy prints "fence breach" unless the geofence bit is healthy; there is no fence.
         fence = mavlink.MAV_SYS_STATUS_GEOFENCE
         motors = mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
         return present | fence | motors, enabled | fence | motors, health | fence | motors
 
     def ekf_status_fields(self) -> dict:
-        return ekf_status_report_fields(self.nav.health, self.nav.config)
+        return ekf_status_report_fields(self.nav_health(), self.nav.config)
 
     def named_values(self) -> dict[str, float]:
         c = self.control
