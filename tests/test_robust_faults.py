@@ -1,17 +1,20 @@
-"""Sensor faults injected by sitl's SIM_* schedule are seen by the autopilot and survived."""
+"""Faults injected by sitl's SIM_* schedule are diagnosed by the autopilot and survived."""
 
 from tools.bench.robustness import FAULTS, fault_detection
 from tools.scenario import run_scenario
 
+SENSOR_FAULTS = [f for f in FAULTS if f[3] != "thruster"]
 
-def test_every_injected_sensor_fault_is_reported_and_clears():
-    result = fault_detection()
-    assert result["faults_injected"] == len(FAULTS) and result["sitl_param_changes"] == 2 * len(FAULTS)
+
+def test_every_injected_sensor_fault_is_diagnosed_and_clears():
+    result = fault_detection(faults=SENSOR_FAULTS)
+    assert result["faults_injected"] == len(SENSOR_FAULTS)
+    assert result["sitl_param_changes"] == 2 * len(SENSOR_FAULTS)        # the schedule reached sitl
     for row in result["faults"]:
-        assert row["healthy_before"], row
-        assert row["detected"] and row["latency_s"] <= 3.0, row       # SYS_STATUS is 1 Hz: 1-2 s
-        assert row["recovered"], row
-    assert result["faults_detected"] == len(FAULTS)
+        assert row["detected"] and row["latency_s"] <= 5.0, (row, result["statustexts"])
+        assert row["health_bit_cleared"] and row["cleared"], row
+        assert not row["false_alarms_before"], row
+    assert result["faults_detected"] == len(SENSOR_FAULTS)
     assert result["max_depth_error_with_faults_m"] <= 0.3
 
 

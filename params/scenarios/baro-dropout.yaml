@@ -1,6 +1,8 @@
 # Depth hold through a 10 s pressure-sensor dropout (sitl SIM_BARO_DROP): the
 # EKF coasts on the IMU and the DVL, the vehicle must stay near 5 m and the
-# fault schedule must reach sitl (passed through as sitl --faults).
+# fault schedule must reach sitl (passed through as sitl --faults). The depth
+# failsafe is set to warn: its default (cut thrust, docs/FAULTS.md) would end
+# the hold on purpose.
 name: baro-dropout
 description: ALT_HOLD at 5 m / 90 deg, pressure sensor silent from 30 s to 40 s
 vehicle: arctic
@@ -9,6 +11,8 @@ seed: 0
 params:
   DH_DEPTH_M: 5.0
   DH_HEADING_DEG: 90.0
+  FS_DEPTH_ACTION: 1
+  FS_EKF_ACTION: 1
 faults:
   - {time_s: 30, param: SIM_BARO_DROP, value: 1}
   - {time_s: 40, param: SIM_BARO_DROP, value: 0}

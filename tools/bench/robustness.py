@@ -22,10 +22,11 @@ command, so the mode and the armed state must not change.
 
     python -m tools.bench.robustness [--json] [--frames N]     or     auv bench robustness [--json]
 
-Faults (``fault_detection``): sitl's SIM_* sensor faults on a schedule
-(``sitl --faults``); a fault counts as detected when the autopilot's
-SYS_STATUS health bit for that sensor clears (there is no fault diagnosis
-layer yet, issue 5; navigation health is what reports).
+Faults (``fault_detection``): sitl's SIM_* faults on a schedule (``sitl
+--faults``): pressure dropout, stuck compass, stuck gyro, accelerometer
+dropout, a lost vertical thruster; a fault counts as detected when the
+autopilot's fault diagnosis announces it ("Failsafe: ..." STATUSTEXT), with
+every failsafe action set to warn so the dive goes on.
 """
 
 from __future__ import annotations
@@ -380,60 +381,83 @@ def unsigned_refusal(attempts: int = 20) -> dict:
             "signed_command_answered": signed_ok}
 
 
-# (time_s, SIM_* parameter, value, the SYS_STATUS sensor bit whose health must clear). Each fault
-# lasts 10 s and is cleared before the next; the vehicle holds 5 m in ALT_HOLD throughout.
+# (time_s, SIM_* parameter, value while on, the autopilot's STATUSTEXT label, the SYS_STATUS sensor bit
+# or 0). Each fault lasts FAULT_LENGTH_S and is cleared before the next; the vehicle holds 5 m in ALT_HOLD.
 FAULTS = (
-    (30.0, "SIM_BARO_DROP", mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE),
-    (50.0, "SIM_MAG_STUCK", mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG),
-    (70.0, "SIM_GYR_STUCK", mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO),
-    (90.0, "SIM_ACC_DROP", mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL),
+    (30.0, "SIM_BARO_DROP", 1.0, "depth sensor", mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE),
+    (50.0, "SIM_MAG_STUCK", 1.0, "compass", mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG),
+    (70.0, "SIM_GYR_STUCK", 1.0, "IMU", mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO),
+    (90.0, "SIM_ACC_DROP", 1.0, "IMU", mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL),
+    (110.0, "SIM_THR4_EFF", 0.0, "thruster", 0),            # vert_fwd lost: half the heave authority
 )
 FAULT_LENGTH_S = 10.0
+# The thruster check cannot judge while little force is asked (docs/FAULTS.md): a depth step during the
+# thruster fault makes the heave demand large. (time_s, new depth)
+DEPTH_STEP = (111.0, 7.0)
+# Every failsafe action set to warn, so that the dive goes on and each fault can be timed in turn
+# (the defaults cut thrust or surface: docs/FAULTS.md).
+WARN_ONLY = {"FS_DEPTH_ACTION": 1, "FS_IMU_ACTION": 1, "FS_COMPASS_ACT": 1, "FS_THR_ACTION": 1, "FS_EKF_ACTION": 1}
 
 
 def fault_detection(faults=FAULTS, seed: int = 0) -> dict:
-    """Inject sitl SIM_* sensor faults on a schedule (sitl --faults) and time how long the autopilot
-    takes to report each one: its SYS_STATUS health bit for that sensor clears. Latency resolution is
-    SYS_STATUS's period (1 s of simulated time)."""
+    """Inject sitl SIM_* faults on a schedule (sitl --faults) and time the autopilot's fault diagnosis:
+    detection latency = the autopilot's "Failsafe: <label>" STATUSTEXT (arrival, in simulated time from
+    ground truth, 0.1 s resolution) minus the fault's time; also whether the SYS_STATUS health bit of
+    that sensor cleared, and whether the diagnosis cleared after the fault ended."""
     import yaml
 
     from tools.harness import Rig, RigOptions
+    from tools.scenario import param_set
 
     schedule = []
-    for t, name, _ in faults:
-        schedule += [{"time_s": t, "param": name, "value": 1}, {"time_s": t + FAULT_LENGTH_S, "param": name, "value": 0}]
-    duration = max(t for t, _, _ in faults) + FAULT_LENGTH_S + 10.0
+    for t, name, value, _, _ in faults:
+        schedule += [{"time_s": t, "param": name, "value": value},
+                     {"time_s": t + FAULT_LENGTH_S, "param": name, "value": 1.0 - value}]
+    duration = max(f[0] for f in faults) + FAULT_LENGTH_S + 10.0
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "faults.yaml"
         path.write_text(yaml.safe_dump(schedule))
-        rig = Rig(RigOptions(duration_s=duration, seed=seed, params={"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0},
+        rig = Rig(RigOptions(duration_s=duration, seed=seed,
+                             params={"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0, **WARN_ONLY},
                              sitl_args=["--faults", str(path)]))
         health: list[tuple[float, int]] = []
+        texts: list[tuple[float, str]] = []
 
         def record(m):
-            if m.get_type() == "SYS_STATUS" and m.get_srcComponent() == mavlink.MAV_COMP_ID_AUTOPILOT1:
+            if m.get_srcComponent() != mavlink.MAV_COMP_ID_AUTOPILOT1:
+                return
+            if m.get_type() == "SYS_STATUS":
                 health.append((rig.sim_time_s(), m.onboard_control_sensors_health))
+            elif m.get_type() == "STATUSTEXT":
+                texts.append((rig.sim_time_s(), m.text))
 
         rig.gcs.handlers.append(record)
         with rig:
             rig.arm_when_ready(timeout_s=60)
             rig.gcs.set_mode(2)
+            if any(f[3] == "thruster" for f in faults):
+                rig.run_until(DEPTH_STEP[0], wall_timeout_s=300)
+                param_set(rig.gcs, "DH_DEPTH_M", DEPTH_STEP[1])
             rig.run_until(duration, wall_timeout_s=300)
             stats = rig.wait_sitl(300)
     rows = []
-    for t, name, bit in faults:
-        before = [h for ts, h in health if t - 5.0 <= ts < t]
-        healthy_before = bool(before) and all(h & bit for h in before)
-        seen = [ts for ts, h in health if t <= ts <= t + FAULT_LENGTH_S and not h & bit]
-        cleared = [ts for ts, h in health if ts > t + FAULT_LENGTH_S and h & bit]
-        rows.append({"time_s": t, "param": name, "healthy_before": healthy_before, "detected": bool(seen),
-                     "latency_s": (seen[0] - t) if seen else None, "recovered": bool(cleared),
-                     "recovery_s": (cleared[0] - t - FAULT_LENGTH_S) if cleared else None})
-    truth = [(ts, d) for ts, d, _ in rig.truth if ts >= 25.0]
-    detected = [r for r in rows if r["detected"] and r["healthy_before"]]
+    for t, name, _, label, bit in faults:
+        end = t + FAULT_LENGTH_S
+        onset = [ts for ts, text in texts if t - 0.05 <= ts <= end + 3.0 and text.startswith(f"Failsafe: {label}")]
+        false_alarm = [text for ts, text in texts if t - 10.0 <= ts < t - 0.05 and text.startswith("Failsafe:")]
+        cleared = [ts for ts, text in texts if ts > end and text.startswith(f"Cleared: {label}")]
+        row = {"time_s": t, "param": name, "label": label, "detected": bool(onset),
+               "latency_s": (onset[0] - t) if onset else None, "cleared": bool(cleared),
+               "clear_after_s": (cleared[0] - end) if cleared else None, "false_alarms_before": false_alarm}
+        if bit:
+            row["health_bit_cleared"] = any(t <= ts <= end and not h & bit for ts, h in health)
+        rows.append(row)
+    truth = [(ts, d) for ts, d, _ in rig.truth if 25.0 <= ts < DEPTH_STEP[0]]      # the 5 m hold part
+    detected = [r for r in rows if r["detected"]]
     return {"faults": rows, "faults_injected": len(rows), "faults_detected": len(detected),
             "max_detection_latency_s": max((r["latency_s"] for r in detected), default=0.0),
             "max_depth_error_with_faults_m": max((abs(d - 5.0) for _, d in truth), default=math.nan),
+            "statustexts": [f"{ts:.1f} {text}" for ts, text in texts],
             "sitl_param_changes": stats.get("param_changes")}
 
 
@@ -465,8 +489,8 @@ def run(frames_per_port: int = BENCH_FRAMES_PER_PORT, loss_rates=(0.1, 0.2, 0.3)
         "faults_injected": faults["faults_injected"],
         "faults_detected": faults["faults_detected"],
         "max_detection_latency_s": faults["max_detection_latency_s"],
-        "faults_note": "sensor faults by sitl SIM_* schedule; detected = the autopilot's SYS_STATUS health bit "
-                       "for that sensor clears (1 s resolution); no fault diagnosis layer yet (issue 5)",
+        "faults_note": "sitl SIM_* fault schedule, failsafe actions set to warn; detected = the autopilot's "
+                       "'Failsafe: <fault>' STATUSTEXT, latency in simulated time (0.1 s resolution)",
         "faults": faults["faults"],
         "max_depth_error_with_faults_m": faults["max_depth_error_with_faults_m"],
         "loss_rates_survived": [r["loss"] for r in loss if r.get("ok")],
@@ -487,9 +511,9 @@ def print_human(result: dict, out=sys.stdout) -> None:
           f"latency {result['max_detection_latency_s']:.2f} s; worst depth error with faults "
           f"{result['max_depth_error_with_faults_m']:.3f} m ({result['faults_note']})", file=out)
     for f in result["faults"]:
-        lat = f"{f['latency_s']:.1f} s" if f["latency_s"] is not None else "not detected"
-        rec = f"{f['recovery_s']:.1f} s" if f["recovery_s"] is not None else "not recovered"
-        print(f"  {f['param']} at {f['time_s']:.0f} s: {lat}, healthy again after clearing: {rec}", file=out)
+        lat = f"detected after {f['latency_s']:.1f} s" if f["latency_s"] is not None else "NOT detected"
+        rec = f"cleared {f['clear_after_s']:.1f} s after it ended" if f["cleared"] else "not cleared"
+        print(f"  {f['param']} at {f['time_s']:.0f} s ({f['label']}): {lat}, {rec}", file=out)
     for r in result["loss"]:
         extra = r.get("error") or (f"depth error {r['depth_error_max_m']:.3f} m, {r['lockstep_timeouts']} "
                                    f"lockstep timeouts, mode ack {r['mode_ack']}")
