@@ -69,6 +69,8 @@ def test_a_missed_criterion_and_a_refused_action_fail_the_run(tmp_path):
         actions:
           - {at_s: 0.5, mode: 99, expect: DENIED}
           - {at_s: 1, command: {id: 400, params: [3]}}
+          - {at_s: 1.5, param: {DH_DEPTH_M: 4.0}}
+          - {at_s: 2, param: {DH_DEPTH_M: 999}}
         pass:
           - depth_m: {min: 3.0}
           - sim_time_s: {min: 3.9}
@@ -78,8 +80,11 @@ def test_a_missed_criterion_and_a_refused_action_fail_the_run(tmp_path):
     acts = result["actions"]
     assert acts[0]["ok"] and "DENIED" in acts[0]["result"]           # refused, as expected
     assert not acts[1]["ok"] and "DENIED" in acts[1]["result"]       # arm with param1 3: refused, expected accepted
+    assert acts[2]["ok"] and "DH_DEPTH_M = 4" in acts[2]["result"]     # PARAM_SET confirmed by PARAM_VALUE
+    assert not acts[3]["ok"] and "refused" in acts[3]["result"]       # out of range: unchanged value back
     assert [v["ok"] for v in result["criteria"]] == [False, True]
-    assert any("line 7" in f for f in result["failures"]) and any("line 5" in f for f in result["failures"])
+    assert any("line 9" in f for f in result["failures"]) and any("line 5" in f for f in result["failures"])
+    assert any("line 7" in f for f in result["failures"])
 
 
 def test_command_line_prints_json_last_and_exits_by_verdict(tmp_path):
