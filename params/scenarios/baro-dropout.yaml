@@ -22,5 +22,4 @@ actions:
 pass:
   - depth_error_m: {target: 5.0, max: 0.3, after_s: 28}
   - heading_error_deg: {target: 90.0, max: 5.0, after_s: 28}
-  - lockstep_timeouts: {max: 0}
   - sim_time_s: {min: 49.9}

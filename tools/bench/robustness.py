@@ -388,12 +388,12 @@ FAULTS = (
     (50.0, "SIM_MAG_STUCK", 1.0, "compass", mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG),
     (70.0, "SIM_GYR_STUCK", 1.0, "IMU", mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO),
     (90.0, "SIM_ACC_DROP", 1.0, "IMU", mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL),
-    (110.0, "SIM_THR4_EFF", 0.0, "thruster", 0),            # vert_fwd lost: half the heave authority
+    (110.0, "SIM_THR5_EFF", 0.0, "thruster", 0),            # vert_fwd (5th, 1-based) lost: half the heave
 )
 FAULT_LENGTH_S = 10.0
 # The thruster check cannot judge while little force is asked (docs/FAULTS.md): a depth step during the
 # thruster fault makes the heave demand large. (time_s, new depth)
-DEPTH_STEP = (111.0, 7.0)
+DEPTH_STEP = (109.8, 10.0)
 # Every failsafe action set to warn, so that the dive goes on and each fault can be timed in turn
 # (the defaults cut thrust or surface: docs/FAULTS.md).
 WARN_ONLY = {"FS_DEPTH_ACTION": 1, "FS_IMU_ACTION": 1, "FS_COMPASS_ACT": 1, "FS_THR_ACTION": 1, "FS_EKF_ACTION": 1}
