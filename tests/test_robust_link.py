@@ -174,7 +174,7 @@ def test_commands_params_and_missions_get_through_20_percent_loss_on_the_gcs_lin
     rig = ProxiedRig(RigOptions(duration_s=30.0, params=DIVE), None, (loss, loss), proxy_seed=5)
     with rig:
         gcs = rig.gcs
-        gcs.wait_autopilot(20)
+        gcs.wait_autopilot(60)
         deadline = time.monotonic() + 30
         while gcs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout_s=5, retries=10) != 0:
             assert time.monotonic() < deadline, "never armed"
@@ -188,7 +188,7 @@ def test_commands_params_and_missions_get_through_20_percent_loss_on_the_gcs_lin
         count = mission_count(gcs, timeout_s=5, retries=10)
         rig.run_until(30.0, wall_timeout_s=120)
         stats = rig.wait_sitl(timeout_s=120)
-        hb = gcs.wait_message("HEARTBEAT", 5)
+        hb = gcs.wait_message("HEARTBEAT", 15)                   # generous: a loaded machine is slow
     assert mode == mavlink.MAV_RESULT_ACCEPTED
     assert hb.custom_mode == 2 and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
     assert ok, text

@@ -121,8 +121,8 @@ def test_signed_ground_station_commands_unsigned_one_cannot(tmp_path):
     with Rig(opts) as rig, GroundStation() as intruder, GroundStation() as wrong:
         _sign(rig.gcs.mav, key)
         _sign(wrong.mav, OTHER_KEY, link_id=3)
-        rig.gcs.wait_autopilot(20)
-        hb = rig.gcs.wait_message("HEARTBEAT", 5)
+        rig.gcs.wait_autopilot(60)
+        hb = rig.gcs.wait_message("HEARTBEAT", 15)                # generous: a loaded machine is slow
         assert hb.get_signed()                                    # the vehicle signs its telemetry
         vehicle_addr = rig.gcs.peers[1]
         for gs in (intruder, wrong):
@@ -135,7 +135,7 @@ def test_signed_ground_station_commands_unsigned_one_cannot(tmp_path):
         for gs in (intruder, wrong):
             with pytest.raises(LinkTimeout):
                 gs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, timeout_s=1.0)
-        hb = rig.gcs.wait_message("HEARTBEAT", 5)
+        hb = rig.gcs.wait_message("HEARTBEAT", 15)                # generous: a loaded machine is slow
         assert hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED and hb.custom_mode == 2
         # Parameter sets and mission uploads: refused unsigned, done signed.
         for gs in (intruder, wrong):

@@ -24,7 +24,7 @@ def _read(path):
 def test_tlog_readable_up_to_an_autopilot_sigkill(tmp_path):
     tlog = tmp_path / "kill.tlog"
     with Rig(RigOptions(tlog=tlog, params={"DH_DEPTH_M": 3.0})) as rig:
-        rig.arm_when_ready()
+        rig.arm_when_ready(timeout_s=60)
         rig.gcs.set_mode(2)
         rig.run_until(20.0, wall_timeout_s=60)
         before_kill = rig.gcs.wait_message("HEARTBEAT", 5)

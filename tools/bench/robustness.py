@@ -232,7 +232,7 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
     out: dict = {"frames_per_port": frames_per_port}
     with rig:
         gcs = rig.gcs
-        rig.arm_when_ready()
+        rig.arm_when_ready(timeout_s=60)
         if gcs.set_mode(2) != mavlink.MAV_RESULT_ACCEPTED:
             raise RuntimeError("ALT_HOLD refused")
         rig.run_until(60.0, wall_timeout_s=120)               # settled at 5 m: the fuzz starts from a hold
@@ -326,7 +326,7 @@ def loss_survival(rates=(0.1, 0.2, 0.3), hold_s: float = 45.0, seed: int = 0) ->
         row = {"loss": rate}
         try:
             with rig:
-                rig.gcs.wait_autopilot(20)
+                rig.gcs.wait_autopilot(60)
                 deadline = time.monotonic() + 60
                 while rig.gcs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout_s=10, retries=20) != 0:
                     if time.monotonic() > deadline:
@@ -366,7 +366,7 @@ def unsigned_refusal(attempts: int = 20) -> dict:
             m.secret_key, m.sign_outgoing = key, True
             m.timestamp = int((time.time() - 1420070400) * 100_000)
             m.allow_unsigned_callback = lambda mav, msg_id: True
-            rig.gcs.wait_autopilot(20)
+            rig.gcs.wait_autopilot(60)
             intruder.peers[1] = rig.gcs.peers[1]
             for _ in range(attempts):
                 try:
