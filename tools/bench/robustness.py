@@ -22,9 +22,11 @@ command, so the mode and the armed state must not change.
 
     python -m tools.bench.robustness [--json] [--frames N]     or     auv bench robustness [--json]
 
-Faults (faults_injected / faults_detected / max_detection_latency_s) need
-sitl's SIM_* fault parameters and the fault diagnosis (issue 5); until they
-land the figures are 0 and ``faults_note`` says so.
+Faults (``fault_detection``): sitl's SIM_* faults on a schedule (``sitl
+--faults``): pressure dropout, stuck compass, stuck gyro, accelerometer
+dropout, a lost vertical thruster; a fault counts as detected when the
+autopilot's fault diagnosis announces it ("Failsafe: ..." STATUSTEXT), with
+every failsafe action set to warn so the dive goes on.
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ from pymavlink.dialects.v20 import common as mavlink
 KINDS = ("random", "truncated", "oversized", "bad_crc", "unknown_id", "hostile")
 NASTY = (math.nan, math.inf, -math.inf, 1e30, -1e30, 3.4e38, -3.4e38)
 BENCH_FRAMES_PER_PORT = 100_000
+WATCHED_PARAMS = ("DH_DEPTH_M", "DEP_KP", "HDG_KP", "SCHED_LOOP_RATE")   # the fuzzer's PARAM_SET targets
 
 
 def _hostile_float(rng: random.Random) -> float:
@@ -221,7 +224,7 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
     """
     from tools.gcs import LinkTimeout
     from tools.harness import RigOptions
-    from tools.scenario import ProxiedRig
+    from tools.scenario import ProxiedRig, mission_count, param_get
     from tools.udpproxy import Impairment
 
     opts = RigOptions(params={"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0}, autopilot_args=["--stats-json"])
@@ -229,11 +232,13 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
     out: dict = {"frames_per_port": frames_per_port}
     with rig:
         gcs = rig.gcs
-        rig.arm_when_ready()
+        rig.arm_when_ready(timeout_s=60)
         if gcs.set_mode(2) != mavlink.MAV_RESULT_ACCEPTED:
             raise RuntimeError("ALT_HOLD refused")
         rig.run_until(60.0, wall_timeout_s=120)               # settled at 5 m: the fuzz starts from a hold
         before = gcs.wait_message("HEARTBEAT", 5)
+        params_before = {n: param_get(gcs, n) for n in WATCHED_PARAMS}
+        mission_before = mission_count(gcs)
         gcs_addr = gcs.peers[1]
         sim_addr = rig.sim_proxy.clients()[0]
         t_start = rig.sim_time_s()
@@ -241,11 +246,17 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
         for port, addr in (("gcs", gcs_addr), ("sim", sim_addr)):
             results[port] = fuzz(addr, Fuzzer(port, seed), frames_per_port, max_wall_s, on_pause=lambda: gcs.poll(0.0))
         t_end = rig.sim_time_s()
+        after_error = ""
         try:
-            after = gcs.wait_message("HEARTBEAT", 5)
-            ack = gcs.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2)
-        except LinkTimeout:
+            after = gcs.wait_message("HEARTBEAT", 30)          # generous: a loaded CI machine is slow, not dead
+            ack = gcs.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2,
+                              timeout_s=15, retries=5)
+            params_after = {n: param_get(gcs, n) for n in WATCHED_PARAMS}
+            mission_after = mission_count(gcs)
+        except LinkTimeout as exc:
             after, ack = None, None
+            after_error = str(exc)
+            params_after, mission_after = {}, None
         try:
             rig.run_until(t_end + 10.0, wall_timeout_s=30)       # the dive goes on after the fuzz
             stalled = False
@@ -275,12 +286,15 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
         "crashes": 0 if alive else 1,
         "autopilot_exit_code": rig.autopilot.returncode,
         "stalled_after": stalled,
+        "after_error": after_error,
         "heartbeat_after": after is not None,
         "streams_after": streaming,
         "ack_after": ack,
         "mode_before": before.custom_mode, "armed_before": bool(before.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED),
         "mode_after": after.custom_mode if after else None,
         "armed_after": bool(after.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED) if after else None,
+        "params_before": params_before, "params_after": params_after,
+        "mission_count_before": mission_before, "mission_count_after": mission_after,
         "sim_bad_packets": ap_stats.get("sim_bad_packets"),
         "gcs_bad_packets": ap_stats.get("gcs_bad_packets"),
         "task_errors": task_errors,
@@ -296,22 +310,23 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
     return out
 
 
-def loss_survival(rates=(0.1, 0.2, 0.3), duration_s: float = 50.0, seed: int = 0) -> list[dict]:
-    """Depth hold through sim-link loss (both directions) and commands through GCS-link loss."""
+def loss_survival(rates=(0.1, 0.2, 0.3), hold_s: float = 45.0, seed: int = 0) -> list[dict]:
+    """Depth hold through loss on both links, both directions: commands retried through the GCS link,
+    lockstep timeouts on the sim link; judged over the last 10 s of ``hold_s`` in ALT_HOLD."""
     from tools.harness import RigOptions
-    from tools.scenario import ProxiedRig
+    from tools.scenario import ProxiedRig, param_set
     from tools.udpproxy import Impairment
 
     rows = []
     for rate in rates:
         imp = Impairment(loss=rate)
-        opts = RigOptions(duration_s=duration_s, seed=seed, params={"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0},
+        opts = RigOptions(seed=seed, params={"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0},
                           sitl_args=["--timeout", "0.005"])
         rig = ProxiedRig(opts, (imp, imp), (imp, imp), proxy_seed=seed)
         row = {"loss": rate}
         try:
             with rig:
-                rig.gcs.wait_autopilot(20)
+                rig.gcs.wait_autopilot(60)
                 deadline = time.monotonic() + 60
                 while rig.gcs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, timeout_s=10, retries=20) != 0:
                     if time.monotonic() > deadline:
@@ -319,13 +334,16 @@ def loss_survival(rates=(0.1, 0.2, 0.3), duration_s: float = 50.0, seed: int = 0
                     rig.gcs.poll(0.05)
                 mode = rig.gcs.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2,
                                        timeout_s=10, retries=20)
-                rig.run_until(duration_s, wall_timeout_s=300)
-                stats = rig.wait_sitl(300)
-            late = [abs(d - 5.0) for t, d, _ in rig.truth if t >= duration_s - 10.0]
-            row.update(mode_ack=mode, lockstep_timeouts=stats.get("lockstep_timeouts"),
-                       depth_error_max_m=max(late) if late else math.nan,
-                       completed=abs(stats.get("sim_time_s", 0) - duration_s) < 0.1)
-            row["ok"] = bool(row["completed"] and mode == 0 and row["depth_error_max_m"] <= 0.2)
+                t_mode = rig.sim_time_s()
+                param_ok, _ = param_set(rig.gcs, "DH_HEADING_DEG", 90.0, timeout_s=10, retries=20)
+                rig.run_until(t_mode + hold_s, wall_timeout_s=300)
+                rig.stop()
+                lines = rig.sitl.stdout.read().strip().splitlines()
+                stats = json.loads(lines[-1]) if lines else {}
+            late = [abs(d - 5.0) for t, d, _ in rig.truth if t >= t_mode + hold_s - 10.0]
+            row.update(mode_ack=mode, param_set_ok=param_ok, lockstep_timeouts=stats.get("lockstep_timeouts"),
+                       depth_error_max_m=max(late) if late else math.nan)
+            row["ok"] = bool(mode == 0 and param_ok and late and row["depth_error_max_m"] <= 0.2)
         except Exception as exc:                                  # a rate that fails is a figure, not a crash
             row.update(ok=False, error=f"{type(exc).__name__}: {exc}")
         rows.append(row)
@@ -348,7 +366,7 @@ def unsigned_refusal(attempts: int = 20) -> dict:
             m.secret_key, m.sign_outgoing = key, True
             m.timestamp = int((time.time() - 1420070400) * 100_000)
             m.allow_unsigned_callback = lambda mav, msg_id: True
-            rig.gcs.wait_autopilot(20)
+            rig.gcs.wait_autopilot(60)
             intruder.peers[1] = rig.gcs.peers[1]
             for _ in range(attempts):
                 try:
@@ -363,14 +381,97 @@ def unsigned_refusal(attempts: int = 20) -> dict:
             "signed_command_answered": signed_ok}
 
 
+# (time_s, SIM_* parameter, value while on, the autopilot's STATUSTEXT label, the SYS_STATUS sensor bit
+# or 0). Each fault lasts FAULT_LENGTH_S and is cleared before the next; the vehicle holds 5 m in ALT_HOLD.
+FAULTS = (
+    (30.0, "SIM_BARO_DROP", 1.0, "depth sensor", mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE),
+    (50.0, "SIM_MAG_STUCK", 1.0, "compass", mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG),
+    (70.0, "SIM_GYR_STUCK", 1.0, "IMU", mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO),
+    (90.0, "SIM_ACC_DROP", 1.0, "IMU", mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL),
+    (110.0, "SIM_THR5_EFF", 0.0, "thruster", 0),            # vert_fwd (5th, 1-based) lost: half the heave
+)
+FAULT_LENGTH_S = 10.0
+# The thruster check cannot judge while little force is asked (docs/FAULTS.md): a depth step during the
+# thruster fault makes the heave demand large. (time_s, new depth)
+DEPTH_STEP = (109.8, 10.0)
+# Every failsafe action set to warn, so that the dive goes on and each fault can be timed in turn
+# (the defaults cut thrust or surface: docs/FAULTS.md).
+WARN_ONLY = {"FS_DEPTH_ACTION": 1, "FS_IMU_ACTION": 1, "FS_COMPASS_ACT": 1, "FS_THR_ACTION": 1, "FS_EKF_ACTION": 1}
+
+
+def fault_detection(faults=FAULTS, seed: int = 0) -> dict:
+    """Inject sitl SIM_* faults on a schedule (sitl --faults) and time the autopilot's fault diagnosis:
+    detection latency = the autopilot's "Failsafe: <label>" STATUSTEXT (arrival, in simulated time from
+    ground truth, 0.1 s resolution) minus the fault's time; also whether the SYS_STATUS health bit of
+    that sensor cleared, and whether the diagnosis cleared after the fault ended."""
+    import yaml
+
+    from tools.harness import Rig, RigOptions
+    from tools.scenario import param_set
+
+    schedule = []
+    for t, name, value, _, _ in faults:
+        schedule += [{"time_s": t, "param": name, "value": value},
+                     {"time_s": t + FAULT_LENGTH_S, "param": name, "value": 1.0 - value}]
+    duration = max(f[0] for f in faults) + FAULT_LENGTH_S + 10.0
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "faults.yaml"
+        path.write_text(yaml.safe_dump(schedule))
+        rig = Rig(RigOptions(duration_s=duration, seed=seed,
+                             params={"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0, **WARN_ONLY},
+                             sitl_args=["--faults", str(path)]))
+        health: list[tuple[float, int]] = []
+        texts: list[tuple[float, str]] = []
+
+        def record(m):
+            if m.get_srcComponent() != mavlink.MAV_COMP_ID_AUTOPILOT1:
+                return
+            if m.get_type() == "SYS_STATUS":
+                health.append((rig.sim_time_s(), m.onboard_control_sensors_health))
+            elif m.get_type() == "STATUSTEXT":
+                texts.append((rig.sim_time_s(), m.text))
+
+        rig.gcs.handlers.append(record)
+        with rig:
+            rig.arm_when_ready(timeout_s=60)
+            rig.gcs.set_mode(2)
+            if any(f[3] == "thruster" for f in faults):
+                rig.run_until(DEPTH_STEP[0], wall_timeout_s=300)
+                param_set(rig.gcs, "DH_DEPTH_M", DEPTH_STEP[1])
+            rig.run_until(duration, wall_timeout_s=300)
+            stats = rig.wait_sitl(300)
+    rows = []
+    for t, name, _, label, bit in faults:
+        end = t + FAULT_LENGTH_S
+        onset = [ts for ts, text in texts if t - 0.05 <= ts <= end + 3.0 and text.startswith(f"Failsafe: {label}")]
+        false_alarm = [text for ts, text in texts if t - 10.0 <= ts < t - 0.05 and text.startswith("Failsafe:")]
+        cleared = [ts for ts, text in texts if ts > end and text.startswith(f"Cleared: {label}")]
+        row = {"time_s": t, "param": name, "label": label, "detected": bool(onset),
+               "latency_s": (onset[0] - t) if onset else None, "cleared": bool(cleared),
+               "clear_after_s": (cleared[0] - end) if cleared else None, "false_alarms_before": false_alarm}
+        if bit:
+            row["health_bit_cleared"] = any(t <= ts <= end and not h & bit for ts, h in health)
+        rows.append(row)
+    truth = [(ts, d) for ts, d, _ in rig.truth if 25.0 <= ts < DEPTH_STEP[0]]      # the 5 m hold part
+    detected = [r for r in rows if r["detected"]]
+    return {"faults": rows, "faults_injected": len(rows), "faults_detected": len(detected),
+            "max_detection_latency_s": max((r["latency_s"] for r in detected), default=0.0),
+            "max_depth_error_with_faults_m": max((abs(d - 5.0) for _, d in truth), default=math.nan),
+            "statustexts": [f"{ts:.1f} {text}" for ts, text in texts],
+            "sitl_param_changes": stats.get("param_changes")}
+
+
 def run(frames_per_port: int = BENCH_FRAMES_PER_PORT, loss_rates=(0.1, 0.2, 0.3), seed: int = 0,
         duration_s: float | None = None) -> dict:
     camp = fuzz_campaign(frames_per_port, seed, max_wall_s=max(60.0, frames_per_port / 500.0))
-    loss = loss_survival(loss_rates, duration_s=duration_s or 50.0, seed=seed)
+    loss = loss_survival(loss_rates, hold_s=duration_s or 45.0, seed=seed)
     sig = unsigned_refusal()
+    faults = fault_detection(seed=seed)
     ok = (camp["crashes"] == 0 and camp["heartbeat_after"] and camp["ack_after"] == 0 and camp["task_errors"] == 0
           and camp["mode_after"] == camp["mode_before"] and camp["armed_after"] == camp["armed_before"]
-          and sig["unsigned_acked"] == 0 and sig["unsigned_refused"] >= sig["unsigned_sent"])
+          and camp["params_after"] == camp["params_before"]
+          and sig["unsigned_acked"] == 0 and sig["unsigned_refused"] >= sig["unsigned_sent"]
+          and all(r.get("ok") for r in loss if r["loss"] <= 0.2))                # the issue's bar: 20 % each way
     return {
         "fuzz_frames": camp["fuzz_frames"],
         "fuzz_frames_gcs": camp["fuzz"]["gcs"]["sent"],
@@ -381,12 +482,17 @@ def run(frames_per_port: int = BENCH_FRAMES_PER_PORT, loss_rates=(0.1, 0.2, 0.3)
         "gcs_bad_packets": camp["gcs_bad_packets"],
         "sim_bad_packets": camp["sim_bad_packets"],
         "sim_refused_frames": camp["refused_frames"],
-        "state_unchanged": camp["mode_after"] == camp["mode_before"] and camp["armed_after"] == camp["armed_before"],
+        "state_unchanged": bool(camp["mode_after"] == camp["mode_before"] and camp["armed_after"] == camp["armed_before"]
+                                and camp["params_after"] == camp["params_before"]
+                                and camp["mission_count_after"] == camp["mission_count_before"]),
         "max_depth_error_during_fuzz_m": camp["max_depth_error_during_fuzz_m"],
-        "faults_injected": 0,
-        "faults_detected": 0,
-        "max_detection_latency_s": 0.0,
-        "faults_note": "sitl SIM_* faults and fault diagnosis not on main yet (issue 5): nothing injected",
+        "faults_injected": faults["faults_injected"],
+        "faults_detected": faults["faults_detected"],
+        "max_detection_latency_s": faults["max_detection_latency_s"],
+        "faults_note": "sitl SIM_* fault schedule, failsafe actions set to warn; detected = the autopilot's "
+                       "'Failsafe: <fault>' STATUSTEXT, latency in simulated time (0.1 s resolution)",
+        "faults": faults["faults"],
+        "max_depth_error_with_faults_m": faults["max_depth_error_with_faults_m"],
         "loss_rates_survived": [r["loss"] for r in loss if r.get("ok")],
         "loss": loss,
         "unsigned_refused": sig["unsigned_refused"],
@@ -402,7 +508,12 @@ def print_human(result: dict, out=sys.stdout) -> None:
           f"{result['sim_bad_packets']}; mode/armed unchanged: {result['state_unchanged']}; worst depth error "
           f"while fuzzed {result['max_depth_error_during_fuzz_m']:.3f} m", file=out)
     print(f"faults: injected {result['faults_injected']}, detected {result['faults_detected']}, max detection "
-          f"latency {result['max_detection_latency_s']:.2f} s ({result['faults_note']})", file=out)
+          f"latency {result['max_detection_latency_s']:.2f} s; worst depth error with faults "
+          f"{result['max_depth_error_with_faults_m']:.3f} m ({result['faults_note']})", file=out)
+    for f in result["faults"]:
+        lat = f"detected after {f['latency_s']:.1f} s" if f["latency_s"] is not None else "NOT detected"
+        rec = f"cleared {f['clear_after_s']:.1f} s after it ended" if f["cleared"] else "not cleared"
+        print(f"  {f['param']} at {f['time_s']:.0f} s ({f['label']}): {lat}, {rec}", file=out)
     for r in result["loss"]:
         extra = r.get("error") or (f"depth error {r['depth_error_max_m']:.3f} m, {r['lockstep_timeouts']} "
                                    f"lockstep timeouts, mode ack {r['mode_ack']}")
