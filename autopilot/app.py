@@ -121,6 +121,7 @@ class Autopilot:
         self._last_answered_usec = -1
         self._last_frame_wall = time.monotonic()
         self.sim_link_timeouts = 0
+        self.gcs_handler_errors = 0
         self.duplicate_frames = 0
         self.refused_frames = 0
         self._sim_link_lost = False
@@ -348,6 +349,7 @@ class Autopilot:
             "sim_bad_packets": self.sim.bad_packets,
             "gcs_bad_packets": self.gcs.link.bad_packets,
             "gcs_refused": self.gcs.refused,
+            "gcs_handler_errors": self.gcs_handler_errors,
             "armed": self.modes.armed,
             "mode": self.modes.mode.number,
             "faults": self.faults.report(),
@@ -548,7 +550,13 @@ class Autopilot:
     def _service_links(self) -> None:
         now = time.monotonic()                    # see _services: the GCS side lives on the wall clock
         for msg in self.gcs.link.receive():
-            self.gcs.handle(msg, now)
+            try:
+                self.gcs.handle(msg, now)
+            except Exception as exc:       # a handler bug must not take the vehicle down: count, report once
+                self.gcs_handler_errors += 1
+                if self.gcs_handler_errors == 1:
+                    traceback.print_exception(exc, file=sys.stderr)
+                    self.gcs.statustext(mavlink.MAV_SEVERITY_CRITICAL, f"GCS {msg.get_type()} failed: {type(exc).__name__}")
         for msg in self.sim.receive():
             if self.inbox.take(msg):
                 self.on_frame()
