@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from . import mavtools
 from . import run as run_tool
 from .bench import cli as bench_cli
 
@@ -16,7 +17,10 @@ def main(argv: list[str] | None = None) -> int:
     run_tool.add_arguments(p_run)
     p_bench = sub.add_parser("bench", help="benchmarks", description=bench_cli.__doc__)
     bench_cli.add_arguments(p_bench)
+    mavtools.register(sub)
     args = parser.parse_args(argv)
+    if args.tool in mavtools.TOOLS:
+        return mavtools.main(args)
     if args.tool == "run":
         return run_tool.main(args)
     return bench_cli.main(args)
