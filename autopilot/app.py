@@ -330,9 +330,15 @@ class Autopilot:
         handler = self._COMMANDS.get(command)
         if handler is None:
             return mavlink.MAV_RESULT_UNSUPPORTED
-        if not all(map(math.isfinite, p[:4])):
-            return mavlink.MAV_RESULT_DENIED if command != mavlink.MAV_CMD_DO_REPOSITION else \
-                handler(self, p, frame)                   # DO_REPOSITION uses NaN for "unchanged"
+        if command == mavlink.MAV_CMD_DO_REPOSITION:
+            return handler(self, p, frame)                # DO_REPOSITION uses NaN for "unchanged"
+        # MAVSDK fills the parameters a command does not use with NaN: those
+        # read as 0 ("unset"). NaN in a parameter the command reads, or an
+        # infinity anywhere in param1-4, is refused.
+        reads = self._READS.get(command, (0, 1, 2, 3))
+        if any(not math.isfinite(p[i]) for i in reads) or any(math.isinf(v) for v in p[:4]):
+            return mavlink.MAV_RESULT_DENIED
+        p = tuple(0.0 if math.isnan(v) else v for v in p[:4]) + tuple(p[4:])
         return handler(self, p, frame)
 
     def _cmd_arm(self, p, frame) -> int:
@@ -433,6 +439,21 @@ class Autopilot:
         depth = self.nav_state.depth_m if not math.isfinite(alt) else -alt
         ok = self.guided_target_global(lat, lon, depth)
         return mavlink.MAV_RESULT_ACCEPTED if ok else mavlink.MAV_RESULT_DENIED
+
+    # The parameters (0-based) each command reads; any others may be NaN.
+    _READS = {
+        mavlink.MAV_CMD_COMPONENT_ARM_DISARM: (0,),
+        mavlink.MAV_CMD_DO_SET_MODE: (0, 1),
+        mavlink.MAV_CMD_MISSION_START: (),
+        mavlink.MAV_CMD_DO_SET_MISSION_CURRENT: (0,),
+        mavlink.MAV_CMD_DO_CHANGE_SPEED: (1,),
+        mavlink.MAV_CMD_REQUEST_MESSAGE: (0,),
+        mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: (),
+        mavlink.MAV_CMD_GET_HOME_POSITION: (),
+        mavlink.MAV_CMD_SET_MESSAGE_INTERVAL: (0, 1),
+        mavlink.MAV_CMD_PREFLIGHT_STORAGE: (0,),
+        mavlink.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: (0,),
+    }
 
     _COMMANDS = {
         mavlink.MAV_CMD_COMPONENT_ARM_DISARM: _cmd_arm,

@@ -45,6 +45,7 @@ class MissionRunOptions:
     tlog: str | Path | None = None
     criteria: dict = field(default_factory=dict)       # figure -> max, e.g. {"cross_track_mae_m": 0.5}
     survey_from: int = 0                               # judge tracking from the N-th waypoint reached (0: first)
+    keep_series: bool = False                          # add the raw truth and events to the summary ("series")
 
 
 def sitl_has_current_option() -> bool:
@@ -83,16 +84,20 @@ def tracking_figures(truth, reached, wps, frame: LocalFrame, survey_from: int = 
     """
     by_seq = {w.seq: w for w in wps}
     times = [(t, by_seq[s]) for t, s in reached if s in by_seq]
-    xte, dz = [], []
+    xte, dz, legs = [], [], []
     for (t0, a), (t1, b) in list(zip(times, times[1:]))[survey_from:]:
         pa, pb = frame.to_ned(a.x, a.y), frame.to_ned(b.x, b.y)
+        leg = []
         for t, lat, lon, depth in truth:
             if t0 <= t < t1:
                 tr = track(pa, pb, frame.to_ned(lat, lon))
+                leg.append(abs(tr.cross_m))
                 xte.append(abs(tr.cross_m))
                 f = min(max(tr.along_m / tr.length_m, 0.0), 1.0) if tr.length_m > 0 and linear_depth else 1.0
                 dz.append(depth - (-a.z + f * (-b.z + a.z)))
+        legs.append(round(sum(leg) / len(leg), 3) if leg else None)
     return {
+        "cross_track_mae_legs_m": legs,
         "cross_track_mae_m": sum(xte) / len(xte) if xte else float("nan"),
         "cross_track_max_m": max(xte) if xte else float("nan"),
         "depth_rms_m": _rms(dz),
@@ -216,6 +221,8 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
     summary["criteria"] = {k: {"max": v, "value": summary.get(k)} for k, v in o.criteria.items()}
     summary["failed"] = [k for k, v in verdicts.items() if not v]
     summary["ok"] = all(verdicts.values())
+    if o.keep_series:
+        summary["series"] = {"truth": truth, "reached": reached, "statustexts": texts}
     return summary
 
 

@@ -40,8 +40,9 @@ def lawnmower_waypoints_ne(lanes: int = 5, lane_m: float = 25.0, spacing_m: floa
     return pts
 
 
-def lawnmower_mission(depth_m: float = 10.0, speed_m_s: float = KNOT_M_S, origin=ORIGIN, **layout) -> list:
-    """The mission as MISSION_ITEMs (float degrees), home first."""
+def lawnmower_mission(depth_m: float = 10.0, speed_m_s: float = KNOT_M_S, origin=ORIGIN,
+                      accept_radius_m: float = 0.0, **layout) -> list:
+    """The mission as MISSION_ITEMs (float degrees), home first; acceptance radius 0 means WPNAV_RADIUS."""
     frame = LocalFrame(*origin)
     items = [mission_item(0, mavlink.MAV_CMD_NAV_WAYPOINT, origin[0], origin[1], 0.0,
                           frame=mavlink.MAV_FRAME_GLOBAL, current=1),
@@ -49,7 +50,8 @@ def lawnmower_mission(depth_m: float = 10.0, speed_m_s: float = KNOT_M_S, origin
                           frame=mavlink.MAV_FRAME_MISSION)]
     for n, e in lawnmower_waypoints_ne(**layout):
         lat, lon = frame.to_geo(n, e)
-        items.append(mission_item(len(items), mavlink.MAV_CMD_NAV_WAYPOINT, lat, lon, -depth_m))
+        items.append(mission_item(len(items), mavlink.MAV_CMD_NAV_WAYPOINT, lat, lon, -depth_m,
+                                  params=(0.0, accept_radius_m, 0.0, 0.0)))
     return items
 
 
