@@ -24,11 +24,13 @@ from __future__ import annotations
 import collections
 import math
 import os
+import struct
 import time
 from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")          # before mavutil: MAVLink 2 (mission_type, extensions)
 
+from autopilot.params import from_real32  # noqa: E402
 from pymavlink import mavutil, mavwp  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mavlink  # noqa: E402
 
@@ -394,7 +396,6 @@ def _whole(v: float) -> int:
 
 
 def _real32(v: float) -> float:
-    import struct
     return struct.unpack("<f", struct.pack("<f", float(v)))[0]
 
 
@@ -402,10 +403,11 @@ def item_from_int(msg):
     """MISSION_ITEM_INT -> MISSION_ITEM with float degrees (what mavwp saves into the degree columns)."""
     frame = int(msg.frame)
     x, y = (msg.x * 1e-7, msg.y * 1e-7) if frame in GLOBAL_FRAMES else (float(msg.x), float(msg.y))
+    # param1-4 and z are REAL32 on the wire: keep the shortest decimal that is that REAL32 (0.7, not 0.699999988).
+    p1, p2, p3, p4, z = (from_real32(v) for v in (msg.param1, msg.param2, msg.param3, msg.param4, msg.z))
     return mavlink.MAVLink_mission_item_message(msg.target_system, msg.target_component, msg.seq, frame,
-                                                msg.command, msg.current, msg.autocontinue, msg.param1,
-                                                msg.param2, msg.param3, msg.param4, x, y, msg.z,
-                                                getattr(msg, "mission_type", 0))
+                                                msg.command, msg.current, msg.autocontinue, p1, p2, p3, p4,
+                                                x, y, z, getattr(msg, "mission_type", 0))
 
 
 # ----------------------------------------------------------------------------- files

@@ -16,6 +16,7 @@ import sys
 import time
 from pathlib import Path
 
+from . import mission_run
 from .harness import Rig, RigOptions
 
 ALT_HOLD = 2
@@ -31,6 +32,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--vehicle", default="arctic")
     p.add_argument("--seed", type=int, default=0, help="sensor noise seed")
     p.add_argument("--tlog", default=None, help="telemetry log path (default logs/run-<time>.tlog)")
+    p.add_argument("--scenario", default=None, help="a built-in scenario by name (lawnmower)")
+    mission_run.add_arguments(p)                     # --mission FILE, --time-limit, --law, --current
 
 
 def heading_error_deg(target_deg: float, yaw_rad: float) -> float:
@@ -78,6 +81,8 @@ def run(args) -> dict:
 
 
 def main(args) -> int:
+    if args.mission or args.scenario:
+        return mission_run.main(args)
     try:
         summary = run(args)
     except (RuntimeError, TimeoutError, OSError) as exc:

@@ -10,6 +10,7 @@ import sys
 
 BENCHES = {
     "loop": "tools.bench.loop",
+    "link": "tools.bench.link",
 }
 
 
