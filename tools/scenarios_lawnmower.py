@@ -55,10 +55,14 @@ def lawnmower_mission(depth_m: float = 10.0, speed_m_s: float = KNOT_M_S, origin
     return items
 
 
-def run_lawnmower(law: int = 0, current_ned_m_s=(0.0, 0.3, 0.0), seed: int = 0, tlog=None,
+def run_lawnmower(law: int = 1, current_ned_m_s=(0.0, 0.3, 0.0), seed: int = 0, tlog=None,
                   params: dict | None = None, depth_m: float = 10.0, speed_m_s: float = KNOT_M_S,
                   time_limit_s: float | None = None, progress=None, **layout) -> dict:
-    """Fly the survey with WPNAV_LAW ``law``; the summary of tools.mission_run.run_mission plus the set-up."""
+    """Fly the survey with WPNAV_LAW ``law``; the summary of tools.mission_run.run_mission plus the set-up.
+
+    The default law is LOS (1): with LOS_LOOKAHEAD 4 m it meets the criteria in a
+    calm sea, where L1 (0) does not (docs/CLIENTS.md has the figures).
+    """
     p = {"WPNAV_LAW": law, **(params or {})}
     opts = MissionRunOptions(seed=seed, params=p, current_ned_m_s=tuple(current_ned_m_s), tlog=tlog,
                              time_limit_s=time_limit_s, criteria=dict(CRITERIA))

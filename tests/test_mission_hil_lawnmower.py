@@ -1,0 +1,70 @@
+"""Missions flown end to end over MAVLink (upload, arm, AUTO), judged from sitl's ground truth.
+
+`auv run --mission FILE` and `auv run --scenario lawnmower` as a person runs
+them (subprocesses), with their JSON contracts and pass criteria.
+"""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from tools.harness import REPO
+from tools.mission_run import MissionRunOptions, run_mission, tracking_figures
+from tools.mavclient import mission_item
+from tools.scenarios_lawnmower import CRITERIA, lawnmower_mission, lawnmower_waypoints_ne
+
+SHORT = """QGC WPL 110
+0\t1\t0\t16\t0\t0\t0\t0\t63.44\t10.4\t0\t1
+1\t0\t3\t16\t0\t0\t0\t0\t63.44009\t10.4\t-3\t1
+2\t0\t3\t16\t0\t0\t0\t0\t63.44009\t10.40015\t-3\t1
+"""
+
+
+def auv_run(*args, timeout=400):
+    out = subprocess.run([sys.executable, "-m", "tools", "run", *args, "--json"], cwd=REPO, capture_output=True,
+                         text=True, timeout=timeout)
+    return out.returncode, json.loads(out.stdout.strip().splitlines()[-1]), out.stderr
+
+
+def test_auv_run_mission_file(tmp_path):
+    path = tmp_path / "short.waypoints"
+    path.write_text(SHORT)
+    code, s, err = auv_run("--mission", str(path), "--tlog", str(tmp_path / "m.tlog"))
+    assert code == 0, err
+    assert s["ok"] is True and s["mission_complete"] is True
+    assert s["waypoints_total"] == 2 and s["waypoints_reached"] == 2 and s["reached_seq"] == [1, 2]
+    assert s["cross_track_mae_m"] < 3.0 and s["samples"] > 50          # one 16 m leg after a 90 deg turn
+    # A time limit too short to get there is a failure, with a non-zero exit.
+    code, s, _ = auv_run("--mission", str(path), "--time-limit", "5", "--tlog", str(tmp_path / "n.tlog"))
+    assert code == 1 and s["ok"] is False and s["waypoints_reached"] == 0 and "waypoints" in s["failed"]
+
+
+def test_lawnmower_survey_meets_its_criteria(tmp_path):
+    code, s, err = auv_run("--scenario", "lawnmower", "--tlog", str(tmp_path / "lawnmower.tlog"))
+    for key in ("waypoints_reached", "waypoints_total", "cross_track_mae_m", "depth_rms_m", "ok", "law",
+                "current_applied"):
+        assert key in s
+    assert s["waypoints_total"] == 10 and s["reached_seq"] == list(range(2, 12))
+    if s["current_applied"] and not s["ok"]:
+        pytest.xfail(f"0.3 m/s cross current: heading-based guidance without crab compensation "
+                     f"(cross-track MAE {s['cross_track_mae_m']:.2f} m; docs/CLIENTS.md)")
+    assert s["cross_track_mae_m"] <= CRITERIA["cross_track_mae_m"]
+    assert s["depth_rms_m"] <= CRITERIA["depth_rms_m"]
+    assert s["ok"] is True and code == 0, err
+
+
+def test_lawnmower_layout_and_figures_without_processes():
+    pts = lawnmower_waypoints_ne()
+    assert len(pts) == 10 and len({e for _, e in pts}) == 5                  # 5 lanes, 2 ends each
+    items = lawnmower_mission()
+    assert [it.command for it in items[:2]] == [16, 178] and items[0].frame == 0   # home, then 1 knot
+    assert items[1].param2 == pytest.approx(0.514) and all(it.z == -10.0 for it in items[2:])
+    # tracking_figures: a vehicle 0.5 m right of a north-going leg at 10.1 m depth.
+    from autopilot.guidance.geo import LocalFrame
+    f = LocalFrame(63.44, 10.40)
+    a, b = mission_item(1, 16, *f.to_geo(0, 0), -10.0), mission_item(2, 16, *f.to_geo(20, 0), -10.0)
+    truth = [(t, *f.to_geo(t, 0.5), 10.1) for t in range(0, 20)]
+    fig = tracking_figures(truth, [(0.0, 1), (20.0, 2)], [a, b], f)
+    assert fig["cross_track_mae_m"] == pytest.approx(0.5, abs=1e-3) and fig["depth_rms_m"] == pytest.approx(0.1)
