@@ -115,6 +115,7 @@ class RigLink:
         return self._queue.popleft() if self._queue else None
 
     def flush(self) -> None:
+        self.gcs.poll(0.0)                                # what is still in the socket is stale too
         self._queue.clear()
 
     def close(self) -> None:
