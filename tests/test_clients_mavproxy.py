@@ -117,8 +117,15 @@ def test_param_fetch_set_and_show(session):
     mp.send("param set WPNAV_SPEED 0.8")
     session["rig"].gcs.poll(0.5)
     assert client.param_get("WPNAV_SPEED") == pytest.approx(0.8, abs=1e-6)
-    mp.send("param show WPNAV_SPEED")
-    mp.expect(r"WPNAV_SPEED\s+0\.8")
+    # MAVProxy's cache follows the PARAM_VALUE echo; a list still being paced out may land after it.
+    for attempt in range(5):
+        mp.send("param show WPNAV_SPEED")
+        try:
+            mp.expect(r"WPNAV_SPEED\s+0\.8", 1.0)
+            break
+        except AssertionError:
+            if attempt == 4:
+                raise
     # Out of range: the vehicle refuses, says why, and MAVProxy is told the unchanged value.
     mp.send("param set WPNAV_SPEED 55")
     mp.expect(r"set refused: WPNAV_SPEED")
