@@ -12,6 +12,10 @@ DEP_KI: 10.0
 HDG_KP: 40.0
 HDG_KD: 90.0
 HDG_KI: 2.0
+# A small integrator limit: with 10 N m the integrator winds up in every
+# large turn and the heading overshoots ~18 deg after a 90 deg corner (survey
+# lanes: 0.60 m cross-track MAE with 10, 0.42 m with 2, 0.41 m with HDG_KI 0).
+HDG_IMAX: 2.0
 # Path following at survey speed (1 knot): a 4 m LOS lookahead halves the
 # cross-track error of the 8 m default on tools/scenarios_lawnmower.py
 # (calm sea: 0.38 m against 0.65 m mean absolute error).

@@ -2,7 +2,8 @@
 
 Starts sitl and the autopilot (tools.harness.Rig, free loopback ports),
 waits for the navigation and its origin (the autopilot sets the origin from
-the first surface GPS fix and says "Origin set from GPS"), uploads the
+the first surface GPS fix and says "Origin set from GPS") and then
+``surface_wait_s`` (20 s) of surface fixes, uploads the
 mission over MAVLink, arms, switches to AUTO and runs until the mission
 completes (STATUSTEXT "Mission complete", or the last MISSION_ITEM_REACHED)
 or the simulated time limit. Cross-track and depth errors come from sitl's
@@ -45,6 +46,7 @@ class MissionRunOptions:
     tlog: str | Path | None = None
     criteria: dict = field(default_factory=dict)       # figure -> max, e.g. {"cross_track_mae_m": 0.5}
     survey_from: int = 0                               # judge tracking from the N-th waypoint reached (0: first)
+    surface_wait_s: float = 20.0                      # simulated s of surface GPS after the origin, before the dive
     keep_series: bool = False                          # add the raw truth and events to the summary ("series")
 
 
@@ -124,6 +126,7 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
     reached: list[tuple[float, int]] = []
     texts: list[str] = []
     finished = []
+    nav: list[tuple] = []             # (t_s, nav lat, nav lon, truth lat, truth lon): the estimate's own error
 
     def record(msg):
         t = msg.get_type()
@@ -132,6 +135,8 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
             truth.append((msg.time_usec * 1e-6, msg.lat * 1e-7, msg.lon * 1e-7, -msg.alt / 1000.0))
         elif comp != AUTOPILOT_COMPONENT:
             return
+        elif t == "GLOBAL_POSITION_INT" and truth:
+            nav.append((truth[-1][0], msg.lat * 1e-7, msg.lon * 1e-7, truth[-1][1], truth[-1][2]))
         elif t == "MISSION_ITEM_REACHED":
             reached.append((truth[-1][0] if truth else 0.0, msg.seq))
         elif t == "STATUSTEXT":
@@ -155,6 +160,8 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
         frame = LocalFrame(truth[0][1], truth[0][2])
         # The origin comes from the first surface GPS fix once the navigation has initialised.
         rig.gcs.wait(lambda: any(t.startswith("Origin set") for t in texts), 30.0, "the navigation origin")
+        # The origin is one fix; let the filter average the surface fixes before the dive takes GPS away.
+        rig.run_until(rig.sim_time_s() + o.surface_wait_s, wall_timeout_s=60.0)
         client.mission_upload(items)
         deadline = time.monotonic() + 20.0
         while True:
@@ -198,6 +205,12 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
     figures = tracking_figures(truth, reached, wps, frame, o.survey_from,
                                linear_depth=int(o.params.get("WPNAV_DPROF", 1)) == 1)
     complete = bool(finished) or (bool(got) and got[-1] == expected[-1])
+    # The navigation's horizontal error (autopilot estimate against truth) over the judged legs: the
+    # part of the cross-track error that no guidance law can remove.
+    t_first = reached[o.survey_from][0] if len(reached) > o.survey_from else math.inf
+    t_last = reached[-1][0] if reached else -math.inf
+    nav_err = [math.dist(frame.to_ned(a, b), frame.to_ned(c, d)) for t, a, b, c, d in nav if t_first <= t <= t_last]
+    at_auto = [math.dist(frame.to_ned(a, b), frame.to_ned(c, d)) for t, a, b, c, d in nav if t >= t_auto][:1]
     summary = {
         "waypoints_total": len(expected),
         "waypoints_reached": len(set(got) & set(expected)),
@@ -206,6 +219,8 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
         "mission_complete": complete,
         "mission_time_s": (finished[0] if finished else t_end) - t_auto,
         **figures,
+        "nav_error_mean_m": sum(nav_err) / len(nav_err) if nav_err else float("nan"),
+        "nav_error_at_auto_m": at_auto[0] if at_auto else float("nan"),
         "current_ned_m_s": list(o.current_ned_m_s) if current_applied else [0.0, 0.0, 0.0],
         "current_applied": current_applied,
         "sim_time_s": t_end,
