@@ -11,7 +11,7 @@ import sys
 import pytest
 
 from tools.harness import REPO
-from tools.mission_run import MissionRunOptions, run_mission, tracking_figures
+from tools.mission_run import tracking_figures
 from tools.mavclient import mission_item
 from tools.scenarios_lawnmower import CRITERIA, lawnmower_mission, lawnmower_waypoints_ne
 

@@ -245,7 +245,8 @@ def render(s: dict) -> str:
     lines = [
         f"mode {s['mode'] or '-'}   {'ARMED' if s['armed'] else 'disarmed' if s['armed'] is not None else '-'}"
         f"   mission item {f(s['mission_seq'], 'd')}",
-        f"depth {f(s['depth_m'], '.2f')} m   heading {f(s['heading_deg'], '.1f')} deg   "
+        f"depth {f(s['depth_m'], '.2f')} m   heading "
+        f"{f(None if s['heading_deg'] is None else round(s['heading_deg'], 1) % 360.0, '.1f')} deg   "
         f"speed {f(s['speed_m_s'], '.2f')} m/s",
         f"position {f(s['lat_deg'], '.7f')} {f(s['lon_deg'], '.7f')}",
         f"controller {ctl}",
