@@ -167,3 +167,24 @@ def test_mission_file_helpers_keep_every_digit(tmp_path):
     save_mission_file(path, items)
     back = load_mission_file(path)
     assert [(w.x, w.y, w.z) for w in back] == [(w.x, w.y, w.z) for w in items]
+
+
+def test_unused_command_parameters_may_be_nan(vehicle):
+    """MAVSDK fills the parameters a command does not read with NaN; NaN where a command reads is refused."""
+    nan, inf = float("nan"), float("inf")
+    gcs = vehicle["rig"].gcs
+    rig = vehicle["rig"]
+    deadline = time.monotonic() + 20
+    while gcs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, nan, nan, nan, nan, nan, nan) != \
+            mavlink.MAV_RESULT_ACCEPTED:
+        assert time.monotonic() < deadline, gcs.statustexts[-3:]
+        rig.gcs.poll(0.2)                                  # until the navigation is ready
+    assert gcs.command(mavlink.MAV_CMD_DO_SET_MODE, 1, 2, nan, nan, nan, nan, nan) == mavlink.MAV_RESULT_ACCEPTED
+    assert gcs.command(mavlink.MAV_CMD_DO_SET_MODE, 1, nan) == mavlink.MAV_RESULT_DENIED      # which mode?
+    assert gcs.command(mavlink.MAV_CMD_DO_CHANGE_SPEED, 0, 0.5, nan, nan) == mavlink.MAV_RESULT_ACCEPTED
+    assert gcs.command(mavlink.MAV_CMD_DO_CHANGE_SPEED, 0, nan) == mavlink.MAV_RESULT_DENIED
+    assert gcs.command(mavlink.MAV_CMD_DO_CHANGE_SPEED, 0, 0.5, inf) == mavlink.MAV_RESULT_DENIED
+    assert gcs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, nan, nan, nan, nan, nan, nan) == \
+        mavlink.MAV_RESULT_ACCEPTED
+    hb = gcs.wait_message("HEARTBEAT", 5)
+    assert hb.custom_mode == 2 and not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
