@@ -26,11 +26,17 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from . import guidance
+from .adaptive import all_params as adaptive_params
+from .adaptive import layer as adaptive_layer
+from .adaptive.layer import AdaptiveLayer
+from .control import predictive, selftuning, supervisor
 from .clock import LockstepClock, MonotonicClock
 from .control import layer as control_layer
 from .control.allocation import Allocator
 from .coordination import modes as modes_module
-from .coordination.modes import AUTO, GUIDED, ModeManager
+from .coordination import faults as faults_module
+from .coordination.faults import Action, FaultInputs, FaultMonitor, load_nominal_model, sent_wrench
+from .coordination.modes import AUTO, GUIDED, SURFACE, ModeManager
 from .guidance.executor import CurrentChanged, ItemReached, MissionFinished
 from .links.gcs import DEFAULT_STREAMS_HZ, STREAM_IDS, GroundStationLink
 from .links.param_protocol import ParamProtocol, ftp_nak_reply, preflight_storage
@@ -54,6 +60,10 @@ PARAMS = [
 ]
 
 N_CONTROLS = 16
+HEALTH_PERIOD_S = 0.1     # fault persistence is 0.5 s: a 0.1 s old health keeps detection within 1 s
+# Lockstep frames are one period apart (a re-sent frame repeats its time). A frame stamped
+# before the last answered one, or this far after it, is not from the plant's clock: refused.
+MAX_FRAME_STEP_S = 5.0
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
@@ -67,13 +77,14 @@ PX4_MODES = {(1, 0): modes_module.MANUAL, (2, 0): modes_module.ALT_HOLD, (3, 0):
 
 def all_param_defs() -> list[ParamDef]:
     """Every parameter the autopilot declares, in a stable order (the MAVLink index)."""
-    return [*PARAMS, *modes_module.PARAMS, *control_layer.PARAMS, *NAV_PARAMS, *mission_items.PARAMS,
+    return [*PARAMS, *modes_module.PARAMS, *faults_module.PARAMS, *control_layer.PARAMS, *adaptive_layer.PARAMS, *adaptive_params(),
+            *selftuning.PARAMS, *predictive.PARAMS, *supervisor.PARAMS, *NAV_PARAMS, *mission_items.PARAMS,
             *guidance.PARAMS]
 
 
 class Autopilot:
     def __init__(self, params: ParamRegistry, frame, sim: MavlinkUdp, gcs: MavlinkUdp, lockstep: bool = True,
-                 state_dir: Path | None = None):
+                 state_dir: Path | None = None, vehicle_file: Path | None = None):
         self.params = params
         self.lockstep = lockstep
         self.clock = LockstepClock() if lockstep else MonotonicClock()
@@ -85,6 +96,17 @@ class Autopilot:
         self.param_store = ParamStore(state_dir / "params.param") if state_dir else None
         self.modes = ModeManager(params, context=self)
         self.control = control_layer.ControlLayer(params, Allocator(frame))
+        self.adaptive = AdaptiveLayer(params)
+        model = None
+        if vehicle_file is not None:
+            try:
+                model = load_nominal_model(vehicle_file)
+            except ValueError as exc:
+                print(f"auv-autopilot: thruster check off: {exc}", file=sys.stderr)
+        self.faults = FaultMonitor(params, model)
+        self._health = None                  # NavHealth, refreshed at HEALTH_PERIOD_S (it costs ~100 us)
+        self._health_time_s = -1.0
+        self._depth_ref_m: float | None = None
         self.gcs = GroundStationLink(gcs, self)
         self.param_service = ParamProtocol(params, gcs.send, self.gcs.statustext)
         self.mission_service = MissionProtocol(
@@ -100,12 +122,14 @@ class Autopilot:
         self._last_frame_wall = time.monotonic()
         self.sim_link_timeouts = 0
         self.duplicate_frames = 0
+        self.refused_frames = 0
         self._sim_link_lost = False
         loop_hz = params["SCHED_LOOP_RATE"]
         self.scheduler = Scheduler(loop_hz, [
             Task("navigation", self._navigate, loop_hz, 2000),
             Task("coordination", self._coordinate, loop_hz, 500),
-            Task("control", self._control, loop_hz, 500),
+            Task("adaptive", self._adapt, 1.0 / params["ID_SAMPLE_S"], 3000),
+            Task("control", self._control, loop_hz, 1000),
             Task("services", self._services, loop_hz, 1000),
             Task("telemetry", self.gcs.send_streams, loop_hz, 2000),
         ], timer_us=lambda: time.perf_counter() * 1e6)
@@ -145,8 +169,16 @@ class Autopilot:
         ib.clear_new()
         self.nav_state = nav.state if nav.initialised else None
 
+    def nav_health(self, now_s: float | None = None):
+        """The navigation health, at most HEALTH_PERIOD_S old (it is too costly for every cycle)."""
+        now_s = self.clock.now() if now_s is None else now_s
+        if self._health is None or not 0.0 <= now_s - self._health_time_s < HEALTH_PERIOD_S:
+            self._health = self.nav.health
+            self._health_time_s = now_s
+        return self._health
+
     def nav_ok(self) -> bool:
-        return self.nav_state is not None and self.nav.health.good_to_control
+        return self.nav_state is not None and self.nav.good_to_control
 
     def position_ok(self) -> bool:
         return self.nav.origin is not None
@@ -162,9 +194,44 @@ class Autopilot:
             elif isinstance(event, MissionFinished):
                 self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, "Mission complete")
         self.modes.mode.events.clear()
+        self._diagnose(now_s)
         for event in self.modes.events:
             self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, event)
         self.modes.events.clear()
+
+    def _diagnose(self, now_s: float) -> None:
+        """Fault diagnosis and the failsafe actions (seed 001 Fig. 6: fault -> emergency response)."""
+        nav = self.nav_state
+        inputs = FaultInputs(
+            time_s=now_s, wall_time_s=time.monotonic(),
+            nav=self.nav_health(now_s) if self.nav.initialised else None,
+            depth_m=nav.depth_m if nav else None, gcs_last_heartbeat_wall_s=self.gcs.last_heartbeat_s,
+            sim_link_lost=self._sim_link_lost, armed=self.modes.armed,
+            wrench=sent_wrench(self.control.allocator, self._commands), wrench_limited=self.control.limited,
+            velocity_body_m_s=nav.velocity_body_m_s if nav else None,
+            body_rate_rad_s=nav.body_rate_rad_s if nav else None,
+            roll_rad=nav.roll_rad if nav else 0.0, pitch_rad=nav.pitch_rad if nav else 0.0)
+        for event in self.faults.update(inputs):
+            severity = mavlink.MAV_SEVERITY_CRITICAL if event.onset and event.action >= Action.FIXED_PID \
+                else mavlink.MAV_SEVERITY_WARNING
+            self.gcs.statustext(severity, event.text)
+            if event.onset and self.modes.armed:
+                self._failsafe(event.action)
+        fallback = any(self.faults.action_of(n) == Action.FIXED_PID for n in self.faults.active)
+        self.control.heading.fallback = self.control.depth.fallback = fallback
+
+    def _failsafe(self, action: Action) -> None:
+        nav = self.nav_state
+        if action == Action.HOLD and self.modes.failsafe_hold(nav):
+            return
+        if action in (Action.HOLD, Action.SURFACE):
+            ok, _ = self.modes.set_mode(SURFACE, nav, nav is not None, self.position_ok())
+            if ok:
+                return
+            action = Action.CUT_THRUST                # cannot hold or surface under control: float up
+        if action == Action.CUT_THRUST:
+            self.modes.disarm()
+            self.gcs.statustext(mavlink.MAV_SEVERITY_EMERGENCY, "Thrust cut: floating up")
 
     def _control(self, now_s: float) -> None:
         if not self.modes.armed or self.nav_state is None:
@@ -172,7 +239,21 @@ class Autopilot:
             self.control.reset()
             return
         setpoints = self.modes.run(self.nav_state)
+        self._depth_ref_m = setpoints.depth_m
         self._commands = self.control.update(setpoints, self.nav_state, self.scheduler.period_s)
+        self.adaptive.observe(self.control.u_heading, self.control.u_depth, self.scheduler.period_s)
+
+    def _adapt(self, now_s: float) -> None:
+        """Adaptive layer: identify, judge validity, retune and let the supervisors choose (seed 001 Fig. 6)."""
+        if self.nav_state is None or not self.modes.armed:
+            return
+        self.adaptive.update(now_s, self.nav_state, self.control.u_depth, self._depth_ref_m)
+        for loop, estimate in ((self.control.heading, self.adaptive.heading_estimate),
+                               (self.control.depth, self.adaptive.depth_estimate)):
+            loop.apply(estimate, now_s)
+            for event in loop.events:
+                self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, event.text(loop.name))
+            loop.events.clear()
 
     def _services(self, now_s: float) -> None:
         # The ground-station microservices talk to a peer that lives in real
@@ -203,6 +284,14 @@ class Autopilot:
             if self.inbox.frame_time_usec == self._last_answered_usec and self._last_reply is not None:
                 self.duplicate_frames += 1                  # sitl re-sent a frame: answer it again, run nothing
                 self.sim.send_bytes(self._last_reply)
+                return
+            if self._last_answered_usec >= 0 and not (
+                    0 < self.inbox.frame_time_usec - self._last_answered_usec <= MAX_FRAME_STEP_S * 1e6):
+                # One forged far-future stamp would otherwise stop the clock (and navigation,
+                # telemetry) for good; a stamp in the past would run an extra control cycle.
+                self.refused_frames += 1
+                self.inbox.time_s = self._last_answered_usec * 1e-6
+                self.inbox.frame_time_usec = self._last_answered_usec
                 return
             self.clock.advance_to(self.inbox.time_s)
             self.scheduler.tick(self.clock.now())
@@ -254,23 +343,25 @@ class Autopilot:
             "cycle_median_us": float(np.median(cycles)),
             "cycle_p99_us": float(np.percentile(cycles, 99)),
             "duplicate_frames": self.duplicate_frames,
+            "refused_frames": self.refused_frames,
             "sim_link_timeouts": self.sim_link_timeouts,
             "sim_bad_packets": self.sim.bad_packets,
             "gcs_bad_packets": self.gcs.link.bad_packets,
             "gcs_refused": self.gcs.refused,
             "armed": self.modes.armed,
             "mode": self.modes.mode.number,
+            "faults": self.faults.report(),
         })
         return rep
 
     def failsafe_active(self) -> bool:
-        return False
+        return bool(self.faults.active)
 
     def load(self) -> float:
         return self.scheduler.load
 
     def dropped_packets(self) -> int:
-        return self.sim.bad_packets + self.gcs.link.bad_packets
+        return self.sim.bad_packets + self.gcs.link.bad_packets + self.refused_frames
 
     def commands(self) -> list[float]:
         return [float(c) for c in self._commands]
@@ -284,18 +375,22 @@ class Autopilot:
         return self.to_geo(*self.nav_state.position_ned_m[:2])
 
     def sensor_bits(self) -> tuple[int, int, int]:
-        present, enabled, health = sys_status_sensor_bits(self.nav.health)
+        present, enabled, health = sys_status_sensor_bits(self.nav_health())
         # MAVProxy prints "fence breach" unless the geofence bit is healthy; there is no fence.
         fence = mavlink.MAV_SYS_STATUS_GEOFENCE
         motors = mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
         return present | fence | motors, enabled | fence | motors, health | fence | motors
 
     def ekf_status_fields(self) -> dict:
-        return ekf_status_report_fields(self.nav.health, self.nav.config)
+        return ekf_status_report_fields(self.nav_health(), self.nav.config)
 
     def named_values(self) -> dict[str, float]:
-        w = self.control.wrench
-        return {"U_DEP": float(w[2]), "U_HDG": float(w[5]), "LOAD": self.scheduler.load}
+        c = self.control
+        out = {"U_DEP": c.u_depth, "U_HDG": c.u_heading, "LOAD": self.scheduler.load,
+               "LAW_H": float(supervisor.LAW_INDEX[c.heading.switch.active]),
+               "LAW_D": float(supervisor.LAW_INDEX[c.depth.switch.active])}
+        out.update(self.adaptive.named_values())
+        return out
 
     def mission_current_message(self):
         state = mavlink.MISSION_STATE_ACTIVE if self.modes.mode.number == AUTO else mavlink.MISSION_STATE_NOT_STARTED

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from .app import Autopilot, all_param_defs
 from .control.allocation import load_frame
-from .links.udp import MavlinkUdp
+from .links.udp import MavlinkUdp, load_signing_key
 from .params import ParamError, ParamRegistry, load_yaml_defaults
 
 PARAMS_DIR = Path(__file__).resolve().parent.parent / "params"
@@ -54,6 +54,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="YAML file of parameter defaults (default params/autopilot.yaml)")
     p.add_argument("--state-dir", default=None,
                    help="where the user's parameters and the mission are kept (default $XDG_STATE_HOME/auvpilot)")
+    p.add_argument("--signing-key", metavar="FILE", default=None,
+                   help="MAVLink 2 signing on the ground-station link: FILE holds the 32-byte key, or a passphrase "
+                        "(hashed with SHA-256 as MAVProxy's 'signing key' does). Unsigned packets other than "
+                        "HEARTBEAT are refused and counted")
     p.add_argument("--stats-json", action="store_true",
                    help="at exit, print the scheduler's task figures and cycle times as one JSON line")
     return p
@@ -77,10 +81,12 @@ def main(argv: list[str] | None = None) -> int:
         frame = load_frame(vehicle)
         sim = MavlinkUdp(("127.0.0.1", 0), [args.sim])
         gcs = MavlinkUdp(args.gcs_bind, gcs_outputs)
+        if args.signing_key:
+            gcs.setup_signing(load_signing_key(args.signing_key))
     except (OSError, ValueError) as exc:
         print(f"auv-autopilot: {exc}", file=sys.stderr)
         return 2
-    app = Autopilot(params, frame, sim, gcs, lockstep=not args.realtime, state_dir=state_dir)
+    app = Autopilot(params, frame, sim, gcs, lockstep=not args.realtime, state_dir=state_dir, vehicle_file=vehicle)
     try:
         app.param_store.load(params)
     except ParamError as exc:
@@ -92,7 +98,8 @@ def main(argv: list[str] | None = None) -> int:
     outs = ", ".join(f"{h}:{p}" for h, p in gcs_outputs)
     print(f"auv-autopilot: sim link to {args.sim[0]}:{args.sim[1]}, ground stations {outs} "
           f"(socket {gcs.address[0]}:{gcs.address[1]}), {'real time' if args.realtime else 'lockstep'}; "
-          f"bound to loopback only", file=sys.stderr, flush=True)
+          f"{'MAVLink 2 signing on the ground-station link; ' if gcs.signing else ''}bound to loopback only",
+          file=sys.stderr, flush=True)
     stopping = []
     signal.signal(signal.SIGTERM, lambda *_: stopping.append(1))
     try:
@@ -100,7 +107,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         pass
     if args.stats_json:
-        print(json.dumps(app.statistics()), flush=True)
+        stats = app.statistics()
+        stats["gcs_signing"] = gcs.signing_stats()
+        print(json.dumps(stats), flush=True)
     if app.reboot_requested:
         # MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: start again from the saved state, as a board would.
         sim.sock.close()

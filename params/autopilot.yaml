@@ -8,14 +8,22 @@
 DEP_KP: 150.0
 DEP_KD: 400.0
 DEP_KI: 10.0
-# Heading hold: I_z - N_rdot = 137.4 kg m^2, N_r = 41 N m s (params/vehicles/arctic.yaml).
-HDG_KP: 40.0
-HDG_KD: 90.0
-HDG_KI: 2.0
-# A small integrator limit: with 10 N m the integrator winds up in every
-# large turn and the heading overshoots ~18 deg after a 90 deg corner (survey
-# lanes: 0.60 m cross-track MAE with 10, 0.42 m with 2, 0.41 m with HDG_KI 0).
-HDG_IMAX: 2.0
+# Heading hold with the 3 s heading dead time of seed 001 (7.1.1): Kp 7 and Kd 25 control
+# units per deg (and deg/s) on K = 0.0286, tau = 3.35 s give 57 deg phase and 2.5 gain margin.
+HDG_KP: 7.9
+HDG_KD: 28.0
+HDG_KI: 0.3
+
+# Navigation noise model for the IMU the Arctic AUV simulation carries
+# (ADIS16448 figures, params/vehicles/arctic.yaml sensors.imu): an EKF tuned
+# for a better IMU than it has trusts the accelerometer too long and its
+# vertical velocity wanders by centimetres per second.
+NAV_GYR_ND: 3.4e-4
+NAV_GB_RW: 3.9e-5
+NAV_ACC_ND: 0.004
+NAV_AB_RW: 0.006
+NAV_AB_INIT_SD: 0.02
+
 # Path following at survey speed (1 knot): a 4 m LOS lookahead halves the
 # cross-track error of the 8 m default on tools/scenarios_lawnmower.py
 # (calm sea: 0.38 m against 0.65 m mean absolute error).

@@ -5,7 +5,7 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.mission import MissionItem, MissionProtocol, MissionStore
+from autopilot.mission import MissionProtocol, MissionStore
 from autopilot.mission.store import format_wpl, read_wpl
 
 GCS = (255, 190)
@@ -264,7 +264,10 @@ def test_set_current_and_do_set_mission_current(rig):
     assert proto.do_set_mission_current(-1, 1) == mavlink.MAV_RESULT_ACCEPTED and store.current_seq == 1
     assert proto.do_set_mission_current(7, 0) == mavlink.MAV_RESULT_FAILED
     assert proto.do_set_mission_current(1, 3) == mavlink.MAV_RESULT_DENIED
-    assert currents == [(2, False), (1, False), (1, True)]
+    assert proto.do_set_mission_current(math.nan, 0) == mavlink.MAV_RESULT_DENIED
+    assert proto.do_set_mission_current(2, math.nan) == mavlink.MAV_RESULT_ACCEPTED
+    assert proto.do_set_mission_current(1, 0) == mavlink.MAV_RESULT_ACCEPTED
+    assert currents == [(2, False), (1, False), (1, True), (2, False), (1, False)]
     assert sent[-1].total == 3
 
 
@@ -284,3 +287,11 @@ def test_messages_for_other_vehicles_ignored(rig):
     assert not proto.handle(Gcs()(mavlink.MAVLink_mission_count_message(7, 1, 2, 0)), 0.0)
     assert not proto.handle(Gcs()(mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3)), 0.0)
     assert sent == []
+
+
+def test_partial_lists_answered_unsupported(rig):
+    store, proto, sent, *_ = rig
+    proto.handle(Gcs()(mavlink.MAVLink_mission_write_partial_list_message(1, 1, 0, 1, 0)), 0.0)
+    assert sent[-1].get_type() == "MISSION_ACK" and sent[-1].type == mavlink.MAV_MISSION_UNSUPPORTED
+    proto.handle(Gcs()(mavlink.MAVLink_mission_request_partial_list_message(1, 1, 0, 1, 0)), 0.0)
+    assert sent[-1].type == mavlink.MAV_MISSION_UNSUPPORTED and len(sent) == 2

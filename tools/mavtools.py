@@ -86,8 +86,16 @@ def register(sub) -> None:
     _common(p)
 
 
-def main(args) -> int:
-    """Run the tool named by ``args.tool``; returns the exit code."""
+def main(argv: list[str] | None = None) -> int:
+    """``auv TOOL ...`` for one of TOOLS (argv starts with the tool's name); returns the exit code."""
+    parser = argparse.ArgumentParser(prog="auv", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    register(parser.add_subparsers(dest="tool", required=True))
+    return run(parser.parse_args(sys.argv[1:] if argv is None else argv))
+
+
+def run(args) -> int:
+    """Run the tool named by ``args.tool`` (parsed by ``register``'s parsers)."""
     link = None
     try:
         link = MavutilLink(args.connect)

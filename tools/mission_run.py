@@ -263,8 +263,14 @@ def add_arguments(p) -> None:
     p.add_argument("--current", default=None, metavar="N,E,D", help="sea current (m/s), where sitl has it")
 
 
+def builtin_scenarios() -> set[str]:
+    """Scenario names run by code here (tools/scenarios_lawnmower.py) rather than by a YAML file."""
+    from .scenarios_lawnmower import SCENARIOS
+    return set(SCENARIOS)
+
+
 def main(args) -> int:
-    """`auv run --mission FILE` or `auv run --scenario lawnmower`."""
+    """`auv run --mission FILE` or `auv run --scenario lawnmower` (parsed by tools/run.py)."""
     from .scenarios_lawnmower import SCENARIOS
 
     current = tuple(float(c) for c in args.current.split(",")) if getattr(args, "current", None) else None

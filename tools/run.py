@@ -32,7 +32,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--vehicle", default="arctic")
     p.add_argument("--seed", type=int, default=0, help="sensor noise seed")
     p.add_argument("--tlog", default=None, help="telemetry log path (default logs/run-<time>.tlog)")
-    p.add_argument("--scenario", default=None, help="a built-in scenario by name (lawnmower)")
+    p.add_argument("--scenario", default=None,
+                   help="run a scenario file (a name under params/scenarios/ or a YAML path) instead of the dive; "
+                        "built in: lawnmower (tools/scenarios_lawnmower.py)")
     mission_run.add_arguments(p)                     # --mission FILE, --time-limit, --law, --current
 
 
@@ -80,9 +82,16 @@ def run(args) -> dict:
     return summary
 
 
-def main(args) -> int:
-    if args.mission or args.scenario:
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="auv run", description=__doc__)
+    add_arguments(parser)
+    args = parser.parse_args(argv)
+    if args.mission or args.scenario in mission_run.builtin_scenarios():
         return mission_run.main(args)
+    if args.scenario:
+        from . import scenario
+        forwarded = [args.scenario] + (["--json"] if args.json else []) + (["--tlog", args.tlog] if args.tlog else [])
+        return scenario.main(forwarded)
     try:
         summary = run(args)
     except (RuntimeError, TimeoutError, OSError) as exc:

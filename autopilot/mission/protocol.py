@@ -126,10 +126,13 @@ class MissionProtocol:
         """MAV_CMD_DO_SET_MISSION_CURRENT; returns the MAV_RESULT for the COMMAND_ACK.
 
         param1: seq, or -1 to keep the current item; param2: 1 resets the
-        mission (jump counters), 0 not, anything else is DENIED. A seq out of
+        mission (jump counters), 0 or NaN (an "empty" field) not, anything
+        else is DENIED. A seq out of
         range is FAILED (as the command's spec says). MISSION_CURRENT is sent
         on success whether or not the item changed.
         """
+        if math.isnan(param2):
+            param2 = 0.0
         if param2 not in (0.0, 1.0) or not math.isfinite(param1) or param1 != int(param1):
             return mavlink.MAV_RESULT_DENIED
         seq = int(param1)
@@ -288,6 +291,10 @@ class MissionProtocol:
         else:
             self._ack(partner, msg.mission_type, mavlink.MAV_MISSION_UNSUPPORTED)
 
+    def _on_partial(self, msg, now_s: float) -> None:
+        # Partial reads/writes are optional in the spec; say so rather than leave the GCS waiting.
+        self._ack(_partner(msg), msg.mission_type, mavlink.MAV_MISSION_UNSUPPORTED)
+
     def _on_set_current(self, msg, now_s: float) -> None:
         if self.store.set_current(msg.seq):
             self.on_set_current(self.store.current_seq, False)
@@ -312,6 +319,8 @@ class MissionProtocol:
         "MISSION_ACK": _on_ack,
         "MISSION_CLEAR_ALL": _on_clear,
         "MISSION_SET_CURRENT": _on_set_current,
+        "MISSION_WRITE_PARTIAL_LIST": _on_partial,
+        "MISSION_REQUEST_PARTIAL_LIST": _on_partial,
     }
 
 
