@@ -92,7 +92,7 @@ def session(tmp_path_factory):
     rig.start()
     mp = None
     try:
-        rig.gcs.wait_autopilot(15)
+        rig.gcs.wait_autopilot(60)
         mp = MavProxy(port, home, rig)
         mp.expect(r"Detected vehicle 1:1", 20)
         client = VehicleClient(RigLink(rig.gcs), target_system=1)
@@ -151,7 +151,7 @@ def test_wp_load_and_list_keep_home_on_seq_0(session):
 
 def test_mode_by_name_arm_and_fly_the_file(session):
     mp, rig, reached = session["mp"], session["rig"], session["reached"]
-    rig.gcs.wait(lambda: any(t.startswith("Origin set") for t in rig.gcs.statustexts), 30, "the origin")
+    rig.gcs.wait(lambda: any(t.startswith("Origin set") for t in rig.gcs.statustexts), 60, "the origin")
     mp.send("mode ALT_HOLD")
     mp.expect(r"DO_SET_MODE: ACCEPTED")
     rig.gcs.wait(lambda: rig.gcs.get("HEARTBEAT").custom_mode == 2, 5, "ALT_HOLD in the heartbeat")
@@ -160,7 +160,7 @@ def test_mode_by_name_arm_and_fly_the_file(session):
     rig.gcs.wait(lambda: rig.gcs.get("HEARTBEAT").base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED, 5, "armed")
     mp.send("mode AUTO")
     mp.expect(r"DO_SET_MODE: ACCEPTED")
-    rig.gcs.wait(lambda: len(reached) >= 2, 60, "both waypoints reached")
+    rig.gcs.wait(lambda: len(reached) >= 2, 180, "both waypoints reached")
     # The file's seq 0 is home: never flown; the first item flown is the file's first waypoint.
     assert reached[:2] == [1, 2]
     mp.send("disarm")

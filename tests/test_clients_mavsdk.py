@@ -37,14 +37,14 @@ def session(tmp_path_factory):
     rig.gcs.handlers.append(lambda m: reached.append(m.seq) if m.get_type() == "MISSION_ITEM_REACHED" else None)
     rig.start()
     try:
-        rig.gcs.wait_autopilot(15)
+        rig.gcs.wait_autopilot(60)
         yield {"rig": rig, "port": port, "reached": reached, "dir": tmp_path_factory.mktemp("mavsdk"),
                "client": VehicleClient(RigLink(rig.gcs), target_system=1)}
     finally:
         rig.stop()
 
 
-def run(session, body, timeout_s=90.0):
+def run(session, body, timeout_s=300.0):
     """Run ``body(system)`` in one MAVSDK session while the Rig's ground station keeps reading."""
     from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 
@@ -126,7 +126,7 @@ def test_px4_style_mission_arm_start_hold_and_telemetry(session):
     from mavsdk.asyncio.plugins.telemetry.telemetry import TelemetryAsync
 
     rig, reached = session["rig"], session["reached"]
-    rig.gcs.wait(lambda: any(t.startswith("Origin set") for t in rig.gcs.statustexts), 30, "the origin")
+    rig.gcs.wait(lambda: any(t.startswith("Origin set") for t in rig.gcs.statustexts), 60, "the origin")
     # PX4 convention: seq 0 is the first item to fly (GLOBAL_RELATIVE_ALT_INT), the same two waypoints.
     items = [MissionItem(seq=i, frame=mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, command=16, current=int(i == 0),
                          autocontinue=1, param1=0.0, param2=2.0, param3=0.0, param4=math.nan,
@@ -157,7 +157,7 @@ def test_px4_style_mission_arm_start_hold_and_telemetry(session):
         assert armed is True
         await mission.start_mission()                        # DO_SET_MODE(1, 4, 4): PX4 AUTO.MISSION
         await until(lambda: rig.gcs.get("HEARTBEAT").custom_mode == AUTO, 5, "AUTO")
-        await until(lambda: len(reached) >= 2, 60, "both waypoints reached")
+        await until(lambda: len(reached) >= 2, 180, "both waypoints reached")
         await action.hold()                                  # DO_SET_MODE(1, 4, 3): PX4 AUTO.LOITER
         await until(lambda: rig.gcs.get("HEARTBEAT").custom_mode == POSHOLD, 5, "POSHOLD")
         depth_m = -(await telemetry.position()).relative_altitude_m

@@ -46,8 +46,9 @@ def test_lawnmower_survey_meets_its_criteria(tmp_path):
     for key in ("waypoints_reached", "waypoints_total", "cross_track_mae_m", "depth_rms_m", "ok", "law",
                 "current_applied"):
         assert key in s
-    assert s["waypoints_total"] == 10 and s["reached_seq"] == list(range(2, 12))
+    assert s["waypoints_total"] == 10 and s["reached_seq"] == list(range(2, 12)), s["reached_seq"]
     if s["current_applied"] and not s["ok"]:
+        # Every waypoint reached, but tracking misses: the known cross-current limitation only.
         pytest.xfail(f"0.3 m/s cross current: heading-based guidance without crab compensation "
                      f"(cross-track MAE {s['cross_track_mae_m']:.2f} m; docs/CLIENTS.md)")
     assert s["cross_track_mae_m"] <= CRITERIA["cross_track_mae_m"]

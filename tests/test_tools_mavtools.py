@@ -30,7 +30,7 @@ WPL = """QGC WPL 110
 def vehicle():
     port = free_udp_port()
     with Rig(RigOptions(autopilot_args=["--gcs", f"127.0.0.1:{port}"])) as rig:
-        rig.gcs.wait_autopilot(15)
+        rig.gcs.wait_autopilot(60)
         yield {"rig": rig, "connect": f"udpin:127.0.0.1:{port}"}
 
 
@@ -116,7 +116,7 @@ def test_mode_arm_disarm(vehicle, capsys):
     auv(vehicle, capsys, "mission", "clear")
     code, _, err = auv(vehicle, capsys, "mode", "AUTO")
     assert code == 1 and "DENIED" in err
-    deadline = time.monotonic() + 20
+    deadline = time.monotonic() + 60
     while True:
         code, out, err = auv(vehicle, capsys, "arm")
         if code == 0 or time.monotonic() > deadline:
@@ -174,7 +174,7 @@ def test_unused_command_parameters_may_be_nan(vehicle):
     nan, inf = float("nan"), float("inf")
     gcs = vehicle["rig"].gcs
     rig = vehicle["rig"]
-    deadline = time.monotonic() + 20
+    deadline = time.monotonic() + 60
     while gcs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, nan, nan, nan, nan, nan, nan) != \
             mavlink.MAV_RESULT_ACCEPTED:
         assert time.monotonic() < deadline, gcs.statustexts[-3:]

@@ -161,7 +161,7 @@ class VehicleClient:
 
     def _keepalive(self) -> None:
         now = time.monotonic()
-        if self.target_system is not None and now - self._last_gcs_heartbeat >= 1.0:
+        if self.heartbeat_at is not None and now - self._last_gcs_heartbeat >= 1.0:
             self._last_gcs_heartbeat = now
             self.link.send(self.mav.heartbeat_encode(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0))
 

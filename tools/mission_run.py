@@ -154,16 +154,17 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
             break
     try:
         rig.start()
-        client = VehicleClient(RigLink(rig.gcs), target_system=1, timeout_s=15.0)
-        client.wait_heartbeat(15.0)
-        rig.gcs.wait(lambda: truth, 15.0, "sitl's ground truth")
+        # Generous: on a loaded machine the two processes take many seconds to import and start.
+        client = VehicleClient(RigLink(rig.gcs), target_system=1, timeout_s=60.0)
+        client.wait_heartbeat(60.0)
+        rig.gcs.wait(lambda: truth, 60.0, "sitl's ground truth")
         frame = LocalFrame(truth[0][1], truth[0][2])
         # The origin comes from the first surface GPS fix once the navigation has initialised.
-        rig.gcs.wait(lambda: any(t.startswith("Origin set") for t in texts), 30.0, "the navigation origin")
+        rig.gcs.wait(lambda: any(t.startswith("Origin set") for t in texts), 60.0, "the navigation origin")
         # The origin is one fix; let the filter average the surface fixes before the dive takes GPS away.
         rig.run_until(rig.sim_time_s() + o.surface_wait_s, wall_timeout_s=60.0)
         client.mission_upload(items)
-        deadline = time.monotonic() + 20.0
+        deadline = time.monotonic() + 60.0
         while True:
             try:
                 client.arm()
