@@ -160,7 +160,9 @@ def test_mode_by_name_arm_and_fly_the_file(session):
     rig.gcs.wait(lambda: rig.gcs.get("HEARTBEAT").base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED, 5, "armed")
     mp.send("mode AUTO")
     mp.expect(r"DO_SET_MODE: ACCEPTED")
-    rig.gcs.wait(lambda: len(reached) >= 2, 180, "both waypoints reached")
+    t_auto = rig.sim_time_s()
+    # About 30 s of simulated flight; 120 s is plenty, however slow the machine.
+    rig.gcs.wait(lambda: len(reached) >= 2 or rig.sim_time_s() > t_auto + 120, 180, "both waypoints reached")
     # The file's seq 0 is home: never flown; the first item flown is the file's first waypoint.
     assert reached[:2] == [1, 2]
     mp.send("disarm")

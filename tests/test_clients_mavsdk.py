@@ -157,7 +157,9 @@ def test_px4_style_mission_arm_start_hold_and_telemetry(session):
         assert armed is True
         await mission.start_mission()                        # DO_SET_MODE(1, 4, 4): PX4 AUTO.MISSION
         await until(lambda: rig.gcs.get("HEARTBEAT").custom_mode == AUTO, 5, "AUTO")
-        await until(lambda: len(reached) >= 2, 180, "both waypoints reached")
+        t_auto = rig.sim_time_s()
+        await until(lambda: len(reached) >= 2 or rig.sim_time_s() > t_auto + 120, 180, "both waypoints reached")
+        assert reached[:2] == [0, 1], (reached, rig.gcs.statustexts[-4:])
         await action.hold()                                  # DO_SET_MODE(1, 4, 3): PX4 AUTO.LOITER
         await until(lambda: rig.gcs.get("HEARTBEAT").custom_mode == POSHOLD, 5, "POSHOLD")
         depth_m = -(await telemetry.position()).relative_altitude_m
