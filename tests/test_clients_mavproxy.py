@@ -164,6 +164,6 @@ def test_mode_by_name_arm_and_fly_the_file(session):
     # About 30 s of simulated flight; 120 s is plenty, however slow the machine.
     rig.gcs.wait(lambda: len(reached) >= 2 or rig.sim_time_s() > t_auto + 120, 180, "both waypoints reached")
     # The file's seq 0 is home: never flown; the first item flown is the file's first waypoint.
-    assert reached[:2] == [1, 2]
+    assert reached[:2] == [1, 2], (reached, rig.gcs.statustexts[-4:])
     mp.send("disarm")
     mp.expect(r"COMPONENT_ARM_DISARM: ACCEPTED")
