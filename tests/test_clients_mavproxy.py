@@ -115,7 +115,9 @@ def test_param_fetch_set_and_show(session):
     m = mp.expect(r"Received (\d+) parameters", 15)
     assert int(m.group(1)) == count
     mp.send("param set WPNAV_SPEED 0.8")
-    session["rig"].gcs.poll(0.5)
+    deadline = time.monotonic() + 10                         # MAVProxy reads stdin in its own time
+    while client.param_get("WPNAV_SPEED") != pytest.approx(0.8, abs=1e-6) and time.monotonic() < deadline:
+        session["rig"].gcs.poll(0.2)
     assert client.param_get("WPNAV_SPEED") == pytest.approx(0.8, abs=1e-6)
     # MAVProxy's cache follows the PARAM_VALUE echo; a list still being paced out may land after it.
     for attempt in range(5):
