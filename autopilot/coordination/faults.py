@@ -20,6 +20,7 @@ Pure logic: time comes in the inputs, nothing here reads a clock.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 from enum import IntEnum
 from pathlib import Path
@@ -48,7 +49,8 @@ PARAMS = [
     ParamDef("FS_GCS_ENABLE", 1, description="GCS heartbeat lost (armed, after a first one): 0 off 1 warn 2 fixed PID "
              "3 hold 4 surface 5 cut thrust", **_ACT),
     ParamDef("FS_GCS_TIMEOUT", 5.0, 0.5, 600.0, "s", "GCS heartbeat older than this (wall clock) = lost"),
-    ParamDef("FS_EKF_ACTION", 4, description="navigation no longer good to control: action (see FS_GCS_ENABLE)", **_ACT),
+    ParamDef("FS_EKF_ACTION", 4, description="navigation no longer good to control: action (as FS_GCS_ENABLE)",
+             **_ACT),
     ParamDef("FS_DEPTH_ACTION", 5, description="depth (pressure) sensor unhealthy or stuck: action", **_ACT),
     ParamDef("FS_COMPASS_ACT", 1, description="compass unhealthy or stuck: action", **_ACT),
     ParamDef("FS_DVL_ACTION", 1, description="DVL lost (was healthy, now unhealthy / no bottom lock): action", **_ACT),
@@ -108,6 +110,7 @@ class NominalModel:
     inertia_kg_m2: tuple   # (I_x, I_y, I_z)
     thruster_tau_s: float  # mean rotor lag
     axes: tuple            # AxisModel for surge, heave, yaw
+    delays_s: tuple = (0.0, 0.0, 0.0)   # transport delay of the thrust on each of those axes
 
 
 def load_nominal_model(path: str | Path) -> NominalModel:
@@ -127,11 +130,14 @@ def load_nominal_model(path: str | Path) -> NominalModel:
         tau = sum(float(t.get("time_constant_s", 0.0)) for t in th) / len(th)
         # Axis capability: every thruster pushing its best way on this axis (its lower limit).
         cap = [0.0] * 6
+        delay = [0.0] * 6
         for t in th:
             d, r = [float(x) for x in t["direction"]], [float(x) for x in t["position_m"]]
             col = d + [r[1] * d[2] - r[2] * d[1], r[2] * d[0] - r[0] * d[2], r[0] * d[1] - r[1] * d[0]]
             f = min(float(t["max_forward_n"]), float(t["max_reverse_n"]))
             cap = [c + abs(b) * f for c, b in zip(cap, col)]
+            # An axis's thrust arrives as late as its slowest contributor (seed 001's 3 s heading dead time).
+            delay = [max(dl, float(t.get("delay_s", 0.0))) if abs(b) > 1e-9 else dl for dl, b in zip(delay, col)]
         axes = (
             AxisModel("surge", 0, m + added[0], float(lin["X_u"]), float(quad["X_uu"]), 0.0, cap[0]),
             AxisModel("heave", 2, m + added[2], float(lin["Z_w"]), float(quad["Z_ww"]), -buoy, cap[2]),
@@ -139,7 +145,7 @@ def load_nominal_model(path: str | Path) -> NominalModel:
         )
     except (yaml.YAMLError, KeyError, TypeError, ValueError, ZeroDivisionError) as exc:
         raise ValueError(f"{path}: vehicle file lacks what the thruster check needs: {exc!r}") from None
-    return NominalModel(m, added, inertia, tau, axes)
+    return NominalModel(m, added, inertia, tau, axes, (delay[0], delay[2], delay[5]))
 
 
 def sent_wrench(allocator, commands) -> tuple:
@@ -184,12 +190,19 @@ class _Debounce:
     cond_since: float | None = None
     absent_since: float | None = None
     active: bool = False
-    last: bool = False
+    last_t: float | None = None
 
     def step(self, cond: bool | None, t: float, persist_s: float, clear_s: float) -> str | None:
-        if cond is None:                        # not decidable this cycle: the last verdict stands
-            cond = self.last
-        self.last = cond
+        last_t, self.last_t = self.last_t, t
+        if cond is None:
+            # Not decidable this cycle: the state stands and the clocks stop, so persistence
+            # and hysteresis count only cycles that were actually judged.
+            if last_t is not None:
+                if self.cond_since is not None:
+                    self.cond_since += t - last_t
+                if self.absent_since is not None:
+                    self.absent_since += t - last_t
+            return None
         if not self.active:
             if not cond:
                 self.cond_since = None
@@ -238,11 +251,14 @@ class FaultMonitor:
         self._ekf_was_good = False
         self._dvl_was_healthy = False
         self._prev: tuple | None = None               # (time_s, nu (6), rotor-lagged X, Z, N)
+        self._cmd_hist: deque = deque()               # (time_s, (X, Z, N) sent): the transport delay
         self._filters = [_LowPass2() for _ in range(9)]   # per axis: residual, commanded force, error bound
         self.ratio: dict[str, float] = {}             # normalised residual per axis, last judged (telemetry)
-        self._axis_bad: dict[str, bool] = {}          # last verdict per axis (kept while not judgeable)
+        self._axis = {ax.name: _Debounce() for ax in model.axes} if model else {}   # per-axis verdicts
         self.limited_cycles = 0
         self._realigns: tuple | None = None
+        self._axis_judged = False
+        self._thr_latency = 0.0
 
     # -- conditions (True: fault present, False: absent, None: cannot tell) --
     def _conditions(self, x: FaultInputs) -> dict[str, bool | None]:
@@ -262,8 +278,30 @@ class FaultMonitor:
         hb = x.gcs_last_heartbeat_wall_s
         c["gcs"] = x.armed and hb is not None and x.wall_time_s - hb > p["FS_GCS_TIMEOUT"]   # ArduSub's rule
         c["sim_link"] = bool(x.sim_link_lost)
-        c["thruster"] = self._thruster_condition(x) if p["FS_THR_ACTION"] else False
+        if p["FS_THR_ACTION"]:
+            c["thruster"] = self._thruster_condition(x)
+        else:
+            c["thruster"] = False
+            self._axis = {name: _Debounce() for name in self._axis}   # start afresh when re-enabled
         return c
+
+    def _delayed_command(self, t: float, cmd: tuple) -> tuple:
+        """Each axis's command as the thrusters deliver it now: sent delays_s ago (NaN if not yet known)."""
+        hist = self._cmd_hist
+        if not hist or t > hist[-1][0]:
+            hist.append((t, cmd))
+        delays = self.model.delays_s
+        while len(hist) > 1 and hist[1][0] <= t - max(delays) - 1e-9:
+            hist.popleft()
+        out = []
+        for j, delay in enumerate(delays):
+            value = math.nan
+            for ts, c in reversed(hist):
+                if ts <= t - delay + 1e-9:
+                    value = c[j]
+                    break
+            out.append(value)
+        return tuple(out)
 
     def _thruster_condition(self, x: FaultInputs) -> bool | None:
         m = self.model
@@ -271,7 +309,7 @@ class FaultMonitor:
             return None
         t, wr, prev, h = x.time_s, x.wrench, self._prev, x.nav
         nu = (*x.velocity_body_m_s[:3], *x.body_rate_rad_s[:3])
-        cmd = (wr[0], wr[2], wr[5])                       # surge, heave, yaw: the axes of m.axes
+        cmd = self._delayed_command(t, (wr[0], wr[2], wr[5]))   # surge, heave, yaw: the axes of m.axes
         if prev is not None and t == prev[0]:
             return None                                   # no new cycle (idle call in lockstep)
         # The velocities must be trustworthy and continuous: navigation good to control, velocity
@@ -285,7 +323,9 @@ class FaultMonitor:
             self._prev = (t, nu, cmd)
             for f in self._filters:
                 f.a = f.b = 0.0
-            return None
+            for d in self._axis.values():
+                d.step(None, t, 0.0, 0.0)                 # unjudged time does not count
+            return any(d.active for d in self._axis.values()) if self._axis_judged else None
         if x.wrench_limited:
             self.limited_cycles += 1
         p = self.params
@@ -314,6 +354,7 @@ class FaultMonitor:
                    (ad[1] - ad[0]) * (c * math.sqrt(u * u + v * v) + 0.5 * c * c))   # |u_r v_r - u v|
         alpha = 1.0 - math.exp(-dt / p["FS_THR_TAU_S"])
         mask, thresh, fmin = int(p["FS_THR_AXES"]), p["FS_THR_THRESH"], p["FS_THR_MIN"]
+        persist, clear = p["FS_PERSIST_S"], p["FS_CLEAR_S"]
         fl = self._filters
         for j, ax in enumerate(m.axes):
             i = ax.index
@@ -326,21 +367,26 @@ class FaultMonitor:
             d = dv[j]
             # the same (positive) filter on the bound keeps it a bound on the filtered error
             unc = fl[3 * j + 2].step(-ax.linear * d - ax.quadratic * (2.0 * abs(vm) * d + d * d) + bound_c[j], alpha)
+            verdict = None
+            deb = self._axis[ax.name]
             if not mask & (1 << j):
-                self._axis_bad.pop(ax.name, None)
-            elif abs(ref) >= fmin * ax.capability and (
+                deb.active, deb.cond_since = False, None
+                continue
+            if abs(ref) >= fmin * ax.capability and (
                     ax.name != "heave" or (x.depth_m is not None and x.depth_m >= _SURFACE_BAND_M)):
                 # else too little commanded, or at the surface: no verdict. A verdict either way
                 # must hold for every current up to the bound; in between, the last one stands.
                 self.ratio[ax.name] = res / ref
                 limit = thresh * abs(ref)
                 if abs(res) - unc > limit:
-                    self._axis_bad[ax.name] = True
+                    verdict = True
                 elif abs(res) + unc < limit:
-                    self._axis_bad[ax.name] = False
-        if not self._axis_bad:
-            return None
-        return any(self._axis_bad.values())
+                    verdict = False
+            started = deb.cond_since
+            if deb.step(verdict, t, persist, clear) == "onset":   # each axis debounced on judged cycles
+                self._thr_latency = t - started if started is not None else 0.0
+            self._axis_judged |= verdict is not None
+        return any(d.active for d in self._axis.values()) if self._axis_judged else None
 
     # -- the cycle ------------------------------------------------------------
     def update(self, x: FaultInputs) -> list[FaultEvent]:
@@ -353,18 +399,17 @@ class FaultMonitor:
             action = _ACTIONS[int(p[pname])]
             deb = self._deb[name]
             t = x.wall_time_s if clock == "wall" else x.time_s
+            persist_s, clear_s = (0.0, 0.0) if name == "thruster" else (persist, clear)  # per axis already
             if action == Action.DISABLED:
-                cond = False
-                clear_s = 0.0                              # a disabled fault clears at once
-            else:
-                clear_s = clear
+                cond, clear_s = False, 0.0                 # a disabled fault clears at once
             started = deb.cond_since
             absent = deb.absent_since
-            change = deb.step(cond, t, persist, clear_s)
+            change = deb.step(cond, t, persist_s, clear_s)
             if change == "onset":
                 self.active[name] = x.time_s
                 self.counts[name] += 1
-                self.latency_s[name] = t - started if started is not None else 0.0
+                self.latency_s[name] = self._thr_latency if name == "thruster" else (
+                    t - started if started is not None else 0.0)
                 events.append(FaultEvent(name, True, action, x.time_s, self.latency_s[name],
                                          self._text(name, label, action, x)))
             elif change == "clear":
@@ -375,7 +420,7 @@ class FaultMonitor:
 
     def _text(self, name: str, label: str, action: Action, x: FaultInputs) -> str:
         detail = ""
-        bad = [a for a, b in self._axis_bad.items() if b]
+        bad = [a for a, d in self._axis.items() if d.active and a in self.ratio]
         if name == "thruster" and bad:
             axis = max(bad, key=lambda a: abs(self.ratio[a]))
             detail = f" {axis} {100 * self.ratio[axis]:+.0f}%"
