@@ -87,7 +87,7 @@ def session(tmp_path_factory):
     home = tmp_path_factory.mktemp("mavproxy-home")
     port = free_udp_port()
     reached = []
-    rig = Rig(RigOptions(autopilot_args=["--gcs", f"127.0.0.1:{port}"], params={"WPNAV_SPEED": 1.0}))
+    rig = Rig(RigOptions(autopilot_args=["--gcs", f"127.0.0.1:{port}"]))
     rig.gcs.handlers.append(lambda m: reached.append(m.seq) if m.get_type() == "MISSION_ITEM_REACHED" else None)
     rig.start()
     mp = None
@@ -114,16 +114,16 @@ def test_param_fetch_set_and_show(session):
     mp.send("param fetch")
     m = mp.expect(r"Received (\d+) parameters", 15)
     assert int(m.group(1)) == count
-    mp.send("param set WPNAV_SPEED 0.8")
+    mp.send("param set WPNAV_SPEED 0.6")
     deadline = time.monotonic() + 10                         # MAVProxy reads stdin in its own time
-    while client.param_get("WPNAV_SPEED") != pytest.approx(0.8, abs=1e-6) and time.monotonic() < deadline:
+    while client.param_get("WPNAV_SPEED") != pytest.approx(0.6, abs=1e-6) and time.monotonic() < deadline:
         session["rig"].gcs.poll(0.2)
-    assert client.param_get("WPNAV_SPEED") == pytest.approx(0.8, abs=1e-6)
+    assert client.param_get("WPNAV_SPEED") == pytest.approx(0.6, abs=1e-6)
     # MAVProxy's cache follows the PARAM_VALUE echo; a list still being paced out may land after it.
     for attempt in range(5):
         mp.send("param show WPNAV_SPEED")
         try:
-            mp.expect(r"WPNAV_SPEED\s+0\.8", 1.0)
+            mp.expect(r"WPNAV_SPEED\s+0\.6", 1.0)
             break
         except AssertionError:
             if attempt == 4:
@@ -131,7 +131,7 @@ def test_param_fetch_set_and_show(session):
     # Out of range: the vehicle refuses, says why, and MAVProxy is told the unchanged value.
     mp.send("param set WPNAV_SPEED 55")
     mp.expect(r"set refused: WPNAV_SPEED")
-    assert client.param_get("WPNAV_SPEED") == pytest.approx(0.8, abs=1e-6)
+    assert client.param_get("WPNAV_SPEED") == pytest.approx(0.6, abs=1e-6)
 
 
 def test_wp_load_and_list_keep_home_on_seq_0(session):
@@ -163,9 +163,9 @@ def test_mode_by_name_arm_and_fly_the_file(session):
     mp.send("mode AUTO")
     mp.expect(r"DO_SET_MODE: ACCEPTED")
     t_auto = rig.sim_time_s()
-    # About 30 s of simulated flight; 120 s is plenty, however slow the machine.
-    rig.gcs.wait(lambda: len(reached) >= 2 or rig.sim_time_s() > t_auto + 120, 180, "both waypoints reached")
+    # About 40 s of simulated flight; 240 s is plenty, however slow the machine.
+    rig.gcs.wait(lambda: len(reached) >= 2 or rig.sim_time_s() > t_auto + 240, 180, "both waypoints reached")
     # The file's seq 0 is home: never flown; the first item flown is the file's first waypoint.
     assert reached[:2] == [1, 2], (reached, rig.gcs.statustexts[-4:])
     mp.send("disarm")
-    mp.expect(r"COMPONENT_ARM_DISARM: ACCEPTED")
+    mp.expect(r"COMPONENT_ARM_DISARM: ACCEPTED", 20)

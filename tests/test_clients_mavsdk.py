@@ -33,7 +33,7 @@ WPL = """QGC WPL 110
 def session(tmp_path_factory):
     port = free_udp_port()
     reached = []
-    rig = Rig(RigOptions(autopilot_args=["--gcs", f"127.0.0.1:{port}"], params={"WPNAV_SPEED": 1.0}))
+    rig = Rig(RigOptions(autopilot_args=["--gcs", f"127.0.0.1:{port}"]))
     rig.gcs.handlers.append(lambda m: reached.append(m.seq) if m.get_type() == "MISSION_ITEM_REACHED" else None)
     rig.start()
     try:
@@ -116,7 +116,7 @@ def test_mission_file_means_the_same_through_mavsdk(session):
     assert [(i.seq, i.frame, i.command) for i in imported] == [(0, 0, 16), (1, 3, 16), (2, 3, 16)]
     assert [(d.x, d.y, d.z) for d in down] == [(i.x, i.y, i.z) for i in imported]
     # The vehicle took seq 0 as home: MISSION_CURRENT points at the first waypoint and counts 2 to fly.
-    current = session["rig"].gcs.wait_message("MISSION_CURRENT", 5)
+    current = session["rig"].gcs.wait_message("MISSION_CURRENT", 5, condition=lambda m: m.total in (2, 3))
     assert current.seq == 1 and current.total == 2
 
 
@@ -158,7 +158,7 @@ def test_px4_style_mission_arm_start_hold_and_telemetry(session):
         await mission.start_mission()                        # DO_SET_MODE(1, 4, 4): PX4 AUTO.MISSION
         await until(lambda: rig.gcs.get("HEARTBEAT").custom_mode == AUTO, 5, "AUTO")
         t_auto = rig.sim_time_s()
-        await until(lambda: len(reached) >= 2 or rig.sim_time_s() > t_auto + 120, 180, "both waypoints reached")
+        await until(lambda: len(reached) >= 2 or rig.sim_time_s() > t_auto + 240, 180, "both waypoints reached")
         assert reached[:2] == [0, 1], (reached, rig.gcs.statustexts[-4:])
         await action.hold()                                  # DO_SET_MODE(1, 4, 3): PX4 AUTO.LOITER
         await until(lambda: rig.gcs.get("HEARTBEAT").custom_mode == POSHOLD, 5, "POSHOLD")

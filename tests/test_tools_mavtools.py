@@ -53,7 +53,7 @@ def test_nothing_answering_is_exit_2_with_a_message():
 
 def test_param_get_set_refusal_save_and_load(vehicle, capsys, tmp_path):
     code, out, _ = auv(vehicle, capsys, "param", "get", "WPNAV_SPEED")
-    assert code == 0 and out.split() == ["WPNAV_SPEED", "1"]
+    assert code == 0 and out.split() == ["WPNAV_SPEED", "0.5"]
     code, out, _ = auv(vehicle, capsys, "param", "set", "wpnav_speed", "0.7")
     assert code == 0 and out.split() == ["WPNAV_SPEED", "0.7"]
     code, _, err = auv(vehicle, capsys, "param", "set", "WPNAV_SPEED", "70")
