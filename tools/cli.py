@@ -11,6 +11,11 @@ TOOLS = {
     "bench": ("tools.bench.cli", "benchmarks: figures against a baseline measured in the same run"),
     "ident": ("tools.ident", "identify the heading / depth loops from a .tlog (seed 001 Tables 2-5)"),
 }
+# The tools for people (tools/mavtools.py): one module, the tool name goes with the arguments.
+MAVTOOLS = {"mission": "upload, download or clear the mission (QGC WPL 110)",
+            "param": "list, get, set, save or load parameters (.param)", "mode": "change the flight mode",
+            "arm": "arm the thrusters", "disarm": "disarm the thrusters", "watch": "a live one-screen view"}
+TOOLS.update({name: ("tools.mavtools", text) for name, text in MAVTOOLS.items()})
 
 
 def usage() -> str:
@@ -29,6 +34,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"auv: unknown tool {name!r}\n\n{usage()}", file=sys.stderr)
         return 2
     module = importlib.import_module(TOOLS[name][0])
+    if name in MAVTOOLS:
+        return module.main([name, *rest])
     return module.main(rest)
 
 

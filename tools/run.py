@@ -16,6 +16,7 @@ import sys
 import time
 from pathlib import Path
 
+from . import mission_run
 from .harness import Rig, RigOptions
 
 ALT_HOLD = 2
@@ -32,7 +33,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="sensor noise seed")
     p.add_argument("--tlog", default=None, help="telemetry log path (default logs/run-<time>.tlog)")
     p.add_argument("--scenario", default=None,
-                   help="run a scenario file (a name under params/scenarios/ or a YAML path) instead of the dive")
+                   help="run a scenario file (a name under params/scenarios/ or a YAML path) instead of the dive; "
+                        "built in: lawnmower (tools/scenarios_lawnmower.py)")
+    mission_run.add_arguments(p)                     # --mission FILE, --time-limit, --law, --current
 
 
 def heading_error_deg(target_deg: float, yaw_rad: float) -> float:
@@ -83,6 +86,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="auv run", description=__doc__)
     add_arguments(parser)
     args = parser.parse_args(argv)
+    if args.mission or args.scenario in mission_run.builtin_scenarios():
+        return mission_run.main(args)
     if args.scenario:
         from . import scenario
         forwarded = [args.scenario] + (["--json"] if args.json else []) + (["--tlog", args.tlog] if args.tlog else [])

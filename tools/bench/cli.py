@@ -13,6 +13,7 @@ import sys
 # or its own main(argv).
 BENCHES = {
     "loop": "tools.bench.loop",
+    "link": "tools.bench.link",
     "nav": "tools.bench.nav",
     "plant": "tools.bench.plant",
     "robustness": "tools.bench.robustness",
