@@ -158,6 +158,7 @@ class SimServer:
         self.truth_every = max(1, int(round(frame_rate_hz / truth_rate_hz)))
         self.commands = [0.0] * 16
         self.tau = [0.0] * 6
+        self.external_yaw_nm = 0.0          # SIM_EXT_MZ_NM
         self.time_us = 0
         self.stats = ServerStats()
         self._last_heartbeat_wall = 0.0
@@ -223,6 +224,8 @@ class SimServer:
             s.gm_time_constant_s = v["SIM_CUR_GM_TAU"]
         elif prefix == "FLOOR":
             self.plant.env.seafloor_depth_m = value
+        elif prefix == "EXT":
+            self.external_yaw_nm = value
 
     def _apply_due_faults(self) -> None:
         t = self.time_us / 1e6
@@ -396,6 +399,9 @@ class SimServer:
         for k in range(self.substeps):
             plant.set_current(self.sea.update(t + (k + 1) * dt, dt))
             self.tau = self.thrusters.step(self.commands)
+            if self.external_yaw_nm:
+                self.tau = list(self.tau)
+                self.tau[5] += self.external_yaw_nm
             self.x = plant.step(self.x, self.tau, dt)
         self.time_us += self.frame_us
 

@@ -26,6 +26,10 @@ Schema (every key but ``duration_s`` optional; unknown keys are errors)::
       - {at_s: 0, mode: ALT_HOLD}   #   a name (ArduSub numbering) or a number
       - {at_s: 30, param: {DH_DEPTH_M: 8.0}}             # PARAM_SET, confirmed by PARAM_VALUE
       - {at_s: 40, command: {id: 400, params: [0]}, expect: ACCEPTED}
+    sitl_args: ["--current", "0.2,0,0"]   # extra auv-sitl options (currents)
+    judge: tools.experiments.judge_ident   # module.function(scenario, result, tlog) -> dict:
+                                    #   figures merged into the result; its "ok" (and "failures") count.
+                                    #   A judged run always records a tlog (a temporary one if none is asked for).
     pass:                           # every criterion must hold
       - depth_error_m: {target: 5.0, max: 0.2, after_s: 60}
       - heading_error_deg: {target: 90.0, max: 3.0, after_s: 60}
@@ -154,6 +158,9 @@ class Scenario:
     sitl_timeout_s: float | None = None
     actions: list = field(default_factory=list)
     criteria: list = field(default_factory=list)
+    sitl_args: list = field(default_factory=list)
+    judge: str | None = None
+    extra: dict = field(default_factory=dict)      # the ``experiment:`` mapping, for the judge
 
 
 class _Reader:
@@ -218,7 +225,7 @@ def load_scenario(path) -> Scenario:
         mark = exc.problem_mark or exc.context_mark
         raise ScenarioError(f"{path}:{mark.line + 1 if mark else 0}: {exc.problem or exc}") from None
     top = {"name", "description", "vehicle", "duration_s", "seed", "initial", "params", "faults", "link",
-           "actions", "pass"}
+           "actions", "pass", "sitl_args", "judge", "experiment"}
     r.mapping(doc, "the scenario", 1, top)
     if "duration_s" not in doc:
         r.fail(doc.line, "duration_s is required")
@@ -265,6 +272,19 @@ def load_scenario(path) -> Scenario:
             sc.gcs_link = r.impairments(link["gcs"], "link.gcs", r.line_of(link, "gcs"))
         if "sitl_timeout_s" in link:
             sc.sitl_timeout_s = float(r.number(link, "sitl_timeout_s", "link", minimum=0.001))
+    if "sitl_args" in doc:
+        sa = doc["sitl_args"]
+        if not isinstance(sa, list) or not all(isinstance(a, (str, int, float)) and not isinstance(a, bool)
+                                               for a in sa):
+            r.fail(r.line_of(doc, "sitl_args"), "sitl_args must be a list of strings")
+        sc.sitl_args = [str(a) for a in sa]
+    if "judge" in doc:
+        j = doc["judge"]
+        if not isinstance(j, str) or "." not in j:
+            r.fail(r.line_of(doc, "judge"), "judge must be module.function")
+        sc.judge = j
+    if "experiment" in doc:
+        sc.extra = _plain(r.mapping(doc["experiment"], "experiment", r.line_of(doc, "experiment")))
     if "actions" in doc:
         actions = doc["actions"]
         if not isinstance(actions, list):
@@ -500,7 +520,7 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None) -> dict:
     a criterion missed, the simulation stalled) returns ``ok: False`` with the reason.
     """
     sc = load_scenario(resolve(path))
-    sitl_args = ["--depth", str(sc.initial_depth_m), "--heading", str(sc.initial_heading_deg)]
+    sitl_args = ["--depth", str(sc.initial_depth_m), "--heading", str(sc.initial_heading_deg), *sc.sitl_args]
     if sc.sitl_timeout_s is not None:
         sitl_args += ["--timeout", str(sc.sitl_timeout_s)]
     tmp = None
@@ -514,6 +534,19 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None) -> dict:
             tmp.close()
             fault_file = tmp.name
         sitl_args += ["--faults", str(fault_file)]
+    judge_fn = None
+    tlog_tmp = None
+    if sc.judge is not None:
+        import importlib
+
+        module, _, fn = sc.judge.rpartition(".")
+        try:
+            judge_fn = getattr(importlib.import_module(module), fn)
+        except (ImportError, AttributeError) as exc:
+            raise ScenarioError(f"{sc.path}: judge {sc.judge!r}: {exc}") from None
+        if tlog is None:
+            tlog_tmp = tempfile.TemporaryDirectory(prefix="auv-judge-")
+            tlog = str(Path(tlog_tmp.name) / "run.tlog")
     options = RigOptions(vehicle=sc.vehicle, duration_s=sc.duration_s, seed=sc.seed, params=dict(sc.params),
                          sitl_args=sitl_args, tlog=tlog)
     rig = ProxiedRig(options, sc.sim_link, sc.gcs_link, proxy_seed=sc.seed)
@@ -544,7 +577,17 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None) -> dict:
     failures += [f"line {v['line']}: {v['criterion']} failed ({v.get('why') or 'min %.4g, max %.4g' % (v['min'], v['max'])})"
                  for v in verdicts if not v["ok"]]
     final = truth[-1] if truth else (0.0, math.nan, math.nan)
-    return {
+    judged: dict = {}
+    if judge_fn is not None:
+        try:
+            if not failures:
+                judged = judge_fn(sc, {"truth": truth, "sitl": stats, "statustexts": list(rig.gcs.statustexts)}, tlog)
+                if not judged.get("ok", False):
+                    failures += [f"judge: {f}" for f in judged.get("failures", [])] or ["judge: not ok"]
+        finally:
+            if tlog_tmp is not None:
+                tlog_tmp.cleanup()
+    out = {
         "scenario": sc.name,
         "path": str(sc.path),
         "sim_time_s": final[0],
@@ -559,6 +602,8 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None) -> dict:
         "failures": failures,
         "ok": not failures and bool(stats),
     }
+    out.update({k: v for k, v in judged.items() if k not in ("ok", "failures")})
+    return out
 
 
 def _plain(obj):
@@ -579,6 +624,8 @@ def print_human(result: dict, out=sys.stdout) -> None:
     for v in result["criteria"]:
         span = f"min {v['min']:.4g}, max {v['max']:.4g}" if "min" in v else v.get("why", "")
         print(f"  {'ok  ' if v['ok'] else 'FAIL'} line {v['line']}: {v['criterion']}: {span}", file=out)
+    for line in result.get("figures_text", []):
+        print(f"  {line}", file=out)
     for f in result["failures"]:
         print(f"  failure: {f}", file=out)
 

@@ -63,7 +63,7 @@ hydrodynamics:
     Z_ww: -738.0
     K_pp: -14.2
     M_qq: -184.5
-    N_rr: -215.3
+    N_rr: -21.5
 
 # The "control quantity" of seed 001. The paper's controllers output a
 # dimensionless control quantity U (Figs. 9, 11, 12); section 7.1.2 relates
