@@ -38,7 +38,7 @@ hydrodynamics:
   added_mass:
     X_udot: -23.6
     Y_vdot: -239.9
-    Z_wdot: -239.9
+    Z_wdot: -117.0
     K_pdot: 0.0
     M_qdot: -35.7
     N_rdot: -35.7
@@ -50,7 +50,7 @@ hydrodynamics:
   linear_damping:
     X_u: -60.7
     Y_v: -104.0
-    Z_w: -104.0
+    Z_w: -1167.0
     K_p: -44.3
     M_q: -118.0
     N_r: -41.0
