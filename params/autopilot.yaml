@@ -4,10 +4,13 @@
 # The user's own changes (PARAM_SET, `auv param set`) are kept apart, in
 # <state dir>/params.param, and win over this file.
 
-# Depth hold: the heave channel of the Arctic AUV (seed 001), M + M_A = 520 kg.
-DEP_KP: 150.0
-DEP_KD: 400.0
-DEP_KI: 10.0
+# Depth hold: the heave channel of the Arctic AUV (seed 001) as calibrated to the paper's
+# depth model (params/vehicles/arctic.yaml: M + M_A = 397 kg, heave damping 1167 N s/m,
+# tau 0.34 s): 397 s^2 + (1167 + KD) s + KP has poles at -0.52 and -2.9 /s; the
+# vertical pair saturates (160 N) beyond 0.27 m of error.
+DEP_KP: 600.0
+DEP_KD: 200.0
+DEP_KI: 20.0
 # Heading hold with the 3 s heading dead time of seed 001 (7.1.1): Kp 7 and Kd 25 control
 # units per deg (and deg/s) on K = 0.0286, tau = 3.35 s give 57 deg phase and 2.5 gain margin.
 HDG_KP: 7.9

@@ -30,6 +30,8 @@ PARAMS = [
     ParamDef("DH_DEPTH_M", 5.0, 0.0, 300.0, "m", "depth held in depth-hold (ALT_HOLD) mode"),
     ParamDef("DH_HEADING_DEG", 0.0, -1.0, 360.0, "deg",
              "heading held in depth-hold and stabilize; -1 holds the heading at mode entry"),
+    ParamDef("DH_SPEED_M_S", 0.0, 0.0, 5.0, "m/s",
+             "surge speed held in depth-hold (0 = none; seed 001 7.2 runs its heading tests at 1 knot)"),
     ParamDef("SURF_DEPTH_M", 0.3, 0.0, 5.0, "m", "depth at which SURFACE mode counts the vehicle as surfaced"),
 ]
 
@@ -97,7 +99,9 @@ class DepthHoldMode(_HeadingHoldMode):
     number, name, needs_depth = ALT_HOLD, "ALT_HOLD", True
 
     def run(self, nav) -> Setpoints:
-        return Setpoints(depth_m=self.params["DH_DEPTH_M"], heading_rad=self.heading_rad())
+        speed = self.params["DH_SPEED_M_S"]
+        return Setpoints(depth_m=self.params["DH_DEPTH_M"], heading_rad=self.heading_rad(),
+                         surge_speed_m_s=speed if speed > 0 else None)
 
 
 class SurfaceMode(_HeadingHoldMode):
