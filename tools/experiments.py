@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -71,6 +72,27 @@ def read_named(path: str, names=None) -> dict[str, Series]:
         a = np.array(r, dtype=float)
         order = np.argsort(a[:, 0], kind="stable")
         out[name] = Series(a[order, 0], a[order, 1])
+    return out
+
+
+def truth_from_tlog(path: str) -> list[tuple[float, float, float]]:
+    """sitl's ground truth (HIL_STATE_QUATERNION on the monitor link) as the rig records it."""
+    from pymavlink import mavutil
+
+    from tools.harness import quat_yaw_rad
+    if not mavutil.mavlink20():
+        os.environ["MAVLINK20"] = "1"
+        mavutil.set_dialect(mavutil.current_dialect)
+    mlog = mavutil.mavlink_connection(path, dialect="common")
+    out = []
+    try:
+        while True:
+            m = mlog.recv_match(type=["HIL_STATE_QUATERNION"])
+            if m is None:
+                break
+            out.append((m.time_usec * 1e-6, -m.alt / 1000.0, quat_yaw_rad(m.attitude_quaternion)))
+    finally:
+        mlog.close()
     return out
 
 
@@ -195,7 +217,7 @@ def rejudge(scenario: str, tlog: str, run: dict | None = None) -> dict:
 
     sc = load_scenario(resolve(scenario))
     module, _, fn = sc.judge.rpartition(".")
-    return getattr(importlib.import_module(module), fn)(sc, run or {}, tlog)
+    return getattr(importlib.import_module(module), fn)(sc, run or {"truth": truth_from_tlog(tlog)}, tlog)
 
 
 if __name__ == "__main__":
@@ -206,3 +228,271 @@ if __name__ == "__main__":
     for line in res.pop("figures_text", []):
         print(line)
     print(json.dumps(res, default=str))
+
+
+# -- shared: set-point schedule, steps, servo saturation ---------------------------------------------
+def heading_schedule(sc, initial_deg: float | None = None) -> list[tuple[float, float]]:
+    """(time_s, target_deg) of DH_HEADING_DEG: the start value, then every param action."""
+    out = [(0.0, float(sc.params.get("DH_HEADING_DEG", sc.initial_heading_deg if initial_deg is None
+                                     else initial_deg)))]
+    for a in sc.actions:
+        if a.kind == "param" and "DH_HEADING_DEG" in a.value:
+            out.append((a.at_s, float(a.value["DH_HEADING_DEG"])))
+    return out
+
+
+def _wrap(a):
+    return (np.asarray(a) + 180.0) % 360.0 - 180.0
+
+
+def read_servo(path: str) -> tuple[np.ndarray, np.ndarray]:
+    """(t_s, commands in [-1, 1], one column per output) from SERVO_OUTPUT_RAW (1500 + 400 c)."""
+    from pymavlink import mavutil
+    if not mavutil.mavlink20():
+        os.environ["MAVLINK20"] = "1"
+        mavutil.set_dialect(mavutil.current_dialect)
+    mlog = mavutil.mavlink_connection(path, dialect="common")
+    rows = []
+    try:
+        while True:
+            m = mlog.recv_match(type=["SERVO_OUTPUT_RAW"])
+            if m is None:
+                break
+            rows.append([m.time_usec * 1e-6] + [(getattr(m, f"servo{i}_raw") - 1500) / 400.0 for i in range(1, 9)])
+    finally:
+        mlog.close()
+    a = np.array(rows, dtype=float).reshape(-1, 9)
+    return a[:, 0], a[:, 1:]
+
+
+@dataclass
+class StepFigures:
+    start_s: float
+    end_s: float
+    from_deg: float
+    to_deg: float
+    step_deg: float              # signed, the short way
+    overshoot_pct: float
+    settling_s: float            # 2 % band, from the step; inf if it never stays inside
+    steady_error_deg: float      # mean |error| over the last ``steady_s`` of the window
+    iae_deg_s: float
+    effort: float                # integral |u| dt (control unit s)
+    peak_u: float
+    saturated: bool
+
+    def as_dict(self) -> dict:
+        return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in self.__dict__.items()}
+
+
+def step_figures(t, hdg_deg, schedule, u: Series | None = None, servo=None, steady_s: float = 10.0,
+                 band: float = 0.02) -> list[StepFigures]:
+    """Overshoot, 2 % settling, steady-state error, IAE and effort of every set-point step."""
+    t = np.asarray(t)
+    out = []
+    for i in range(1, len(schedule)):
+        t0, target = schedule[i]
+        prev = schedule[i - 1][1]
+        t1 = schedule[i + 1][0] if i + 1 < len(schedule) else t[-1]
+        k = (t >= t0) & (t <= t1)
+        if k.sum() < 3:
+            continue
+        tt = t[k]
+        step = float(_wrap(target - prev))
+        err = _wrap(target - hdg_deg[k])                    # signed, short way
+        # progress along the step direction: overshoot = how far past the target, in % of the step
+        past = -err * np.sign(step)
+        overshoot = max(0.0, float(past.max())) / abs(step) * 100.0 if step else 0.0
+        inside = np.abs(err) <= band * abs(step)
+        outside = np.nonzero(~inside)[0]
+        if not inside[-1]:
+            settle = math.inf
+        else:
+            settle = float(tt[outside[-1] + 1] - t0) if len(outside) else 0.0
+        ks = tt >= t1 - steady_s
+        steady = float(np.mean(np.abs(err[ks])))
+        iae = float(np.trapezoid(np.abs(err), tt))
+        effort = peak = math.nan
+        if u is not None and len(u.t):
+            ku = (u.t >= t0) & (u.t <= t1)
+            if ku.sum() > 1:
+                effort = float(np.trapezoid(np.abs(u.v[ku]), u.t[ku]))
+                peak = float(np.max(np.abs(u.v[ku])))
+        sat = False
+        if servo is not None and len(servo[0]):
+            kk = (servo[0] >= t0) & (servo[0] <= t1)
+            sat = bool(np.any(np.abs(servo[1][kk]) >= 0.999))
+        out.append(StepFigures(t0, t1, prev, target, step, overshoot, settle, steady, iae, effort, peak, sat))
+    return out
+
+
+# -- section 7.2: self-tuning with fallback (Fig. 17) -------------------------------------------------
+def law_switches(law: Series | None, after_s: float = 0.0) -> tuple[int, int, list]:
+    """Counts of switches to the fixed law (LAW_H -> 0) and to an adaptive law (0 -> >= 1), with times."""
+    if law is None or len(law.v) < 2:
+        return 0, 0, []
+    to_fixed = to_adaptive = 0
+    events = []
+    for k in range(1, len(law.v)):
+        if law.t[k] < after_s:
+            continue
+        a, b = law.v[k - 1], law.v[k]
+        if a >= 1 and b == 0:
+            to_fixed += 1
+            events.append((float(law.t[k]), "fixed"))
+        elif a == 0 and b >= 1:
+            to_adaptive += 1
+            events.append((float(law.t[k]), "adaptive"))
+    return to_fixed, to_adaptive, events
+
+
+def judge_selftune(sc, run: dict, tlog: str) -> dict:
+    """Fig. 17: fixed PID while the identification is invalid, self-tuning after it converges; a
+    disturbance that spoils the identification sends it back to the fixed PID, and it returns.
+    Pass: a switch to fixed after having been adaptive, a switch back after it, final |error| < max."""
+    x = sc.extra
+    named = read_named(tlog, {"LAW_H", "IDH_VAL", "IDH_K", "IDH_TAU", "IDH_D", "U_HDG"})
+    law = named.get("LAW_H")
+    to_fixed, to_adaptive, events = law_switches(law)
+    t, _, hdg = truth_arrays(run["truth"])
+    sched = heading_schedule(sc)
+    final_target = sched[-1][1]
+    final_s = float(x.get("final_s", 10.0))
+    k = t >= t[-1] - final_s
+    truth_err = float(np.max(np.abs(_wrap(final_target - hdg[k]))))
+    # The pass figure is the heading the vehicle measures (ATTITUDE.yaw, the paper's Fig. 17
+    # is its compass): the control error. The true error adds the navigation's heading error.
+    from tools.ident import read_tlog
+    tm, yaw, _ = read_tlog(tlog).heading
+    km = tm >= tm[-1] - final_s
+    final_err = float(np.max(np.abs(_wrap(final_target - np.degrees(yaw[km])))))
+    first_adaptive = next((e for e in events if e[1] == "adaptive"), None)
+    fell_back = first_adaptive is not None and any(e[1] == "fixed" and e[0] > first_adaptive[0] for e in events)
+    last_fixed = max((e[0] for e in events if e[1] == "fixed"), default=None)
+    returned = last_fixed is not None and any(e[1] == "adaptive" and e[0] > last_fixed for e in events)
+    out = {"switches_to_fixed": to_fixed, "switches_to_adaptive": to_adaptive, "final_error_deg": final_err,
+           "final_true_error_deg": truth_err,
+           "law_events": events, "failures": [],
+           "final_law": float(law.v[-1]) if law is not None and len(law.v) else math.nan}
+    out["figures_text"] = [f"law switches (t s, law): {', '.join(f'{a:.1f} {b}' for a, b in events) or 'none'}",
+                           f"switches to fixed {to_fixed}, to adaptive {to_adaptive}; final heading error "
+                           f"{final_err:.3f} deg measured, {truth_err:.3f} deg true (target {final_target:g}, "
+                           f"last {final_s:g} s)"]
+    for name in ("IDH_K", "IDH_TAU", "IDH_D"):
+        s = named.get(name)
+        if s is not None and len(s.v):
+            out["figures_text"].append(f"{name} at the end: {s.v[-1]:.4g}")
+    if not fell_back:
+        out["failures"].append("no switch to the fixed PID after the self-tuning law had taken over")
+    if not returned:
+        out["failures"].append("no return to the self-tuning law after the last fallback")
+    if not final_err < float(x.get("final_error_max_deg", 1.0)):
+        out["failures"].append(f"final heading error {final_err:.3f} deg")
+    out["ok"] = not out["failures"]
+    return out
+
+
+# -- Figs. 18-20: adaptive predictive PID against the traditional PID ---------------------------------
+def _run_variant(sc, params: dict, tlog: str) -> dict:
+    """The same scenario again with other autopilot parameters (same seed, same sea)."""
+    import tempfile
+
+    import yaml
+
+    from tools.scenario import run_scenario
+
+    doc = yaml.safe_load(sc.path.read_text())
+    doc["params"] = {**doc.get("params", {}), **params}
+    doc.pop("judge", None)
+    doc.pop("experiment", None)
+    if isinstance(doc.get("faults"), str):
+        doc["faults"] = str((sc.path.parent / doc["faults"]).resolve())
+    if isinstance(doc.get("vehicle"), str) and doc["vehicle"].endswith((".yaml", ".yml")):
+        doc["vehicle"] = str((sc.path.parent / doc["vehicle"]).resolve())
+    with tempfile.NamedTemporaryFile("w", suffix=".yaml", dir=sc.path.parent, prefix=".variant-",
+                                     delete=False) as f:
+        yaml.safe_dump(doc, f)
+    try:
+        return run_scenario(f.name, tlog=tlog)
+    finally:
+        os.unlink(f.name)
+
+
+def compare_steps(sc, tlog_a: str, truth_a, tlog_b: str, truth_b, x: dict) -> dict:
+    """Figures of run A (adaptive predictive) against run B (traditional PID) over the schedule."""
+    sched = heading_schedule(sc)
+    judged_after = float(x.get("judged_after_s", 0.0))
+    large = float(x.get("large_step_deg", 45.0))
+    figs = {}
+    for name, tlog, truth in (("predictive", tlog_a, truth_a), ("pid", tlog_b, truth_b)):
+        t, _, hdg = truth_arrays(truth)
+        u = read_named(tlog, {"U_HDG"}).get("U_HDG")
+        servo = read_servo(tlog)
+        steps = [s for s in step_figures(t, hdg, sched, u, servo, steady_s=float(x.get("steady_s", 10.0)))
+                 if s.start_s >= judged_after]
+        figs[name] = steps
+    a, b = figs["predictive"], figs["pid"]
+    big = [(p, q) for p, q in zip(a, b) if abs(p.step_deg) >= large]
+    small = [(p, q) for p, q in zip(a, b) if abs(p.step_deg) < large]
+    out = {
+        "overshoot_pct": max((p.overshoot_pct for p in a), default=math.nan),
+        "steady_error_deg": max((p.steady_error_deg for p in a), default=math.nan),
+        "settling_ratio_vs_pid": max((p.settling_s / q.settling_s if math.isfinite(q.settling_s) and q.settling_s > 0
+                                      else (0.0 if not math.isfinite(q.settling_s) and math.isfinite(p.settling_s)
+                                            else math.inf) for p, q in big), default=math.nan),
+        "small_step_iae_ratio_vs_pid": max((p.iae_deg_s / q.iae_deg_s for p, q in small), default=math.nan),
+        "small_steps_saturated": any(p.saturated or q.saturated for p, q in small),
+        "steps": {"predictive": [s.as_dict() for s in a], "pid": [s.as_dict() for s in b]},
+    }
+    lines = [f"{'step':>16} {'law':>10} {'overshoot %':>11} {'settle 2% s':>11} {'steady deg':>10} "
+             f"{'IAE deg s':>10} {'effort u s':>10} {'peak u':>8} sat"]
+    for p, q in zip(a, b):
+        for name, s in (("predictive", p), ("pid", q)):
+            lines.append(f"{s.from_deg:>6.0f} -> {s.to_deg:>5.0f} {name:>10} {s.overshoot_pct:>11.2f} "
+                         f"{s.settling_s:>11.1f} {s.steady_error_deg:>10.3f} {s.iae_deg_s:>10.1f} "
+                         f"{s.effort:>10.0f} {s.peak_u:>8.0f} {'yes' if s.saturated else 'no'}")
+    out["figures_text"] = lines
+    return out
+
+
+def judge_predictive(sc, run: dict, tlog: str) -> dict:
+    """Figs. 18-20: the scenario as written (adaptive predictive PID) against the same scenario
+    with ``experiment.pid_params`` (the traditional PID), same seed. Criteria from ``experiment``."""
+    import tempfile
+
+    x = sc.extra
+    with tempfile.TemporaryDirectory(prefix="auv-pid-") as d:
+        pid_tlog = str(Path(d) / "pid.tlog")
+        res_b = _run_variant(sc, dict(x.get("pid_params", {"HDG_LAW": 0})), pid_tlog)
+        out = {"failures": []}
+        if not res_b.get("ok"):
+            out["failures"].append("the traditional-PID run failed: " + "; ".join(res_b.get("failures", [])))
+            out["ok"] = False
+            return out
+        out.update(compare_steps(sc, tlog, truth_from_tlog(tlog), pid_tlog, truth_from_tlog(pid_tlog), x))
+    named = read_named(tlog, {"LAW_H"})
+    law = named.get("LAW_H")
+    after = float(x.get("judged_after_s", 0.0))
+    if law is not None:
+        k = law.t >= after
+        out["predictive_share"] = float(np.mean(law.v[k] == 2)) if k.any() else 0.0
+    lim = x.get("limits", {})
+    checks = [("overshoot_pct", "<=", lim.get("overshoot_pct", 2.0)),
+              ("steady_error_deg", "<=", lim.get("steady_error_deg", 0.5)),
+              ("settling_ratio_vs_pid", "<=", lim.get("settling_ratio", 0.7)),
+              ("small_step_iae_ratio_vs_pid", "<=", lim.get("small_step_iae_ratio", 0.7))]
+    for key, _, limit in checks:
+        v = out.get(key, math.nan)
+        if isinstance(v, float) and math.isnan(v):
+            if key == "settling_ratio_vs_pid" and not any(abs(s["step_deg"]) >= float(x.get("large_step_deg", 45.0))
+                                                          for s in out["steps"]["predictive"]):
+                continue                  # no large step in this (shortened) schedule
+            if key == "small_step_iae_ratio_vs_pid" and not any(
+                    abs(s["step_deg"]) < float(x.get("large_step_deg", 45.0)) for s in out["steps"]["predictive"]):
+                continue
+            out["failures"].append(f"{key}: no figure")
+        elif not v <= limit:
+            out["failures"].append(f"{key} = {v:.4g} > {limit:g}")
+    if out.get("small_steps_saturated"):
+        out["failures"].append("a thruster saturated during a small step (the IAE comparison needs unsaturated steps)")
+    out["ok"] = not out["failures"]
+    return out
