@@ -258,7 +258,9 @@ def read_servo(path: str) -> tuple[np.ndarray, np.ndarray]:
             m = mlog.recv_match(type=["SERVO_OUTPUT_RAW"])
             if m is None:
                 break
-            rows.append([m.time_usec * 1e-6] + [(getattr(m, f"servo{i}_raw") - 1500) / 400.0 for i in range(1, 9)])
+            raw = [getattr(m, f"servo{i}_raw") for i in range(1, 9)]
+            # 0 = an output with no thruster behind it
+            rows.append([m.time_usec * 1e-6] + [(r - 1500) / 400.0 if r else 0.0 for r in raw])
     finally:
         mlog.close()
     a = np.array(rows, dtype=float).reshape(-1, 9)
@@ -423,8 +425,15 @@ def compare_steps(sc, tlog_a: str, truth_a, tlog_b: str, truth_b, x: dict) -> di
     judged_after = float(x.get("judged_after_s", 0.0))
     large = float(x.get("large_step_deg", 45.0))
     figs = {}
+    from tools.ident import read_tlog
     for name, tlog, truth in (("predictive", tlog_a, truth_a), ("pid", tlog_b, truth_b)):
-        t, _, hdg = truth_arrays(truth)
+        if x.get("heading_source", "measured") == "truth":
+            t, _, hdg = truth_arrays(truth)
+        else:
+            # the vehicle's own heading (ATTITUDE.yaw): the control error, as the paper's figures
+            # show it; the truth adds the navigation's heading error (about 1 deg here)
+            t, yaw, _ = read_tlog(tlog).heading
+            hdg = np.degrees(np.unwrap(yaw))
         u = read_named(tlog, {"U_HDG"}).get("U_HDG")
         servo = read_servo(tlog)
         steps = [s for s in step_figures(t, hdg, sched, u, servo, steady_s=float(x.get("steady_s", 10.0)))
@@ -496,3 +505,62 @@ def judge_predictive(sc, run: dict, tlog: str) -> dict:
         out["failures"].append("a thruster saturated during a small step (the IAE comparison needs unsaturated steps)")
     out["ok"] = not out["failures"]
     return out
+
+
+# -- benchmark judge: the figures of one run's steps, no pass criteria ------------------------------------
+def judge_steps(sc, run: dict, tlog: str) -> dict:
+    """Step figures of one loop (``experiment.loop``: heading or depth) after ``judged_after_s``;
+    for tools/bench/control.py. Always ok (a benchmark compares, it does not pass)."""
+    from tools.ident import read_tlog
+
+    x = sc.extra
+    loop = x.get("loop", "heading")
+    after = float(x.get("judged_after_s", 0.0))
+    if loop == "heading":
+        t, yaw, _ = read_tlog(tlog).heading
+        y = np.degrees(np.unwrap(yaw))
+        sched = heading_schedule(sc)
+        u = read_named(tlog, {"U_HDG"}).get("U_HDG")
+    else:
+        t, y, _ = read_tlog(tlog).depth
+        sched = [(0.0, float(sc.params.get("DH_DEPTH_M", 5.0)))] + [
+            (a.at_s, float(a.value["DH_DEPTH_M"])) for a in sc.actions if a.kind == "param" and "DH_DEPTH_M" in a.value]
+        u = read_named(tlog, {"U_DEP"}).get("U_DEP")
+    steps = [s for s in step_figures(t, y, sched, u, read_servo(tlog), steady_s=float(x.get("steady_s", 10.0)))
+             if s.start_s >= after]
+    law = read_named(tlog, {"LAW_H" if loop == "heading" else "LAW_D"})
+    law = next(iter(law.values()), None)
+    share = {}
+    if law is not None:
+        k = law.t >= after
+        for i, name in enumerate(("fixed", "selftuning", "predictive")):
+            share[name] = float(np.mean(law.v[k] == i)) if k.any() else 0.0
+
+    def agg(f):
+        v = [f(s) for s in steps]
+        return float(np.mean(v)) if v else math.nan
+    return {"ok": True, "steps": [s.as_dict() for s in steps], "law_share": share,
+            "overshoot_pct": agg(lambda s: s.overshoot_pct), "settling_s": agg(lambda s: s.settling_s),
+            "iae": agg(lambda s: s.iae_deg_s), "effort": agg(lambda s: s.effort),
+            "saturated": any(s.saturated for s in steps)}
+
+
+def shortened(scenario: str, duration_s: float, directory, **experiment) -> Path:
+    """A copy of a shipped scenario cut to ``duration_s`` (later actions and faults dropped,
+    sim_time_s criterion moved), with ``experiment`` keys overridden; for the tests."""
+    import yaml
+
+    from tools.scenario import resolve
+
+    src = resolve(scenario)
+    doc = yaml.safe_load(src.read_text())
+    doc["duration_s"] = duration_s
+    doc["actions"] = [a for a in doc.get("actions", []) if a["at_s"] < duration_s]
+    if isinstance(doc.get("faults"), list):
+        doc["faults"] = [f for f in doc["faults"] if f["time_s"] < duration_s]
+    doc["pass"] = [c for c in doc.get("pass", []) if "sim_time_s" not in c] + [
+        {"sim_time_s": {"min": duration_s - 0.1}}]
+    doc["experiment"] = {**doc.get("experiment", {}), **experiment}
+    p = Path(directory) / src.name
+    p.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return p

@@ -556,7 +556,7 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None) -> dict:
     t_wall = time.monotonic()
     try:
         with rig:
-            rig.gcs.wait_autopilot(20.0)
+            rig.gcs.wait_autopilot(60.0)           # a loaded machine starts the autopilot slowly
             for action in sc.actions:
                 rig.run_until(action.at_s, wall_timeout_s=wall_timeout_s)
                 t = rig.sim_time_s()

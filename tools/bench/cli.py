@@ -12,6 +12,7 @@ import sys
 # name -> module; each module has run(**options) -> dict and print_human(result, out),
 # or its own main(argv).
 BENCHES = {
+    "control": "tools.bench.control",
     "loop": "tools.bench.loop",
     "nav": "tools.bench.nav",
     "plant": "tools.bench.plant",
