@@ -35,6 +35,8 @@ hydrodynamics:
   # the method of PythonVehicleSimulator's remus100): X_udot = -k1 m_f,
   # Y_vdot = Z_wdot = -k2 m_f, M_qdot = N_rdot = -k' I_f, with m_f = rho V
   # = 280.3 kg and I_f = m_f (a^2 + b^2) / 5. A spheroid has no roll added inertia.
+  # Z_wdot: calibrated to seed 001's depth model, not the spheroid (-239.9), see
+  # linear_damping.Z_w below.
   added_mass:
     X_udot: -23.6
     Y_vdot: -239.9
@@ -47,6 +49,22 @@ hydrodynamics:
   # (eq. 54). Surge, sway, heave: (m - X_udot) / T with an assumed low-speed
   # time constant T = 5 s. Roll, pitch: 0.3 of critical damping of the
   # restoring oscillator, 2 * 0.3 * sqrt((I - K_pdot) * W * BG).
+  # Heave (Z_w, with Z_wdot above): calibrated to seed 001's depth model (eq. 59,
+  # tau = 0.4965 s, K = 0.0042) with the paper's depth read in centimetres. In
+  # metres, K = 0.0042 m/s per unit with one unit = 0.049 N (55.062 units hold the
+  # 2.7 N buoyancy, 7.1.2) needs damping 0.049 / 0.0042 = 11.7 N s/m and an
+  # effective mass tau x 11.7 = 5.8 kg for a 280 kg vehicle: impossible. In cm
+  # (K = 4.2e-5 m/s per unit) the same unit gives damping 0.049035 / 4.2e-5 =
+  # 1167 N s/m and a mass tau x 1167 = 579 kg, close to 280 kg + the spheroid's 240 kg,
+  # and the paper's depth PD (Kp 60, Kd 40 per cm) leaves 55 / 60 = 0.9 cm of offset.
+  # So Z_w = -1167 (the paper's K) and the hydrodynamic time constant is set below
+  # the paper's 0.4965 s, because the paper's tau is the loop's: the 0.1 s thruster
+  # lag and the 0.5 s sampling add to it. Measured (params/scenarios/ident-depth.yaml,
+  # rate ARX): hydrodynamic 0.496 s identifies as 0.57-0.60 s, 0.34 s as 0.515 s.
+  # (m - Z_wdot) = 0.34 s x 1167 = 397 kg: Z_wdot = -117 kg, 0.42 of the displaced
+  # water (an open frame lets water through; the spheroid's 0.86 is the upper end).
+  # The old figures (Z_w -104 = (m - Z_wdot) / 5 s assumed, Z_wdot -239.9) gave
+  # K = 4.7e-4 m/s per unit and tau 5 s: ten times off the paper either way.
   linear_damping:
     X_u: -60.7
     Y_v: -104.0
@@ -57,13 +75,21 @@ hydrodynamics:
   # Quadratic drag, 0.5 rho Cd A with Cd = 1.0 in surge (bluff frame) and 1.2
   # across (flat plate): A = 0.42 m^2 (front), 1.4 m^2 (side), 1.2 m^2 (top).
   # Rotations by strip theory, 0.5 rho Cd h * integral |x|^3 dx over the hull.
+  # N_rr: calibrated to seed 001's heading identification, 0.1 of the strip-theory
+  # -215.3. The paper's pool record fits a linear model (eq. 54, K = 0.0286) under
+  # its PD, Kp 10, Kd 20, whose +/-20 deg steps turn at up to 0.1 rad/s; with the strip
+  # value the quadratic term is 2 x 215 x 0.1 = 43 N m s/rad against the linear 41
+  # there, and the identified K came out 0.0206 (-28 %) and tau 2.7 s (rate ARX,
+  # params/scenarios/ident-heading.yaml). At -21.5 the same run identifies K 0.0259,
+  # tau 3.29 s, d = 6 (output error). An open frame's rotating flat-plate strip
+  # estimate (Cd 1.2 over the full side) overstates its yaw drag at these rates.
   quadratic_damping:
     X_uu: -215.0
     Y_vv: -861.0
     Z_ww: -738.0
     K_pp: -14.2
     M_qq: -184.5
-    N_rr: -21.5
+    N_rr: -21.5                  # strip theory -215.3; see above
 
 # The "control quantity" of seed 001. The paper's controllers output a
 # dimensionless control quantity U (Figs. 9, 11, 12); section 7.1.2 relates
@@ -81,6 +107,13 @@ control_quantity:
   thrust_reference_kgf: 0.32     # seed 001 section 7.1.2
   newton_per_unit: 0.0570        # 0.32 * 9.80665 / 55.062
   buoyancy_check_n: 2.65         # 0.27 kgf "combined thrust of the two propellers"
+  # The autopilot's CU_FORCE_N is 2.7 / 55.062 = 0.049035 N (the buoyancy figure, which
+  # the 0.27 kgf check confirms); the simulated heave and yaw channels are calibrated
+  # with it (hydrodynamics above). Units of the identified models: heading in deg
+  # (K = 0.0286 deg/s per unit), depth in cm (K = 0.0042 cm/s per unit); the depth
+  # reading is the only one under which the paper's depth K, tau, U and 2.7 N fit a
+  # 280 kg vehicle (docs/EXPERIMENTS.md).
+  depth_model_units: cm
 
 # Seed 001 section 7.1.1 (Table 2): the heading loop's residual variance is
 # least at d = 6 samples of 0.5 s, a 3 s dead time, with tau = 3.3531 s and

@@ -1,0 +1,29 @@
+"""Seed 001 Figs. 19-20, shortened: one 20 deg heading step under the adaptive
+predictive PID and under the traditional PID (the paper's PD, same parameters,
+same seed), after the identification has converged. The full comparison is
+`auv run --scenario predictive-heading` (docs/EXPERIMENTS.md)."""
+
+from __future__ import annotations
+
+import yaml
+
+from tools.experiments import shortened
+from tools.scenario import run_scenario
+
+
+def test_predictive_pid_beats_the_traditional_pid_on_a_small_step(tmp_path):
+    p = shortened("predictive-heading", 200.0, tmp_path, judged_after_s=140.0)
+    doc = yaml.safe_load(p.read_text())
+    # hover (the 1 knot case is in docs/EXPERIMENTS.md), warm-up steps, then one unsaturated 20 deg step
+    doc["params"]["DH_SPEED_M_S"] = 0.0
+    doc["actions"] = [a for a in doc["actions"] if a["at_s"] < 140] + [
+        {"at_s": 140, "param": {"DH_HEADING_DEG": 243.0}}]
+    p.write_text(yaml.safe_dump(doc, sort_keys=False))
+    res = run_scenario(p, wall_timeout_s=900)
+    steps = res.get("steps")
+    assert steps, res["failures"]
+    (pp,), (pid,) = steps["predictive"], steps["pid"]
+    assert not pp["saturated"] and not pid["saturated"]
+    assert pp["iae_deg_s"] < 0.9 * pid["iae_deg_s"]
+    assert pp["overshoot_pct"] < 0.3 * pid["overshoot_pct"]
+    assert res["predictive_share"] > 0.5              # the predictive law ran the step
