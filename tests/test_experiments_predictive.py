@@ -12,7 +12,7 @@ from tools.scenario import run_scenario
 
 
 def test_predictive_pid_beats_the_traditional_pid_on_a_small_step(tmp_path):
-    p = shortened("predictive-heading", 200.0, tmp_path, judged_after_s=140.0)
+    p = shortened("predictive-heading-hover", 200.0, tmp_path, judged_after_s=140.0)
     doc = yaml.safe_load(p.read_text())
     # hover (the 1 knot case is in docs/EXPERIMENTS.md), warm-up steps, then one unsaturated 20 deg step
     doc["params"]["DH_SPEED_M_S"] = 0.0

@@ -23,6 +23,13 @@ params:
   HDG_KP: 11.238
   HDG_KD: 22.476
   HDG_KI: 0.0
+  # Supervisory thresholds for large turns (docs/EXPERIMENTS.md): with the defaults
+  # (ID_H_RES_MAX 0.05, ID_CONV_TOL 0.15, PP_HERR_MAX 2) a 100 deg turn at the law's
+  # 1000-unit limit (25 deg/s, where the quadratic yaw drag is 20 % of the linear)
+  # invalidates the identification mid-turn and the fixed PD finishes it: 20 % overshoot.
+  ID_H_RES_MAX: 0.5
+  ID_CONV_TOL: 0.3
+  PP_HERR_MAX: 4.0
 actions:
   - {at_s: 0, command: {id: 511, params: [251, 100000]}}
   - {at_s: 0, command: {id: 511, params: [36, 100000]}}

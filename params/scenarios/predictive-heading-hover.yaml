@@ -1,3 +1,4 @@
+# predictive-heading at hover: the same steps, current and laws, DH_SPEED_M_S 0.
 # Seed 001 Figs. 18-20: adaptive predictive PID on the heading loop (the 3 s
 # delay = 6 steps of 0.5 s), targets 223, 123, 313 deg (each the short way:
 # -100 deg, then -170 deg) at 1 knot (DH_SPEED_M_S 0.514) in a 0.2 m/s current,
@@ -8,8 +9,8 @@
 # fallback while the identification converges in the first 120 s of +/-20 deg
 # excitation). Thruster limits are the vehicle's. Judged by
 # tools.experiments.judge_predictive on the steps after judged_after_s.
-name: predictive-heading
-description: adaptive predictive PID against the traditional PID, heading steps at 1 knot (seed 001 Figs. 18-20)
+name: predictive-heading-hover
+description: predictive-heading hovering (no surge speed); the 1 knot case fails for both laws here (docs/EXPERIMENTS.md)
 vehicle: arctic
 duration_s: 560
 seed: 0
@@ -23,9 +24,13 @@ params:
   HDG_KP: 11.238
   HDG_KD: 22.476
   HDG_KI: 0.0
-  PP_HERR_MAX: 4.0
+  # Supervisory thresholds for large turns (docs/EXPERIMENTS.md): with the defaults
+  # (ID_H_RES_MAX 0.05, ID_CONV_TOL 0.15, PP_HERR_MAX 2) a 100 deg turn at the law's
+  # 1000-unit limit (25 deg/s, where the quadratic yaw drag is 20 % of the linear)
+  # invalidates the identification mid-turn and the fixed PD finishes it: 20 % overshoot.
   ID_H_RES_MAX: 0.5
   ID_CONV_TOL: 0.3
+  PP_HERR_MAX: 4.0
 actions:
   - {at_s: 0, command: {id: 511, params: [251, 100000]}}
   - {at_s: 0, command: {id: 511, params: [36, 100000]}}
