@@ -71,15 +71,18 @@ def heading_scenario(vehicle: str, law: int, quick: bool) -> dict:
 
 
 def depth_scenario(vehicle: str, law: int, quick: bool) -> dict:
-    warm = [(20, 5.3), (45, 4.7), (70, 5.0)]
-    steps = [(100, 5.3), (140, 5.0), (180, 4.7), (220, 5.0)]
+    warm = [(20, 5.2), (45, 4.8), (70, 5.0)]
+    steps = [(100, 5.2), (140, 5.0), (180, 4.8), (220, 5.0)]      # 0.2 m: DEP_KP 600 x 0.2 < 160 N
     if quick:
         steps = steps[:2]
     end = steps[-1][0] + 40
     return {
         "name": f"bench-depth-law{law}", "vehicle": vehicle, "duration_s": end, "seed": 0,
         "initial": {"depth_m": 5.0, "heading_deg": 100.0},
-        "params": {"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 100.0, "DEP_LAW": law},
+        # The identifier's depth bounds are in m/s per unit for a K of 0.0042; the calibrated
+        # plant's K is 4.2e-5 m/s per unit (the paper's depth in cm, docs/EXPERIMENTS.md).
+        "params": {"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 100.0, "DEP_LAW": law,
+                   "ID_D_K_MIN": 1.5e-5, "ID_D_K_MAX": 1.5e-4},
         "actions": [{"at_s": 0, "command": {"id": 511, "params": [251, 100000]}},
                     {"at_s": 0, "command": {"id": 511, "params": [33, 50000]}},
                     {"at_s": 0, "arm": True}, {"at_s": 0, "mode": "ALT_HOLD"}]
@@ -97,7 +100,11 @@ def _run(doc: dict, directory: Path) -> dict:
     p.write_text(yaml.safe_dump(doc, sort_keys=False))
     res = run_scenario(p)
     keys = ("overshoot_pct", "settling_s", "iae", "effort", "saturated", "law_share")
-    return {"ok": res["ok"], "failures": res["failures"], **{k: res.get(k) for k in keys}}
+    row = {k: res.get(k) for k in keys}
+    for k, v in row.items():
+        if isinstance(v, float) and not math.isfinite(v):
+            row[k] = None              # never settled (or no figure): null in the JSON
+    return {"ok": res["ok"], "failures": res["failures"], **row}
 
 
 def run(quick: bool = False) -> dict:
