@@ -37,9 +37,17 @@ hydrodynamics:
   # = 280.3 kg and I_f = m_f (a^2 + b^2) / 5. A spheroid has no roll added inertia.
   # Z_wdot: calibrated to seed 001's depth model, not the spheroid (-239.9), see
   # linear_damping.Z_w below.
+  # Y_vdot: -60, a quarter of the spheroid's -239.9. With the yaw damping that
+  # seed 001's identification implies (N_rr below), the spheroid's sway added
+  # mass makes a Munk moment (Y_vdot - X_udot) u v that leaves the vehicle
+  # directionally unstable at 1 knot - it could not have flown the paper's
+  # 1-knot heading experiments (section 7.2). An open frame entrains far less
+  # water sideways than a solid spheroid of its length; -60 keeps it stable at
+  # 1 knot with the 3 s heading dead time. Sway and hover yaw are unaffected
+  # otherwise (the heading identification does not change).
   added_mass:
     X_udot: -23.6
-    Y_vdot: -239.9
+    Y_vdot: -60.0
     Z_wdot: -117.0
     K_pdot: 0.0
     M_qdot: -35.7
