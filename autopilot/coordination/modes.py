@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from ..guidance.executor import CurrentChanged, ItemReached, MissionExecutor, MissionFinished, NavInput
 from ..mission.items import NAV_LOITER_UNLIM, MissionItem
@@ -32,7 +32,10 @@ PARAMS = [
              "heading held in depth-hold and stabilize; -1 holds the heading at mode entry"),
     ParamDef("DH_SPEED_M_S", 0.0, 0.0, 5.0, "m/s",
              "surge speed held in depth-hold (0 = none; seed 001 7.2 runs its heading tests at 1 knot)"),
-    ParamDef("SURF_DEPTH_M", 0.3, 0.0, 5.0, "m", "depth at which SURFACE mode counts the vehicle as surfaced"),
+    ParamDef("SURF_DEPTH_M", 0.45, 0.0, 5.0, "m", "depth at which SURFACE mode counts the vehicle as surfaced (floating, the Arctic AUV's CG is 0.35 m down)"),
+    ParamDef("WPNAV_CRAB_TC", 8.0, 0.0, 120.0, "s",
+             "course control: heading = course - sideslip over ground, sideslip low-passed with this time "
+             "constant (0 = steer heading, no crab compensation)"),
 ]
 
 
@@ -149,6 +152,37 @@ class PosHoldMode(_HeadingHoldMode):
         return Setpoints(depth_m=self._depth_m, heading_rad=self._entry_heading_rad, hold_ne_m=self._at)
 
 
+class CrabCompensation:
+    """Steer the course, not the heading (Fossen 2011 sec. 10.3.2: psi_d = chi_d - beta).
+
+    Guidance asks for a course over the ground; in a cross current the vehicle
+    must point upstream of it by the sideslip beta = atan2(v, u) of its
+    velocity over the ground (the DVL-aided estimate). beta is low-passed so
+    that the heading loop, with its 3 s dead time, is not asked to chase it.
+    """
+
+    def __init__(self, params):
+        self.params = params
+        self.beta_rad = 0.0
+        self._last_s: float | None = None
+
+    def reset(self) -> None:
+        self.beta_rad = 0.0
+        self._last_s = None
+
+    def heading(self, course_rad: float, nav) -> float:
+        tc = self.params["WPNAV_CRAB_TC"]
+        u, v, _ = nav.velocity_body_m_s
+        dt = 0.0 if self._last_s is None else max(0.0, nav.time_s - self._last_s)
+        self._last_s = nav.time_s
+        if tc <= 0.0:
+            return course_rad
+        if u > 0.15:                                      # sideslip only means something under way
+            beta = math.atan2(v, u)
+            self.beta_rad += (1.0 - math.exp(-dt / tc)) * (beta - self.beta_rad)
+        return course_rad - self.beta_rad
+
+
 class AutoMode(Mode):
     """Fly the stored mission (guidance/executor.py); events go to the shell."""
 
@@ -157,9 +191,11 @@ class AutoMode(Mode):
     def __init__(self, params, context):
         super().__init__(params, context)
         self.executor = MissionExecutor(context.to_ned, params)
+        self.crab = CrabCompensation(params)
         self._loaded_version = -1
 
     def enter(self, nav) -> bool:
+        self.crab.reset()
         store = self.context.mission_store
         if store.count <= store.first_seq:
             return False                                 # nothing to fly
@@ -175,7 +211,10 @@ class AutoMode(Mode):
     def run(self, nav) -> Setpoints:
         sp, events = self.executor.update(nav_input(nav))
         self.events.extend(events)
-        return from_guidance(sp)
+        out = from_guidance(sp)
+        if out.hold_ne_m is None:
+            out = replace(out, heading_rad=self.crab.heading(out.heading_rad, nav))
+        return out
 
 
 class GuidedMode(Mode):

@@ -46,7 +46,7 @@ PARAMS = [
     ParamDef("WPNAV_RADIUS", 3.0, 0.1, 100.0, "m", "Acceptance radius when an item gives none"),
     ParamDef("WPNAV_DEPTH_TOL", 0.5, 0.05, 20.0, "m", "Depth error within which a target depth counts as reached"),
     ParamDef("WPNAV_DPROF", 1, 0, 1, "", "Depth between waypoints: 0 step to the next depth, 1 linear along track", is_int=True),
-    ParamDef("WPNAV_SURF_DEPTH", 0.3, 0.0, 5.0, "m", "Depth at which RTL/LAND counts as surfaced"),
+    ParamDef("WPNAV_SURF_DEPTH", 0.45, 0.0, 5.0, "m", "Depth at which RTL/LAND counts as surfaced (floating CG depth + margin)"),
     ParamDef("WPNAV_RTL_DEPTH", -1.0, -1.0, 1000.0, "m", "Depth of the way home in RTL (-1: stay at the current depth)"),
     ParamDef("WPNAV_RATE_MAX", 20.0, 1.0, 180.0, "deg/s", "Largest yaw rate guidance asks for"),
 ]

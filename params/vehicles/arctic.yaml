@@ -217,11 +217,11 @@ sensors:
     min_altitude_m: 0.3
     max_altitude_m: 75.0
     latency_s: 0.05
-  # GPS antenna on the top: fix only at the surface (depth < 0.3 m). u-blox
+  # GPS antenna on the top: fix only at the surface (CG depth < 0.4 m). u-blox
   # NEO-M8 class: 2.5 m CEP horizontal (u-blox NEO-M8 datasheet) = 2.1 m per
   # axis; vertical 4 m assumed; 5 Hz.
   gps:
     rate_hz: 5
     noise_h_m: 2.1
     noise_v_m: 4.0
-    max_depth_m: 0.3
+    max_depth_m: 0.4         # CG depth: the antenna is on top of the 0.7 m hull, which floats with its CG 0.35 m down
