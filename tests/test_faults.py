@@ -193,8 +193,12 @@ def test_worst_action_picks_the_most_severe():
 def test_model_loader_reads_the_vehicle_file():
     m = load_nominal_model(VEHICLE)
     surge, heave, yaw = m.axes
-    assert heave.inertia == pytest.approx(280.0 + 239.9) and yaw.inertia == pytest.approx(101.73 + 35.7)
-    assert heave.linear == -104.0 and yaw.quadratic == -215.3 and heave.restoring == -2.7
+    import yaml
+    hy = yaml.safe_load(VEHICLE.read_text())["hydrodynamics"]
+    assert heave.inertia == pytest.approx(280.0 - hy["added_mass"]["Z_wdot"])
+    assert yaw.inertia == pytest.approx(101.73 - hy["added_mass"]["N_rdot"])
+    assert heave.linear == hy["linear_damping"]["Z_w"] and yaw.quadratic == hy["quadratic_damping"]["N_rr"]
+    assert heave.restoring == -2.7 and m.delays_s == (3.0, 0.0, 3.0)    # the horizontal thrusters' dead time
     assert heave.capability == pytest.approx(120.0) and m.thruster_tau_s == pytest.approx(0.1)
     with pytest.raises(ValueError):
         load_nominal_model(Path(__file__))
@@ -265,7 +269,7 @@ def simulate(axis, duration_s, efficiency=1.0, fault_at_s=0.0, seed=0, params=No
 
 
 @pytest.mark.parametrize("axis", ["heave", "yaw"])
-@pytest.mark.parametrize("fault_at_s", [20.5, 41.0])
+@pytest.mark.parametrize("fault_at_s", [20.5, 40.5])   # each early in a step, while the demand is large
 def test_half_thrust_is_detected_within_a_second(axis, fault_at_s):
     onsets, mon = simulate(axis, fault_at_s + 3.0, efficiency=0.5, fault_at_s=fault_at_s)
     assert onsets, mon.report()

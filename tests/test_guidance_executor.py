@@ -179,7 +179,7 @@ def test_rtl_goes_home_then_surfaces():
     items = [wp(0, 30, 30, depth=8), MissionItem(1, MIS, NAV_RETURN_TO_LAUNCH)]
     ex, sub, log, trace = run(items)
     assert reached(log) == [0, 1] and ex.finished
-    assert math.hypot(sub.n, sub.e) < 3.5 and sub.depth <= 0.3
+    assert math.hypot(sub.n, sub.e) < 3.5 and sub.depth <= 0.45   # WPNAV_SURF_DEPTH
     way_home = [r for r in trace if r[4].seq == 1 and math.hypot(r[1], r[2]) > 5]
     assert way_home and all(r[4].depth_m == pytest.approx(8.0, abs=0.6) for r in way_home)
 
@@ -187,7 +187,7 @@ def test_rtl_goes_home_then_surfaces():
 def test_land_surfaces_where_it_is():
     items = [wp(0, 20, 0, depth=5), MissionItem(1, REL, NAV_LAND, x=0.0, y=0.0)]
     ex, sub, log, trace = run(items)
-    assert reached(log) == [0, 1] and sub.depth <= 0.3
+    assert reached(log) == [0, 1] and sub.depth <= 0.45
     assert math.hypot(sub.n - 20, sub.e) < 3.0
 
 

@@ -157,15 +157,15 @@ def test_depth_hold_survives_20_percent_loss_on_the_sim_link():
         mode = rig.gcs.set_mode(2, timeout_s=5)
         # Judged from the moment ALT_HOLD began (the sim runs on while the ground station works).
         t_mode = rig.sim_time_s()
-        rig.run_until(t_mode + 45.0, wall_timeout_s=120)
+        rig.run_until(t_mode + 75.0, wall_timeout_s=180)      # the calibrated heave dives at ~0.14 m/s
         stats = _sitl_stats(rig)
     assert mode == mavlink.MAV_RESULT_ACCEPTED
-    assert stats["sim_time_s"] >= t_mode + 45.0 - 0.1                                 # the run went on
+    assert stats["sim_time_s"] >= t_mode + 75.0 - 0.1                                 # the run went on
     assert stats["lockstep_timeouts"] > 100                                           # counted, not stalled
     link = rig.link_stats()["sim"]
     assert link["up"]["dropped"] > 100 and link["down"]["dropped"] > 100
-    late = [d for t, d, _ in rig.truth if t >= t_mode + 35.0]
-    assert len(late) >= 90 and max(abs(d - 5.0) for d in late) <= 0.2
+    late = [d for t, d, _ in rig.truth if t >= t_mode + 60.0]
+    assert len(late) >= 140 and max(abs(d - 5.0) for d in late) <= 0.2
     assert stats["bad_packets"] == 0
 
 

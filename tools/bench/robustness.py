@@ -384,16 +384,17 @@ def unsigned_refusal(attempts: int = 20) -> dict:
 # (time_s, SIM_* parameter, value while on, the autopilot's STATUSTEXT label, the SYS_STATUS sensor bit
 # or 0). Each fault lasts FAULT_LENGTH_S and is cleared before the next; the vehicle holds 5 m in ALT_HOLD.
 FAULTS = (
-    (30.0, "SIM_BARO_DROP", 1.0, "depth sensor", mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE),
-    (50.0, "SIM_MAG_STUCK", 1.0, "compass", mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG),
-    (70.0, "SIM_GYR_STUCK", 1.0, "IMU", mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO),
-    (90.0, "SIM_ACC_DROP", 1.0, "IMU", mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL),
-    (110.0, "SIM_THR5_EFF", 0.0, "thruster", 0),            # vert_fwd (5th, 1-based) lost: half the heave
+    # From 50 s: the dive to 5 m takes about 40 s at the calibrated heave damping.
+    (50.0, "SIM_BARO_DROP", 1.0, "depth sensor", mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE),
+    (70.0, "SIM_MAG_STUCK", 1.0, "compass", mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG),
+    (90.0, "SIM_GYR_STUCK", 1.0, "IMU", mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO),
+    (110.0, "SIM_ACC_DROP", 1.0, "IMU", mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL),
+    (130.0, "SIM_THR5_EFF", 0.0, "thruster", 0),            # vert_fwd (5th, 1-based) lost: half the heave
 )
 FAULT_LENGTH_S = 10.0
 # The thruster check cannot judge while little force is asked (docs/FAULTS.md): a depth step during the
 # thruster fault makes the heave demand large. (time_s, new depth)
-DEPTH_STEP = (109.8, 10.0)
+DEPTH_STEP = (129.8, 10.0)
 # Every failsafe action set to warn, so that the dive goes on and each fault can be timed in turn
 # (the defaults cut thrust or surface: docs/FAULTS.md).
 WARN_ONLY = {"FS_DEPTH_ACTION": 1, "FS_IMU_ACTION": 1, "FS_COMPASS_ACT": 1, "FS_THR_ACTION": 1, "FS_EKF_ACTION": 1}
@@ -452,7 +453,7 @@ def fault_detection(faults=FAULTS, seed: int = 0) -> dict:
         if bit:
             row["health_bit_cleared"] = any(t <= ts <= end and not h & bit for ts, h in health)
         rows.append(row)
-    truth = [(ts, d) for ts, d, _ in rig.truth if 25.0 <= ts < DEPTH_STEP[0]]      # the 5 m hold part
+    truth = [(ts, d) for ts, d, _ in rig.truth if 45.0 <= ts < DEPTH_STEP[0]]      # the 5 m hold part
     detected = [r for r in rows if r["detected"]]
     return {"faults": rows, "faults_injected": len(rows), "faults_detected": len(detected),
             "max_detection_latency_s": max((r["latency_s"] for r in detected), default=0.0),
