@@ -75,25 +75,28 @@ def read_named(path: str, names=None) -> dict[str, Series]:
     return out
 
 
-def truth_from_tlog(path: str) -> list[tuple[float, float, float]]:
-    """sitl's ground truth (HIL_STATE_QUATERNION on the monitor link) as the rig records it."""
+def _tlog_messages(path: str, msg_type: str):
+    """Every ``msg_type`` in a .tlog, in order (MAVLink 2, common dialect)."""
     from pymavlink import mavutil
-
-    from tools.harness import quat_yaw_rad
     if not mavutil.mavlink20():
         os.environ["MAVLINK20"] = "1"
         mavutil.set_dialect(mavutil.current_dialect)
     mlog = mavutil.mavlink_connection(path, dialect="common")
-    out = []
     try:
         while True:
-            m = mlog.recv_match(type=["HIL_STATE_QUATERNION"])
+            m = mlog.recv_match(type=[msg_type])
             if m is None:
-                break
-            out.append((m.time_usec * 1e-6, -m.alt / 1000.0, quat_yaw_rad(m.attitude_quaternion)))
+                return
+            yield m
     finally:
         mlog.close()
-    return out
+
+
+def truth_from_tlog(path: str) -> list[tuple[float, float, float]]:
+    """sitl's ground truth (HIL_STATE_QUATERNION on the monitor link) as the rig records it."""
+    from tools.harness import quat_yaw_rad
+    return [(m.time_usec * 1e-6, -m.alt / 1000.0, quat_yaw_rad(m.attitude_quaternion))
+            for m in _tlog_messages(path, "HIL_STATE_QUATERNION")]
 
 
 def truth_arrays(truth) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -247,22 +250,11 @@ def _wrap(a):
 
 def read_servo(path: str) -> tuple[np.ndarray, np.ndarray]:
     """(t_s, commands in [-1, 1], one column per output) from SERVO_OUTPUT_RAW (1500 + 400 c)."""
-    from pymavlink import mavutil
-    if not mavutil.mavlink20():
-        os.environ["MAVLINK20"] = "1"
-        mavutil.set_dialect(mavutil.current_dialect)
-    mlog = mavutil.mavlink_connection(path, dialect="common")
     rows = []
-    try:
-        while True:
-            m = mlog.recv_match(type=["SERVO_OUTPUT_RAW"])
-            if m is None:
-                break
-            raw = [getattr(m, f"servo{i}_raw") for i in range(1, 9)]
-            # 0 = an output with no thruster behind it
-            rows.append([m.time_usec * 1e-6] + [(r - 1500) / 400.0 if r else 0.0 for r in raw])
-    finally:
-        mlog.close()
+    for m in _tlog_messages(path, "SERVO_OUTPUT_RAW"):
+        raw = [getattr(m, f"servo{i}_raw") for i in range(1, 9)]
+        # 0 = an output with no thruster behind it
+        rows.append([m.time_usec * 1e-6] + [(r - 1500) / 400.0 if r else 0.0 for r in raw])
     a = np.array(rows, dtype=float).reshape(-1, 9)
     return a[:, 0], a[:, 1:]
 
