@@ -107,6 +107,7 @@ class Autopilot:
         self._health = None                  # NavHealth, refreshed at HEALTH_PERIOD_S (it costs ~100 us)
         self._health_time_s = -1.0
         self._depth_ref_m: float | None = None
+        self._setpoints = None                       # this cycle's guidance output, for NAV_CONTROLLER_OUTPUT
         self.gcs = GroundStationLink(gcs, self)
         self.param_service = ParamProtocol(params, gcs.send, self.gcs.statustext)
         self.mission_service = MissionProtocol(
@@ -163,10 +164,10 @@ class Autopilot:
         if ib.new_dvl:
             nav.update_dvl(ib.dvl_velocity_m_s, ib.dvl_variance_m2_s2, ib.dvl_bottom_lock)
         if ib.new_gps and ib.gps_fix:
-            if nav.origin is None and nav.initialised:
-                nav.set_origin(ib.gps_lat_deg, ib.gps_lon_deg)    # the first surface fix is the origin
+            had_origin = nav.origin is not None
+            nav.update_gps(ib.gps_lat_deg, ib.gps_lon_deg, ib.gps_h_std_m)   # the first surface fix sets the origin
+            if not had_origin and nav.origin is not None:
                 self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, "Origin set from GPS")
-            nav.update_gps(ib.gps_lat_deg, ib.gps_lon_deg, ib.gps_h_std_m)
         ib.clear_new()
         self.nav_state = nav.state if nav.initialised else None
 
@@ -240,6 +241,7 @@ class Autopilot:
             self.control.reset()
             return
         setpoints = self.modes.run(self.nav_state)
+        self._setpoints = setpoints
         self._depth_ref_m = setpoints.depth_m
         self._commands = self.control.update(setpoints, self.nav_state, self.scheduler.period_s)
         self.adaptive.observe(self.control.u_heading, self.control.u_depth, self.scheduler.period_s)
@@ -393,6 +395,28 @@ class Autopilot:
                "LAW_D": float(supervisor.LAW_INDEX[c.depth.switch.active])}
         out.update(self.adaptive.named_values())
         return out
+
+    def nav_controller_message(self):
+        """NAV_CONTROLLER_OUTPUT as ArduSub fills it: desired heading, the bearing and distance to the
+        target, depth error as altitude error (target - current altitude) and the cross-track error."""
+        sp, nav = self._setpoints, self.nav_state
+        if sp is None or nav is None or not self.modes.armed:
+            return None
+        hdg_sp = sp.heading_rad if sp.heading_rad is not None else nav.yaw_rad
+        nav_bearing = int(round(math.degrees(hdg_sp))) % 360
+        target_bearing, wp_dist, xtrack = nav_bearing, 0, 0.0
+        executor = getattr(self.modes.mode, "executor", None)
+        target = executor.target_ne_m() if executor is not None else None
+        if target is not None:
+            n, e = nav.position_ned_m[0], nav.position_ned_m[1]
+            target_bearing = int(round(math.degrees(math.atan2(target[1] - e, target[0] - n)))) % 360
+            wp_dist = min(int(math.hypot(target[0] - n, target[1] - e)), 65535)
+            xtrack = float(sp.cross_track_m)
+        alt_error = nav.depth_m - sp.depth_m if sp.depth_m is not None else 0.0
+        speed_error = sp.surge_speed_m_s - nav.velocity_body_m_s[0] if sp.surge_speed_m_s is not None else 0.0
+        return self.gcs.link.mav.nav_controller_output_encode(
+            math.degrees(nav.roll_rad), math.degrees(nav.pitch_rad), nav_bearing, target_bearing, wp_dist,
+            alt_error, speed_error, xtrack)
 
     def mission_current_message(self):
         state = mavlink.MISSION_STATE_ACTIVE if self.modes.mode.number == AUTO else mavlink.MISSION_STATE_NOT_STARTED

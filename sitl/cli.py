@@ -58,6 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="sensor noise seed")
     p.add_argument("--depth", type=float, default=0.0, help="initial depth (m)")
     p.add_argument("--heading", type=float, default=0.0, help="initial heading (deg)")
+    p.add_argument("--settle", type=float, default=60.0, metavar="S",
+                   help="simulated seconds the vehicle drifts without thrust before the run, at the surface: "
+                        "it starts at its draft, moving with the current (0: exactly as given, at rest)")
     p.add_argument("--current", type=parse_vector, default=(0.0, 0.0, 0.0), metavar="N,E,D",
                    help="water current in the earth frame (m/s), default 0,0,0")
     p.add_argument("--current-step", type=parse_step, default=None, metavar="T:N,E,D",
@@ -92,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         x0 = initial_state((0.0, 0.0, args.depth), (0.0, 0.0, math.radians(args.heading)))
         server = SimServer(Plant(vehicle, env), x0, args.sim, args.monitor, args.frame_rate, args.physics_rate,
                            lockstep=not args.realtime, duration_s=args.duration, timeout_s=args.timeout,
-                           seed=args.seed, current=current, faults=faults)
+                           seed=args.seed, current=current, faults=faults, settle_s=args.settle)
     except (VehicleError, SimParamError, SensorConfigError) as exc:
         print(f"auv-sitl: {exc}", file=sys.stderr)
         return 2

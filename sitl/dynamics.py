@@ -299,6 +299,31 @@ def step(plant: Plant, x, tau, dt: float) -> list[float]:
     return plant.step(x, tau, dt)
 
 
+def settle(plant: Plant, x0, seconds: float = 60.0, dt: float = 0.01) -> list[float]:
+    """The state of a vehicle that has been in the water a while before the run: adrift with the
+    current and, if it starts at the surface, floating at its draft with the roll and pitch the sea
+    gives it. North, east and heading are put back to x0's, so the run starts where it was asked to.
+
+    A vehicle put in at rest instead sinks to its draft and is dragged up to the current's speed in
+    the first seconds, and an autopilot aligning its attitude then sees an accelerating hull.
+    """
+    x = [float(v) for v in x0]
+    r0 = quat_to_rotation(np.asarray(x[3:7]))
+    x[7:10] = [float(c) for c in r0.T @ np.asarray(plant.current_ned_m_s)]
+    if x[2] < plant.vehicle.height_m and seconds > 0.0:       # at or near the surface: let it float up
+        tau = [0.0] * 6
+        for _ in range(int(round(seconds / dt))):
+            x = plant.step(x, tau, dt)
+        roll, pitch, _ = quat_to_euler(np.asarray(x[3:7]))
+        _, _, yaw0 = quat_to_euler(np.asarray(x0[3:7]))
+        v_ned = quat_to_rotation(np.asarray(x[3:7])) @ np.asarray(x[7:10])
+        q = quat_from_euler(roll, pitch, yaw0)
+        x[0], x[1] = float(x0[0]), float(x0[1])
+        x[3:7] = [float(c) for c in q]
+        x[7:10] = [float(c) for c in quat_to_rotation(q).T @ v_ned]
+    return plant.constrain(x)
+
+
 def initial_state(position_ned_m=(0.0, 0.0, 0.0), rpy_rad=(0.0, 0.0, 0.0), nu=None) -> np.ndarray:
     x = np.zeros(13)
     x[0:3] = position_ned_m

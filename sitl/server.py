@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
-from .dynamics import Plant, quat_to_euler
+from .dynamics import Plant, quat_to_euler, settle
 from .params import SENSOR_PREFIX, AXES, FaultEvent, SimParamError, SimParams
 from .sea import CurrentSettings, Sea
 from .sensors import SensorSuite
@@ -135,6 +135,7 @@ class SimServer:
         current: CurrentSettings | None = None,
         faults: list[FaultEvent] = (),
         log=None,
+        settle_s: float = 60.0,
     ):
         substeps = physics_rate_hz / frame_rate_hz
         if substeps < 1 or abs(substeps - round(substeps)) > 1e-9:
@@ -148,6 +149,7 @@ class SimServer:
             current = CurrentSettings(base_ned_m_s=tuple(float(c) for c in plant.env.current_ned_m_s))
         self.sea = Sea(current, self.sensors.sea_seed)
         self.plant.set_current(self.sea.current)
+        self.x = settle(plant, self.x, settle_s)       # adrift at its draft, not dropped in at rest
         self.sim = UdpPeerSocket(sim_bind)
         self.monitor = UdpPeerSocket(("127.0.0.1", 0), monitor_peers, learn_peers=True)
         self.frame_us = int(round(1e6 / frame_rate_hz))

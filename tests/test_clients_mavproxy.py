@@ -105,7 +105,7 @@ def session(tmp_path_factory):
 
 def test_mavproxy_names_the_vehicle_and_mode(session):
     # MAV_TYPE_SUBMARINE: MAVProxy uses ArduSub's names, so the start-up mode is MANUAL.
-    assert "Mode MANUAL" in session["mp"].text() or "MANUAL>" in session["mp"].text()
+    session["mp"].expect(r"Mode MANUAL|MANUAL>", 20)      # printed after the first heartbeats; wait for it
 
 
 def test_param_fetch_set_and_show(session):

@@ -236,3 +236,23 @@ def test_resume_at_a_seq_and_set_current_before_start():
         if ex.finished:
             break
     assert reached(log) == [1, 2]
+
+
+@pytest.mark.parametrize("law", [0, 1])
+def test_laws_steer_the_course_over_the_ground_when_crabbing(law):
+    """In a cross current the vehicle points upstream of its track (crab). Guidance works on the
+    course: a vehicle on the path whose course runs along it gets the path as its course and no
+    turn, whatever its heading; judged on its heading, it would be turned off the line."""
+    reg = ParamRegistry(guidance.PARAMS)
+    reg.set("WPNAV_LAW", law)
+    ex = MissionExecutor(FRAME.to_ned, reg)
+    ex.load([wp(0, 0, 0, depth=2.0), wp(1, 200, 0, depth=2.0)])
+    crab = math.radians(-36.0)
+    on_path = [NavInput(0.2 * k, 20.0 + 0.1 * k, 0.0, 2.0, crab, 0.5, 0.0) for k in range(50)]
+    ex.start(on_path[0], 1)
+    sps = [ex.update(n)[0] for n in on_path]
+    assert all(abs(wrap_pi(sp.heading_rad)) < 1e-6 and abs(sp.yaw_rate_rad_s) < 1e-6 for sp in sps[1:])
+    assert all(sp.cross_track_m == pytest.approx(0.0, abs=1e-9) for sp in sps)
+    # Without a course (too slow to tell), the heading stands in for it, as before.
+    slow = NavInput(10.0, 25.0, 0.0, 2.0, crab, 0.05, None)
+    assert slow.course_or_yaw_rad == crab

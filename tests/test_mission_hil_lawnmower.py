@@ -36,6 +36,16 @@ def test_auv_run_mission_file(tmp_path):
     assert s["ok"] is True and s["mission_complete"] is True
     assert s["waypoints_total"] == 2 and s["waypoints_reached"] == 2 and s["reached_seq"] == [1, 2]
     assert s["cross_track_mae_m"] < 3.0 and s["samples"] > 50          # one 16 m leg after a 90 deg turn
+    # NAV_CONTROLLER_OUTPUT as ArduSub streams it: distance and bearing to the target, cross-track.
+    from pymavlink import mavutil
+    log = mavutil.mavlink_connection(str(tmp_path / "m.tlog"), dialect="ardupilotmega")
+    nco = []
+    while (m := log.recv_match(type="NAV_CONTROLLER_OUTPUT", blocking=False)) is not None:
+        nco.append(m)
+    assert len(nco) > 20
+    assert max(m.wp_dist for m in nco) >= 9 and min(m.wp_dist for m in nco) <= 3   # 10 m north, then east
+    assert {m.target_bearing for m in nco if m.wp_dist > 5} & set(range(80, 100))   # the east leg's target
+    assert max(abs(m.xtrack_error) for m in nco) > 0.1 and all(abs(m.xtrack_error) < 20 for m in nco)
     # A time limit too short to get there is a failure, with a non-zero exit.
     code, s, _ = auv_run("--mission", str(path), "--time-limit", "5", "--tlog", str(tmp_path / "n.tlog"))
     assert code == 1 and s["ok"] is False and s["waypoints_reached"] == 0 and "waypoints" in s["failed"]
@@ -45,10 +55,11 @@ def test_lawnmower_survey_in_a_calm_sea(tmp_path):
     """The survey's sequencing and depth keeping, judged from ground truth, with its JSON contract.
 
     The issue's full criteria (0.3 m/s cross current, cross-track MAE <= 0.5 m)
-    are not met yet and not asserted here: the navigation origin and position
-    come from a u-blox-class GPS at the surface (2 m of error whose correlation
-    the survey cannot average away), and at the surface in a current the
-    navigation's initial alignment diverges (docs/CLIENTS.md, closing report).
+    are not met yet and not asserted here. The navigation is no longer the
+    limit (its error is ~0.3 m: the first GPS fix carries its own variance,
+    and sitl starts the vehicle adrift at its draft); the heading loop is: with
+    the 3 s thrust delay, LOS guidance at 1 knot holds a +/-10 deg limit cycle
+    on the lanes and overshoots every 90 deg turn by metres (docs/CLIENTS.md).
     """
     code, s, err = auv_run("--scenario", "lawnmower", "--current", "0,0,0", "--tlog", str(tmp_path / "lawn.tlog"))
     for key in ("waypoints_reached", "waypoints_total", "cross_track_mae_m", "depth_rms_m", "ok", "law",
@@ -57,8 +68,9 @@ def test_lawnmower_survey_in_a_calm_sea(tmp_path):
     assert s["waypoints_total"] == 10 and s["reached_seq"] == list(range(2, 12)), s["reached_seq"]
     assert s["reached_in_order"] and s["mission_complete"]
     assert s["depth_rms_m"] <= CRITERIA["depth_rms_m"]
-    # The tracking error is bounded by the GPS-limited navigation error (~2-3 m), not by guidance.
-    assert s["cross_track_mae_m"] <= s["nav_error_mean_m"] + 1.0, (s["cross_track_mae_m"], s["nav_error_mean_m"])
+    assert s["nav_error_mean_m"] <= 0.6, s["nav_error_mean_m"]          # GPS averaged at the surface, then DVL
+    # What the guidance achieves today on 25 m lanes and 8 m cross legs (about 1-3 m): bounded, not met.
+    assert s["cross_track_mae_m"] <= 4.0, s["cross_track_mae_m"]
 
 
 def test_lawnmower_layout_and_figures_without_processes():

@@ -180,6 +180,42 @@ def test_first_gps_fix_sets_origin_keeping_local_position():
     assert nav.geodetic_to_ned(43.0, 5.0)[:2] == pytest.approx((0.0, 0.0), abs=1e-6)
 
 
+def test_first_fix_error_averages_out_at_the_surface():
+    """The origin is one noisy fix; the estimate must know that and average the next fixes in.
+
+    With the first fix held as accurate as NAV_POS_INIT_SD (0.1 m), its 2-3 m error stayed for
+    minutes (the lawnmower's nav error was 2.4 m); with its own variance, 20 s of 5 Hz fixes at
+    2.1 m per axis bring the estimate to within 2.1 / sqrt(100) ~ 0.2 m of the truth.
+    """
+    rng = np.random.default_rng(3)
+    nav = Navigator(NavConfig(frozen_s=0.0, frozen_baro_s=0.0))
+    for k in range(12):
+        nav.predict(0.02 * k, (0, 0, 0), (0, 0, -9.80665))
+        nav.update_magnetometer(B.EARTH_FIELD_NED_G)
+        nav.update_pressure(101325.0)
+    truth_lat, truth_lon = 63.44, 10.40
+    frame_err = []
+    t = 12 * 0.02
+    for k in range(100):                                      # 20 s at 5 Hz, at rest
+        for _ in range(10):
+            t += 0.02
+            nav.predict(t, (0, 0, 0), (0, 0, -9.80665))
+            nav.update_magnetometer(B.EARTH_FIELD_NED_G)
+            nav.update_pressure(101325.0)
+            nav.update_dvl((0.0, 0.0, 0.0), 0.005 ** 2, True)           # the DVL holds the velocity
+        dn, de = rng.normal(0.0, 2.1, 2) + ((2.5, -2.0) if k == 0 else (0.0, 0.0))   # a bad first fix
+        lat = truth_lat + math.degrees(dn / 6371000.0)
+        lon = truth_lon + math.degrees(de / (6371000.0 * math.cos(math.radians(truth_lat))))
+        nav.update_gps(lat, lon, 2.1)
+        if k == 0:
+            assert nav.health.pos_horiz_sd_m == pytest.approx(2.1 * math.sqrt(2.0), rel=1e-6)
+        n, e, _ = nav.geodetic_to_ned(truth_lat, truth_lon)
+        frame_err.append(math.hypot(nav.state.position_ned_m[0] - n, nav.state.position_ned_m[1] - e))
+    assert frame_err[0] > 2.5                                  # the first fix's error, at first
+    assert frame_err[-1] < 0.6, frame_err[-1]
+    assert nav.gps_realigns == 0
+
+
 def _steady_nav():
     truth = _survey(15, 40.0)
     res = B.run_navigator(truth)

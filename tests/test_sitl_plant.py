@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from sitl.dynamics import Plant, PlantOptions, initial_state, quat_to_euler, rk4, rk4_numpy
+from sitl.dynamics import Plant, PlantOptions, initial_state, quat_to_euler, rk4, rk4_numpy, settle
 from sitl.environment import Environment
 from sitl.thrusters import ThrusterBank
 from sitl.vehicle import load_vehicle
@@ -131,6 +131,28 @@ def test_vehicle_drifts_with_a_constant_current():
     x = simulate(plant, initial_state((0, 0, 10.0), (0, 0, 0.7)), [0.0] * 6, 200.0)
     v_ned = plant.derivative(x, [0.0] * 6)[0:3]
     assert v_ned == pytest.approx([0.3, -0.2, 0.0], abs=1e-3)
+
+
+def test_settled_start_floats_at_its_draft_adrift_with_the_current():
+    """sitl's start: at the surface, a vehicle put in at rest would first sink to its draft and be
+    dragged up to the current; settled, it starts there, at the asked position and heading."""
+    plant = plant_of("arctic")
+    plant.set_current((0.0, 0.3, 0.0))
+    x0 = initial_state((0.0, 0.0, 0.0), (0.0, 0.0, math.radians(40.0)))
+    x = settle(plant, x0, 60.0)
+    assert x[0:2] == pytest.approx([0.0, 0.0])
+    assert math.degrees(quat_to_euler(np.asarray(x[3:7]))[2]) == pytest.approx(40.0, abs=1e-6)
+    xdot = plant.derivative(x, [0.0] * 6)
+    assert xdot[0:3] == pytest.approx([0.0, 0.3, 0.0], abs=2e-3)          # moving with the water
+    assert max(abs(a) for a in xdot[7:13]) < 5e-3                          # not accelerating
+    v = plant.vehicle
+    draft = v.height_m * v.weight_n / v.buoyancy_n - 0.5 * v.height_m      # buoyancy share = weight
+    assert x[2] == pytest.approx(draft, abs=5e-3) and 0.2 < x[2] < v.height_m
+    # Deep starts are not moved: they only take the current's velocity.
+    deep = settle(plant, initial_state((0.0, 0.0, 5.0)), 30.0)
+    assert deep[2] == 5.0 and deep[7:10] == pytest.approx([0.0, 0.3, 0.0])
+    # Without settling, the same surface start is far from rest.
+    assert max(abs(a) for a in plant.derivative(plant.constrain(x0), [0.0] * 6)[7:10]) > 0.1
 
 
 def test_rotating_vehicle_moving_with_the_water_stays_with_it():

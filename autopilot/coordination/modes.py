@@ -50,6 +50,7 @@ class Setpoints:
     hold_ne_m: tuple[float, float] | None = None    # station keeping (overrides surge speed)
     surge_n: float = 0.0                            # open-loop force demands (MANUAL, failsafes)
     sway_n: float = 0.0
+    cross_track_m: float = 0.0                      # guidance's cross-track error (+ right), for telemetry
     heave_n: float = 0.0                            # used when depth_m is None
 
 
@@ -122,10 +123,15 @@ class SurfaceMode(_HeadingHoldMode):
         return Setpoints(depth_m=0.0, heading_rad=self._entry_heading_rad)
 
 
+_COURSE_MIN_SPEED_M_S = 0.15     # below this the course over the ground is noise
+
+
 def nav_input(nav) -> NavInput:
     n, e, _ = nav.position_ned_m
     u, v, _ = nav.velocity_body_m_s
-    return NavInput(nav.time_s, n, e, nav.depth_m, nav.yaw_rad, math.hypot(u, v))
+    vn, ve, _ = nav.velocity_ned_m_s
+    course = math.atan2(ve, vn) if math.hypot(vn, ve) >= _COURSE_MIN_SPEED_M_S else None
+    return NavInput(nav.time_s, n, e, nav.depth_m, nav.yaw_rad, math.hypot(u, v), course)
 
 
 def from_guidance(sp) -> Setpoints:
@@ -133,7 +139,7 @@ def from_guidance(sp) -> Setpoints:
     if sp.hold_ne_m is not None:
         return Setpoints(depth_m=sp.depth_m, heading_rad=sp.heading_rad, hold_ne_m=sp.hold_ne_m)
     return Setpoints(depth_m=sp.depth_m, heading_rad=sp.heading_rad, yaw_rate_ff_rad_s=sp.yaw_rate_rad_s,
-                     surge_speed_m_s=sp.surge_speed_m_s)
+                     surge_speed_m_s=sp.surge_speed_m_s, cross_track_m=sp.cross_track_m)
 
 
 class PosHoldMode(_HeadingHoldMode):

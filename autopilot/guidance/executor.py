@@ -65,6 +65,11 @@ class NavInput:
     depth_m: float
     yaw_rad: float
     speed_m_s: float = 0.0
+    course_rad: float | None = None  # over the ground; None: the heading (no current, or too slow to tell)
+
+    @property
+    def course_or_yaw_rad(self) -> float:
+        return self.yaw_rad if self.course_rad is None else self.course_rad
 
 
 @dataclass(frozen=True)
@@ -78,6 +83,7 @@ class Setpoint:
     surge_speed_m_s: float
     hold_ne_m: Vec2 | None = None    # station-keeping target; None: follow heading and speed
     seq: int = -1                    # the current mission item
+    cross_track_m: float = 0.0       # where the vehicle is across the leg it follows (+ right)
 
 
 @dataclass(frozen=True)
@@ -164,7 +170,7 @@ class MissionExecutor:
         self._last_target = None
         self._last_depth_m = None
         self._behaviour = _Hold((nav.north_m, nav.east_m), nav.depth_m, wrap_pi(nav.yaw_rad))
-        self._law(reset_heading=nav.yaw_rad, force=True)
+        self._law(reset_heading=nav.course_or_yaw_rad, force=True)
         return self._go_to(seq if seq is not None else self.first_seq, nav)
 
     def set_current(self, seq: int, nav: NavInput, reset: bool = False) -> list:
@@ -174,7 +180,7 @@ class MissionExecutor:
         if self._behaviour is None:
             return self.start(nav, seq)
         self._last_target = None                 # the new leg starts where the vehicle is
-        self._law(reset_heading=nav.yaw_rad, force=True)
+        self._law(reset_heading=nav.course_or_yaw_rad, force=True)
         return self._go_to(seq, nav)
 
     def set_speed(self, speed_m_s: float) -> None:
@@ -183,6 +189,13 @@ class MissionExecutor:
 
     def set_home(self, north_m: float, east_m: float) -> None:
         self.home_ne_m = (north_m, east_m)
+
+    def target_ne_m(self) -> Vec2 | None:
+        """Where the vehicle is going now (track target or hold point); None when idle."""
+        beh = self._behaviour
+        if isinstance(beh, _Track):
+            return beh.target
+        return beh.at if isinstance(beh, _Hold) else None
 
     def update(self, nav: NavInput) -> tuple[Setpoint, list]:
         """One guidance step: the set-point for ``nav`` and the events it caused."""
@@ -312,7 +325,7 @@ class MissionExecutor:
         start = self._last_target if self._last_target is not None else (nav.north_m, nav.east_m)
         start_depth = self._last_depth_m if self._last_depth_m is not None else nav.depth_m
         if isinstance(self._behaviour, _Hold) or self._behaviour is None:
-            self._law(reset_heading=nav.yaw_rad, force=True)     # bumpless out of a hold
+            self._law(reset_heading=nav.course_or_yaw_rad, force=True)     # bumpless out of a hold
         self._behaviour = _Track(start, target, start_depth, depth_m)
 
     def _hold_here(self, nav: NavInput) -> None:
@@ -343,13 +356,15 @@ class MissionExecutor:
         if beh.start == beh.target:
             # Station keeping over a point (arrived, waiting for depth).
             return Setpoint(nav.time_s, wrap_pi(nav.yaw_rad), 0.0, beh.target_depth_m, 0.0, beh.target, seq)
-        law = self._law(reset_heading=nav.yaw_rad)
-        out = law.update(beh.start, beh.target, (nav.north_m, nav.east_m), nav.yaw_rad,
+        # The laws steer the course over the ground (AUTO turns it into a heading, crab included).
+        law = self._law(reset_heading=nav.course_or_yaw_rad)
+        out = law.update(beh.start, beh.target, (nav.north_m, nav.east_m), nav.course_or_yaw_rad,
                          self.speed_m_s, dt_s)
         self.last_output = out
         depth = depth_profile(beh.start_depth_m, beh.target_depth_m, out.along_track_m, out.length_m,
                               linear=self._p("WPNAV_DPROF") == 1)
-        return Setpoint(nav.time_s, out.heading_rad, out.yaw_rate_rad_s, depth, self.speed_m_s, None, seq)
+        return Setpoint(nav.time_s, out.heading_rad, out.yaw_rate_rad_s, depth, self.speed_m_s, None, seq,
+                        out.cross_track_m)
 
     @property
     def speed_m_s(self) -> float:

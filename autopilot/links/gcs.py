@@ -32,12 +32,14 @@ DEFAULT_STREAMS_HZ = {
     "EKF_STATUS_REPORT": 1.0,
     "HOME_POSITION": 0.2,
     "NAMED_VALUE_FLOAT": 2.0,
+    "NAV_CONTROLLER_OUTPUT": 2.0,
 }
 STREAM_IDS = {getattr(mavlink, f"MAVLINK_MSG_ID_{name}"): name for name in DEFAULT_STREAMS_HZ}
 
 # REQUEST_DATA_STREAM groups (MAV_DATA_STREAM) -> the streams they govern.
 DATA_STREAM_GROUPS = {
-    mavlink.MAV_DATA_STREAM_EXTENDED_STATUS: ("SYS_STATUS", "MISSION_CURRENT", "EKF_STATUS_REPORT"),
+    mavlink.MAV_DATA_STREAM_EXTENDED_STATUS: ("SYS_STATUS", "MISSION_CURRENT", "EKF_STATUS_REPORT",
+                                              "NAV_CONTROLLER_OUTPUT"),
     mavlink.MAV_DATA_STREAM_POSITION: ("GLOBAL_POSITION_INT", "LOCAL_POSITION_NED"),
     mavlink.MAV_DATA_STREAM_EXTRA1: ("ATTITUDE",),
     mavlink.MAV_DATA_STREAM_EXTRA2: ("VFR_HUD",),
@@ -118,6 +120,11 @@ class GroundStationLink:
             self.link.send(v.autopilot_version_message())
         elif name == "HOME_POSITION":
             msg = v.home_position_message()
+            if msg is None:
+                return False
+            self.link.send(msg)
+        elif name == "NAV_CONTROLLER_OUTPUT":
+            msg = v.nav_controller_message()
             if msg is None:
                 return False
             self.link.send(msg)

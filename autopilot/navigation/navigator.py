@@ -316,6 +316,11 @@ class Navigator:
             provisional = GeoOrigin(lat, lon)
             olat, olon, _ = ned_to_geodetic(provisional, -ekf.p[0], -ekf.p[1])
             self.set_origin(olat, olon)
+            # The origin is this one fix, so where the vehicle is in it is known to the fix's accuracy,
+            # not to NAV_POS_INIT_SD: otherwise the first fix's error stays for minutes.
+            if ekf.P[0, 0] < std * std:
+                ekf.reset_position_horizontal(ekf.p[0], ekf.p[1], std * std)
+            return True
         n, e, _ = geodetic_to_ned(self.origin, lat, lon)
         y = (n - ekf.p[0], e - ekf.p[1])
         R = np.diag((std * std, std * std))
