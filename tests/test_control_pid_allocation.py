@@ -63,6 +63,20 @@ def test_pid_reset_presets_integrator_for_bumpless_transfer():
     pid = FixedPid("t", PidGains(kp=1.0, ki=0.1, i_max=50.0))
     pid.reset(output=7.0)
     assert pid.update(0.0, LoopState(0.0, 0.0, 0.0), 0.02) == pytest.approx(7.0)
+    assert pid.report()["i"] == pytest.approx(7.0)                 # near the set-point: a disturbance estimate
+
+
+def test_pid_transfer_outside_the_integral_band_fades_instead_of_sticking():
+    """A law handed over mid-turn: its demand must fade, not freeze in the integrator (eq. 49 freezes
+    it outside the band), where it cancelled the P term and left the heading 70 deg off in AUTO."""
+    g = PidGains(kp=10.0, ki=1.0, i_max=20.0, i_band=0.1)
+    pid = FixedPid("t", g, bump_tc_s=2.0)
+    pid.reset(output=-15.0)                                        # the outgoing law pushed the other way
+    first = pid.update(1.0, LoopState(0.0, 0.0, 0.0), 0.02)        # error 1.0, far outside the band
+    assert first == pytest.approx(-15.0)                           # bumpless
+    for _ in range(1000):                                          # 20 s
+        out = pid.update(1.0, LoopState(0.0, 0.0, 0.0), 0.02)
+    assert pid.report()["i"] == 0.0 and out == pytest.approx(10.0, abs=1e-2)   # the P term, all of it
 
 
 @pytest.fixture(scope="module")

@@ -52,11 +52,15 @@ class FixedPid:
     def reset(self, output: float = 0.0) -> None:
         """Start so that the next output is ``output`` (bumpless transfer from another law).
 
-        The integrator takes what it can hold; the rest is an offset found at
-        the next update and faded out with time constant ``bump_tc_s``.
+        At the next update, if the error is inside the integral band, the
+        integrator takes what the P and D terms leave of ``output`` (as much as
+        it can hold); the rest is an offset faded out with time constant
+        ``bump_tc_s``. Outside the band the integrator starts empty and all of
+        it fades: a transient demand (a turn handed over mid-way) loaded into
+        an integrator that integral separation then freezes would stay for
+        good, and hold the heading tens of degrees off its set-point.
         """
-        g = self.gains
-        self._i_term = max(-g.i_max, min(g.i_max, output)) if g.ki > 0.0 else 0.0
+        self._i_term = 0.0
         self._bump = 0.0
         self._bump_to = output if math.isfinite(output) else 0.0
 
@@ -70,6 +74,8 @@ class FixedPid:
             error = wrap_pi(error)
         p = g.kp * error
         d = -g.kd * state.rate
+        if self._bump_to is not None and g.ki > 0.0 and abs(error) <= g.i_band:
+            self._i_term = max(-g.i_max, min(g.i_max, self._bump_to - (p + d + feed_forward)))
         unclipped = p + self._i_term + d + feed_forward
         if g.ki > 0.0 and dt_s > 0.0 and abs(error) <= g.i_band:
             step = g.ki * error * dt_s

@@ -33,9 +33,9 @@ PARAMS = [
     ParamDef("DH_SPEED_M_S", 0.0, 0.0, 5.0, "m/s",
              "surge speed held in depth-hold (0 = none; seed 001 7.2 runs its heading tests at 1 knot)"),
     ParamDef("SURF_DEPTH_M", 0.45, 0.0, 5.0, "m", "depth at which SURFACE mode counts the vehicle as surfaced (floating, the Arctic AUV's CG is 0.35 m down)"),
-    ParamDef("WPNAV_CRAB_TC", 8.0, 0.0, 120.0, "s",
-             "course control: heading = course - sideslip over ground, sideslip low-passed with this time "
-             "constant (0 = steer heading, no crab compensation)"),
+    ParamDef("WPNAV_CRAB_TC", 20.0, 0.0, 600.0, "s",
+             "course control: time constant of the current estimate the crab angle comes from "
+             "(0 = steer heading, no crab compensation)"),
 ]
 
 
@@ -161,32 +161,45 @@ class PosHoldMode(_HeadingHoldMode):
 class CrabCompensation:
     """Steer the course, not the heading (Fossen 2011 sec. 10.3.2: psi_d = chi_d - beta).
 
-    Guidance asks for a course over the ground; in a cross current the vehicle
-    must point upstream of it by the sideslip beta = atan2(v, u) of its
-    velocity over the ground (the DVL-aided estimate). beta is low-passed so
-    that the heading loop, with its 3 s dead time, is not asked to chase it.
+    Guidance asks for a course over the ground; in a current the vehicle must point upstream of
+    it. The crab angle comes from an estimate of the current in NED, not from the sideslip seen
+    in the body: a vehicle moving through the water along its own x axis has all of its sway
+    over the ground from the current, so each DVL-aided velocity gives one component of the
+    current, v_ground . n_psi = c . n_psi (n_psi the body's y axis in NED), and the heading's
+    turns make both components observable. The estimate is low-passed with WPNAV_CRAB_TC along
+    n_psi. The heading that cancels it on course chi, moving at U through the water, is
+    chi - asin(c . n_chi / U). Unlike a filtered sideslip, this does not flip sign when the
+    vehicle turns onto the next lane, and it is a function of the course alone, so the heading
+    loop does not chase its own sideslip.
     """
 
     def __init__(self, params):
         self.params = params
-        self.beta_rad = 0.0
+        self.current_ne_m_s = [0.0, 0.0]
         self._last_s: float | None = None
 
     def reset(self) -> None:
-        self.beta_rad = 0.0
-        self._last_s = None
+        self._last_s = None                  # the current estimate is kept: the sea did not change
 
     def heading(self, course_rad: float, nav) -> float:
         tc = self.params["WPNAV_CRAB_TC"]
-        u, v, _ = nav.velocity_body_m_s
         dt = 0.0 if self._last_s is None else max(0.0, nav.time_s - self._last_s)
         self._last_s = nav.time_s
         if tc <= 0.0:
             return course_rad
-        if u > 0.15:                                      # sideslip only means something under way
-            beta = math.atan2(v, u)
-            self.beta_rad += (1.0 - math.exp(-dt / tc)) * (beta - self.beta_rad)
-        return course_rad - self.beta_rad
+        vn, ve, _ = nav.velocity_ned_m_s
+        c = self.current_ne_m_s
+        u = nav.velocity_body_m_s[0]
+        if u > 0.15 and dt > 0.0:                          # under way: the sway over ground is the current's
+            yn, ye = -math.sin(nav.yaw_rad), math.cos(nav.yaw_rad)
+            innovation = (vn * yn + ve * ye) - (c[0] * yn + c[1] * ye)
+            k = 1.0 - math.exp(-dt / tc)
+            c[0] += k * innovation * yn
+            c[1] += k * innovation * ye
+        # Through-water speed along the body: ground surge minus the current's share of it.
+        u_water = max(u - (c[0] * math.cos(nav.yaw_rad) + c[1] * math.sin(nav.yaw_rad)), 0.2)
+        across = -c[0] * math.sin(course_rad) + c[1] * math.cos(course_rad)
+        return course_rad - math.asin(max(-0.9, min(0.9, across / u_water)))
 
 
 class AutoMode(Mode):
