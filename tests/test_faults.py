@@ -10,7 +10,7 @@ import yaml
 
 from autopilot.control.allocation import Allocator, load_frame
 from autopilot.coordination.faults import (
-    FAULTS, PARAMS, Action, FaultInputs, FaultMonitor, load_nominal_model, sent_wrench,
+    _TIMED, FAULTS, PARAMS, Action, FaultInputs, FaultMonitor, load_nominal_model, sent_wrench,
 )
 from autopilot.navigation.navigator import NavHealth, SensorHealth
 from autopilot.params import ParamRegistry
@@ -75,7 +75,11 @@ def test_nav_fault_fires_within_a_second_and_clears_with_hysteresis(fault, bad):
     onsets = [(t, e) for t, e in events if e.onset]
     assert fault in [e.fault for _, e in onsets]
     t_on, ev = next((t, e) for t, e in onsets if e.fault == fault)
-    assert 5.0 + 0.5 - 1e-9 <= t_on <= 6.0              # persistence respected, detected within 1 s
+    if fault in _TIMED:
+        # navigation's flags are already timed (NAV_TOUT_*, NAV_FRZ_*): no second debounce
+        assert t_on == 5.0 and ev.latency_s == 0.0
+    else:
+        assert 5.0 + 0.5 - 1e-9 <= t_on <= 6.0          # persistence respected, detected within 1 s
     assert ev.action == Action(int(mon.params[FAULTS[fault][0]]))
     assert fault in mon.active and len(ev.text) <= 50 and ev.text.startswith("Failsafe")
     # healthy again: still active for FS_CLEAR_S (2 s), cleared after
@@ -87,7 +91,7 @@ def test_nav_fault_fires_within_a_second_and_clears_with_hysteresis(fault, bad):
     assert clears[0][0] >= 10.0 - 1e-9
 
 
-@pytest.mark.parametrize("fault,bad", NAV_FAULTS)
+@pytest.mark.parametrize("fault,bad", [(f, b) for f, b in NAV_FAULTS if f not in _TIMED])
 def test_a_short_glitch_does_not_fire(fault, bad):
     mon = FaultMonitor(registry())
     drive(mon, 0.0, 5.0, lambda t: inputs(t))
@@ -155,12 +159,12 @@ def test_gcs_timeout_only_armed_and_after_a_first_heartbeat():
     mon = FaultMonitor(reg)
     assert drive(mon, 0.0, 20.0, lambda t: inputs(t, wall=100.0 + t, armed=False,
                                                   gcs_last_heartbeat_wall_s=100.0)) == []
-    # armed: lost after FS_GCS_TIMEOUT of wall time (+ persistence), whatever the sim time does
+    # armed: lost as soon as the heartbeat is FS_GCS_TIMEOUT old (wall time), whatever the sim time does
     mon = FaultMonitor(reg)
     ev = drive(mon, 0.0, 10.0, lambda t: inputs(1.0, wall=100.0 + t, gcs_last_heartbeat_wall_s=100.0))
     (t_on, e), = ev
-    assert e.fault == "gcs" and e.action == Action.HOLD and 5.5 - 1e-9 <= t_on <= 6.5
-    assert e.latency_s == pytest.approx(0.5, abs=0.03)
+    assert e.fault == "gcs" and e.action == Action.HOLD and 5.0 < t_on <= 5.0 + DT + 1e-9
+    assert e.latency_s == 0.0
     # heartbeats again at 1 Hz: cleared after the hysteresis
     ev = drive(mon, 10.0, 13.0, lambda t: inputs(1.0, wall=100.0 + t, gcs_last_heartbeat_wall_s=100.0 + math.floor(t)))
     assert [(e.fault, e.onset) for _, e in ev] == [("gcs", False)]
@@ -186,6 +190,29 @@ def test_worst_action_picks_the_most_severe():
     rep = mon.report()
     assert rep["counts"]["depth_sensor"] == 1 and rep["counts"]["gcs"] == 0
     assert rep["latency_s"]["depth_limit"] == pytest.approx(0.5, abs=0.03)
+    assert rep["latency_s"]["depth_sensor"] == 0.0 and rep["latency_s"]["dvl"] == 0.0
+
+
+def test_imu_spike_is_reported_once_and_clears():
+    mon = FaultMonitor(registry())
+
+    def counts(spikes):
+        return {"gyro": {"accepted": 100, "range": 0, "frozen": 0, "spike": spikes, "step": 0},
+                "accel": {"accepted": 100, "range": 0, "frozen": 0, "spike": 0, "step": 0}}
+    assert drive(mon, 0.0, 2.0, lambda t: inputs(t, health(t, preprocess=counts(0)))) == []
+    ev = drive(mon, 2.0, 5.0, lambda t: inputs(t, health(t, preprocess=counts(2))))   # two samples refused at 2 s
+    assert [(t, e.fault, e.onset) for t, e in ev] == [(2.0, "imu_spike", True), (pytest.approx(4.03, abs=0.02), "imu_spike", False)]
+    assert ev[0][1].action == Action.WARN and ev[0][1].text == "Failsafe: IMU spike (warn)"
+    assert "imu" not in mon.active                  # the samples were refused: the IMU itself is fine
+
+
+def test_navigation_that_stops_moving_is_an_imu_fault():
+    # Neither gyro nor accel arrives: the navigator's clock stands still (so do its timeouts).
+    mon = FaultMonitor(registry())
+    assert drive(mon, 0.0, 2.0, lambda t: inputs(t, health(t))) == []
+    ev = drive(mon, 2.0, 3.0, lambda t: inputs(t, health(2.0)))
+    (t_on, e), = ev
+    assert e.fault == "imu" and 2.3 < t_on <= 2.3 + DT + 1e-9
 
 
 # --------------------------------------------------------------------------- thruster residual

@@ -58,7 +58,10 @@ PARAMS = [
     ParamDef("FS_THR_ACTION", 4, description="thrust does not match the command (model residual): action", **_ACT),
     ParamDef("FS_DMAX_ACTION", 4, description="deeper than FS_DEPTH_MAX: action", **_ACT),
     ParamDef("FS_SIM_ACTION", 1, description="sim link lost (no sensor frames): action", **_ACT),
-    ParamDef("FS_PERSIST_S", 0.5, 0.0, 10.0, "s", "a fault condition must hold this long before onset"),
+    ParamDef("FS_SPIKE_ACT", 1, description="IMU spike (a sample preprocessing refused as impossible): action", **_ACT),
+    ParamDef("FS_PERSIST_S", 0.5, 0.0, 10.0, "s",
+             "an instantaneous fault condition (EKF, depth limit, thrust residual) must hold this long before onset; "
+             "sensor timeouts and stuck sensors, GCS and sim link are timed already and are not debounced again"),
     ParamDef("FS_CLEAR_S", 2.0, 0.0, 60.0, "s", "a fault clears after its condition is absent this long"),
     ParamDef("FS_DEPTH_MAX", 100.0, 1.0, 11000.0, "m", "depth limit (Arctic AUV operating depth, seed 001 sec. 2)"),
     ParamDef("FS_THR_THRESH", 0.3, 0.05, 2.0, "", "thruster fault when |unexplained / commanded force| exceeds this"),
@@ -81,7 +84,14 @@ FAULTS = {
     "thruster": ("FS_THR_ACTION", "sim", "thruster"),
     "gcs": ("FS_GCS_ENABLE", "wall", "GCS lost"),
     "sim_link": ("FS_SIM_ACTION", "wall", "sim link lost"),
+    "imu_spike": ("FS_SPIKE_ACT", "sim", "IMU spike"),
 }
+# Conditions that are time-based where they are decided (navigation's per-sensor timeouts and
+# stuck-value windows, NAV_TOUT_*, NAV_FRZ_*; FS_GCS_TIMEOUT; SIM_LINK_TMO_S) or a discrete event
+# (an IMU sample refused as a spike): FS_PERSIST_S on top would only delay the detection.
+_TIMED = frozenset(("depth_sensor", "imu", "compass", "dvl", "gcs", "sim_link", "imu_spike"))
+# Navigation time (the last IMU sample) this far behind the cycle: no IMU sample is arriving at all.
+_NAV_STALL_S = 0.3
 
 _SURFACE_BAND_M = 1.0   # the hull is 0.7 m tall: above this depth the hydrostatics are not the model's
 _MAX_GAP_S = 0.25       # a longer gap between cycles restarts the residual filters
@@ -259,6 +269,8 @@ class FaultMonitor:
         self._realigns: tuple | None = None
         self._axis_judged = False
         self._thr_latency = 0.0
+        self._nav_time: tuple | None = None           # (navigation time, cycle time it was first seen)
+        self._imu_refused: int | None = None          # gyro + accel samples refused as spikes / out of range
 
     # -- conditions (True: fault present, False: absent, None: cannot tell) --
     def _conditions(self, x: FaultInputs) -> dict[str, bool | None]:
@@ -266,14 +278,22 @@ class FaultMonitor:
         c: dict[str, bool | None] = {}
         if h is not None and h.initialised:
             c["depth_sensor"] = not h.pressure.healthy or h.pressure.frozen
-            c["imu"] = not (h.gyro.healthy and h.accel.healthy) or h.gyro.frozen or h.accel.frozen
+            # Neither gyro nor accel arrives: navigation's time (its last IMU sample) stops moving,
+            # and with it every sensor timeout. Timed on the cycle's clock (realtime: another base).
+            if self._nav_time is None or h.time_s != self._nav_time[0]:
+                self._nav_time = (h.time_s, x.time_s)
+            stalled = x.time_s - self._nav_time[1] > _NAV_STALL_S
+            c["imu"] = not (h.gyro.healthy and h.accel.healthy) or h.gyro.frozen or h.accel.frozen or stalled
+            refused = sum(h.preprocess.get(s, {}).get(k, 0) for s in ("gyro", "accel") for k in ("spike", "range"))
+            c["imu_spike"] = self._imu_refused is not None and refused > self._imu_refused
+            self._imu_refused = refused
             c["compass"] = not h.mag.healthy or h.mag.frozen
             self._dvl_was_healthy |= h.dvl.healthy
             c["dvl"] = self._dvl_was_healthy and not h.dvl.healthy
             self._ekf_was_good |= h.good_to_control
             c["ekf"] = self._ekf_was_good and not h.good_to_control
         else:
-            c.update(depth_sensor=False, imu=False, compass=False, dvl=False, ekf=False)
+            c.update(depth_sensor=False, imu=False, compass=False, dvl=False, ekf=False, imu_spike=False)
         c["depth_limit"] = x.depth_m is not None and x.depth_m > p["FS_DEPTH_MAX"]
         hb = x.gcs_last_heartbeat_wall_s
         c["gcs"] = x.armed and hb is not None and x.wall_time_s - hb > p["FS_GCS_TIMEOUT"]   # ArduSub's rule
@@ -399,7 +419,10 @@ class FaultMonitor:
             action = _ACTIONS[int(p[pname])]
             deb = self._deb[name]
             t = x.wall_time_s if clock == "wall" else x.time_s
-            persist_s, clear_s = (0.0, 0.0) if name == "thruster" else (persist, clear)  # per axis already
+            if name == "thruster":
+                persist_s, clear_s = 0.0, 0.0              # per axis already
+            else:
+                persist_s, clear_s = (0.0 if name in _TIMED else persist), clear
             if action == Action.DISABLED:
                 cond, clear_s = False, 0.0                 # a disabled fault clears at once
             started = deb.cond_since

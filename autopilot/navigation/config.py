@@ -47,7 +47,9 @@ _TABLE = [
     ("NAV_DVL_RST_N", "dvl_reset_n", 25, 1, 10000, "", "Consecutive gated DVL samples => realign velocity", True),
     # preprocessing
     ("NAV_FRZ_S", "frozen_s", 0.5, 0.0, 60.0, "s", "IMU/compass/DVL bit-identical this long = stuck (0 off)", False),
-    ("NAV_FRZ_BARO_S", "frozen_baro_s", 10.0, 0.0, 600.0, "s", "Pressure bit-identical this long = stuck (0 off)", False),
+    # A live pressure sensor's quantised output (0.25 hPa steps, 0.2 hPa noise: seed vehicle files)
+    # repeats one sample in three; 15 repeats at 20 Hz happen about once in 200 h at rest.
+    ("NAV_FRZ_BARO_S", "frozen_baro_s", 0.75, 0.0, 600.0, "s", "Pressure bit-identical this long = stuck (0 off)", False),
     ("NAV_JMP_GYR", "jump_gyro", 1.0, 0.01, 100.0, "rad/s", "Largest plausible gyro change between samples", False),
     ("NAV_JMP_ACC", "jump_accel", 10.0, 0.1, 500.0, "m/s^2", "Largest plausible accel change between samples", False),
     ("NAV_JMP_MAG", "jump_mag", 0.1, 0.001, 10.0, "gauss", "Largest plausible field change between samples", False),
@@ -57,7 +59,15 @@ _TABLE = [
     ("NAV_BARO_LPF_HZ", "baro_lpf_hz", 0.0, 0.0, 1000.0, "Hz", "Pressure low-pass cut-off (0 = off)", False),
     # health
     ("NAV_REJ_N", "reject_unhealthy_n", 5, 1, 1000, "", "Consecutive rejections => sensor unhealthy", True),
-    ("NAV_TOUT_S", "sensor_timeout_s", 2.0, 0.05, 60.0, "s", "No accepted sample this long => unhealthy", False),
+    # Timeouts: no accepted sample this long => unhealthy. Each is a few sample periods of its
+    # sensor (IMU 50 Hz, compass 30 Hz, pressure 20 Hz, DVL 4-10 Hz) so a silent sensor is
+    # known well within 1 s; GPS (1-5 Hz, only at the surface) keeps a long one.
+    ("NAV_TOUT_IMU", "timeout_imu_s", 0.2, 0.02, 60.0, "s", "IMU: no accepted sample this long => unhealthy", False),
+    ("NAV_TOUT_MAG", "timeout_mag_s", 0.3, 0.02, 60.0, "s", "Compass: no fused heading this long => unhealthy", False),
+    ("NAV_TOUT_BARO", "timeout_baro_s", 0.4, 0.02, 60.0, "s", "Pressure: no fused depth this long => unhealthy", False),
+    ("NAV_TOUT_DVL", "timeout_dvl_s", 0.6, 0.05, 60.0, "s",
+     "DVL: no fused bottom-locked velocity this long (dropout or loss of lock) => unhealthy", False),
+    ("NAV_TOUT_GPS", "timeout_gps_s", 2.0, 0.05, 600.0, "s", "GPS: no fused fix this long => unhealthy", False),
     ("NAV_FS_THRESH", "fs_thresh", 0.8, 0.0, 10.0, "",
      "Compass and velocity test ratios both above this => not good to control on (ArduSub FS_EKF_THRESH; 0 off)", False),
     ("NAV_HDG_SD_MAX", "heading_sd_max_deg", 5.0, 0.1, 180.0, "deg", "Heading std above this => attitude not good", False),
@@ -104,7 +114,7 @@ class NavConfig:
     gps_reset_n: int = 5
     dvl_reset_n: int = 25
     frozen_s: float = 0.5
-    frozen_baro_s: float = 10.0
+    frozen_baro_s: float = 0.75
     jump_gyro: float = 1.0
     jump_accel: float = 10.0
     jump_mag: float = 0.1
@@ -113,7 +123,11 @@ class NavConfig:
     imu_lpf_hz: float = 0.0
     baro_lpf_hz: float = 0.0
     reject_unhealthy_n: int = 5
-    sensor_timeout_s: float = 2.0
+    timeout_imu_s: float = 0.2
+    timeout_mag_s: float = 0.3
+    timeout_baro_s: float = 0.4
+    timeout_dvl_s: float = 0.6
+    timeout_gps_s: float = 2.0
     fs_thresh: float = 0.8
     heading_sd_max_deg: float = 5.0
     pos_sd_max_m: float = 25.0
@@ -139,6 +153,11 @@ class NavConfig:
                 raise ValueError(f"NavConfig.{f.name} = {v!r} is not finite")
 
     # derived figures
+    def timeout_s(self, sensor: str) -> float:
+        """The health timeout of one sensor (navigator.SENSORS names)."""
+        return {"gyro": self.timeout_imu_s, "accel": self.timeout_imu_s, "mag": self.timeout_mag_s,
+                "pressure": self.timeout_baro_s, "dvl": self.timeout_dvl_s, "gps": self.timeout_gps_s}[sensor]
+
     @property
     def gates(self) -> dict[str, float]:
         return {

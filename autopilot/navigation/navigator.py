@@ -423,10 +423,11 @@ class Navigator:
         st, cfg = self._stats[name], self.config
         ch = self.pre.channels.get(name)
         frozen = bool(ch is not None and ch.frozen)
-        recent = self.time_s - st.last_ok_time <= cfg.sensor_timeout_s
+        # Time-based (a sensor's own timeout, a few of its sample periods): the fault monitor
+        # need not debounce these again. A DVL that lost bottom lock is not fused, so loss
+        # of lock and dropout are the same condition here.
+        recent = self.time_s - st.last_ok_time <= cfg.timeout_s(name)
         healthy = st.present and recent and not frozen and st.run < cfg.reject_unhealthy_n
-        if name == "dvl":
-            healthy = healthy and self._dvl_lock
         return SensorHealth(
             present=st.present, healthy=bool(healthy and (self.initialised or not aided)),
             test_ratio=st.ratio, fused=st.fused, rejected=st.rejected,
