@@ -56,7 +56,9 @@ VERSION = (0, 1, 0)
 PARAMS = [
     ParamDef("SCHED_LOOP_RATE", 50, 10, 400, "Hz", "main loop rate (lockstep: the sim frame rate)",
              is_int=True, reboot_required=True),
-    ParamDef("SIM_LINK_TMO_S", 1.0, 0.05, 30.0, "s", "wall time without sensor frames before the sim link counts as lost"),
+    # Above sitl's default lockstep retry (0.5 s: one lost reply is not a lost link), and with the
+    # idle loop's 0.1 s wake-up still within 1 s.
+    ParamDef("SIM_LINK_TMO_S", 0.7, 0.05, 30.0, "s", "wall time without sensor frames before the sim link counts as lost"),
 ]
 
 N_CONTROLS = 16
@@ -596,7 +598,7 @@ class Autopilot:
                 last_hello = now_wall
                 self.sim.send(self.sim.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC,
                                                             0, 0, mavlink.MAV_STATE_ACTIVE))
-            timeout = 0.25 if self.lockstep else max(0.0, next_tick - now_wall)
+            timeout = 0.1 if self.lockstep else max(0.0, next_tick - now_wall)   # 0.1: sim link loss seen in time
             ready, _, _ = select.select(socks, [], [], timeout)
             if ready:
                 self._service_links()

@@ -55,6 +55,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--physics-rate", type=float, default=100.0, help="RK4 steps per second (Hz)")
     p.add_argument("--duration", type=float, default=None, help="stop after this much simulated time (s)")
     p.add_argument("--timeout", type=float, default=0.5, help="lockstep reply timeout (wall s)")
+    p.add_argument("--truth-rate", type=float, default=10.0,
+                   help="ground truth (HIL_STATE_QUATERNION) rate on the monitor outputs (Hz), default 10")
     p.add_argument("--seed", type=int, default=0, help="sensor noise seed")
     p.add_argument("--depth", type=float, default=0.0, help="initial depth (m)")
     p.add_argument("--heading", type=float, default=0.0, help="initial heading (deg)")
@@ -76,6 +78,9 @@ def main(argv: list[str] | None = None) -> int:
     if not args.sim[0].startswith("127."):
         print(f"auv-sitl: refusing to bind {args.sim[0]}: only loopback (127.0.0.0/8) is allowed", file=sys.stderr)
         return 2
+    if not args.truth_rate > 0:
+        print("auv-sitl: --truth-rate must be > 0", file=sys.stderr)
+        return 2
     env = Environment()
     if args.seafloor is not None:
         env.seafloor_depth_m = args.seafloor
@@ -92,6 +97,7 @@ def main(argv: list[str] | None = None) -> int:
         x0 = initial_state((0.0, 0.0, args.depth), (0.0, 0.0, math.radians(args.heading)))
         server = SimServer(Plant(vehicle, env), x0, args.sim, args.monitor, args.frame_rate, args.physics_rate,
                            lockstep=not args.realtime, duration_s=args.duration, timeout_s=args.timeout,
+                           truth_rate_hz=args.truth_rate,
                            seed=args.seed, current=current, faults=faults)
     except (VehicleError, SimParamError, SensorConfigError) as exc:
         print(f"auv-sitl: {exc}", file=sys.stderr)

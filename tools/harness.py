@@ -95,20 +95,42 @@ class Rig:
         if o.realtime:
             sitl_args.append("--realtime")
             ap_args.append("--realtime")
+        self._ap_args = ap_args
         self.sitl = self._python("sitl", sitl_args)
         self.autopilot = self._python("autopilot", ap_args)
+        self._core = None
         if o.pin_core and not o.realtime and hasattr(os, "sched_setaffinity"):
             cores = sorted(os.sched_getaffinity(0))
             if len(cores) > 1:
                 try:
                     for p in (self.sitl, self.autopilot):
                         os.sched_setaffinity(p.pid, {cores[-1]})
+                    self._core = cores[-1]
                     # The ground station (this process) parses telemetry on the other cores.
                     self._own_affinity = set(cores)
                     os.sched_setaffinity(0, set(cores[:-1]))
                 except OSError:
                     pass
         return self
+
+    def kill_autopilot(self) -> int:
+        """SIGKILL the autopilot (a crash, a power cut of the computer); returns its exit status."""
+        import signal
+
+        os.kill(self.autopilot.pid, signal.SIGKILL)
+        return self.autopilot.wait(timeout=10)
+
+    def restart_autopilot(self) -> subprocess.Popen:
+        """Start the autopilot again with the same arguments and state directory (as a board reboots)."""
+        if self.autopilot is not None and self.autopilot.poll() is None:
+            raise RuntimeError("the autopilot is still running")
+        self.autopilot = self._python("autopilot", self._ap_args)
+        if self._core is not None:
+            try:
+                os.sched_setaffinity(self.autopilot.pid, {self._core})
+            except OSError:
+                pass
+        return self.autopilot
 
     def __enter__(self) -> "Rig":
         return self.start()

@@ -40,6 +40,7 @@ import socket
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -381,85 +382,206 @@ def unsigned_refusal(attempts: int = 20) -> dict:
             "signed_command_answered": signed_ok}
 
 
-# (time_s, SIM_* parameter, value while on, the autopilot's STATUSTEXT label, the SYS_STATUS sensor bit
-# or 0). Each fault lasts FAULT_LENGTH_S and is cleared before the next; the vehicle holds 5 m in ALT_HOLD.
+@dataclass(frozen=True)
+class Fault:
+    """One fault of the campaign: sitl SIM_* changes at ``time_s``, undone ``length_s`` later."""
+
+    name: str                 # what the report calls it
+    time_s: float
+    changes: tuple            # ((SIM_* parameter, value while on, value after), ...)
+    label: str                # the autopilot's STATUSTEXT label: "Failsafe: <label>" is the detection
+    length_s: float = 5.0
+    bit: int = 0              # the SYS_STATUS health bit that must clear while it lasts (0: none)
+
+
+_P = mavlink
+# The vehicle holds 5 m in ALT_HOLD from about 45 s (the dive takes ~40 s at the calibrated heave
+# damping). One fault at a time, each cleared well before the next; the sensors are the vehicle
+# file's (pressure 20 Hz, compass 30 Hz, IMU 50 Hz, DVL 4 Hz).
 FAULTS = (
-    # From 50 s: the dive to 5 m takes about 40 s at the calibrated heave damping.
-    (50.0, "SIM_BARO_DROP", 1.0, "depth sensor", mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE),
-    (70.0, "SIM_MAG_STUCK", 1.0, "compass", mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG),
-    (90.0, "SIM_GYR_STUCK", 1.0, "IMU", mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO),
-    (110.0, "SIM_ACC_DROP", 1.0, "IMU", mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL),
-    (130.0, "SIM_THR5_EFF", 0.0, "thruster", 0),            # vert_fwd (5th, 1-based) lost: half the heave
+    Fault("depth sensor stuck", 50.0, (("SIM_BARO_STUCK", 1, 0),), "depth sensor",
+          bit=_P.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE),
+    Fault("depth sensor dropout", 60.0, (("SIM_BARO_DROP", 1, 0),), "depth sensor",
+          bit=_P.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE),
+    Fault("compass dropout", 70.0, (("SIM_MAG_DROP", 1, 0),), "compass", bit=_P.MAV_SYS_STATUS_SENSOR_3D_MAG),
+    Fault("compass stuck", 80.0, (("SIM_MAG_STUCK", 1, 0),), "compass", bit=_P.MAV_SYS_STATUS_SENSOR_3D_MAG),
+    # The seafloor drops away out of the DVL's 75 m bottom-track range: no bottom lock.
+    Fault("DVL loss of lock", 90.0, (("SIM_FLOOR_M", 200.0, 60.0),), "DVL lost"),
+    Fault("DVL dropout", 100.0, (("SIM_DVL_DROP", 1, 0),), "DVL lost"),
+    # Two IMU samples 3 rad/s off (a glitch on the bus): refused by preprocessing, reported.
+    Fault("IMU spike", 110.0, (("SIM_GYR_BIASX", 3.0, 0.0),), "IMU spike", length_s=0.04),
+    Fault("gyro stuck", 115.0, (("SIM_GYR_STUCK", 1, 0),), "IMU", bit=_P.MAV_SYS_STATUS_SENSOR_3D_GYRO),
+    Fault("accelerometer dropout", 125.0, (("SIM_ACC_DROP", 1, 0),), "IMU", bit=_P.MAV_SYS_STATUS_SENSOR_3D_ACCEL),
+    # vert_fwd (5th, 1-based) lost: half the heave.
+    Fault("one thruster lost", 140.0, (("SIM_THR5_EFF", 0.0, 1.0),), "thruster", length_s=10.0),
 )
-FAULT_LENGTH_S = 10.0
 # The thruster check cannot judge while little force is asked (docs/FAULTS.md): a depth step during the
 # thruster fault makes the heave demand large. (time_s, new depth)
-DEPTH_STEP = (129.8, 10.0)
+DEPTH_STEP = (139.8, 10.0)
 # Every failsafe action set to warn, so that the dive goes on and each fault can be timed in turn
 # (the defaults cut thrust or surface: docs/FAULTS.md).
-WARN_ONLY = {"FS_DEPTH_ACTION": 1, "FS_IMU_ACTION": 1, "FS_COMPASS_ACT": 1, "FS_THR_ACTION": 1, "FS_EKF_ACTION": 1}
+WARN_ONLY = {"FS_DEPTH_ACTION": 1, "FS_IMU_ACTION": 1, "FS_COMPASS_ACT": 1, "FS_THR_ACTION": 1, "FS_EKF_ACTION": 1,
+             "FS_DVL_ACTION": 1, "FS_GCS_ENABLE": 1, "FS_SIM_ACTION": 1, "FS_SPIKE_ACT": 1, "FS_DMAX_ACTION": 1}
+TRUTH_RATE_HZ = 50.0           # ground truth every frame: STATUSTEXTs timed to 0.02 s of simulated time
 
 
-def fault_detection(faults=FAULTS, seed: int = 0) -> dict:
+def _wait_quiet(gcs, predicate, timeout_s: float) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        if time.monotonic() > deadline:
+            return False
+        gcs.poll(0.01)
+    return True
+
+
+def _link_faults(rig, texts: list, gcs_timeout_s: float, stall_s: float = 1.5) -> list[dict]:
+    """The faults the test itself causes, on the wall clock: the ground station stops its heartbeat;
+    then sitl stops answering (SIGSTOP for ``stall_s``). Latency: GCS, from the moment the last
+    heartbeat was FS_GCS_TIMEOUT old; sim link, from the stop. Both wall seconds (in lockstep the
+    simulated time stands still while sitl is stopped)."""
+    import os
+    import signal
+
+    gcs = rig.gcs
+    rows = []
+    # -- GCS heartbeat lost
+    beat = gcs._heartbeat
+    gcs._heartbeat = lambda: None
+    gcs.poll(0.0)
+    last_beat = gcs._last_heartbeat
+    n0 = len(texts)
+    deadline = time.monotonic() + gcs_timeout_s + 5.0
+    onset = None
+    while time.monotonic() < deadline and onset is None:
+        gcs.poll(0.01)
+        onset = next((w for w, _, text in texts[n0:] if text.startswith("Failsafe: GCS lost")), None)
+    gcs._heartbeat = beat
+    cleared = onset is not None and _wait_quiet(
+        gcs, lambda: any(t.startswith("Cleared: GCS lost") for _, _, t in texts[n0:]), 10.0)
+    rows.append({"name": "GCS heartbeat lost", "label": "GCS lost", "clock": "wall", "detected": onset is not None,
+                 "latency_s": (onset - last_beat - gcs_timeout_s) if onset is not None else None,
+                 "since_last_heartbeat_s": (onset - last_beat) if onset is not None else None,
+                 "cleared": bool(cleared), "false_alarms_before": []})
+    # -- sim link lost: sitl stops answering
+    n0 = len(texts)
+    os.kill(rig.sitl.pid, signal.SIGSTOP)
+    stopped = time.monotonic()
+    try:
+        while time.monotonic() - stopped < stall_s:
+            gcs.poll(0.01)
+    finally:
+        os.kill(rig.sitl.pid, signal.SIGCONT)
+    onset = next((w for w, _, text in texts[n0:] if text == "Sim link lost"), None)
+    restored = _wait_quiet(gcs, lambda: any(t == "Sim link restored" for _, _, t in texts[n0:]), 10.0)
+    rows.append({"name": "sim link lost", "label": "Sim link lost", "clock": "wall", "detected": onset is not None,
+                 "latency_s": (onset - stopped) if onset is not None else None, "cleared": bool(restored),
+                 "false_alarms_before": []})
+    return rows
+
+
+def fault_detection(faults=FAULTS, seed: int = 0, link_faults: bool = True, gcs_timeout_s: float = 5.0) -> dict:
     """Inject sitl SIM_* faults on a schedule (sitl --faults) and time the autopilot's fault diagnosis:
     detection latency = the autopilot's "Failsafe: <label>" STATUSTEXT (arrival, in simulated time from
-    ground truth, 0.1 s resolution) minus the fault's time; also whether the SYS_STATUS health bit of
-    that sensor cleared, and whether the diagnosis cleared after the fault ended."""
+    ground truth sent every frame) minus the fault's time; also whether the SYS_STATUS health bit of
+    that sensor cleared, and whether the diagnosis cleared after the fault ended. Then (``link_faults``)
+    the GCS heartbeat and the sim link are cut by the test itself (``_link_faults``, wall clock).
+    The depth limit (FS_DEPTH_MAX) is checked from ground truth over the whole run."""
     import yaml
 
     from tools.harness import Rig, RigOptions
     from tools.scenario import param_set
 
     schedule = []
-    for t, name, value, _, _ in faults:
-        schedule += [{"time_s": t, "param": name, "value": value},
-                     {"time_s": t + FAULT_LENGTH_S, "param": name, "value": 1.0 - value}]
-    duration = max(f[0] for f in faults) + FAULT_LENGTH_S + 10.0
+    for f in faults:
+        for name, on, off in f.changes:
+            schedule += [{"time_s": f.time_s, "param": name, "value": float(on)},
+                         {"time_s": round(f.time_s + f.length_s, 6), "param": name, "value": float(off)}]
+    duration = max(f.time_s + f.length_s for f in faults) + 6.0
+    depth_max_m = 20.0
+    thruster = any(f.label == "thruster" for f in faults)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "faults.yaml"
         path.write_text(yaml.safe_dump(schedule))
-        rig = Rig(RigOptions(duration_s=duration, seed=seed,
-                             params={"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0, **WARN_ONLY},
-                             sitl_args=["--faults", str(path)]))
+        rig = Rig(RigOptions(seed=seed,
+                             params={"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0, "FS_DEPTH_MAX": depth_max_m,
+                                     "FS_GCS_TIMEOUT": gcs_timeout_s, **WARN_ONLY},
+                             sitl_args=["--faults", str(path), "--truth-rate", str(TRUTH_RATE_HZ)]))
         health: list[tuple[float, int]] = []
-        texts: list[tuple[float, str]] = []
+        texts: list[tuple[float, float, str]] = []          # (wall, sim, text)
+        sim_changes: list[str] = []                         # sitl's own notices of the schedule's changes
 
         def record(m):
             if m.get_srcComponent() != mavlink.MAV_COMP_ID_AUTOPILOT1:
+                if m.get_type() == "STATUSTEXT" and "(fault schedule)" in m.text:
+                    sim_changes.append(m.text)
                 return
             if m.get_type() == "SYS_STATUS":
                 health.append((rig.sim_time_s(), m.onboard_control_sensors_health))
             elif m.get_type() == "STATUSTEXT":
-                texts.append((rig.sim_time_s(), m.text))
+                texts.append((time.monotonic(), rig.sim_time_s(), m.text))
 
         rig.gcs.handlers.append(record)
+        link_rows = []
         with rig:
             rig.arm_when_ready(timeout_s=60)
             rig.gcs.set_mode(2)
-            if any(f[3] == "thruster" for f in faults):
+            if thruster:
                 rig.run_until(DEPTH_STEP[0], wall_timeout_s=300)
                 param_set(rig.gcs, "DH_DEPTH_M", DEPTH_STEP[1])
             rig.run_until(duration, wall_timeout_s=300)
-            stats = rig.wait_sitl(300)
+            if link_faults:
+                link_rows = _link_faults(rig, texts, gcs_timeout_s)
+            rig.run_until(rig.sim_time_s() + 2.0, wall_timeout_s=60)
+            rig.stop()
+            out = rig.sitl.stdout.read().strip().splitlines()
+    try:
+        stats = json.loads(out[-1]) if out else {}
+    except ValueError:
+        stats = {}
     rows = []
-    for t, name, _, label, bit in faults:
-        end = t + FAULT_LENGTH_S
-        onset = [ts for ts, text in texts if t - 0.05 <= ts <= end + 3.0 and text.startswith(f"Failsafe: {label}")]
-        false_alarm = [text for ts, text in texts if t - 10.0 <= ts < t - 0.05 and text.startswith("Failsafe:")]
-        cleared = [ts for ts, text in texts if ts > end and text.startswith(f"Cleared: {label}")]
-        row = {"time_s": t, "param": name, "label": label, "detected": bool(onset),
-               "latency_s": (onset[0] - t) if onset else None, "cleared": bool(cleared),
+    for i, f in enumerate(faults):
+        t, end = f.time_s, f.time_s + f.length_s
+        prev_end = faults[i - 1].time_s + faults[i - 1].length_s if i else 0.0
+        onset = [ts for _, ts, text in texts if t - 0.02 <= ts <= end + 3.0 and text.startswith(f"Failsafe: {f.label}")]
+        # any diagnosis between the previous fault's aftermath (its clearing, FS_CLEAR_S + 2 s) and this fault
+        false_alarm = [text for _, ts, text in texts if max(prev_end + 4.0, 45.0) <= ts < t - 0.02
+                       and text.startswith("Failsafe:")]
+        cleared = [ts for _, ts, text in texts if ts > end and text.startswith(f"Cleared: {f.label}")]
+        row = {"name": f.name, "time_s": t, "params": [c[0] for c in f.changes], "label": f.label, "clock": "sim",
+               "detected": bool(onset), "latency_s": (onset[0] - t) if onset else None, "cleared": bool(cleared),
                "clear_after_s": (cleared[0] - end) if cleared else None, "false_alarms_before": false_alarm}
-        if bit:
-            row["health_bit_cleared"] = any(t <= ts <= end and not h & bit for ts, h in health)
+        if f.bit:
+            row["health_bit_cleared"] = any(t <= ts <= end and not h & f.bit for ts, h in health)
         rows.append(row)
-    truth = [(ts, d) for ts, d, _ in rig.truth if 45.0 <= ts < DEPTH_STEP[0]]      # the 5 m hold part
+    rows += link_rows
+    hold = [(ts, d) for ts, d, _ in rig.truth if 45.0 <= ts < (DEPTH_STEP[0] if thruster else duration)]
     detected = [r for r in rows if r["detected"]]
     return {"faults": rows, "faults_injected": len(rows), "faults_detected": len(detected),
             "max_detection_latency_s": max((r["latency_s"] for r in detected), default=0.0),
-            "max_depth_error_with_faults_m": max((abs(d - 5.0) for _, d in truth), default=math.nan),
-            "statustexts": [f"{ts:.1f} {text}" for ts, text in texts],
-            "sitl_param_changes": stats.get("param_changes")}
+            "latency_by_fault_s": {r["name"]: (round(r["latency_s"], 3) if r["latency_s"] is not None else None)
+                                   for r in rows},
+            "max_depth_error_with_faults_m": max((abs(d - 5.0) for _, d in hold), default=math.nan),
+            "max_depth_m": max((d for _, d, _ in rig.truth), default=math.nan), "depth_limit_m": depth_max_m,
+            "statustexts": [f"{ts:.2f} {text}" for _, ts, text in texts],
+            "sitl_param_changes": len(sim_changes),
+            "lockstep_timeouts": stats.get("lockstep_timeouts"),
+            "schedule_changes": len(schedule)}
+
+
+def no_fault_dive(duration_s: float = 900.0, seed: int = 1) -> dict:
+    """A long dive with no fault injected and the default failsafe actions: any "Failsafe:" is a false alarm."""
+    from tools.harness import Rig, RigOptions
+
+    rig = Rig(RigOptions(seed=seed, duration_s=duration_s, params={"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0}))
+    with rig:
+        rig.arm_when_ready(timeout_s=60)
+        rig.gcs.set_mode(2)
+        rig.run_until(duration_s, wall_timeout_s=900)
+        hb = rig.gcs.get("HEARTBEAT")
+    alarms = [t for t in rig.gcs.statustexts if t.startswith(("Failsafe", "Thrust cut", "Sim link lost"))]
+    return {"sim_time_s": rig.sim_time_s(), "false_alarms": alarms,
+            "armed_at_end": bool(hb and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED),
+            "mode_at_end": hb.custom_mode if hb else None}
 
 
 def run(frames_per_port: int = BENCH_FRAMES_PER_PORT, loss_rates=(0.1, 0.2, 0.3), seed: int = 0,
@@ -468,10 +590,13 @@ def run(frames_per_port: int = BENCH_FRAMES_PER_PORT, loss_rates=(0.1, 0.2, 0.3)
     loss = loss_survival(loss_rates, hold_s=duration_s or 45.0, seed=seed)
     sig = unsigned_refusal()
     faults = fault_detection(seed=seed)
+    quiet = no_fault_dive(seed=seed + 1)
     ok = (camp["crashes"] == 0 and camp["heartbeat_after"] and camp["ack_after"] == 0 and camp["task_errors"] == 0
           and camp["mode_after"] == camp["mode_before"] and camp["armed_after"] == camp["armed_before"]
           and camp["params_after"] == camp["params_before"]
           and sig["unsigned_acked"] == 0 and sig["unsigned_refused"] >= sig["unsigned_sent"]
+          and faults["faults_detected"] == faults["faults_injected"] and faults["max_detection_latency_s"] <= 1.0
+          and faults["max_depth_m"] <= faults["depth_limit_m"] and not quiet["false_alarms"]
           and all(r.get("ok") for r in loss if r["loss"] <= 0.2))                # the issue's bar: 20 % each way
     return {
         "fuzz_frames": camp["fuzz_frames"],
@@ -491,8 +616,14 @@ def run(frames_per_port: int = BENCH_FRAMES_PER_PORT, loss_rates=(0.1, 0.2, 0.3)
         "faults_detected": faults["faults_detected"],
         "max_detection_latency_s": faults["max_detection_latency_s"],
         "faults_note": "sitl SIM_* fault schedule, failsafe actions set to warn; detected = the autopilot's "
-                       "'Failsafe: <fault>' STATUSTEXT, latency in simulated time (0.1 s resolution)",
+                       "'Failsafe: <fault>' STATUSTEXT, latency in simulated time (0.02 s resolution); GCS heartbeat "
+                       "and sim link cut by the bench, latency in wall time (GCS: past FS_GCS_TIMEOUT)",
+        "latency_by_fault_s": faults["latency_by_fault_s"],
         "faults": faults["faults"],
+        "max_depth_m_with_faults": faults["max_depth_m"],
+        "depth_limit_m": faults["depth_limit_m"],
+        "no_fault_dive_s": quiet["sim_time_s"],
+        "no_fault_false_alarms": quiet["false_alarms"],
         "max_depth_error_with_faults_m": faults["max_depth_error_with_faults_m"],
         "loss_rates_survived": [r["loss"] for r in loss if r.get("ok")],
         "loss": loss,
@@ -512,9 +643,11 @@ def print_human(result: dict, out=sys.stdout) -> None:
           f"latency {result['max_detection_latency_s']:.2f} s; worst depth error with faults "
           f"{result['max_depth_error_with_faults_m']:.3f} m ({result['faults_note']})", file=out)
     for f in result["faults"]:
-        lat = f"detected after {f['latency_s']:.1f} s" if f["latency_s"] is not None else "NOT detected"
-        rec = f"cleared {f['clear_after_s']:.1f} s after it ended" if f["cleared"] else "not cleared"
-        print(f"  {f['param']} at {f['time_s']:.0f} s ({f['label']}): {lat}, {rec}", file=out)
+        lat = f"detected after {f['latency_s']:.2f} s ({f['clock']})" if f["latency_s"] is not None else "NOT detected"
+        rec = "cleared" if f["cleared"] else "not cleared"
+        print(f"  {f['name']} ({f['label']}): {lat}, {rec}", file=out)
+    print(f"no-fault dive of {result['no_fault_dive_s']:.0f} s: {len(result['no_fault_false_alarms'])} false alarms",
+          file=out)
     for r in result["loss"]:
         extra = r.get("error") or (f"depth error {r['depth_error_max_m']:.3f} m, {r['lockstep_timeouts']} "
                                    f"lockstep timeouts, mode ack {r['mode_ack']}")
