@@ -384,10 +384,9 @@ def unsigned_refusal(attempts: int = 20) -> dict:
 
 @dataclass(frozen=True)
 class Fault:
-    """One fault of the campaign: sitl SIM_* changes at ``time_s``, undone ``length_s`` later."""
+    """One fault of the campaign: sitl SIM_* changes, undone ``length_s`` later."""
 
     name: str                 # what the report calls it
-    time_s: float
     changes: tuple            # ((SIM_* parameter, value while on, value after), ...)
     label: str                # the autopilot's STATUSTEXT label: "Failsafe: <label>" is the detection
     length_s: float = 5.0
@@ -395,29 +394,40 @@ class Fault:
 
 
 _P = mavlink
-# The vehicle holds 5 m in ALT_HOLD from about 45 s (the dive takes ~40 s at the calibrated heave
-# damping). One fault at a time, each cleared well before the next; the sensors are the vehicle
-# file's (pressure 20 Hz, compass 30 Hz, IMU 50 Hz, DVL 4 Hz).
+# Sensors as in the vehicle file: pressure 20 Hz, compass 30 Hz, IMU 50 Hz, DVL 4 Hz.
 FAULTS = (
-    Fault("depth sensor stuck", 50.0, (("SIM_BARO_STUCK", 1, 0),), "depth sensor",
+    Fault("depth sensor stuck", (("SIM_BARO_STUCK", 1, 0),), "depth sensor",
           bit=_P.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE),
-    Fault("depth sensor dropout", 60.0, (("SIM_BARO_DROP", 1, 0),), "depth sensor",
+    Fault("depth sensor dropout", (("SIM_BARO_DROP", 1, 0),), "depth sensor",
           bit=_P.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE),
-    Fault("compass dropout", 70.0, (("SIM_MAG_DROP", 1, 0),), "compass", bit=_P.MAV_SYS_STATUS_SENSOR_3D_MAG),
-    Fault("compass stuck", 80.0, (("SIM_MAG_STUCK", 1, 0),), "compass", bit=_P.MAV_SYS_STATUS_SENSOR_3D_MAG),
+    Fault("compass dropout", (("SIM_MAG_DROP", 1, 0),), "compass", bit=_P.MAV_SYS_STATUS_SENSOR_3D_MAG),
+    Fault("compass stuck", (("SIM_MAG_STUCK", 1, 0),), "compass", bit=_P.MAV_SYS_STATUS_SENSOR_3D_MAG),
     # The seafloor drops away out of the DVL's 75 m bottom-track range: no bottom lock.
-    Fault("DVL loss of lock", 90.0, (("SIM_FLOOR_M", 200.0, 60.0),), "DVL lost"),
-    Fault("DVL dropout", 100.0, (("SIM_DVL_DROP", 1, 0),), "DVL lost"),
+    Fault("DVL loss of lock", (("SIM_FLOOR_M", 200.0, 60.0),), "DVL lost"),
+    Fault("DVL dropout", (("SIM_DVL_DROP", 1, 0),), "DVL lost"),
     # Two IMU samples 3 rad/s off (a glitch on the bus): refused by preprocessing, reported.
-    Fault("IMU spike", 110.0, (("SIM_GYR_BIASX", 3.0, 0.0),), "IMU spike", length_s=0.04),
-    Fault("gyro stuck", 115.0, (("SIM_GYR_STUCK", 1, 0),), "IMU", bit=_P.MAV_SYS_STATUS_SENSOR_3D_GYRO),
-    Fault("accelerometer dropout", 125.0, (("SIM_ACC_DROP", 1, 0),), "IMU", bit=_P.MAV_SYS_STATUS_SENSOR_3D_ACCEL),
-    # vert_fwd (5th, 1-based) lost: half the heave.
-    Fault("one thruster lost", 140.0, (("SIM_THR5_EFF", 0.0, 1.0),), "thruster", length_s=10.0),
+    Fault("IMU spike", (("SIM_GYR_BIASX", 3.0, 0.0),), "IMU spike", length_s=0.04),
+    Fault("gyro stuck", (("SIM_GYR_STUCK", 1, 0),), "IMU", bit=_P.MAV_SYS_STATUS_SENSOR_3D_GYRO),
+    Fault("accelerometer dropout", (("SIM_ACC_DROP", 1, 0),), "IMU", bit=_P.MAV_SYS_STATUS_SENSOR_3D_ACCEL),
+    # vert_fwd (5th, 1-based) lost: half the heave. The thruster check cannot judge while little
+    # force is asked (docs/FAULTS.md): a depth step (to THRUSTER_STEP_M, 0.2 s before) makes it large.
+    Fault("one thruster lost", (("SIM_THR5_EFF", 0.0, 1.0),), "thruster", length_s=10.0),
 )
-# The thruster check cannot judge while little force is asked (docs/FAULTS.md): a depth step during the
-# thruster fault makes the heave demand large. (time_s, new depth)
-DEPTH_STEP = (139.8, 10.0)
+THRUSTER_STEP_M = 10.0
+HOLD_DEPTH_M = 5.0             # the campaign starts at this depth, holding it in ALT_HOLD
+FIRST_FAULT_S = 10.0
+GAP_S = 5.0                    # between one fault's end and the next: FS_CLEAR_S (2 s) + margin
+
+
+def schedule_faults(faults=FAULTS, start_s: float = FIRST_FAULT_S, gap_s: float = GAP_S) -> list[tuple]:
+    """[(time_s, Fault)]: one fault at a time, each cleared before the next."""
+    out, t = [], start_s
+    for f in faults:
+        out.append((round(t, 6), f))
+        t += f.length_s + gap_s
+    return out
+
+
 # Every failsafe action set to warn, so that the dive goes on and each fault can be timed in turn
 # (the defaults cut thrust or surface: docs/FAULTS.md).
 WARN_ONLY = {"FS_DEPTH_ACTION": 1, "FS_IMU_ACTION": 1, "FS_COMPASS_ACT": 1, "FS_THR_ACTION": 1, "FS_EKF_ACTION": 1,
@@ -491,21 +501,23 @@ def fault_detection(faults=FAULTS, seed: int = 0, link_faults: bool = True, gcs_
     from tools.harness import Rig, RigOptions
     from tools.scenario import param_set
 
+    timed = schedule_faults(faults)
     schedule = []
-    for f in faults:
+    for t, f in timed:
         for name, on, off in f.changes:
-            schedule += [{"time_s": f.time_s, "param": name, "value": float(on)},
-                         {"time_s": round(f.time_s + f.length_s, 6), "param": name, "value": float(off)}]
-    duration = max(f.time_s + f.length_s for f in faults) + 6.0
+            schedule += [{"time_s": t, "param": name, "value": float(on)},
+                         {"time_s": round(t + f.length_s, 6), "param": name, "value": float(off)}]
+    duration = max(t + f.length_s for t, f in timed) + 6.0
     depth_max_m = 20.0
-    thruster = any(f.label == "thruster" for f in faults)
+    step_at = next((t - 0.2 for t, f in timed if f.label == "thruster"), None)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "faults.yaml"
         path.write_text(yaml.safe_dump(schedule))
         rig = Rig(RigOptions(seed=seed,
-                             params={"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0, "FS_DEPTH_MAX": depth_max_m,
+                             params={"DH_DEPTH_M": HOLD_DEPTH_M, "DH_HEADING_DEG": 90.0, "FS_DEPTH_MAX": depth_max_m,
                                      "FS_GCS_TIMEOUT": gcs_timeout_s, **WARN_ONLY},
-                             sitl_args=["--faults", str(path), "--truth-rate", str(TRUTH_RATE_HZ)]))
+                             sitl_args=["--faults", str(path), "--truth-rate", str(TRUTH_RATE_HZ),
+                                        "--depth", str(HOLD_DEPTH_M), "--heading", "90"]))
         health: list[tuple[float, int]] = []
         texts: list[tuple[float, float, str]] = []          # (wall, sim, text)
         sim_changes: list[str] = []                         # sitl's own notices of the schedule's changes
@@ -525,9 +537,9 @@ def fault_detection(faults=FAULTS, seed: int = 0, link_faults: bool = True, gcs_
         with rig:
             rig.arm_when_ready(timeout_s=60)
             rig.gcs.set_mode(2)
-            if thruster:
-                rig.run_until(DEPTH_STEP[0], wall_timeout_s=300)
-                param_set(rig.gcs, "DH_DEPTH_M", DEPTH_STEP[1])
+            if step_at is not None:
+                rig.run_until(step_at, wall_timeout_s=300)
+                param_set(rig.gcs, "DH_DEPTH_M", THRUSTER_STEP_M)
             rig.run_until(duration, wall_timeout_s=300)
             if link_faults:
                 link_rows = _link_faults(rig, texts, gcs_timeout_s)
@@ -539,12 +551,12 @@ def fault_detection(faults=FAULTS, seed: int = 0, link_faults: bool = True, gcs_
     except ValueError:
         stats = {}
     rows = []
-    for i, f in enumerate(faults):
-        t, end = f.time_s, f.time_s + f.length_s
-        prev_end = faults[i - 1].time_s + faults[i - 1].length_s if i else 0.0
+    for i, (t, f) in enumerate(timed):
+        end = t + f.length_s
+        prev_end = timed[i - 1][0] + timed[i - 1][1].length_s if i else 0.0
         onset = [ts for _, ts, text in texts if t - 0.02 <= ts <= end + 3.0 and text.startswith(f"Failsafe: {f.label}")]
         # any diagnosis between the previous fault's aftermath (its clearing, FS_CLEAR_S + 2 s) and this fault
-        false_alarm = [text for _, ts, text in texts if max(prev_end + 4.0, 45.0) <= ts < t - 0.02
+        false_alarm = [text for _, ts, text in texts if max(prev_end + GAP_S - 2.0, 3.0) <= ts < t - 0.02
                        and text.startswith("Failsafe:")]
         cleared = [ts for _, ts, text in texts if ts > end and text.startswith(f"Cleared: {f.label}")]
         row = {"name": f.name, "time_s": t, "params": [c[0] for c in f.changes], "label": f.label, "clock": "sim",
@@ -554,13 +566,13 @@ def fault_detection(faults=FAULTS, seed: int = 0, link_faults: bool = True, gcs_
             row["health_bit_cleared"] = any(t <= ts <= end and not h & f.bit for ts, h in health)
         rows.append(row)
     rows += link_rows
-    hold = [(ts, d) for ts, d, _ in rig.truth if 45.0 <= ts < (DEPTH_STEP[0] if thruster else duration)]
+    hold = [(ts, d) for ts, d, _ in rig.truth if 3.0 <= ts < (step_at if step_at is not None else duration)]
     detected = [r for r in rows if r["detected"]]
     return {"faults": rows, "faults_injected": len(rows), "faults_detected": len(detected),
             "max_detection_latency_s": max((r["latency_s"] for r in detected), default=0.0),
             "latency_by_fault_s": {r["name"]: (round(r["latency_s"], 3) if r["latency_s"] is not None else None)
                                    for r in rows},
-            "max_depth_error_with_faults_m": max((abs(d - 5.0) for _, d in hold), default=math.nan),
+            "max_depth_error_with_faults_m": max((abs(d - HOLD_DEPTH_M) for _, d in hold), default=math.nan),
             "max_depth_m": max((d for _, d, _ in rig.truth), default=math.nan), "depth_limit_m": depth_max_m,
             "statustexts": [f"{ts:.2f} {text}" for _, ts, text in texts],
             "sitl_param_changes": len(sim_changes),
