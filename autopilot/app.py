@@ -213,7 +213,8 @@ class Autopilot:
             wrench=sent_wrench(self.control.allocator, self._commands), wrench_limited=self.control.limited,
             velocity_body_m_s=nav.velocity_body_m_s if nav else None,
             body_rate_rad_s=nav.body_rate_rad_s if nav else None,
-            roll_rad=nav.roll_rad if nav else 0.0, pitch_rad=nav.pitch_rad if nav else 0.0)
+            roll_rad=nav.roll_rad if nav else 0.0, pitch_rad=nav.pitch_rad if nav else 0.0,
+            frame_time_s=self.inbox.time_s if self.inbox.frames else None)
         for event in self.faults.update(inputs):
             severity = mavlink.MAV_SEVERITY_CRITICAL if event.onset and event.action >= Action.FIXED_PID \
                 else mavlink.MAV_SEVERITY_WARNING

@@ -207,12 +207,15 @@ def test_imu_spike_is_reported_once_and_clears():
 
 
 def test_navigation_that_stops_moving_is_an_imu_fault():
-    # Neither gyro nor accel arrives: the navigator's clock stands still (so do its timeouts).
+    # Frames arrive without gyro or accel: the navigator's clock stands still (so do its timeouts).
     mon = FaultMonitor(registry())
-    assert drive(mon, 0.0, 2.0, lambda t: inputs(t, health(t))) == []
-    ev = drive(mon, 2.0, 3.0, lambda t: inputs(t, health(2.0)))
+    assert drive(mon, 0.0, 2.0, lambda t: inputs(t, health(t - 0.1), frame_time_s=t)) == []
+    ev = drive(mon, 2.0, 3.0, lambda t: inputs(t, health(2.0), frame_time_s=t))
     (t_on, e), = ev
     assert e.fault == "imu" and 2.3 < t_on <= 2.3 + DT + 1e-9
+    # no frames at all (the sim link stopped): that is the sim_link fault, not the IMU's
+    mon = FaultMonitor(registry())
+    assert drive(mon, 0.0, 3.0, lambda t: inputs(t, health(0.5), frame_time_s=0.5)) == []
 
 
 # --------------------------------------------------------------------------- thruster residual

@@ -90,7 +90,8 @@ FAULTS = {
 # stuck-value windows, NAV_TOUT_*, NAV_FRZ_*; FS_GCS_TIMEOUT; SIM_LINK_TMO_S) or a discrete event
 # (an IMU sample refused as a spike): FS_PERSIST_S on top would only delay the detection.
 _TIMED = frozenset(("depth_sensor", "imu", "compass", "dvl", "gcs", "sim_link", "imu_spike"))
-# Navigation time (the last IMU sample) this far behind the cycle: no IMU sample is arriving at all.
+# Navigation time (the last IMU sample) this far behind the last sensor frame: no IMU sample is
+# arriving at all (0.1 s of health snapshot age + NAV_TOUT_IMU's 0.2 s).
 _NAV_STALL_S = 0.3
 
 _SURFACE_BAND_M = 1.0   # the hull is 0.7 m tall: above this depth the hydrostatics are not the model's
@@ -183,6 +184,7 @@ class FaultInputs:
     body_rate_rad_s: tuple | None = None           # navigation (p, q, r)
     roll_rad: float = 0.0                          # navigation attitude (projects the current on heave)
     pitch_rad: float = 0.0
+    frame_time_s: float | None = None              # stamp of the last sensor frame (the sensors' clock)
 
 
 @dataclass(frozen=True)
@@ -269,7 +271,6 @@ class FaultMonitor:
         self._realigns: tuple | None = None
         self._axis_judged = False
         self._thr_latency = 0.0
-        self._nav_time: tuple | None = None           # (navigation time, cycle time it was first seen)
         self._imu_refused: int | None = None          # gyro + accel samples refused as spikes / out of range
 
     # -- conditions (True: fault present, False: absent, None: cannot tell) --
@@ -278,11 +279,10 @@ class FaultMonitor:
         c: dict[str, bool | None] = {}
         if h is not None and h.initialised:
             c["depth_sensor"] = not h.pressure.healthy or h.pressure.frozen
-            # Neither gyro nor accel arrives: navigation's time (its last IMU sample) stops moving,
-            # and with it every sensor timeout. Timed on the cycle's clock (realtime: another base).
-            if self._nav_time is None or h.time_s != self._nav_time[0]:
-                self._nav_time = (h.time_s, x.time_s)
-            stalled = x.time_s - self._nav_time[1] > _NAV_STALL_S
+            # Sensor frames arrive but neither gyro nor accel in them: navigation's time (its last
+            # IMU sample) stops, and with it every sensor timeout. Both times are the sensors' own
+            # stamps, so a sim link that stops altogether is the sim_link fault, not this.
+            stalled = x.frame_time_s is not None and x.frame_time_s - h.time_s > _NAV_STALL_S
             c["imu"] = not (h.gyro.healthy and h.accel.healthy) or h.gyro.frozen or h.accel.frozen or stalled
             refused = sum(h.preprocess.get(s, {}).get(k, 0) for s in ("gyro", "accel") for k in ("spike", "range"))
             c["imu_spike"] = self._imu_refused is not None and refused > self._imu_refused
