@@ -313,7 +313,8 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
 
 def loss_survival(rates=(0.1, 0.2, 0.3), hold_s: float = 45.0, seed: int = 0) -> list[dict]:
     """Depth hold through loss on both links, both directions: commands retried through the GCS link,
-    lockstep timeouts on the sim link; judged over the last 10 s of ``hold_s`` in ALT_HOLD."""
+    lockstep timeouts on the sim link; judged over the last 10 s of ``hold_s`` in ALT_HOLD. The
+    vehicle starts at the held depth (the calibrated plant takes ~40 s to dive there)."""
     from tools.harness import RigOptions
     from tools.scenario import ProxiedRig, param_set
     from tools.udpproxy import Impairment
@@ -322,7 +323,7 @@ def loss_survival(rates=(0.1, 0.2, 0.3), hold_s: float = 45.0, seed: int = 0) ->
     for rate in rates:
         imp = Impairment(loss=rate)
         opts = RigOptions(seed=seed, params={"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 90.0},
-                          sitl_args=["--timeout", "0.005"])
+                          sitl_args=["--timeout", "0.005", "--depth", "5.0", "--heading", "90"])
         rig = ProxiedRig(opts, (imp, imp), (imp, imp), proxy_seed=seed)
         row = {"loss": rate}
         try:
