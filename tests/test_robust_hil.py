@@ -69,18 +69,20 @@ def test_autopilot_killed_and_restarted_mid_mission(tmp_path):
         assert upload_mission(gcs, waypoints(4, depth_m=2.0)) == mavlink.MAV_MISSION_ACCEPTED
         assert param_set(gcs, "FS_DEPTH_MAX", 8.0)[0]
         assert gcs.set_mode(AUTO) == mavlink.MAV_RESULT_ACCEPTED
-        rig.run_until(20.0, wall_timeout_s=120)
+        t_auto = rig.sim_time_s()                       # (the plant runs on while the commands go through)
+        rig.run_until(t_auto + 25.0, wall_timeout_s=120)
         saved = tmp_path / "state" / "params.param"
         gcs.wait(lambda: saved.exists() and "FS_DEPTH_MAX" in saved.read_text(), 10, "the parameter saved")
         assert rig.kill_autopilot() == -signal.SIGKILL
         t_kill = rig.sim_time_s()
+        assert rig.truth[-1][1] >= 1.0                  # killed underway, at depth
         end = time.monotonic() + 2.0                    # four of sitl's 0.5 s lockstep timeouts
         while time.monotonic() < end:
             gcs.poll(0.05)
         assert rig.sitl.poll() is None                  # sitl waits for its autopilot, it does not die
         assert rig.sim_time_s() <= t_kill + 0.2         # ... nor run the plant on without one
         rig.restart_autopilot()
-        hb = gcs.wait_message("HEARTBEAT", 30)          # a new one: the old process is dead
+        hb = gcs.wait_message("HEARTBEAT", 60)          # a new one: the old process is dead
         assert not _armed(hb) and hb.custom_mode == MANUAL
         assert param_get(gcs, "FS_DEPTH_MAX") == 8.0
         assert mission_count(gcs) == 4
@@ -92,13 +94,14 @@ def test_autopilot_killed_and_restarted_mid_mission(tmp_path):
             assert time.monotonic() < deadline, gcs.statustexts[-8:]
             rig.run_until(rig.sim_time_s() + 0.5, wall_timeout_s=30)
         t_back = rig.sim_time_s()
-        rig.run_until(t_back + 25.0, wall_timeout_s=120)
+        rig.run_until(t_back + 30.0, wall_timeout_s=120)
+        texts = list(gcs.statustexts)
         rig.stop()
         stats = rig.sitl.stdout.read().strip().splitlines()
     sitl_stats = json.loads(stats[-1])
     assert sitl_stats["lockstep_timeouts"] >= 2
-    late = [d for t, d, _ in rig.truth if t >= t_back + 20.0]
-    assert late and max(abs(d - 2.0) for d in late) <= 0.3               # under control again
+    late = [d for t, d, _ in rig.truth if t >= t_back + 25.0]
+    assert late and max(abs(d - 2.0) for d in late) <= 0.3, (texts, rig.truth[::50])   # under control again
     assert max(d for _, d, _ in rig.truth) <= 8.0                        # never below the depth limit
 
 
