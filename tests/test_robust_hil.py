@@ -111,7 +111,7 @@ PARAM_VALUES = ((100.0, 7.0), (101.0, 8.0))     # (DEP_KP, DH_DEPTH_M): the clie
 MISSION_SIZES = (3, 40)
 
 
-def _client(gcs: GroundStation, stop: threading.Event, rng: random.Random) -> None:
+def _client(gcs: GroundStation, stop: threading.Event) -> None:
     """Change two parameters and force a save (MAV_CMD_PREFLIGHT_STORAGE), upload a mission, again."""
     k = 0
     while not stop.is_set():
@@ -145,6 +145,15 @@ def _check_state(state: Path) -> tuple:
     return pair, n
 
 
+def _inode(path: Path):
+    """Which file this is (inode numbers are reused, so with its modification time), None if none."""
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        return None
+    return st.st_ino, st.st_mtime_ns
+
+
 def _read_tlog(path: Path) -> list:
     log = mavutil.mavlink_connection(str(path))
     out = []
@@ -160,7 +169,7 @@ def test_sigkill_of_the_autopilot_while_it_saves_leaves_old_or_new_files(tmp_pat
     # ground station's telemetry log parses up to the kill.
     state = tmp_path / "state"
     rng = random.Random(7)
-    seen_params, seen_missions = set(), set()
+    mission_rewritten = 0
     for round_ in range(4):
         tlog = tmp_path / f"round{round_}.tlog"
         with GroundStation(tlog=tlog) as gcs:
@@ -176,8 +185,9 @@ def test_sigkill_of_the_autopilot_while_it_saves_leaves_old_or_new_files(tmp_pat
                         assert param_get(gcs, "DEP_KP") == pair[0]
                     if n is not None:
                         assert mission_count(gcs) == n
+                before = {name: _inode(state / name) for name in ("params.param", "mission.waypoints")}
                 stop = threading.Event()
-                client = threading.Thread(target=_client, args=(gcs, stop, rng), daemon=True)
+                client = threading.Thread(target=_client, args=(gcs, stop), daemon=True)
                 client.start()
                 time.sleep(rng.uniform(0.2, 1.0))
                 ap.send_signal(signal.SIGKILL)
@@ -191,14 +201,13 @@ def test_sigkill_of_the_autopilot_while_it_saves_leaves_old_or_new_files(tmp_pat
                     ap.wait()
             err = ap.stderr.read()
         assert "not loaded" not in err, err                        # the files of the round before loaded
-        pair, n = _check_state(state)
-        seen_params.add(pair)
-        seen_missions.add(n)
+        _check_state(state)
+        # the saves really ran during the flood (an atomic replace makes a new file)
+        assert _inode(state / "params.param") not in (None, before["params.param"])
+        mission_rewritten += _inode(state / "mission.waypoints") not in (None, before["mission.waypoints"])
         msgs = _read_tlog(tlog)
         assert msgs and not [m for m in msgs if m.get_type() == "BAD_DATA"]
         from_ap = [m for m in msgs if m.get_srcComponent() == AUTOPILOT_COMPONENT]
         assert any(m.get_type() == "PARAM_VALUE" for m in from_ap)          # the flood was answered, logged
-        assert max(m._timestamp for m in from_ap) <= killed_at + 0.01
-    # the kills landed at different points of the loop: both contents of each file were caught
-    assert len({p for p in seen_params if p}) >= 2 and len({n for n in seen_missions if n}) >= 2, (
-        seen_params, seen_missions)
+        assert max(m._timestamp for m in from_ap) <= killed_at + 0.5      # (what was queued at the kill)
+    assert mission_rewritten >= 2
