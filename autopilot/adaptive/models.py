@@ -5,10 +5,12 @@ Both loops of the Arctic AUV are modelled (seed 001 eq. 20, 55) as
     rate / u = K / (tau s + 1) e^(-Td s),    output = integral of rate
 
 with the heading in degrees (rate in deg/s, K in deg/s per control unit, as
-the paper reports it, eq. 54) and the depth in metres (eq. 59). The control
-quantity ``u`` is in the paper's thruster-command units. Everything here is
-in those "model units"; the control laws convert from SI with a scale
-(``HEADING_SCALE`` = degrees per radian, ``DEPTH_SCALE`` = 1).
+the paper reports it, eq. 54) and the depth in centimetres (eq. 59: K = 0.0042
+cm/s per unit; read in metres it would need a 6 kg vehicle, docs/EXPERIMENTS.md
+and params/vehicles/arctic.yaml). The control quantity ``u`` is in the paper's
+thruster-command units. Everything here is in those "model units"; the control
+laws convert from SI with a scale (``HEADING_SCALE`` = degrees per radian,
+``DEPTH_SCALE`` = centimetres per metre).
 
 Three discrete forms are used, sampled with a zero-order hold at T:
 - the paper's (eq. 43, 58): y_k = -a1 y_k-1 - a2 y_k-2 + b1 u_k-1-d, with
@@ -28,7 +30,7 @@ import numpy as np
 
 DEG_PER_RAD = 180.0 / math.pi
 HEADING_SCALE = DEG_PER_RAD   # model units per SI unit: heading in degrees (paper's K)
-DEPTH_SCALE = 1.0             # depth in metres
+DEPTH_SCALE = 100.0           # depth in centimetres (the paper's depth K, eq. 59)
 
 
 @dataclass(frozen=True)

@@ -25,8 +25,8 @@ judgement made while excitation lasted is held, so long as bounds and
 residuals stay good.
 
 Units: ``y`` and ``rate`` are SI (rad, rad/s or m, m/s); ``scale`` turns them
-into model units (``HEADING_SCALE`` for degrees, so K is in deg/s per
-control unit as the paper's). ``u`` is in control units. With
+into model units (``HEADING_SCALE`` for degrees, ``DEPTH_SCALE`` for
+centimetres, so K is in deg/s or cm/s per control unit as the paper's). ``u`` is in control units. With
 ``angular=True`` the heading is unwrapped before the angle models see it.
 """
 
@@ -60,7 +60,11 @@ PARAMS = [
     ParamDef("ID_WINDOW", 40, 4, 1000, "samples", "Window for convergence and excitation judgement", is_int=True),
     ParamDef("ID_RES_WINDOW", 60, 4, 1000, "samples", "Window of the residual variance that selects d", is_int=True),
     ParamDef("ID_CONV_TOL", 0.15, 0.001, 10.0, "", "Converged when (max-min)/|mean| of K and tau over the window is below this"),
-    ParamDef("ID_EXC_MIN", 10.0, 0.0, 1e4, "control units", "Exciting when std of u over the window is at least this"),
+    ParamDef("ID_EXC_MIN", 10.0, 0.0, 1e4, "control units", "Heading: exciting when std of u over the window is at least this"),
+    # Depth: the loop's gains are ten times the heading's per model unit, so the control's noise in
+    # a quiet hold (depth noise x Kp) is 25-70 units std against 300-1200 in a 0.2 m step; at 10 the
+    # hold counted as excitation and the delay scan drifted to d = 1 on noise alone.
+    ParamDef("ID_D_EXC_MIN", 100.0, 0.0, 1e5, "control units", "Depth: exciting when std of u over the window is at least this"),
     ParamDef("ID_EXC_GATE", 1, 0, 1, "", "1: stop learning while not exciting (holds drift otherwise)", is_int=True),
     # Validity bounds: about x0.5 .. x3 of the offline models (seed 001 eqs. 54, 59). The biased
     # angle ARX finds tau 0.6-1.1 s at compass noise; a bound below it is what rejects it.
@@ -71,11 +75,11 @@ PARAMS = [
     ParamDef("ID_H_TAU_MAX", 15.0, 0.0, 1000.0, "s", "Heading tau upper bound for validity"),
     ParamDef("ID_H_RES_MAX", 0.05, 0.0, 1e6, "(deg/s)^2", "Heading residual variance bound (rate model units)"),
     ParamDef("ID_D_MODEL", 0, 0, 2, "", "Depth model: 0 rate ARX, 1 paper's angle ARX, 2 two-b", is_int=True),
-    ParamDef("ID_D_K_MIN", 0.0015, 0.0, 10.0, "m/s/unit", "Depth K lower bound for validity"),
-    ParamDef("ID_D_K_MAX", 0.015, 0.0, 10.0, "m/s/unit", "Depth K upper bound for validity"),
+    ParamDef("ID_D_K_MIN", 0.0015, 0.0, 10.0, "cm/s/unit", "Depth K lower bound for validity (paper 0.0042)"),
+    ParamDef("ID_D_K_MAX", 0.015, 0.0, 10.0, "cm/s/unit", "Depth K upper bound for validity"),
     ParamDef("ID_D_TAU_MIN", 0.2, 0.0, 100.0, "s", "Depth tau lower bound for validity"),
     ParamDef("ID_D_TAU_MAX", 2.0, 0.0, 1000.0, "s", "Depth tau upper bound for validity"),
-    ParamDef("ID_D_RES_MAX", 0.01, 0.0, 1e6, "(m/s)^2", "Depth residual variance bound (rate model units)"),
+    ParamDef("ID_D_RES_MAX", 1.0, 0.0, 1e6, "(cm/s)^2", "Depth residual variance bound (rate model units)"),
 ]
 
 
@@ -112,7 +116,7 @@ class IdentConfig:
                    reset_period=int(params["ID_RESET_N"]), nc=int(params["ID_NC"]),
                    delay_max=int(params["ID_DELAY_MAX"]), window=int(params["ID_WINDOW"]),
                    res_window=int(params["ID_RES_WINDOW"]), conv_tol=params["ID_CONV_TOL"],
-                   excitation_min=params["ID_EXC_MIN"], gate_learning=bool(params["ID_EXC_GATE"]),
+                   excitation_min=params["ID_EXC_MIN" if loop == "heading" else "ID_D_EXC_MIN"], gate_learning=bool(params["ID_EXC_GATE"]),
                    k_bounds=(params[p + "K_MIN"], params[p + "K_MAX"]),
                    tau_bounds_s=(params[p + "TAU_MIN"], params[p + "TAU_MAX"]),
                    residual_max=params[p + "RES_MAX"])
@@ -132,7 +136,7 @@ class IdentEstimate:
     a2: float                 #   a2 = a, a1 = -(1 + a), b1 = T b; see params_from_theta)
     b1: float
     b2: float                 # 0 except for the two-b model
-    K: float                  # model units (deg/s or m/s per control unit)
+    K: float                  # model units (deg/s or cm/s per control unit)
     tau_s: float
     delay_steps: int
     delay_s: float

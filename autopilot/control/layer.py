@@ -112,7 +112,7 @@ class ControlLayer:
         self.depth = LoopLaws("depth", SupervisorySwitch(
             InControlUnits(self.depth_pid, lambda: params["CU_FORCE_N"]),
             # No predictor on depth: seed 001 identified no delay there (Table 4, d = 0).
-            SelfTuningPid.from_params(params, NOMINAL_DEPTH, scale=DEPTH_SCALE, name="selftuning"),
+            SelfTuningPid.from_params(params, NOMINAL_DEPTH, scale=DEPTH_SCALE, name="selftuning", loop="depth"),
             dwell_s=sv_dwell), "DEP_LAW", params)
         self.u_heading = 0.0                 # control units, for the adaptive layer and telemetry
         self.u_depth = 0.0
@@ -149,6 +149,12 @@ class ControlLayer:
             self.speed.gains = self._speed_gains()
         elif name.startswith("POS_"):
             self.north.gains = self.east.gains = self._position_gains()
+        elif name in ("ST_WN", "ST_ZETA", "ST_D_WN", "ST_D_ZETA", "PP_WN", "PP_ZETA"):
+            # the adaptive laws' designs, retuned on the model they hold (bumpless)
+            p = self.params
+            self.heading.switch.laws[SELFTUNING].set_design(p["ST_WN"], p["ST_ZETA"])
+            self.depth.switch.laws[SELFTUNING].set_design(p["ST_D_WN"], p["ST_D_ZETA"])
+            self.heading.switch.laws[PREDICTIVE].set_design(p["PP_WN"], p["PP_ZETA"])
 
     def reset(self) -> None:
         for law in (self.depth.switch, self.heading.switch, self.speed, self.north, self.east):

@@ -109,6 +109,12 @@ class PredictivePid:
         if self.fixed_gains is None:
             self.core.set_gains(design_gains(K, tau_s, self.wn, self.zeta))
 
+    def set_design(self, wn: float, zeta: float) -> None:
+        """A new design (wn, zeta) on the current model (bumpless); fixed gains stay fixed."""
+        self.wn, self.zeta = wn, zeta
+        if self.fixed_gains is None:
+            self.core.set_gains(design_gains(self.model.K, self.model.tau_s, wn, zeta))
+
     def _propagate(self, y: float, rate: float, t_from: float, t_to: float) -> tuple[float, float]:
         """Model state at plant time t_to from (y, rate) at t_from; the plant sees u(s - delay).
 

@@ -51,6 +51,13 @@ PARAMS = [
     ParamDef("ST_IMAX", 300.0, 0.0, 1e5, "control units", "Limit of the integral term"),
     ParamDef("ST_UMAX", 1000.0, 0.0, 1e6, "control units", "Output limit of the law"),
     ParamDef("ST_BUMP_TC", 2.0, 0.01, 120.0, "s", "Fade time constant of the bumpless-transfer offset"),
+    # The depth loop's own design: its plant (K 0.0042 cm/s per unit, tau 0.4965 s, no delay) is
+    # fast and heavily damped, so the heading's wn 0.2 would make it a 0.02 rad/s crawl. wn 1,
+    # zeta 1 give Kp 118 units/cm (580 N/m, the fixed DEP_KP's 600), Kd 0 (the plant's own
+    # damping is the design's), Ki 11.8. The output limit is the vertical pair's 120 N upward.
+    ParamDef("ST_D_WN", 1.0, 0.01, 10.0, "rad/s", "Depth self-tuning design natural frequency (eqs. 39-42)"),
+    ParamDef("ST_D_ZETA", 1.0, 0.1, 3.0, "", "Depth self-tuning design damping ratio (eqs. 39-42)"),
+    ParamDef("ST_D_UMAX", 2450.0, 0.0, 1e6, "control units", "Output limit of the depth self-tuning law"),
 ]
 
 
@@ -164,12 +171,18 @@ class SelfTuningPid:
         self.n_retunes = 0
         self.n_nonfinite = 0
 
+    @staticmethod
+    def design_params(loop: str = "heading") -> tuple[str, str, str]:
+        """Names of the (wn, zeta, output limit) parameters of ``loop`` 'heading' or 'depth'."""
+        return ("ST_D_WN", "ST_D_ZETA", "ST_D_UMAX") if loop == "depth" else ("ST_WN", "ST_ZETA", "ST_UMAX")
+
     @classmethod
     def from_params(cls, params, model: LoopModel, *, scale: float = 1.0, angular: bool = False,
-                    name: str = "selftuning") -> "SelfTuningPid":
-        """Build from the ST_* parameters (a ParamRegistry or a dict)."""
-        return cls(model, wn=params["ST_WN"], zeta=params["ST_ZETA"], eta=params["ST_ETA"],
-                   epsilon=params["ST_EPS"], i_limit=params["ST_IMAX"], output_limit=params["ST_UMAX"],
+                    name: str = "selftuning", loop: str = "heading") -> "SelfTuningPid":
+        """Build from the ST_* parameters (a ParamRegistry or a dict); ``loop`` picks the design."""
+        wn, zeta, umax = cls.design_params(loop)
+        return cls(model, wn=params[wn], zeta=params[zeta], eta=params["ST_ETA"],
+                   epsilon=params["ST_EPS"], i_limit=params["ST_IMAX"], output_limit=params[umax],
                    bump_tc_s=params["ST_BUMP_TC"], scale=scale, angular=angular, name=name)
 
     @property

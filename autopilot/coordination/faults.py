@@ -86,6 +86,11 @@ FAULTS = {
 _SURFACE_BAND_M = 1.0   # the hull is 0.7 m tall: above this depth the hydrostatics are not the model's
 _MAX_GAP_S = 0.25       # a longer gap between cycles restarts the residual filters
 _VEL_SD_MAX_M_S = 0.02  # without the DVL, trust the velocity only this tight (DVL-aided: 0.005-0.015)
+# Navigation velocity error in the residual bound, in standard deviations of the EKF's per-axis
+# velocity (vel_sd / sqrt 3, which matches the true error measured in closed loop). It enters
+# through the damping slope: on heave, 1167 N s/m (seed 001's depth model), 4 mm/s of error is
+# 5 N, 20 % of the smallest judged demand - the false heave faults under hard depth steps.
+_NAV_SIGMAS = 2.0
 
 
 # --------------------------------------------------------------------------- nominal model
@@ -346,6 +351,7 @@ class FaultMonitor:
         # changes nu_r by at most c on the body x and y axes and c |sin tilt| on z: bound the
         # resulting model error (an adaptive threshold, as in model-based fault detection).
         c = p["FS_THR_CURR"]
+        sd_v = _NAV_SIGMAS * h.vel_sd_m_s / math.sqrt(3.0) if math.isfinite(h.vel_sd_m_s) else 0.0
         sp, cp = math.sin(x.pitch_rad), math.cos(x.pitch_rad)
         dz = c * math.sqrt(sp * sp + (cp * math.sin(x.roll_rad)) ** 2)
         dv = (c, dz, 0.0)
@@ -365,8 +371,13 @@ class FaultMonitor:
             res = fl[3 * j].step(ax.inertia * (nu[i] - nu0[i]) / dt - force - modelled, alpha)
             ref = fl[3 * j + 1].step(force, alpha)
             d = dv[j]
-            # the same (positive) filter on the bound keeps it a bound on the filtered error
-            unc = fl[3 * j + 2].step(-ax.linear * d - ax.quadratic * (2.0 * abs(vm) * d + d * d) + bound_c[j], alpha)
+            # the same (positive) filter on the bound keeps it a bound on the filtered error; the
+            # navigation's velocity error acts through the damping slope (linear axes; the gyro's
+            # rate error is negligible against N_r)
+            slope = -ax.linear - 2.0 * ax.quadratic * abs(vm)
+            nav_err = slope * sd_v if i < 3 else 0.0
+            unc = fl[3 * j + 2].step(-ax.linear * d - ax.quadratic * (2.0 * abs(vm) * d + d * d) + bound_c[j]
+                                     + nav_err, alpha)
             verdict = None
             deb = self._axis[ax.name]
             if not mask & (1 << j):

@@ -79,10 +79,7 @@ def depth_scenario(vehicle: str, law: int, quick: bool) -> dict:
     return {
         "name": f"bench-depth-law{law}", "vehicle": vehicle, "duration_s": end, "seed": 0,
         "initial": {"depth_m": 5.0, "heading_deg": 100.0},
-        # The identifier's depth bounds are in m/s per unit for a K of 0.0042; the calibrated
-        # plant's K is 4.2e-5 m/s per unit (the paper's depth in cm, docs/EXPERIMENTS.md).
-        "params": {"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 100.0, "DEP_LAW": law,
-                   "ID_D_K_MIN": 1.5e-5, "ID_D_K_MAX": 1.5e-4},
+        "params": {"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 100.0, "DEP_LAW": law},
         "actions": [{"at_s": 0, "command": {"id": 511, "params": [251, 100000]}},
                     {"at_s": 0, "command": {"id": 511, "params": [33, 50000]}},
                     {"at_s": 0, "arm": True}, {"at_s": 0, "mode": "ALT_HOLD"}]
