@@ -160,6 +160,26 @@ def test_online_learning_stops_without_excitation_and_validity_holds():
     assert ests[-1].valid and ests[-1].K == ests[k_hold].K and ests[-1].tau_s == ests[k_hold].tau_s
 
 
+def test_online_saturated_samples_are_neither_learned_nor_judged():
+    # converge, then 30 s of a law at its limit on a plant with half the gain (the regime of a
+    # long saturated turn): gated, the estimate and its validity stand; ungated, K is dragged
+    rec = heading_record(400.0, seed=4)
+    runs = {}
+    for usat in (990.0, 0.0):
+        ident = OnlineIdentifier("rate", IdentConfig(u_saturation=usat))
+        before = run_online(ident, rec)[-1]
+        r = 0.0
+        for k in range(60):
+            u = 1000.0
+            r = 0.86 * r + 0.5 * 0.0286 * 0.14 * u          # rate model a = e^(-0.5/3.35), K halved
+            est = ident.update(rec.t[-1] + 0.5 * (k + 1), 0.0, r, u)
+        runs[usat] = (before, est)
+    before, after = runs[990.0]
+    assert before.valid and after.valid and after.K == before.K and after.tau_s == before.tau_s
+    before, after = runs[0.0]
+    assert rel(after.K, before.K) > 0.1
+
+
 def test_online_identifier_sampling_rules():
     ident = OnlineIdentifier("rate", IdentConfig())
     assert ident.update(0.0, 0.0, 0.0, 1.0) is not None

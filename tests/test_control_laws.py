@@ -239,3 +239,17 @@ def test_predictive_heading_wraps_the_short_way():
                        output_limit=1e4)
     u = pp.update(math.radians(313.0), LoopState(math.radians(123.0), 0.0, 0.0), 0.5)
     assert u == pytest.approx(10.0 * -170.0)
+
+
+def test_predictive_integral_removes_a_constant_disturbance_offset():
+    # a steady input disturbance (a current's yaw moment, 20 units): the held input makes the model
+    # predict motion that never comes (0.58 deg over the 3 s delay here); the integral acts on the
+    # measured error, so the heading ends on the target, not that phantom motion off it
+    pp = PredictivePid(MODEL, wn=0.5, zeta=0.9, eta=2.0)
+
+    def control(k, t, ref, y, r):
+        return pp.update(ref, LoopState(y, r, t), 0.5)
+    rec = simulate_loop(control, lambda t: 10.0 if t >= 5.0 else 0.0, 400.0, control_dt_s=0.5,
+                        disturbance=lambda t: -20.0, **HEADING)
+    assert abs(rec.y_true[-1] - 10.0) < 0.05
+    assert abs(np.mean(rec.u[-40:]) - 20.0) < 1.0       # the integral carries the disturbance

@@ -1,5 +1,5 @@
-"""Seed 001 Figs. 19-20, shortened: one 20 deg heading step under the adaptive
-predictive PID and under the traditional PID (the paper's PD, same parameters,
+"""Seed 001 Figs. 19-20, shortened: one 20 deg heading step at 1 knot in the current, under
+the adaptive predictive PID and under the traditional PID (the paper's PD, same parameters,
 same seed), after the identification has converged. The full comparison is
 `auv run --scenario predictive-heading` (docs/EXPERIMENTS.md)."""
 
@@ -12,10 +12,9 @@ from tools.scenario import run_scenario
 
 
 def test_predictive_pid_beats_the_traditional_pid_on_a_small_step(tmp_path):
-    p = shortened("predictive-heading-hover", 200.0, tmp_path, judged_after_s=140.0)
+    p = shortened("predictive-heading", 200.0, tmp_path, judged_after_s=140.0)
     doc = yaml.safe_load(p.read_text())
-    # hover (the 1 knot case is in docs/EXPERIMENTS.md), warm-up steps, then one unsaturated 20 deg step
-    doc["params"]["DH_SPEED_M_S"] = 0.0
+    # 1 knot, warm-up steps, then one unsaturated 20 deg step
     doc["actions"] = [a for a in doc["actions"] if a["at_s"] < 140] + [
         {"at_s": 140, "param": {"DH_HEADING_DEG": 243.0}}]
     p.write_text(yaml.safe_dump(doc, sort_keys=False))
@@ -24,6 +23,7 @@ def test_predictive_pid_beats_the_traditional_pid_on_a_small_step(tmp_path):
     assert steps, res["failures"]
     (pp,), (pid,) = steps["predictive"], steps["pid"]
     assert not pp["saturated"] and not pid["saturated"]
-    assert pp["iae_deg_s"] < 0.9 * pid["iae_deg_s"]
-    assert pp["overshoot_pct"] < 0.3 * pid["overshoot_pct"]
+    assert pp["iae_deg_s"] < 0.7 * pid["iae_deg_s"]
+    assert pp["overshoot_pct"] < 0.2 * pid["overshoot_pct"]
+    assert pp["steady_error_deg"] < 0.5
     assert res["predictive_share"] > 0.5              # the predictive law ran the step

@@ -59,6 +59,7 @@ PARAMS = [
     ParamDef("ID_DELAY_MAX", 9, 0, 20, "samples", "Largest delay d in the scan (seed 001 Tables 2, 4: 0..9)", is_int=True),
     ParamDef("ID_WINDOW", 40, 4, 1000, "samples", "Window for convergence and excitation judgement", is_int=True),
     ParamDef("ID_RES_WINDOW", 60, 4, 1000, "samples", "Window of the residual variance that selects d", is_int=True),
+    ParamDef("ID_DELAY_HYST", 0.9, 0.1, 1.0, "", "A new delay d is taken when its residual variance is below this x the current d's"),
     ParamDef("ID_CONV_TOL", 0.15, 0.001, 10.0, "", "Converged when (max-min)/|mean| of K and tau over the window is below this"),
     ParamDef("ID_EXC_MIN", 10.0, 0.0, 1e4, "control units", "Heading: exciting when std of u over the window is at least this"),
     # Depth: the loop's gains are ten times the heading's per model unit, so the control's noise in
@@ -74,6 +75,12 @@ PARAMS = [
     ParamDef("ID_H_TAU_MIN", 1.5, 0.0, 100.0, "s", "Heading tau lower bound for validity"),
     ParamDef("ID_H_TAU_MAX", 15.0, 0.0, 1000.0, "s", "Heading tau upper bound for validity"),
     ParamDef("ID_H_RES_MAX", 0.05, 0.0, 1e6, "(deg/s)^2", "Heading residual variance bound (rate model units)"),
+    # Saturation: a law at its output limit turns at the rate where the quadratic drag matters (a
+    # 100 deg turn at 1000 units: 25 deg/s, 20 % of the linear yaw damping) and its input carries no
+    # information beyond the limit; such samples (and the delay scan's reach after them) are neither
+    # learned nor judged, so a long turn neither drags the linear model nor invalidates it.
+    ParamDef("ID_H_USAT", 990.0, 0.0, 1e6, "control units", "Heading: |u| at or above this is saturated (0 = off)"),
+    ParamDef("ID_D_USAT", 2400.0, 0.0, 1e6, "control units", "Depth: |u| at or above this is saturated (0 = off)"),
     ParamDef("ID_D_MODEL", 0, 0, 2, "", "Depth model: 0 rate ARX, 1 paper's angle ARX, 2 two-b", is_int=True),
     ParamDef("ID_D_K_MIN", 0.0015, 0.0, 10.0, "cm/s/unit", "Depth K lower bound for validity (paper 0.0042)"),
     ParamDef("ID_D_K_MAX", 0.015, 0.0, 10.0, "cm/s/unit", "Depth K upper bound for validity"),
@@ -104,6 +111,8 @@ class IdentConfig:
     k_bounds: tuple[float, float] = (0.01, 0.1)
     tau_bounds_s: tuple[float, float] = (1.5, 15.0)
     residual_max: float = 0.05
+    u_saturation: float = 0.0          # |u| at or above this is saturated; 0 = off
+    delay_hysteresis: float = 0.9
 
     @classmethod
     def from_params(cls, params: Mapping[str, float], loop: str) -> "IdentConfig":
@@ -119,7 +128,8 @@ class IdentConfig:
                    excitation_min=params["ID_EXC_MIN" if loop == "heading" else "ID_D_EXC_MIN"], gate_learning=bool(params["ID_EXC_GATE"]),
                    k_bounds=(params[p + "K_MIN"], params[p + "K_MAX"]),
                    tau_bounds_s=(params[p + "TAU_MIN"], params[p + "TAU_MAX"]),
-                   residual_max=params[p + "RES_MAX"])
+                   residual_max=params[p + "RES_MAX"], u_saturation=params[p + "USAT"],
+                   delay_hysteresis=params["ID_DELAY_HYST"])
 
     @staticmethod
     def model_from_params(params: Mapping[str, float], loop: str) -> str:
@@ -195,6 +205,7 @@ class OnlineIdentifier:
                       for d in self.delays}
         self._res = {d: deque(maxlen=c.res_window) for d in self.delays}
         self._u_hist: deque[float] = deque(maxlen=c.window + c.delay_max + 1)
+        self._sat_hist: deque[bool] = deque(maxlen=c.delay_max + 2)   # u_k-1-d for every d, and u_k
         self._hist: deque[tuple[int, float, float]] = deque(maxlen=c.window)
         self._delay = 0
         self._last_t: float | None = None
@@ -271,11 +282,17 @@ class OnlineIdentifier:
 
         self._u_hist.append(float(u))
         excited = (len(self._u_hist) >= 2 and float(np.std(self._u_hist)) >= self.config.excitation_min)
-        learn = excited or not self.config.gate_learning
+        usat = self.config.u_saturation
+        self._sat_hist.append(usat > 0.0 and abs(u) >= usat)
+        saturated = any(self._sat_hist)
+        learn = (excited or not self.config.gate_learning) and not saturated
         for d, est in self._bank.items():
             err = est.push(out, u, learn=learn)
-            if err is not None:
+            if err is not None and not saturated:
                 self._res[d].append(err * err)
+        if saturated:
+            # neither learned nor judged: the last judgement stands (as in a quiet hold)
+            return self._judge(time_s, False)
         self._choose_delay(excited)
         return self._judge(time_s, excited)
 
@@ -304,7 +321,7 @@ class OnlineIdentifier:
             return
         best = min(full, key=full.get)
         cur = full.get(self._delay, math.inf)
-        if full[best] < 0.9 * cur:          # hysteresis: no flicker between near-equal delays
+        if full[best] < self.config.delay_hysteresis * cur:   # no flicker between near-equal delays
             self._delay = best
 
     def _judge(self, time_s: float, excited: bool) -> IdentEstimate:

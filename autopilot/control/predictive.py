@@ -214,7 +214,13 @@ class PredictivePid:
             raise ValueError(f"dt_s must be >= 0, got {dt_s}")
         y_p, r_p = self._advance(state, dt_s)
         e, r = self._error(reference, y_p, r_p)
-        u = self.core.step(e, r, dt_s, limited)
+        # P and D act on the predicted state, the integral on the measured error: a steady input
+        # that a disturbance cancels (a current's yaw moment) makes the model predict motion that
+        # never comes, and an integral of the predicted error would hold the vehicle off the target
+        # by that phantom motion. On the measured error the integral ends at zero actual error, as
+        # in the classic Smith predictor, whose model terms cancel at rest.
+        e_meas, _ = loop_error(reference, state, self.scale, self.angular)
+        u = self.core.step(e, r, dt_s, limited, i_error=e_meas)
         self._pending = (state.time_s, u)
         return u
 

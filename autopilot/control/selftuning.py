@@ -116,7 +116,10 @@ class SeparatedPid:
         t = self.epsilon * abs(p + d) * math.copysign(1.0, e) if e * e_dot > 0.0 else 0.0   # eqs. 52-53
         return p, d, t
 
-    def step(self, error: float, rate: float, dt_s: float, limited: bool = False) -> float:
+    def step(self, error: float, rate: float, dt_s: float, limited: bool = False,
+             i_error: float | None = None) -> float:
+        """One step; ``i_error`` (default ``error``) is what the integral (and its band) acts on."""
+        ie = error if i_error is None else i_error
         g_old = self.gains
         if self._pending_gains is not None:
             self.gains, self._pending_gains = self._pending_gains, None
@@ -128,8 +131,8 @@ class SeparatedPid:
             p0, d0, t0 = self._pd_t(g_old, error, rate)
             self.offset += (p0 + d0 + t0) - (p + d + t)
         # eq. 49: integrate only inside the band, and never further into saturation
-        if dt_s > 0.0 and abs(error) <= self.eta and g.ki > 0.0:
-            new_i = min(max(self.integral + g.ki * error * dt_s, -self.i_limit), self.i_limit)
+        if dt_s > 0.0 and abs(ie) <= self.eta and abs(error) <= self.eta and g.ki > 0.0:
+            new_i = min(max(self.integral + g.ki * ie * dt_s, -self.i_limit), self.i_limit)
             if not ((limited or abs(self.last_output) >= self.output_limit) and abs(new_i) > abs(self.integral)):
                 self.integral = new_i
         raw = p + d + self.integral + t

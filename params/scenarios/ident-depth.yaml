@@ -13,7 +13,6 @@ duration_s: 300
 seed: 0
 initial: {depth_m: 5.0, heading_deg: 100.0}
 params:
-  FS_THR_ACTION: 1          # warn only: the paper's hard PD steps trip the thruster check falsely (closing note)
   DH_DEPTH_M: 5.0
   DH_HEADING_DEG: 100.0
   DEP_LAW: 0

@@ -2,7 +2,7 @@
 # delay = 6 steps of 0.5 s), targets 223, 123, 313 deg (each the short way:
 # -100 deg, then -170 deg) at 1 knot (DH_SPEED_M_S 0.514) in a 0.2 m/s current,
 # then 20 deg steps. The run as written is the adaptive predictive PID (HDG_LAW 2;
-# gains from the identified model, PP_WN 0.5, PP_ZETA 0.9); the judge runs it again
+# gains from the identified model, PP_WN 0.5, PP_ZETA 1.3); the judge runs it again
 # on the same seed with HDG_LAW 0, the traditional PID with the same parameters
 # (the paper's PD Kp 10, Kd 20, Ki 0 in HDG_* SI units; also the adaptive run's
 # fallback while the identification converges in the first 120 s of +/-20 deg
@@ -31,6 +31,13 @@ params:
   ID_H_RES_MAX: 0.5
   ID_CONV_TOL: 0.3
   PP_HERR_MAX: 4.0
+  # At 1 knot the yaw channel is two modes (sway-yaw coupling: poles -0.55 and -0.05 /s, half
+  # the response each): the first-order fit moves with the excitation and its least-variance
+  # delay flickers 5-7. A 250 s memory and a firmer delay hysteresis keep one model through
+  # the run (docs/EXPERIMENTS.md); zeta 1.3 damps what the model misses.
+  ID_LAMBDA: 0.998
+  ID_DELAY_HYST: 0.7
+  PP_ZETA: 1.3
 actions:
   - {at_s: 0, command: {id: 511, params: [251, 100000]}}
   - {at_s: 0, command: {id: 511, params: [36, 100000]}}

@@ -1,0 +1,25 @@
+"""The depth loop's online identification in flight, in the paper's units (cm, K = 0.0042 cm/s
+per unit): it must become valid and hand the loop to the self-tuning PID. Shortened from the
+benchmark's depth series (tools/bench/control.py): three warm-up steps under the fixed PID,
+then two 0.2 m steps, judged after 95 s."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import yaml
+
+from tools.bench.control import VEHICLE, depth_scenario
+from tools.scenario import run_scenario
+
+
+def test_depth_identification_becomes_valid_and_the_self_tuning_law_holds(tmp_path):
+    doc = depth_scenario(str(VEHICLE), 1, quick=True)          # 180 s
+    p = Path(tmp_path) / "depth-selftune.yaml"
+    p.write_text(yaml.safe_dump(doc, sort_keys=False))
+    res = run_scenario(p, wall_timeout_s=600)
+    assert res["ok"], res["failures"]
+    assert res["law_share"]["selftuning"] > 0.8, res["law_share"]    # measured 1.0
+    assert len(res["steps"]) == 2
+    for s in res["steps"]:
+        assert s["overshoot_pct"] < 6.0 and s["steady_error_deg"] < 0.01   # (m) measured 2-4 %, 1 mm
