@@ -10,7 +10,7 @@
 # excitation). Thruster limits are the vehicle's. Judged by
 # tools.experiments.judge_predictive on the steps after judged_after_s.
 name: predictive-heading-hover
-description: predictive-heading hovering (no surge speed); the 1 knot case fails for both laws here (docs/EXPERIMENTS.md)
+description: predictive-heading hovering (no surge speed), for comparison with the 1 knot file (docs/EXPERIMENTS.md)
 vehicle: arctic
 duration_s: 560
 seed: 0
