@@ -15,7 +15,7 @@ seed: 0
 initial: {depth_m: 5.0, heading_deg: 123.0}
 sitl_args: ["--current", "0.2,0.1,0"]
 params:
-  FS_THR_ACTION: 1          # warn only: the paper's hard PD steps trip the thruster check falsely (closing note)
+  FS_THR_ACTION: 1          # warn only: kept; the false heave fault is fixed, the yaw check under these turns not re-verified (docs/EXPERIMENTS.md)
   DH_DEPTH_M: 5.0
   DH_HEADING_DEG: 123.0
   HDG_LAW: 1
