@@ -10,14 +10,14 @@
 # excitation). Thruster limits are the vehicle's. Judged by
 # tools.experiments.judge_predictive on the steps after judged_after_s.
 name: predictive-heading-hover
-description: predictive-heading hovering (no surge speed); the 1 knot case fails for both laws here (docs/EXPERIMENTS.md)
+description: predictive-heading hovering (no surge speed), for comparison with the 1 knot file (docs/EXPERIMENTS.md)
 vehicle: arctic
 duration_s: 560
 seed: 0
 initial: {depth_m: 5.0, heading_deg: 223.0}
 sitl_args: ["--current", "0.2,0.1,0"]
 params:
-  FS_THR_ACTION: 1          # warn only: the paper's hard PD steps trip the thruster check falsely (closing note)
+  FS_THR_ACTION: 1          # warn only: kept; the false heave fault is fixed, the yaw check under these turns not re-verified (docs/EXPERIMENTS.md)
   DH_DEPTH_M: 5.0
   DH_HEADING_DEG: 223.0
   DH_SPEED_M_S: 0.0
