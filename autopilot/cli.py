@@ -89,6 +89,9 @@ def main(argv: list[str] | None = None) -> int:
     app = Autopilot(params, frame, sim, gcs, lockstep=not args.realtime, state_dir=state_dir, vehicle_file=vehicle)
     try:
         app.param_store.load(params)
+        if app.param_store.unknown:
+            print(f"auv-autopilot: {app.param_store.path}: kept, not applied (this build has no such parameter): "
+                  f"{' '.join(sorted(app.param_store.unknown))}", file=sys.stderr)
     except ParamError as exc:
         # Never overwritten silently: the next save keeps the bad file aside (ParamStore).
         print(f"auv-autopilot: saved parameters not loaded: {exc}", file=sys.stderr)

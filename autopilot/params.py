@@ -327,6 +327,7 @@ def format_param_text(values: dict[str, float], header: str = "") -> str:
 class ImportResult:
     applied: dict[str, float]
     unknown: list[str] = field(default_factory=list)   # names this vehicle does not have
+    unknown_values: dict[str, float] = field(default_factory=dict)
 
 
 def read_param_file(registry: ParamRegistry, path: str | os.PathLike,
@@ -340,17 +341,19 @@ def read_param_file(registry: ParamRegistry, path: str | os.PathLike,
     entries = parse_param_text(Path(path).read_text(encoding="utf-8"), str(path))
     applied: dict[str, float] = {}
     unknown: list[str] = []
+    unknown_values: dict[str, float] = {}
     for entry in entries:
         if entry.name not in registry:
             if not unknown_ok:
                 raise ParamError(f"{path}:{entry.line}: unknown parameter {entry.name}")
             unknown.append(entry.name)
+            unknown_values[entry.name] = entry.value
             continue
         try:
             applied[entry.name] = registry.definition(entry.name).check(entry.value)
         except ParamError as exc:
             raise ParamError(f"{path}:{entry.line}: {exc}") from None
-    return ImportResult(applied, unknown)
+    return ImportResult(applied, unknown, unknown_values)
 
 
 def import_param_file(registry: ParamRegistry, path: str | os.PathLike,
@@ -380,13 +383,17 @@ class ParamStore:
     A user file that does not parse is never overwritten silently: ``load``
     raises ParamError naming the line, and the next ``save`` first renames the
     bad file to ``<name>.corrupt`` (``.corrupt1``...) and returns that path so
-    the caller can report it.
+    the caller can report it. A name this build does not know (a parameter a
+    later release renamed or removed, or one from a newer release) does not
+    make the file bad: it is listed in ``unknown``, not applied, and written
+    back by every save, so going back to the release that has it loses nothing.
     """
 
     def __init__(self, path: str | os.PathLike, save_delay_s: float = 0.5):
         self.path = Path(path)
         self.save_delay_s = save_delay_s
         self.load_error: ParamError | None = None
+        self.unknown: dict[str, float] = {}         # kept from the file, for the release that has them
         self._dirty_since_s: float | None = None
         self._dirty = False
 
@@ -402,11 +409,12 @@ class ParamStore:
                 registry.reset()
             return {}
         try:
-            result = read_param_file(registry, self.path, unknown_ok=False)
+            result = read_param_file(registry, self.path, unknown_ok=True)
         except ParamError as exc:
             self.load_error = exc
             raise
         self.load_error = None
+        self.unknown = dict(result.unknown_values)
         if reset:
             registry.reset()
         for name, value in result.applied.items():
@@ -420,8 +428,9 @@ class ParamStore:
         if self.load_error is not None and self.path.exists():
             backup = self._free_backup_name()
             os.replace(self.path, backup)
+        values = {**registry.changed(), **{k: v for k, v in self.unknown.items() if k not in registry}}
         atomic_write_text(self.path, format_param_text(
-            registry.changed(), "auvpilot: user parameter changes (differences from the defaults)"))
+            values, "auvpilot: user parameter changes (differences from the defaults)"))
         self.load_error = None
         self._dirty = False
         self._dirty_since_s = None

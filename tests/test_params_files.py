@@ -74,6 +74,22 @@ def test_user_store_saves_only_changes_and_reloads(tmp_path):
     assert fresh["TST_GAIN"] == 4.25 and fresh["TST_COUNT"] == 3
 
 
+def test_user_store_keeps_parameters_this_build_lacks(tmp_path):
+    """A parameter a release renamed or removed (NAV_TOUT_S went) must not throw the user's other
+    changes away: the known ones load, the unknown one is kept and written back on every save."""
+    path = tmp_path / "user.param"
+    path.write_text("TST_GAIN 2.5\nOLD_TIMEOUT 2\n")
+    reg = make_registry()
+    store = ParamStore(path)
+    assert store.load(reg) == {"TST_GAIN": 2.5}
+    assert reg["TST_GAIN"] == 2.5 and store.unknown == {"OLD_TIMEOUT": 2.0} and store.load_error is None
+    reg.set("TST_COUNT", 7)
+    assert store.save(reg) is None                        # not a corrupt file: nothing kept aside
+    text = path.read_text()
+    assert "OLD_TIMEOUT" in text and "TST_COUNT" in text and "TST_GAIN" in text
+    assert [p.name for p in tmp_path.iterdir()] == ["user.param"]
+
+
 def test_autosave_after_delay(tmp_path):
     path = tmp_path / "user.param"
     reg = make_registry()
