@@ -51,6 +51,15 @@ def test_auv_run_mission_file(tmp_path):
     assert code == 1 and s["ok"] is False and s["waypoints_reached"] == 0 and "waypoints" in s["failed"]
 
 
+def test_the_readme_mission_flies(tmp_path):
+    """The README's main job: the shipped mission file, every waypoint in order, then the surface."""
+    code, s, err = auv_run("--mission", str(REPO / "params" / "missions" / "box.waypoints"),
+                           "--tlog", str(tmp_path / "box.tlog"))
+    assert code == 0 and s["ok"], err
+    assert s["reached_seq"] == [2, 3, 4, 5, 6] and s["mission_complete"]
+    assert s["depth_rms_m"] < 0.2 and s["nav_error_mean_m"] < 0.6
+
+
 def test_lawnmower_survey_in_a_calm_sea(tmp_path):
     """The survey's sequencing and depth keeping, judged from ground truth, with its JSON contract.
 
