@@ -256,3 +256,39 @@ def test_laws_steer_the_course_over_the_ground_when_crabbing(law):
     # Without a course (too slow to tell), the heading stands in for it, as before.
     slow = NavInput(10.0, 25.0, 0.0, 2.0, crab, 0.05, None)
     assert slow.course_or_yaw_rad == crab
+
+
+def test_crab_angle_from_the_current_estimate_holds_the_course_and_survives_a_turn():
+    """AUTO's crab compensation on a vehicle with a perfect heading loop, 1 knot through the water,
+    a 0.3 m/s current across its lanes: the course over ground converges onto the lane, and after a
+    turn onto the opposite lane the vehicle points upstream at once (a filtered sideslip would
+    point it downstream, the old side, until it re-converged)."""
+    from types import SimpleNamespace
+    from autopilot.coordination.modes import CrabCompensation
+
+    crab = CrabCompensation({"WPNAV_CRAB_TC": 20.0})
+    u_w, current = 0.514, (0.0, 0.3)
+    psi, t = 0.0, 0.0
+
+    def nav(psi, t):
+        vn = u_w * math.cos(psi) + current[0]
+        ve = u_w * math.sin(psi) + current[1]
+        body = (vn * math.cos(psi) + ve * math.sin(psi), -vn * math.sin(psi) + ve * math.cos(psi), 0.0)
+        return SimpleNamespace(time_s=t, velocity_ned_m_s=(vn, ve, 0.0), velocity_body_m_s=body, yaw_rad=psi)
+
+    def course(psi):
+        return math.atan2(u_w * math.sin(psi) + current[1], u_w * math.cos(psi) + current[0])
+
+    for _ in range(3000):                                    # 300 s north
+        psi = crab.heading(0.0, nav(psi, t))
+        t += 0.1
+    crab_deg = math.degrees(math.asin(0.3 / u_w))
+    assert math.degrees(wrap_pi(psi)) == pytest.approx(-crab_deg, abs=1.0)
+    assert abs(math.degrees(course(psi))) < 1.0
+    first = crab.heading(math.pi, nav(psi, t))               # the next lane runs south
+    assert math.degrees(wrap_pi(first - math.pi)) == pytest.approx(crab_deg, abs=3.0)
+    for _ in range(3000):
+        t += 0.1
+        psi = crab.heading(math.pi, nav(psi, t))
+    assert abs(math.degrees(wrap_pi(course(psi) - math.pi))) < 1.0
+    assert crab.current_ne_m_s == pytest.approx(list(current), abs=0.05)   # both components, after the turn
