@@ -78,8 +78,9 @@ def test_lawnmower_survey_in_a_calm_sea(tmp_path):
     assert s["reached_in_order"] and s["mission_complete"]
     assert s["depth_rms_m"] <= CRITERIA["depth_rms_m"]
     assert s["nav_error_mean_m"] <= 0.6, s["nav_error_mean_m"]          # GPS averaged at the surface, then DVL
-    # What the guidance achieves today on 25 m lanes and 8 m cross legs (about 1-3 m): bounded, not met.
-    assert s["cross_track_mae_m"] <= 4.0, s["cross_track_mae_m"]
+    # What the guidance achieves today on 25 m lanes and 8 m cross legs (1.06 m): not the 0.5 m asked,
+    # but a regression (the PID transfer that stuck in the integrator gave 3.07 m) fails here.
+    assert s["cross_track_mae_m"] <= 2.5, s["cross_track_mae_m"]
 
 
 def test_lawnmower_layout_and_figures_without_processes():
