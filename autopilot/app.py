@@ -108,8 +108,7 @@ class Autopilot:
         self.faults = FaultMonitor(params, model)
         self._health = None                  # NavHealth, refreshed at HEALTH_PERIOD_S (it costs ~100 us)
         self._health_time_s = -1.0
-        self._depth_ref_m: float | None = None
-        self._setpoints = None                       # this cycle's guidance output, for NAV_CONTROLLER_OUTPUT
+        self._setpoints = None                       # the last cycle's guidance output (adaptive layer, telemetry)
         self.gcs = GroundStationLink(gcs, self)
         self.param_service = ParamProtocol(params, gcs.send, self.gcs.statustext)
         self.mission_service = MissionProtocol(
@@ -245,7 +244,6 @@ class Autopilot:
             return
         setpoints = self.modes.run(self.nav_state)
         self._setpoints = setpoints
-        self._depth_ref_m = setpoints.depth_m
         self._commands = self.control.update(setpoints, self.nav_state, self.scheduler.period_s)
         self.adaptive.observe(self.control.u_heading, self.control.u_depth, self.scheduler.period_s)
 
@@ -253,7 +251,8 @@ class Autopilot:
         """Adaptive layer: identify, judge validity, retune and let the supervisors choose (seed 001 Fig. 6)."""
         if self.nav_state is None or not self.modes.armed:
             return
-        self.adaptive.update(now_s, self.nav_state, self.control.u_depth, self._depth_ref_m)
+        depth_ref_m = self._setpoints.depth_m if self._setpoints is not None else None
+        self.adaptive.update(now_s, self.nav_state, self.control.u_depth, depth_ref_m)
         for loop, estimate in ((self.control.heading, self.adaptive.heading_estimate),
                                (self.control.depth, self.adaptive.depth_estimate)):
             loop.apply(estimate, now_s)
@@ -353,6 +352,7 @@ class Autopilot:
             "sim_link_timeouts": self.sim_link_timeouts,
             "sim_bad_packets": self.sim.bad_packets,
             "gcs_bad_packets": self.gcs.link.bad_packets,
+            "send_errors": self.sim.send_errors + self.gcs.link.send_errors,
             "gcs_refused": self.gcs.refused,
             "gcs_handler_errors": self.gcs_handler_errors,
             "armed": self.modes.armed,

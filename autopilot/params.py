@@ -428,7 +428,7 @@ class ParamStore:
         if self.load_error is not None and self.path.exists():
             backup = self._free_backup_name()
             os.replace(self.path, backup)
-        values = {**registry.changed(), **{k: v for k, v in self.unknown.items() if k not in registry}}
+        values = {**registry.changed(), **self.unknown}
         atomic_write_text(self.path, format_param_text(
             values, "auvpilot: user parameter changes (differences from the defaults)"))
         self.load_error = None

@@ -51,6 +51,7 @@ class ServerStats:
     frames: int = 0
     lockstep_timeouts: int = 0
     bad_packets: int = 0
+    send_errors: int = 0
     stale_replies: int = 0
     sim_time_s: float = 0.0
     wall_time_s: float = 0.0
@@ -75,6 +76,7 @@ class UdpPeerSocket:
         self.mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=SITL_COMPONENT_ID)
         self.mav.robust_parsing = True
         self.bad_packets = 0
+        self.send_errors = 0          # datagrams a peer could not take (it went away)
 
     @property
     def address(self) -> tuple[str, int]:
@@ -89,8 +91,8 @@ class UdpPeerSocket:
         for peer in self.peers:
             try:
                 self.sock.sendto(data, peer)
-            except OSError:
-                pass                      # a peer that went away must not stop the plant
+            except OSError:                # a peer that went away must not stop the plant: count it, go on
+                self.send_errors += 1
 
     def receive(self) -> list:
         out = []
@@ -447,6 +449,7 @@ class SimServer:
         self.stats.sim_time_s = self.time_us / 1e6
         self.stats.wall_time_s = time.monotonic() - wall0
         self.stats.bad_packets += self.sim.bad_packets + self.monitor.bad_packets
+        self.stats.send_errors = self.sim.send_errors + self.monitor.send_errors
         roll, pitch, yaw = quat_to_euler(np.asarray(self.x[3:7]))
         self.stats.extra = {"final_depth_m": float(self.x[2]), "final_yaw_deg": math.degrees(yaw),
                             "param_changes": self.param_changes}

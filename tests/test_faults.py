@@ -349,15 +349,27 @@ def test_thruster_check_needs_trustworthy_velocities(nav_changes):
 
 # --------------------------------------------------------------------------- closed loop on the real plant
 
-def closed_loop(duration_s, current=(0.0, 0.0, 0.0), fail=None, fail_at_s=math.inf, seed=0):
+def survey_setpoints(t):
+    """Depth, heading and speed steps every 30 s (the closed-loop tests' default schedule)."""
+    from autopilot.coordination.modes import Setpoints
+    seg = int(t // 30) % 5
+    return Setpoints(depth_m=[5.0, 10.0, 10.0, 20.0, 20.0][seg], heading_rad=math.radians([0, 0, 90, 90, -60][seg]),
+                     surge_speed_m_s=[None, 0.3, 0.5, None, 0.6][seg])
+
+
+def closed_loop(duration_s, current=(0.0, 0.0, 0.0), fail=None, fail_at_s=math.inf, seed=0,
+                setpoints=survey_setpoints, start_depth_m=2.0, defaults=None, arm_after_s=2.0):
     """sitl's plant, thrusters and sensors with the autopilot's navigator, control layer and monitor,
-    in process (lockstep at 50 Hz, physics at 100 Hz): depth, heading and speed steps every 30 s."""
+    in process (lockstep at 50 Hz, physics at 100 Hz), flying ``setpoints(t)`` once armed (navigation
+    good to control, after ``arm_after_s``). ``defaults`` overrides parameter defaults (the fixed laws
+    by default, which this check was tuned on). Returns the fault onsets (t, event) and the monitor."""
     import numpy as np
 
+    from autopilot.app import all_param_defs
+    from autopilot.cli import PARAMS_DIR
     from autopilot.control import layer as control_layer
-    from autopilot.coordination.modes import Setpoints
-    from autopilot.navigation import PARAMS as NAV_PARAMS
     from autopilot.navigation import NavConfig, Navigator
+    from autopilot.params import load_yaml_defaults
     from sitl.dynamics import Plant, initial_state, step
     from sitl.environment import Environment
     from sitl.sensors import SensorSuite
@@ -367,45 +379,37 @@ def closed_loop(duration_s, current=(0.0, 0.0, 0.0), fail=None, fail_at_s=math.i
     env = Environment(current_ned_m_s=np.array(current, float))
     vehicle = load_vehicle(VEHICLE, env)
     plant, bank, sensors = Plant(vehicle, env), ThrusterBank(vehicle), SensorSuite(vehicle.sensors, env, seed)
-    from autopilot.app import all_param_defs
-    from autopilot.cli import PARAMS_DIR
-    from autopilot.params import load_yaml_defaults
     reg = ParamRegistry(all_param_defs())
     load_yaml_defaults(reg, PARAMS_DIR / "autopilot.yaml")    # as the autopilot starts (the EKF's IMU model)
-    reg.set_defaults({"HDG_LAW": 0, "DEP_LAW": 0})            # the fixed laws this check was tuned on
+    reg.set_defaults({"HDG_LAW": 0, "DEP_LAW": 0, **(defaults or {})})
     nav = Navigator(NavConfig.from_params(reg))
     ctl = control_layer.ControlLayer(reg, Allocator(load_frame(VEHICLE)))
     mon = FaultMonitor(reg, load_nominal_model(VEHICLE))
-    x, tau, commands, onsets, armed = list(map(float, initial_state((0.0, 0.0, 2.0)))), [0.0] * 6, [0.0] * 6, [], False
+    x = list(map(float, initial_state((0.0, 0.0, start_depth_m))))
+    tau, commands, onsets, armed = [0.0] * 6, [0.0] * 6, [], False
     for frame in range(int(round(duration_s / DT))):
         t = frame * DT
-        if t >= fail_at_s:
+        if fail is not None and t >= fail_at_s:
             bank.set_fault_efficiency(fail, 0.0)
-        frame_s = sensors.sample(t, x, lambda: plant.derivative(x, tau)[7:13])
-        if frame_s.gyro_rad_s is not None:
-            nav.predict(t, frame_s.gyro_rad_s, frame_s.accel_m_s2)
-        if frame_s.mag_gauss is not None:
-            nav.update_magnetometer(frame_s.mag_gauss)
-        if frame_s.abs_pressure_hpa is not None:
-            nav.update_pressure(frame_s.abs_pressure_hpa * 100.0)
-        if frame_s.dvl_new:
-            nav.update_dvl(frame_s.dvl_velocity_m_s, frame_s.dvl_variance_m2_s2, frame_s.dvl_bottom_lock)
+        fs = sensors.sample(t, x, lambda: plant.derivative(x, tau)[7:13])
+        if fs.gyro_rad_s is not None:
+            nav.predict(t, fs.gyro_rad_s, fs.accel_m_s2)
+        if fs.mag_gauss is not None:
+            nav.update_magnetometer(fs.mag_gauss)
+        if fs.abs_pressure_hpa is not None:
+            nav.update_pressure(fs.abs_pressure_hpa * 100.0)
+        if fs.dvl_new:
+            nav.update_dvl(fs.dvl_velocity_m_s, fs.dvl_variance_m2_s2, fs.dvl_bottom_lock)
         if nav.initialised:
             h, st = nav.health, nav.state
-            armed = armed or (h.good_to_control and t > 2.0)
-            for e in mon.update(FaultInputs(
-                    time_s=t, wall_time_s=t, nav=h, depth_m=st.depth_m, armed=armed,
-                    wrench=sent_wrench(ctl.allocator, commands), wrench_limited=ctl.limited,
-                    velocity_body_m_s=st.velocity_body_m_s, body_rate_rad_s=st.body_rate_rad_s,
-                    roll_rad=st.roll_rad, pitch_rad=st.pitch_rad)):
-                if e.onset:
-                    onsets.append((t, e))
+            armed = armed or (h.good_to_control and t > arm_after_s)
+            onsets += [(t, e) for e in mon.update(FaultInputs(
+                time_s=t, wall_time_s=t, nav=h, depth_m=st.depth_m, armed=armed,
+                wrench=sent_wrench(ctl.allocator, commands), wrench_limited=ctl.limited,
+                velocity_body_m_s=st.velocity_body_m_s, body_rate_rad_s=st.body_rate_rad_s,
+                roll_rad=st.roll_rad, pitch_rad=st.pitch_rad)) if e.onset]
             if armed:
-                seg = int(t // 30) % 5
-                sp = Setpoints(depth_m=[5.0, 10.0, 10.0, 20.0, 20.0][seg],
-                               heading_rad=math.radians([0, 0, 90, 90, -60][seg]),
-                               surge_speed_m_s=[None, 0.3, 0.5, None, 0.6][seg])
-                commands = ctl.update(sp, st, DT)
+                commands = ctl.update(setpoints(t), st, DT)
         for _ in range(2):
             tau = bank.step(commands)
             x = step(plant, x, tau, 0.01)

@@ -197,3 +197,18 @@ def test_commands_params_and_missions_get_through_20_percent_loss_on_the_gcs_lin
     link = rig.link_stats()["gcs"]
     assert link["up"]["dropped"] > 10 and link["down"]["dropped"] >= 1
     assert stats["lockstep_timeouts"] == 0
+
+
+def test_a_send_nobody_can_take_is_counted_not_raised():
+    """Both processes' sockets (and the proxy's) keep going when a peer cannot take a datagram."""
+    from autopilot.links.udp import MavlinkUdp
+    from sitl.server import UdpPeerSocket
+    bad = ("127.0.0.1", 0)                                  # port 0: every sendto fails
+    link = MavlinkUdp(("127.0.0.1", 0), [bad])
+    for _ in range(3):
+        link.send(link.mav.heartbeat_encode(0, 0, 0, 0, 0))
+    sim = UdpPeerSocket(("127.0.0.1", 0), [bad])
+    sim.send_bytes(b"\xfd")
+    assert link.send_errors == 3 and sim.send_errors == 1
+    link.sock.close()
+    sim.sock.close()

@@ -73,6 +73,7 @@ class DirectionStats:
     received: int = 0
     forwarded: int = 0          # datagrams sent on (duplicates included)
     dropped: int = 0
+    undeliverable: int = 0      # sends the destination refused (nobody listening): lost, counted
     duplicated: int = 0
     reordered: int = 0
     delayed: int = 0
@@ -194,11 +195,12 @@ class UdpProxy:
                     self._push(now, data, sock, dest)
         while self._queue and self._queue[0][0] <= now:
             _, _, data, sock, dest = heapq.heappop(self._queue)
+            stats = (self.up if dest == self.target else self.down).stats
             try:
                 sock.sendto(data, dest)
-                (self.up if dest == self.target else self.down).stats.forwarded += 1
-            except OSError:
-                pass                                            # an absent peer: the datagram is lost
+                stats.forwarded += 1
+            except OSError:                                     # an absent peer: the datagram is lost
+                stats.undeliverable += 1
 
     def _upstream_for(self, client: tuple) -> socket.socket | None:
         s = self._upstream.get(client)

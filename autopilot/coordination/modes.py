@@ -190,14 +190,15 @@ class CrabCompensation:
         vn, ve, _ = nav.velocity_ned_m_s
         c = self.current_ne_m_s
         u = nav.velocity_body_m_s[0]
+        cos_psi, sin_psi = math.cos(nav.yaw_rad), math.sin(nav.yaw_rad)
         if u > 0.15 and dt > 0.0:                          # under way: the sway over ground is the current's
-            yn, ye = -math.sin(nav.yaw_rad), math.cos(nav.yaw_rad)
-            innovation = (vn * yn + ve * ye) - (c[0] * yn + c[1] * ye)
+            # body y axis in NED: (-sin psi, cos psi)
+            innovation = (ve - c[1]) * cos_psi - (vn - c[0]) * sin_psi
             k = 1.0 - math.exp(-dt / tc)
-            c[0] += k * innovation * yn
-            c[1] += k * innovation * ye
+            c[0] -= k * innovation * sin_psi
+            c[1] += k * innovation * cos_psi
         # Through-water speed along the body: ground surge minus the current's share of it.
-        u_water = max(u - (c[0] * math.cos(nav.yaw_rad) + c[1] * math.sin(nav.yaw_rad)), 0.2)
+        u_water = max(u - (c[0] * cos_psi + c[1] * sin_psi), 0.2)
         across = -c[0] * math.sin(course_rad) + c[1] * math.cos(course_rad)
         return course_rad - math.asin(max(-0.9, min(0.9, across / u_water)))
 

@@ -84,6 +84,7 @@ class MavlinkUdp:
         self.mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
         self.mav.robust_parsing = True
         self.bad_packets = 0
+        self.send_errors = 0          # datagrams a peer could not take (ICMP unreachable: nobody listening)
         self.received = 0
         self.signing = False
 
@@ -123,8 +124,8 @@ class MavlinkUdp:
         for peer in self.peers:
             try:
                 self.sock.sendto(data, peer)
-            except OSError:
-                pass            # an absent peer (ICMP unreachable) must not stop the vehicle
+            except OSError:             # an absent peer must not stop the vehicle: count it, go on
+                self.send_errors += 1
 
     def receive(self) -> list:
         out = []

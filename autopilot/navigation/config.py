@@ -85,6 +85,11 @@ def gate_nis(sigma: float, dof: int) -> float:
     return float(2.0 * gammaincinv(dof / 2.0, gammainc(0.5, sigma * sigma / 2.0)))
 
 
+# navigator.SENSORS name -> the NavConfig field of its health timeout (read every cycle: no dict per call)
+_TIMEOUT_FIELD = {"gyro": "timeout_imu_s", "accel": "timeout_imu_s", "mag": "timeout_mag_s",
+                  "pressure": "timeout_baro_s", "dvl": "timeout_dvl_s", "gps": "timeout_gps_s"}
+
+
 @dataclass(frozen=True)
 class NavConfig:
     gyro_nd: float = 1.234e-4
@@ -155,8 +160,7 @@ class NavConfig:
     # derived figures
     def timeout_s(self, sensor: str) -> float:
         """The health timeout of one sensor (navigator.SENSORS names)."""
-        return {"gyro": self.timeout_imu_s, "accel": self.timeout_imu_s, "mag": self.timeout_mag_s,
-                "pressure": self.timeout_baro_s, "dvl": self.timeout_dvl_s, "gps": self.timeout_gps_s}[sensor]
+        return getattr(self, _TIMEOUT_FIELD[sensor])
 
     @property
     def gates(self) -> dict[str, float]:
