@@ -38,6 +38,7 @@ from .coordination import faults as faults_module
 from .coordination.faults import Action, FaultInputs, FaultMonitor, load_nominal_model, sent_wrench
 from .coordination.modes import AUTO, GUIDED, SURFACE, ModeManager
 from .guidance.executor import CurrentChanged, ItemReached, MissionFinished
+from .guidance.predictor import ManoeuvringPredictor
 from .links.gcs import DEFAULT_STREAMS_HZ, STREAM_IDS, GroundStationLink
 from .links.param_protocol import ParamProtocol, ftp_nak_reply, preflight_storage
 from .links.simlink import SensorInbox
@@ -106,6 +107,8 @@ class Autopilot:
             except ValueError as exc:
                 print(f"auv-autopilot: thruster check off: {exc}", file=sys.stderr)
         self.faults = FaultMonitor(params, model)
+        # Guidance's view one thrust delay ahead (guidance/predictor.py); needs the vehicle's model.
+        self.predictor = ManoeuvringPredictor.from_nominal(model) if model is not None and model.sway else None
         self._health = None                  # NavHealth, refreshed at HEALTH_PERIOD_S (it costs ~100 us)
         self._health_time_s = -1.0
         self._setpoints = None                       # the last cycle's guidance output (adaptive layer, telemetry)
@@ -241,11 +244,25 @@ class Autopilot:
         if not self.modes.armed or self.nav_state is None:
             self._commands = [0.0] * self.control.allocator.count
             self.control.reset()
+            self._record_thrust()
             return
         setpoints = self.modes.run(self.nav_state)
         self._setpoints = setpoints
         self._commands = self.control.update(setpoints, self.nav_state, self.scheduler.period_s)
+        self._record_thrust()
         self.adaptive.observe(self.control.u_heading, self.control.u_depth, self.scheduler.period_s)
+
+    def _record_thrust(self) -> None:
+        """The horizontal thrust just commanded, for the predictor (its commands in flight), armed or not.
+
+        On the navigation's clock, which the predictions run on (sim time, also when not in lockstep)."""
+        if self.predictor is None:
+            return
+        if self.nav_state is None:
+            self.predictor.reset()
+            return
+        X, Y, _, _, _, N = sent_wrench(self.control.allocator, self._commands)
+        self.predictor.record(self.nav_state.time_s, X, Y, N)
 
     def _adapt(self, now_s: float) -> None:
         """Adaptive layer: identify, judge validity, retune and let the supervisors choose (seed 001 Fig. 6)."""

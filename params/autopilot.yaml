@@ -27,7 +27,11 @@ NAV_ACC_ND: 0.004
 NAV_AB_RW: 0.006
 NAV_AB_INIT_SD: 0.02
 
-# Path following at survey speed (1 knot): a 4 m LOS lookahead halves the
-# cross-track error of the 8 m default on tools/scenarios_lawnmower.py
-# (calm sea: 0.38 m against 0.65 m mean absolute error).
-LOS_LOOKAHEAD: 4.0
+# With guidance on the predicted state (WPNAV_PRED, autopilot/guidance/predictor.py) the
+# dead time is out of the path-following loop: a 2 m lookahead and a 2 m acceptance radius
+# (on the predicted position: the turn starts 2 m before the waypoint plus the 3 s of way
+# the vehicle makes before its thrust acts), and a 10 s current estimate for the crab angle.
+# Measured on tools/scenarios_lawnmower.py in docs/CLIENTS.md.
+LOS_LOOKAHEAD: 2.0
+WPNAV_RADIUS: 2.0
+WPNAV_CRAB_TC: 10.0

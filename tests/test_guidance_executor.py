@@ -279,8 +279,13 @@ def test_crab_angle_from_the_current_estimate_holds_the_course_and_survives_a_tu
     def course(psi):
         return math.atan2(u_w * math.sin(psi) + current[1], u_w * math.cos(psi) + current[0])
 
+    def step(course_rad):
+        n = nav(psi, t)
+        crab.observe(n)
+        return crab.heading(course_rad, n)
+
     for _ in range(3000):                                    # 300 s north
-        psi = crab.heading(0.0, nav(psi, t))
+        psi = step(0.0)
         t += 0.1
     crab_deg = math.degrees(math.asin(0.3 / u_w))
     assert math.degrees(wrap_pi(psi)) == pytest.approx(-crab_deg, abs=1.0)
@@ -289,6 +294,25 @@ def test_crab_angle_from_the_current_estimate_holds_the_course_and_survives_a_tu
     assert math.degrees(wrap_pi(first - math.pi)) == pytest.approx(crab_deg, abs=3.0)
     for _ in range(3000):
         t += 0.1
-        psi = crab.heading(math.pi, nav(psi, t))
+        psi = step(math.pi)
     assert abs(math.degrees(wrap_pi(course(psi) - math.pi))) < 1.0
     assert crab.current_ne_m_s == pytest.approx(list(current), abs=0.05)   # both components, after the turn
+
+
+def test_a_speed_through_the_water_shows_the_current_along_the_hull_without_a_turn():
+    """With the surge through the water known (the predictor's speed log), one straight leg gives
+    both components of the current; from the sway alone only the one across the hull is seen."""
+    from types import SimpleNamespace
+    from autopilot.coordination.modes import CrabCompensation
+
+    u_w, current, psi = 0.514, (0.2, 0.3), math.radians(40.0)
+    vn = u_w * math.cos(psi) + current[0]
+    ve = u_w * math.sin(psi) + current[1]
+    body = (vn * math.cos(psi) + ve * math.sin(psi), -vn * math.sin(psi) + ve * math.cos(psi), 0.0)
+    with_log, sway_only = CrabCompensation({"WPNAV_CRAB_TC": 10.0}), CrabCompensation({"WPNAV_CRAB_TC": 10.0})
+    for k in range(1200):                                    # 120 s on one heading
+        n = SimpleNamespace(time_s=0.1 * k, velocity_ned_m_s=(vn, ve, 0.0), velocity_body_m_s=body, yaw_rad=psi)
+        with_log.observe(n, water_u_m_s=u_w)
+        sway_only.observe(n)
+    assert with_log.current_ne_m_s == pytest.approx(list(current), abs=0.01)
+    assert math.hypot(sway_only.current_ne_m_s[0] - current[0], sway_only.current_ne_m_s[1] - current[1]) > 0.1

@@ -60,27 +60,22 @@ def test_the_readme_mission_flies(tmp_path):
     assert s["depth_rms_m"] < 0.2 and s["nav_error_mean_m"] < 0.6
 
 
-def test_lawnmower_survey_in_a_calm_sea(tmp_path):
-    """The survey's sequencing and depth keeping, judged from ground truth, with its JSON contract.
-
-    The issue's full criteria (0.3 m/s cross current, cross-track MAE <= 0.5 m)
-    are not met yet and not asserted here. The navigation is no longer the
-    limit (its error is ~0.3 m: the first GPS fix carries its own variance,
-    and sitl starts the vehicle adrift at its draft); the heading loop is: with
-    the 3 s thrust delay, LOS guidance at 1 knot holds a +/-10 deg limit cycle
-    on the lanes and overshoots every 90 deg turn by metres (docs/CLIENTS.md).
-    """
-    code, s, err = auv_run("--scenario", "lawnmower", "--current", "0,0,0", "--tlog", str(tmp_path / "lawn.tlog"))
+def test_lawnmower_survey_in_a_cross_current_meets_the_issue_criteria(tmp_path):
+    """The issue's scenario as a person runs it: 10 waypoints at 10 m, 1 knot, 0.3 m/s across the lanes,
+    judged from ground truth: every MISSION_ITEM_REACHED in order, cross-track MAE <= 0.5 m, depth
+    RMS <= 0.1 m. Guidance and the heading loop act on the state one thrust delay ahead
+    (docs/MISSIONS.md); without that the same run gives 1.4 m (docs/CLIENTS.md)."""
+    code, s, err = auv_run("--scenario", "lawnmower", "--tlog", str(tmp_path / "lawn.tlog"))
     for key in ("waypoints_reached", "waypoints_total", "cross_track_mae_m", "depth_rms_m", "ok", "law",
                 "current_applied"):
         assert key in s
+    assert s["current_applied"] and s["current_ned_m_s"] == [0.0, 0.3, 0.0]
     assert s["waypoints_total"] == 10 and s["reached_seq"] == list(range(2, 12)), s["reached_seq"]
     assert s["reached_in_order"] and s["mission_complete"]
     assert s["depth_rms_m"] <= CRITERIA["depth_rms_m"]
     assert s["nav_error_mean_m"] <= 0.6, s["nav_error_mean_m"]          # GPS averaged at the surface, then DVL
-    # What the guidance achieves today on 25 m lanes and 8 m cross legs (1.06 m): not the 0.5 m asked,
-    # but a regression (the PID transfer that stuck in the integrator gave 3.07 m) fails here.
-    assert s["cross_track_mae_m"] <= 2.5, s["cross_track_mae_m"]
+    assert s["cross_track_mae_m"] <= CRITERIA["cross_track_mae_m"], s["cross_track_mae_legs_m"]
+    assert code == 0 and s["ok"], err
 
 
 def test_lawnmower_layout_and_figures_without_processes():

@@ -60,8 +60,8 @@ def run_lawnmower(law: int = 1, current_ned_m_s=(0.0, 0.3, 0.0), seed: int = 0, 
                   time_limit_s: float | None = None, progress=None, **layout) -> dict:
     """Fly the survey with WPNAV_LAW ``law``; the summary of tools.mission_run.run_mission plus the set-up.
 
-    The default law is LOS (1): with LOS_LOOKAHEAD 4 m it meets the criteria in a
-    calm sea, where L1 (0) does not (docs/CLIENTS.md has the figures).
+    The default law is LOS (1): on seed 0 it meets the criteria in the current
+    (0.44 m), where L1 (0) does not (1.28 m); docs/CLIENTS.md has the figures.
     """
     p = {"WPNAV_LAW": law, **(params or {})}
     opts = MissionRunOptions(seed=seed, params=p, current_ned_m_s=tuple(current_ned_m_s), tlog=tlog,

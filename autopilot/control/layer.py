@@ -43,6 +43,9 @@ PARAMS = [
     ParamDef("POS_KI", 0.5, 0.0, 100.0, "N/(m s)", "station-keeping integral gain (holds against a current)"),
     ParamDef("POS_KD", 150.0, 0.0, 5000.0, "N/(m/s)", "station-keeping damping on the measured velocity"),
     ParamDef("POS_IMAX", 60.0, 0.0, 500.0, "N", "station-keeping integrator limit"),
+    ParamDef("WPNAV_HKP", 50.0, 0.0, 2000.0, "N m/rad",
+             "path-following heading gain on the predicted state (no dead time left: stiffer than HDG_KP)"),
+    ParamDef("WPNAV_HKD", 110.0, 0.0, 5000.0, "N m/(rad/s)", "path-following heading damping on the predicted yaw rate"),
     ParamDef("HDG_LAW", 2, 0, 2, "", "heading law: 0 fixed PID only, 1 up to self-tuning, 2 up to predictive PID",
              is_int=True),
     ParamDef("DEP_LAW", 1, 0, 1, "", "depth law: 0 fixed PID only, 1 up to self-tuning (no delay: no predictor)",
@@ -103,6 +106,10 @@ class ControlLayer:
         self.allocator = allocator
         self.depth_pid = FixedPid("depth_pid", self._depth_gains())
         self.heading_pid = FixedPid("heading_pid", self._heading_gains(), angle=True)
+        # Path following closes the heading loop on the state one thrust delay ahead (guidance/predictor.py):
+        # a Smith predictor, so a delay-free design. Seed 001's switch runs every other heading loop.
+        self.path_heading_pid = FixedPid("path_heading_pid", self._path_heading_gains(), angle=True)
+        self._path_heading = False
         sv_dwell = params["SV_DWELL_S"]
         self.heading = LoopLaws("heading", SupervisorySwitch(
             InControlUnits(self.heading_pid, lambda: params["CU_MOMENT_NM"]),
@@ -132,6 +139,11 @@ class ControlLayer:
         p = self.params
         return PidGains(p["HDG_KP"], p["HDG_KI"], p["HDG_KD"], p["HDG_IMAX"], i_band=math.radians(p["HDG_IBAND_DEG"]))
 
+    def _path_heading_gains(self) -> PidGains:
+        p = self.params
+        return PidGains(p["WPNAV_HKP"], p["HDG_KI"], p["WPNAV_HKD"], p["HDG_IMAX"],
+                        i_band=math.radians(p["HDG_IBAND_DEG"]))
+
     def _speed_gains(self) -> PidGains:
         p = self.params
         return PidGains(p["SPD_KP"], p["SPD_KI"], 0.0, p["SPD_IMAX"])
@@ -143,8 +155,9 @@ class ControlLayer:
     def _on_param(self, name: str, value: float) -> None:
         if name.startswith("DEP_"):
             self.depth_pid.gains = self._depth_gains()
-        elif name.startswith("HDG_"):
+        elif name.startswith(("HDG_", "WPNAV_H")):
             self.heading_pid.gains = self._heading_gains()
+            self.path_heading_pid.gains = self._path_heading_gains()
         elif name.startswith("SPD_"):
             self.speed.gains = self._speed_gains()
         elif name.startswith("POS_"):
@@ -157,8 +170,9 @@ class ControlLayer:
             self.heading.switch.laws[PREDICTIVE].set_design(p["PP_WN"], p["PP_ZETA"])
 
     def reset(self) -> None:
-        for law in (self.depth.switch, self.heading.switch, self.speed, self.north, self.east):
+        for law in (self.depth.switch, self.heading.switch, self.path_heading_pid, self.speed, self.north, self.east):
             law.reset()
+        self._path_heading = False
         self.u_heading = self.u_depth = 0.0
         self.limited = False
 
@@ -174,12 +188,8 @@ class ControlLayer:
         yaw_moment = 0.0
         self.u_heading = 0.0
         if setpoints.heading_rad is not None:
-            # Velocity feedback on (rate - feed-forward rate): a commanded turn is not damped away.
-            self.u_heading = self.heading.switch.update(
-                setpoints.heading_rad,
-                LoopState(nav.yaw_rad, nav.body_rate_rad_s[2] - setpoints.yaw_rate_ff_rad_s, nav.time_s),
-                dt_s, self.limited)
-            yaw_moment = self.u_heading * p["CU_MOMENT_NM"]
+            yaw_moment = self._heading(setpoints, nav, dt_s)
+            self.u_heading = yaw_moment / p["CU_MOMENT_NM"]
         surge, sway = setpoints.surge_n, setpoints.sway_n
         if setpoints.hold_ne_m is not None:
             surge, sway = self._station_keep(setpoints.hold_ne_m, nav, dt_s)
@@ -197,6 +207,30 @@ class ControlLayer:
         self.wrench = wrench
         self.commands, self.limited = self.allocator.allocate(wrench)
         return self.commands
+
+    def _heading(self, setpoints, nav, dt_s: float) -> float:
+        """Yaw moment (N m): seed 001's switch on the measured state, or path following on the predicted one."""
+        ff = setpoints.yaw_rate_ff_rad_s
+        # Velocity feedback on (rate - feed-forward rate): a commanded turn is not damped away.
+        measured = LoopState(nav.yaw_rad, nav.body_rate_rad_s[2] - ff, nav.time_s)
+        switch, unit = self.heading.switch, self.params["CU_MOMENT_NM"]
+        path = setpoints.heading_ahead is not None and not self.heading.fallback
+        if path != self._path_heading:             # bumpless either way
+            if path:
+                self.path_heading_pid.reset(switch.last_output * unit)
+            else:
+                switch.reset(self.path_heading_pid.last_output / unit)
+            self._path_heading = path
+        if not path:
+            return switch.update(setpoints.heading_rad, measured, dt_s, self.limited) * unit
+        yaw, rate = setpoints.heading_ahead
+        moment = self.path_heading_pid.update(setpoints.heading_rad, LoopState(yaw, rate - ff, nav.time_s),
+                                              dt_s, self.limited)
+        switch.last_output = moment / unit
+        for law in switch.laws.values():           # the predictive law keeps judging its own predictor
+            if hasattr(law, "track"):
+                law.track(switch.last_output, setpoints.heading_rad, measured, dt_s)
+        return moment
 
     def _station_keep(self, target_ne_m, nav, dt_s: float) -> tuple[float, float]:
         """North/east PID on position with velocity damping, rotated into body surge/sway."""

@@ -127,6 +127,8 @@ class NominalModel:
     thruster_tau_s: float  # mean rotor lag
     axes: tuple            # AxisModel for surge, heave, yaw
     delays_s: tuple = (0.0, 0.0, 0.0)   # transport delay of the thrust on each of those axes
+    sway: AxisModel | None = None       # not checked (seed 001 does not identify it); the manoeuvring predictor's
+    sway_delay_s: float = 0.0
 
 
 def load_nominal_model(path: str | Path) -> NominalModel:
@@ -159,9 +161,10 @@ def load_nominal_model(path: str | Path) -> NominalModel:
             AxisModel("heave", 2, m + added[2], float(lin["Z_w"]), float(quad["Z_ww"]), -buoy, cap[2]),
             AxisModel("yaw", 5, inertia[2] + added[5], float(lin["N_r"]), float(quad["N_rr"]), 0.0, cap[5]),
         )
+        sway = AxisModel("sway", 1, m + added[1], float(lin["Y_v"]), float(quad["Y_vv"]), 0.0, cap[1])
     except (yaml.YAMLError, KeyError, TypeError, ValueError, ZeroDivisionError) as exc:
         raise ValueError(f"{path}: vehicle file lacks what the thruster check needs: {exc!r}") from None
-    return NominalModel(m, added, inertia, tau, axes, (delay[0], delay[2], delay[5]))
+    return NominalModel(m, added, inertia, tau, axes, (delay[0], delay[2], delay[5]), sway, delay[1])
 
 
 def sent_wrench(allocator, commands) -> tuple:

@@ -14,6 +14,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, replace
 
 from ..guidance.executor import CurrentChanged, ItemReached, MissionExecutor, MissionFinished, NavInput
+from ..guidance.predictor import HorizontalState
 from ..mission.items import NAV_LOITER_UNLIM, MissionItem
 from ..params import ParamDef
 
@@ -52,6 +53,7 @@ class Setpoints:
     sway_n: float = 0.0
     cross_track_m: float = 0.0                      # guidance's cross-track error (+ right), for telemetry
     heave_n: float = 0.0                            # used when depth_m is None
+    heading_ahead: tuple[float, float] | None = None  # (yaw_rad, yaw_rate_rad_s) predicted one thrust delay ahead
 
 
 class Mode(ABC):
@@ -126,12 +128,23 @@ class SurfaceMode(_HeadingHoldMode):
 _COURSE_MIN_SPEED_M_S = 0.15     # below this the course over the ground is noise
 
 
-def nav_input(nav) -> NavInput:
+def nav_input(nav, ahead: HorizontalState | None = None, ahead_s: float = 0.0) -> NavInput:
+    """What guidance sees: the navigation state, or its horizontal part as predicted ``ahead``."""
+    if ahead is not None:
+        course = ahead.course_rad if ahead.speed_m_s >= _COURSE_MIN_SPEED_M_S else None
+        return NavInput(nav.time_s, ahead.north_m, ahead.east_m, nav.depth_m, ahead.yaw_rad, ahead.speed_m_s, course,
+                        ahead_s)
     n, e, _ = nav.position_ned_m
     u, v, _ = nav.velocity_body_m_s
     vn, ve, _ = nav.velocity_ned_m_s
     course = math.atan2(ve, vn) if math.hypot(vn, ve) >= _COURSE_MIN_SPEED_M_S else None
     return NavInput(nav.time_s, n, e, nav.depth_m, nav.yaw_rad, math.hypot(u, v), course)
+
+
+def horizontal_state(nav) -> HorizontalState:
+    n, e, _ = nav.position_ned_m
+    u, v, _ = nav.velocity_body_m_s
+    return HorizontalState(n, e, nav.yaw_rad, u, v, nav.body_rate_rad_s[2])
 
 
 def from_guidance(sp) -> Setpoints:
@@ -181,12 +194,17 @@ class CrabCompensation:
     def reset(self) -> None:
         self._last_s = None                  # the current estimate is kept: the sea did not change
 
-    def heading(self, course_rad: float, nav) -> float:
+    def observe(self, nav, water_u_m_s: float | None = None) -> None:
+        """Update the current estimate from this cycle's navigation state.
+
+        ``water_u_m_s``: the surge through the water, if known (a model speed log,
+        ``ManoeuvringPredictor.water_velocity``): the current along the hull is then seen too.
+        """
         tc = self.params["WPNAV_CRAB_TC"]
         dt = 0.0 if self._last_s is None else max(0.0, nav.time_s - self._last_s)
         self._last_s = nav.time_s
         if tc <= 0.0:
-            return course_rad
+            return
         vn, ve, _ = nav.velocity_ned_m_s
         c = self.current_ne_m_s
         u = nav.velocity_body_m_s[0]
@@ -197,6 +215,18 @@ class CrabCompensation:
             k = 1.0 - math.exp(-dt / tc)
             c[0] -= k * innovation * sin_psi
             c[1] += k * innovation * cos_psi
+            if water_u_m_s is not None:                    # body x axis in NED: (cos psi, sin psi)
+                along = (vn - c[0]) * cos_psi + (ve - c[1]) * sin_psi - water_u_m_s
+                c[0] += k * along * cos_psi
+                c[1] += k * along * sin_psi
+
+    def heading(self, course_rad: float, nav) -> float:
+        """The heading that makes good ``course_rad`` over the ground in the estimated current."""
+        if self.params["WPNAV_CRAB_TC"] <= 0.0:
+            return course_rad
+        c = self.current_ne_m_s
+        u = nav.velocity_body_m_s[0]
+        cos_psi, sin_psi = math.cos(nav.yaw_rad), math.sin(nav.yaw_rad)
         # Through-water speed along the body: ground surge minus the current's share of it.
         u_water = max(u - (c[0] * cos_psi + c[1] * sin_psi), 0.2)
         across = -c[0] * math.sin(course_rad) + c[1] * math.cos(course_rad)
@@ -229,11 +259,19 @@ class AutoMode(Mode):
         self.events.extend(self.executor.set_current(seq, nav_input(nav), reset))
 
     def run(self, nav) -> Setpoints:
-        sp, events = self.executor.update(nav_input(nav))
+        predictor = getattr(self.context, "predictor", None)
+        ahead = None
+        if predictor is not None and self.params["WPNAV_PRED"]:
+            self.crab.observe(nav, predictor.water_velocity(nav.time_s, nav.body_rate_rad_s[2])[0])
+            ahead = predictor.predict(nav.time_s, horizontal_state(nav), self.crab.current_ne_m_s)
+        else:
+            self.crab.observe(nav)
+        sp, events = self.executor.update(nav_input(nav, ahead, predictor.delay_s if ahead else 0.0))
         self.events.extend(events)
         out = from_guidance(sp)
         if out.hold_ne_m is None:
-            out = replace(out, heading_rad=self.crab.heading(out.heading_rad, nav))
+            out = replace(out, heading_rad=self.crab.heading(out.heading_rad, nav),
+                          heading_ahead=None if ahead is None else (ahead.yaw_rad, ahead.r_rad_s))
         return out
 
 

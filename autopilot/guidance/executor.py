@@ -66,6 +66,9 @@ class NavInput:
     yaw_rad: float
     speed_m_s: float = 0.0
     course_rad: float | None = None  # over the ground; None: the heading (no current, or too slow to tell)
+    # How far ahead of time_s the horizontal fields are predicted (guidance/predictor.py): legs
+    # switch on the prediction, and MISSION_ITEM_REACHED waits until the vehicle is there.
+    ahead_s: float = 0.0
 
     @property
     def course_or_yaw_rad(self) -> float:
@@ -117,6 +120,14 @@ class _Hold:
     heading_rad: float
 
 
+def _horizontal_arrival(start: Vec2, target: Vec2, radius_m: float, p: Vec2) -> bool:
+    """At ``target`` of the leg from ``start``: within ``radius_m``, or past the target's perpendicular."""
+    if math.hypot(p[0] - target[0], p[1] - target[1]) <= radius_m:
+        return True
+    t = track(start, target, p)
+    return t.length_m > 0.0 and t.along_m >= t.length_m
+
+
 class MissionExecutor:
     """Runs a list of MissionItem; see the module docstring for item semantics.
 
@@ -148,6 +159,7 @@ class MissionExecutor:
         self._speed_m_s: float | None = None      # DO_CHANGE_SPEED's; None: WPNAV_SPEED, live
         self._last_time_s: float | None = None
         self.last_output = None                   # the law's last GuidanceOutput, for logs
+        self._queue: list[tuple[float, object]] = []   # (release time_s, event): out in order, each in its time
 
     # ------------------------------------------------------------------ API
     def load(self, items: Sequence[MissionItem]) -> None:
@@ -158,6 +170,7 @@ class MissionExecutor:
         self.finished = False
         self._reset_jumps()
         self._speed_m_s = None
+        self._queue.clear()
 
     def start(self, nav: NavInput, seq: int | None = None) -> list:
         """Begin (or resume) at ``seq`` (default: the first item to fly); returns events.
@@ -169,9 +182,11 @@ class MissionExecutor:
         self._last_time_s = None
         self._last_target = None
         self._last_depth_m = None
+        self._queue.clear()
         self._behaviour = _Hold((nav.north_m, nav.east_m), nav.depth_m, wrap_pi(nav.yaw_rad))
         self._law(reset_heading=nav.course_or_yaw_rad, force=True)
-        return self._go_to(seq if seq is not None else self.first_seq, nav)
+        self._go_to(seq if seq is not None else self.first_seq, nav)
+        return self._release(nav)
 
     def set_current(self, seq: int, nav: NavInput, reset: bool = False) -> list:
         """Jump to ``seq`` on the shortest path (DO_SET_MISSION_CURRENT / MISSION_SET_CURRENT)."""
@@ -180,8 +195,10 @@ class MissionExecutor:
         if self._behaviour is None:
             return self.start(nav, seq)
         self._last_target = None                 # the new leg starts where the vehicle is
+        self._queue.clear()                      # a waypoint left behind is not reached
         self._law(reset_heading=nav.course_or_yaw_rad, force=True)
-        return self._go_to(seq, nav)
+        self._go_to(seq, nav)
+        return self._release(nav)
 
     def set_speed(self, speed_m_s: float) -> None:
         """MAV_CMD_DO_CHANGE_SPEED outside a mission item: the surge speed from now on."""
@@ -201,7 +218,6 @@ class MissionExecutor:
         """One guidance step: the set-point for ``nav`` and the events it caused."""
         dt = 0.0 if self._last_time_s is None else max(0.0, nav.time_s - self._last_time_s)
         self._last_time_s = nav.time_s
-        events: list = []
         # Bounded: a DO_JUMP loop without a nav item must not hang the loop.
         for _ in range(len(self.items) + 2):
             if self.current_seq is None:
@@ -210,34 +226,42 @@ class MissionExecutor:
                 self._start_item(self.items[self.current_seq], nav)
             if not self._verify(self.items[self.current_seq], nav):
                 break
-            self._complete(nav, events)
-        return self._setpoint(nav, dt), events
+            self._complete(nav)
+        return self._setpoint(nav, dt), self._release(nav)
+
+    def _release(self, nav: NavInput) -> list:
+        """The queued events that are due, in order."""
+        out = []
+        while self._queue and self._queue[0][0] <= nav.time_s:
+            out.append(self._queue.pop(0)[1])
+        return out
 
     # -------------------------------------------------------------- sequencing
-    def _go_to(self, seq: int, nav: NavInput) -> list:
+    def _go_to(self, seq: int, nav: NavInput) -> None:
         seq = max(seq, self.first_seq)
         if not self.items or seq >= len(self.items):
             self.current_seq = None
-            return []
+            return
         self.current_seq = seq
         self.finished = False
         self._started = False
-        return [CurrentChanged(seq)]
+        self._queue.append((-math.inf, CurrentChanged(seq)))
 
-    def _complete(self, nav: NavInput, events: list) -> None:
+    def _complete(self, nav: NavInput) -> None:
         item = self.items[self.current_seq]
         if item.is_nav:
-            events.append(ItemReached(item.seq))
+            # On a predicted state the vehicle is not there yet: say so when it is.
+            self._queue.append((nav.time_s + nav.ahead_s, ItemReached(item.seq)))
         nxt = self._next_seq if self._next_seq is not None else item.seq + 1
         self._next_seq = None
         if nxt >= len(self.items):
             self.current_seq = None
             self.finished = True
-            events.append(MissionFinished(item.seq))
+            self._queue.append((-math.inf, MissionFinished(item.seq)))
             if not isinstance(self._behaviour, _Hold):
                 self._hold_here(nav)
             return
-        events.extend(self._go_to(nxt, nav))
+        self._go_to(nxt, nav)
 
     def _reset_jumps(self) -> None:
         self._jumps = {it.seq: (None if it.param2 < 0 else int(it.param2))
@@ -309,10 +333,9 @@ class MissionExecutor:
         beh = self._behaviour
         if not isinstance(beh, _Track):
             return True
-        t = track(beh.start, beh.target, (nav.north_m, nav.east_m))
-        horizontal = (math.hypot(nav.north_m - beh.target[0], nav.east_m - beh.target[1]) <= radius_m
-                      or (t.length_m > 0.0 and t.along_m >= t.length_m))
-        if not horizontal:
+        # (start == target: already there, holding station over the point for the depth to come)
+        if beh.start != beh.target and not _horizontal_arrival(beh.start, beh.target, radius_m,
+                                                               (nav.north_m, nav.east_m)):
             return False
         if abs(nav.depth_m - beh.target_depth_m) <= self._p("WPNAV_DEPTH_TOL"):
             return True
