@@ -13,6 +13,7 @@ two-process loop outruns it.
 from __future__ import annotations
 
 import json
+import math
 import sys
 import time
 
@@ -83,10 +84,31 @@ def lockstep(duration_s: float) -> dict:
             "final_depth_m": stats["final_depth_m"]}
 
 
+def predictor_cost_us(calls: int = 2000) -> float:
+    """One AUTO-cycle prediction (autopilot/guidance/predictor.py): 3.1 s ahead on 3 s of 50 Hz commands, best of 3."""
+    from autopilot.coordination.faults import load_nominal_model
+    from autopilot.guidance.predictor import HorizontalState, ManoeuvringPredictor
+
+    pred = ManoeuvringPredictor.from_nominal(load_nominal_model(resolve_vehicle_path("arctic")))
+    for k in range(200):
+        pred.record(0.02 * k, 40.0, 1.0 * (k % 5), 5.0 * (k % 3))
+    state = HorizontalState(0.0, 0.0, 0.3, 0.5, 0.02, 0.01)
+    best = math.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            pred.predict(4.0, state, (0.0, 0.3))
+        best = min(best, (time.perf_counter() - t0) / calls)
+    return 1e6 * best
+
+
 def run(duration_s: float = 60.0) -> dict:
     base = baseline(duration_s)
     loop = lockstep(duration_s)
+    pred_us = predictor_cost_us()
     return {
+        "predictor_us": pred_us,
+        "predictor_share_of_cycle": pred_us / loop["cycle_median_us"],
         "sim_time_s": duration_s,
         "frames_per_s": loop["frames_per_s"],
         "realtime_factor": loop["realtime_factor"],
@@ -105,6 +127,8 @@ def print_human(r: dict, out=sys.stdout) -> None:
     print(f"  real-time factor    {r['realtime_factor']:8.1f}   (target >= {TARGET_REALTIME_FACTOR:g})", file=out)
     print(f"  autopilot cycle     {r['cycle_median_us']:8.0f} us median, {r['cycle_p99_us']:.0f} us p99", file=out)
     print(f"  lockstep timeouts   {r['lockstep_timeouts']:8d}", file=out)
+    print(f"  AUTO's predictor    {r['predictor_us']:8.0f} us a cycle, "
+          f"{100 * r['predictor_share_of_cycle']:.0f} % of this (ALT_HOLD) cycle's median", file=out)
     print(f"  single-process baseline {r['baseline_frames_per_s']:8.0f} frames/s; "
           f"ratio two-process / baseline = {r['baseline_ratio']:.2f}", file=out)
 
