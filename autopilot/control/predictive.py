@@ -23,6 +23,18 @@ heading). The horizon is fixed rather than the model's delay, so that a
 model delay that is too short still shows. ``track`` keeps the predictor running on the applied output while
 another law is active, so validity is known before the switch.
 
+Two modes (``two_mode``, PP_MODES 2): at 1 knot the yaw channel has a slow
+sway-yaw mode beside the fast one, and the first-order model predicts only
+one (docs/EXPERIMENTS.md, predictive-heading). The law then also identifies
+the two-mode rate model r_k = -a1 r_k-1 - a2 r_k-2 + b1 u_k-1-d + b2 u_k-2-d
+(autopilot/adaptive/twomode.py: RLS at ``sample_s`` on the measured rate and the
+inputs it sent, the delay d taken from the first-order model) and, once that
+model is usable and predicts the angle change over the delay no worse than
+the first-order one, propagates it over the delay instead: from the rate now
+and one sample ago, with the inputs in flight, the angle by the trapezoid of
+the predicted rates. The validity check runs on the model in use. The paper's
+K, tau and d stay the identification the layer reports and the design's.
+
 Gains: fixed ``gains`` if given (e.g. the paper's Kp 10, Kd 20 for the
 comparison of Figs. 19-20), otherwise eqs. 41, 42, 50 on the model with the
 design (wn, zeta): with the delay removed the design can be faster than the
@@ -34,7 +46,10 @@ from __future__ import annotations
 import math
 from collections import deque
 
+import numpy as np
+
 from autopilot.adaptive.models import LoopModel, zoh_step
+from autopilot.adaptive.twomode import TwoModeRateIdentifier, arx2_run
 from autopilot.control.base import LoopState
 from autopilot.control.selftuning import PidGains, SeparatedPid, design_gains, loop_error
 from autopilot.params import ParamDef
@@ -48,6 +63,16 @@ PARAMS = [
     ParamDef("PP_DERR_MAX", 0.1, 0.0, 100.0, "m", "Depth predictor valid while its RMS error is within this"),
     ParamDef("PP_VALID_S", 10.0, 0.5, 600.0, "s", "Window of the prediction-error RMS"),
     ParamDef("PP_CHECK_S", 3.0, 0.1, 30.0, "s", "Horizon of the model check behind the predictor's validity"),
+    ParamDef("PP_MODES", 2, 1, 2, "", "Predictor model: 1 the identified first-order K, tau; 2 also a two-mode "
+             "rate model identified by the law, used when it predicts better", is_int=True),
+    ParamDef("PP_LAMBDA", 0.998, 0.9, 1.0, "", "Forgetting factor of the two-mode model's RLS (0.998 ~ 250 s)"),
+    ParamDef("PP_BIAS_S", 20.0, 0.0, 600.0, "s", "Time constant of the predictor's rate-offset estimate "
+             "(rate against the value's own motion); 0 = off"),
+    ParamDef("PP_IMODE", 1, 0, 1, "", "Integral's error: 0 measured; 1 predicted, corrected by the prediction's "
+             "error now (Smith)", is_int=True),
+    ParamDef("PP_CORR", 0.0, 0.0, 1.0, "", "Weight of the prediction's error now added to the predicted "
+             "error of P (classic Smith correction); 0 = off"),
+    ParamDef("PP_MIN_N", 80, 4, 10000, "samples", "Two-mode model used after this many learned samples", is_int=True),
 ]
 
 _MERGE_S = 0.1          # s, the input record's block length (see _advance)
@@ -60,7 +85,10 @@ class PredictivePid:
     def __init__(self, model: LoopModel, *, gains: PidGains | None = None, wn: float = 0.5, zeta: float = 0.9,
                  eta: float = 2.0, epsilon: float = 0.0, i_limit: float = 300.0, output_limit: float = 1000.0,
                  bump_tc_s: float = 2.0, scale: float = 1.0, angular: bool = False, err_max: float = 2.0,
-                 valid_window_s: float = 10.0, check_s: float = 3.0, name: str = "predictive"):
+                 valid_window_s: float = 10.0, check_s: float = 3.0, name: str = "predictive",
+                 two_mode: bool = False, sample_s: float = 0.5, forgetting: float = 0.998, min_samples: int = 80,
+                 excitation_min: float = 10.0, u_saturation: float | None = None, bias_tc_s: float = 0.0,
+                 smith_integral: bool = False, correction: float = 0.0):
         if not (0.0 <= model.delay_s <= _HISTORY_MAX_S):
             raise ValueError(f"delay {model.delay_s} s outside 0..{_HISTORY_MAX_S} s")
         if err_max < 0 or valid_window_s <= 0 or check_s <= 0:
@@ -78,6 +106,20 @@ class PredictivePid:
                                  i_limit=i_limit, output_limit=output_limit, bump_tc_s=bump_tc_s)
         self._period = 2.0 * math.pi * scale if angular else None
         self.n_nonfinite = 0
+        if bias_tc_s < 0:
+            raise ValueError("bias_tc_s must be >= 0")
+        self.bias_tc_s = float(bias_tc_s)
+        self.smith_integral = bool(smith_integral)
+        self.correction = float(correction)
+        self.sample_s = float(sample_s)
+        if two_mode and not self.sample_s > 0:
+            raise ValueError("sample_s must be > 0")
+        # the two-mode identifier sees what the first-order one sees: the same excitation gate and
+        # the same saturation gate (just inside the output limit by default, as ID_H_USAT)
+        usat = 0.99 * output_limit if u_saturation is None else u_saturation
+        self.two_mode = (TwoModeRateIdentifier(sample_s, forgetting, window=40, excitation_min=excitation_min,
+                                               u_saturation=usat, min_samples=min_samples)
+                         if two_mode else None)
         self._clear_history()
 
     @classmethod
@@ -86,18 +128,35 @@ class PredictivePid:
                     output_limit: float = 1000.0, name: str = "predictive") -> "PredictivePid":
         """Build from the PP_* parameters; ``loop`` picks PP_HERR_MAX or PP_DERR_MAX."""
         err = params["PP_HERR_MAX"] if loop == "heading" else params["PP_DERR_MAX"]
+
+        def get(name, default):
+            return params[name] if name in params else default
+        usat = get("ID_H_USAT" if loop == "heading" else "ID_D_USAT", 0.0)
         return cls(model, gains=gains, wn=params["PP_WN"], zeta=params["PP_ZETA"], eta=params["PP_ETA"],
                    epsilon=params["PP_EPS"], i_limit=i_limit, output_limit=output_limit, scale=scale,
                    angular=angular, err_max=err, valid_window_s=params["PP_VALID_S"],
-                   check_s=params["PP_CHECK_S"], name=name)
+                   check_s=params["PP_CHECK_S"], name=name, two_mode=int(params["PP_MODES"]) == 2,
+                   sample_s=get("ID_SAMPLE_S", 0.5), forgetting=params["PP_LAMBDA"],
+                   min_samples=int(params["PP_MIN_N"]),
+                   excitation_min=get("ID_EXC_MIN" if loop == "heading" else "ID_D_EXC_MIN", 10.0),
+                   u_saturation=usat if usat > 0 else None, bias_tc_s=params["PP_BIAS_S"],
+                   smith_integral=int(params["PP_IMODE"]) == 1, correction=params["PP_CORR"])
 
     def _clear_history(self) -> None:
         self._inputs: deque[tuple[float, float, float]] = deque()  # (start time_s, duration_s, u), oldest first
         self._pending: tuple[float, float] | None = None            # (time_s, u) sent, duration not yet known
-        self._snapshots: deque[tuple[float, float, float]] = deque()  # (time_s, y, rate) awaiting their check
+        self._snapshots: deque = deque()   # (time_s, y, rate, the two mean rates or None) to check
         self._errors: deque[tuple[float, float]] = deque()           # (time_s, error^2)
         self._first_check: float | None = None
         self.last_prediction = (math.nan, math.nan)
+        self._rates: deque[tuple[float, float]] = deque()           # (time_s, rate) measured, last 2 samples
+        self._next_sample: float | None = None                       # the two-mode identifier's next sample time
+        self._arx: np.ndarray | None = None                          # the two-mode model in use, or None
+        self._cum: tuple[np.ndarray, np.ndarray] | None = None       # the input record's integral (per cycle)
+        self._rate_cum: tuple[np.ndarray, np.ndarray] | None = None  # the rate record's integral (per cycle)
+        self._bias = 0.0                                              # the rate's offset (model units)
+        self._predictions: deque[tuple[float, float]] = deque()      # (for time_s, predicted y) in flight
+        self._bias_last: tuple[float, float, float] | None = None     # (time_s, y, raw rate) last seen
 
     # -- model --------------------------------------------------------------------------------
 
@@ -145,7 +204,134 @@ class PredictivePid:
 
     def predict(self, y: float, rate: float, time_s: float) -> tuple[float, float]:
         """(y, rate) one delay ahead of ``time_s``, in model units, from the measured ones and the inputs in flight."""
+        if self._arx is not None:
+            means = self._recent_means(time_s)
+            d = self._arx_delay()
+            if means is not None and d is not None:
+                return self._propagate_arx(y, means[0], means[1], time_s, d)
         return self._propagate(y, rate, time_s, time_s + self.model.delay_s)
+
+    # -- the two-mode model ---------------------------------------------------------------------
+
+    def _arx_delay(self) -> int | None:
+        """The model's delay in whole samples, or None when it is not one (then no two-mode model)."""
+        d = round(self.model.delay_s / self.sample_s)
+        return d if abs(d * self.sample_s - self.model.delay_s) < 1e-6 else None
+
+    @property
+    def using_two_mode(self) -> bool:
+        return self._arx is not None
+
+    def _input_integral(self) -> tuple[np.ndarray, np.ndarray]:
+        """Breakpoints (time_s, integral of u dt) of the input record; 0 outside it (as _propagate)."""
+        if self._cum is None:
+            ts, cs = [], []
+            c = 0.0
+            for t0, dur, u in self._inputs:
+                ts += [t0, t0 + dur]
+                cs += [c, c + u * dur]
+                c += u * dur
+            self._cum = (np.array(ts or [0.0]), np.array(cs or [0.0]))
+        return self._cum
+
+    def _input_means(self, starts: np.ndarray) -> np.ndarray:
+        """Mean of the input over [s, s + sample_s) for each start s."""
+        tb, cb = self._input_integral()
+        return (np.interp(starts + self.sample_s, tb, cb) - np.interp(starts, tb, cb)) / self.sample_s
+
+    def _recent_means(self, time_s: float) -> tuple[float, float] | None:
+        """Mean measured rate over [t - T, t] and [t - 2T, t - T] (trapezoid of the record), or None
+        while the record is shorter."""
+        T = self.sample_s
+        if self._rate_cum is None:
+            if len(self._rates) < 2:
+                return None
+            tr = np.fromiter((x[0] for x in self._rates), float, len(self._rates))
+            rr = np.fromiter((x[1] for x in self._rates), float, len(self._rates))
+            cum = np.concatenate(([0.0], np.cumsum(0.5 * (rr[1:] + rr[:-1]) * np.diff(tr))))
+            self._rate_cum = (tr, cum)
+        tr, cum = self._rate_cum
+        if tr[0] > time_s - 2.0 * T + 1e-9 or tr[-1] < time_s - 1e-9:
+            return None
+        c = np.interp([time_s - 2.0 * T, time_s - T, time_s], tr, cum)
+        return float((c[2] - c[1]) / T), float((c[1] - c[0]) / T)
+
+    def _propagate_arx(self, y: float, r0: float, r_prev: float, t_from: float, n: int) -> tuple[float, float]:
+        """(y, rate) n samples after t_from by the two-mode model on a grid anchored at t_from.
+
+        r0, r_prev: the mean rates over the two samples before t_from. The mean rates over the n
+        samples after follow from twomode's relation with U_i the mean input over
+        [t_from + i T, t_from + (i + 1) T); the angle is T times their sum (exact), the rate at the
+        end the last mean brought forward half a sample on the trend of the last two.
+        """
+        if n <= 0:
+            return y, r0
+        T = self.sample_s
+        d = self._arx_delay() or 0
+        nb = len(self._arx) - 2
+        u_past = self._input_means(t_from + (np.arange(n + nb - 1) - nb + 1 - d) * T)
+        rates = arx2_run(self._arx, r0, r_prev, u_past, n)
+        before = rates[-2] if n >= 2 else r0
+        return y + T * sum(rates), 1.5 * rates[-1] - 0.5 * before
+
+    def _prediction_for(self, time_s: float) -> float | None:
+        """The value predicted (one delay ago) for ``time_s``: the nearest in flight, if within 0.1 s."""
+        best = None
+        for tp, yp in self._predictions:
+            if abs(tp - time_s) <= 0.1 and (best is None or abs(tp - time_s) < abs(best[0] - time_s)):
+                best = (tp, yp)
+            if tp > time_s + 0.1:
+                break
+        return None if best is None else best[1]
+
+    def _rate_bias(self, t: float, y: float, r: float) -> float:
+        """Low-passed (rate - d value / dt): the measured rate's offset from the measured value's motion.
+
+        The navigation's yaw rate is the gyro less the EKF's bias estimate, and that estimate
+        wanders (measured in predictive-heading: -0.07 .. +0.10 deg/s over 100 s), while its heading
+        is held by the compass. The predictor integrates the rate over the delay, so an offset of
+        0.1 deg/s put the predicted heading 0.3 deg off the heading that came, on the same side
+        after every turn: the heading went past the target by that. The value's own motion is the
+        reference here (it is what the law controls); over ``bias_tc_s`` the value's noise averages
+        out (0.1 deg over 20 s: 0.005 deg/s).
+        """
+        last = self._bias_last
+        self._bias_last = (t, y, r)
+        if last is None or not t > last[0]:
+            return self._bias
+        h = t - last[0]
+        dy = y - last[1]
+        if self._period is not None:
+            dy = (dy + self._period / 2.0) % self._period - self._period / 2.0
+        if h > 2.0:                                       # a gap: no comparison across it
+            return self._bias
+        offset = (0.5 * (r + last[2]) * h - dy) / h
+        self._bias += (offset - self._bias) * min(1.0, h / self.bias_tc_s)
+        return self._bias
+
+    def _sample_two_mode(self, t: float, r: float, dt_s: float) -> None:
+        """Every sample_s: one sample to the two-mode identifier, and the choice of model."""
+        tm = self.two_mode
+        if tm is None:
+            return
+        T = self.sample_s
+        tol = 0.5 * dt_s if dt_s > 0 else 1e-9
+        if self._next_sample is not None and t < self._next_sample - tol:
+            return
+        if self._next_sample is not None and t > self._next_sample + 0.5 * T:
+            tm.restart()                                   # a gap: the grid starts again
+        elif self._next_sample is not None:
+            means = self._recent_means(t)
+            if means is None:
+                tm.restart()
+            else:
+                u = float(self._input_means(np.array([t - T]))[0])
+                peak = max((abs(x[2]) for x in self._inputs if x[0] + x[1] > t - T + 1e-9), default=0.0)
+                tm.sample(means[0], u, peak)
+            d = self._arx_delay()
+            self._arx = (None if d is None else
+                         tm.model(d, (self.model.K, self.model.tau_s)))
+        self._next_sample = t + T
 
     @property
     def predictor_valid(self) -> bool:
@@ -178,17 +364,35 @@ class PredictivePid:
             else:
                 self._inputs.append((t0, dur, u0))
         self._pending = None
-        keep = self.model.delay_s + self.check_s + 2.0 * max(dt_s, 0.0) + 1.0
+        self._cum = None
+        keep = self.model.delay_s + self.check_s + 2.0 * max(dt_s, 0.0) + 1.0 + self.sample_s
         while self._inputs and self._inputs[0][0] + self._inputs[0][1] < t - min(keep, _HISTORY_MAX_S):
             self._inputs.popleft()
         y = self.scale * state.value
         r = self.scale * state.rate
+        if self.bias_tc_s > 0.0:
+            r -= self._rate_bias(t, y, r)
+        means = None
+        if self.two_mode is not None:
+            self._rates.append((t, r))
+            self._rate_cum = None
+            while len(self._rates) > 2 and self._rates[1][0] < t - 2.0 * self.sample_s - 1e-9:
+                self._rates.popleft()
+            self._sample_two_mode(t, r, dt_s)
+            means = self._recent_means(t)
         # the check: from the state measured check_s ago, with the inputs since, to the measurement now
         # (a fixed horizon, so a wrong delay shows even when the model's delay is short)
         tol = 0.5 * dt_s if dt_s > 0 else 1e-9
-        while self._snapshots and self._snapshots[0][0] <= t - self.check_s + tol:
-            ts, ys, rs = self._snapshots.popleft()
-            y_chk, _ = self._propagate(ys, rs, ts, t)
+        n_chk = max(1, round(self.check_s / self.sample_s))
+        horizon = n_chk * self.sample_s if self._arx is not None else self.check_s
+        while self._snapshots and self._snapshots[0][0] <= t - horizon + tol:
+            ts, ys, rs, ms = self._snapshots.popleft()
+            if self._arx is not None and ms is not None:
+                # on the sample grid from the snapshot; the measurement now brought back to its end
+                y_chk, _ = self._propagate_arx(ys, ms[0], ms[1], ts, n_chk)
+                y_chk += r * (t - ts - n_chk * self.sample_s)
+            else:
+                y_chk, _ = self._propagate(ys, rs, ts, t)
             err = y - y_chk
             if self._period is not None:
                 err = (err + self._period / 2.0) % self._period - self._period / 2.0
@@ -197,9 +401,12 @@ class PredictivePid:
             self._errors.append((t, err * err))
         while self._errors and self._errors[0][0] < t - self.valid_window_s:
             self._errors.popleft()
-        self._snapshots.append((t, y, r))
+        self._snapshots.append((t, y, r, means))
         y_p, r_p = self.predict(y, r, t)
         self.last_prediction = (y_p, r_p)
+        self._predictions.append((t + self.model.delay_s, y_p))
+        while len(self._predictions) > 1 and self._predictions[0][0] < t - 2.0 * max(dt_s, 0.0) - 1e-9:
+            self._predictions.popleft()
         return y_p, r_p
 
     def _error(self, reference: float, y_p: float, r_p: float) -> tuple[float, float]:
@@ -219,8 +426,30 @@ class PredictivePid:
         # never comes, and an integral of the predicted error would hold the vehicle off the target
         # by that phantom motion. On the measured error the integral ends at zero actual error, as
         # in the classic Smith predictor, whose model terms cancel at rest.
+        #
+        # With ``smith_integral`` the integral's error is the predicted one corrected by the
+        # prediction's own error now (the measurement less what was predicted for now one delay
+        # ago): at rest the two model terms cancel as above (the phantom motion is in both), and
+        # in a turn it is the delay-free error, so the integral does not wind up over the last
+        # degrees of the approach, where the measured error still lags the predicted one by the
+        # delay (measured: 0.2 deg of the 20 deg steps' overshoot).
         e_meas, _ = loop_error(reference, state, self.scale, self.angular)
-        u = self.core.step(e, r, dt_s, limited, i_error=e_meas)
+        e_int = e_meas
+        miss = None
+        if self.smith_integral or self.correction > 0.0:
+            then = self._prediction_for(state.time_s)
+            if then is not None:
+                miss = self.scale * state.value - then
+                if self._period is not None:
+                    miss = (miss + self._period / 2.0) % self._period - self._period / 2.0
+                if self.smith_integral:
+                    e_int = e - miss
+        if miss is not None and self.correction > 0.0:
+            # the classic Smith correction: the prediction's error now, added to the prediction
+            # (a mismatch that lasts, e.g. the navigation's heading settling after a turn, is then
+            # seen one delay late rather than never)
+            e = e - self.correction * miss
+        u = self.core.step(e, r, dt_s, limited, i_error=e_int)
         self._pending = (state.time_s, u)
         return u
 
@@ -240,4 +469,5 @@ class PredictivePid:
         return {"kp": g.kp, "kd": g.kd, "ki": g.ki, "K": self.model.K, "tau": self.model.tau_s,
                 "delay": self.model.delay_s, "y_pred": self.last_prediction[0], "r_pred": self.last_prediction[1],
                 "pred_rms": self.prediction_rms(), "pred_ok": 1.0 if self.predictor_valid else 0.0,
+                "two_mode": 1.0 if self._arx is not None else 0.0, "r_bias": self._bias,
                 "out": self.core.last_output, **self.core.terms}
