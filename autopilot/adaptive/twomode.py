@@ -30,8 +30,11 @@ The model is offered to the predictor (``model(d)``) only when it is usable:
 enough samples learned, both poles inside the unit circle, a positive DC
 gain, and a recent open-loop prediction error over the delay (the angle
 change over d samples, integrated from the predicted rates, against the
-integral of the measured ones) no worse than the first-order model's on the
-same samples.
+integral of the measured ones) not clearly worse (``worse_ratio`` in mean
+square, unless within ``floor_rms``) than the first-order model's on the same samples: a guard against a
+wrong fit, not a contest (on the noisy flight data the two are close on this
+measure while the two-mode model takes the 20 deg steps' overshoot from
+4.7 to 2.6 % on the noise-free plant).
 """
 
 from __future__ import annotations
@@ -93,7 +96,8 @@ class TwoModeRateIdentifier:
 
     def __init__(self, sample_s: float = 0.5, forgetting: float = 0.998, p0: float = 1000.0,
                  window: int = 40, excitation_min: float = 10.0, u_saturation: float = 0.0,
-                 min_samples: int = 80, check_window: int = 60, history: int = 600):
+                 min_samples: int = 80, check_window: int = 120, history: int = 600, worse_ratio: float = 2.0,
+                 floor_rms: float = 0.2):
         if not (sample_s > 0 and 0.0 < forgetting <= 1.0 and window >= 2 and min_samples >= 0
                 and check_window >= 4 and history >= 10):
             raise ValueError("bad two-mode identifier settings")
@@ -104,13 +108,17 @@ class TwoModeRateIdentifier:
         self.u_saturation = float(u_saturation)
         self.min_samples = int(min_samples)
         self.check_window = int(check_window)
+        self.worse_ratio = float(worse_ratio)
+        self.floor_rms = float(floor_rms)
         self._u_window: deque[float] = deque(maxlen=window)
         # the samples (r_k, u_k-1 mean, saturated?, learnable?) kept to start an estimator for a
         # newly asked delay and for the prediction check
         self._samples: deque[tuple[float, float, bool, bool]] = deque(maxlen=history)
         self._bank: dict[int, ArmaxEstimator] = {}
         self._learned: dict[int, int] = {}
+        self._verdict: dict[int, bool] = {}     # the last comparison's outcome per d
         self.n_samples = 0
+        self.last_mse = (math.nan, math.nan)   # (two-mode, first-order) of the last check
 
     def restart(self) -> None:
         """A gap in the samples: forget the signal history (the estimates are kept)."""
@@ -187,7 +195,9 @@ class TwoModeRateIdentifier:
     def model(self, d: int, first_order: tuple[float, float] | None = None) -> np.ndarray | None:
         """The two-mode theta for delay d if usable (see the module's doc), else None.
 
-        ``first_order`` (K, tau_s): the model it must predict no worse than over the delay.
+        ``first_order`` (K, tau_s): the model it must not predict clearly worse than over the delay.
+        Without enough unsaturated samples to compare (after a long turn at the limit) the last
+        comparison's verdict for this d stands, as the first-order identifier's judgement does.
         """
         th = self.theta(d)
         if self._learned.get(d, 0) < self.min_samples or not arx2_usable(th):
@@ -195,8 +205,12 @@ class TwoModeRateIdentifier:
         if first_order is not None:
             e2 = self.horizon_errors(th, d)
             if len(e2) < self.check_window // 2:
-                return None
+                return th if self._verdict.get(d, False) else None
             e1 = self.horizon_errors(arx2_from_first_order(*first_order, self.sample_s), d)
-            if float(np.mean(e2 * e2)) > float(np.mean(e1 * e1)):
+            self.last_mse = (float(np.mean(e2 * e2)), float(np.mean(e1 * e1)))
+            # below floor_rms (model units: the compass noise, deg) the comparison is of noise
+            self._verdict[d] = (self.last_mse[0] <= self.worse_ratio * self.last_mse[1]
+                                or self.last_mse[0] <= self.floor_rms ** 2)
+            if not self._verdict[d]:
                 return None
         return th

@@ -63,15 +63,16 @@ PARAMS = [
     ParamDef("PP_DERR_MAX", 0.1, 0.0, 100.0, "m", "Depth predictor valid while its RMS error is within this"),
     ParamDef("PP_VALID_S", 10.0, 0.5, 600.0, "s", "Window of the prediction-error RMS"),
     ParamDef("PP_CHECK_S", 3.0, 0.1, 30.0, "s", "Horizon of the model check behind the predictor's validity"),
-    ParamDef("PP_MODES", 2, 1, 2, "", "Predictor model: 1 the identified first-order K, tau; 2 also a two-mode "
+    ParamDef("PP_MODES", 1, 1, 2, "", "Predictor model: 1 the identified first-order K, tau; 2 also a two-mode "
              "rate model identified by the law, used when it predicts better", is_int=True),
     ParamDef("PP_LAMBDA", 0.998, 0.9, 1.0, "", "Forgetting factor of the two-mode model's RLS (0.998 ~ 250 s)"),
-    ParamDef("PP_BIAS_S", 20.0, 0.0, 600.0, "s", "Time constant of the predictor's rate-offset estimate "
+    ParamDef("PP_BIAS_S", 0.0, 0.0, 600.0, "s", "Time constant of the predictor's rate-offset estimate "
              "(rate against the value's own motion); 0 = off"),
-    ParamDef("PP_IMODE", 1, 0, 1, "", "Integral's error: 0 measured; 1 predicted, corrected by the prediction's "
+    ParamDef("PP_IMODE", 0, 0, 1, "", "Integral's error: 0 measured; 1 predicted, corrected by the prediction's "
              "error now (Smith)", is_int=True),
     ParamDef("PP_CORR", 0.0, 0.0, 1.0, "", "Weight of the prediction's error now added to the predicted "
              "error of P (classic Smith correction); 0 = off"),
+    ParamDef("PP_CORR_S", 0.0, 0.0, 60.0, "s", "Low-pass time constant of that correction; 0 = none"),
     ParamDef("PP_MIN_N", 80, 4, 10000, "samples", "Two-mode model used after this many learned samples", is_int=True),
 ]
 
@@ -88,7 +89,7 @@ class PredictivePid:
                  valid_window_s: float = 10.0, check_s: float = 3.0, name: str = "predictive",
                  two_mode: bool = False, sample_s: float = 0.5, forgetting: float = 0.998, min_samples: int = 80,
                  excitation_min: float = 10.0, u_saturation: float | None = None, bias_tc_s: float = 0.0,
-                 smith_integral: bool = False, correction: float = 0.0):
+                 smith_integral: bool = False, correction: float = 0.0, correction_tc_s: float = 0.0):
         if not (0.0 <= model.delay_s <= _HISTORY_MAX_S):
             raise ValueError(f"delay {model.delay_s} s outside 0..{_HISTORY_MAX_S} s")
         if err_max < 0 or valid_window_s <= 0 or check_s <= 0:
@@ -111,6 +112,8 @@ class PredictivePid:
         self.bias_tc_s = float(bias_tc_s)
         self.smith_integral = bool(smith_integral)
         self.correction = float(correction)
+        self.correction_tc_s = float(correction_tc_s)
+        self._miss_f = 0.0
         self.sample_s = float(sample_s)
         if two_mode and not self.sample_s > 0:
             raise ValueError("sample_s must be > 0")
@@ -140,7 +143,8 @@ class PredictivePid:
                    min_samples=int(params["PP_MIN_N"]),
                    excitation_min=get("ID_EXC_MIN" if loop == "heading" else "ID_D_EXC_MIN", 10.0),
                    u_saturation=usat if usat > 0 else None, bias_tc_s=params["PP_BIAS_S"],
-                   smith_integral=int(params["PP_IMODE"]) == 1, correction=params["PP_CORR"])
+                   smith_integral=int(params["PP_IMODE"]) == 1, correction=params["PP_CORR"],
+                   correction_tc_s=params["PP_CORR_S"])
 
     def _clear_history(self) -> None:
         self._inputs: deque[tuple[float, float, float]] = deque()  # (start time_s, duration_s, u), oldest first
@@ -447,8 +451,12 @@ class PredictivePid:
         if miss is not None and self.correction > 0.0:
             # the classic Smith correction: the prediction's error now, added to the prediction
             # (a mismatch that lasts, e.g. the navigation's heading settling after a turn, is then
-            # seen one delay late rather than never)
-            e = e - self.correction * miss
+            # seen one delay late rather than never); low-passed over correction_tc_s (noise)
+            if self.correction_tc_s > 0.0 and dt_s > 0.0:
+                self._miss_f += (miss - self._miss_f) * min(1.0, dt_s / self.correction_tc_s)
+            else:
+                self._miss_f = miss
+            e = e - self.correction * self._miss_f
         u = self.core.step(e, r, dt_s, limited, i_error=e_int)
         self._pending = (state.time_s, u)
         return u

@@ -38,6 +38,15 @@ params:
   ID_LAMBDA: 0.998
   ID_DELAY_HYST: 0.7
   PP_ZETA: 1.3
+  # The two-mode predictor and its companions (docs/EXPERIMENTS.md): the law's own two-mode rate
+  # model over the delay, the rate's offset against the heading's own motion (20 s), the integral
+  # on the Smith-corrected predicted error, the P/D error corrected by the prediction's error now
+  # (classic Smith), and a 0.5 deg integral band (the current's moment here is small).
+  PP_MODES: 2
+  PP_BIAS_S: 20.0
+  PP_IMODE: 1
+  PP_CORR: 1.0
+  PP_ETA: 0.5
 actions:
   - {at_s: 0, command: {id: 511, params: [251, 100000]}}
   - {at_s: 0, command: {id: 511, params: [36, 100000]}}
