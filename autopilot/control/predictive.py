@@ -73,6 +73,8 @@ PARAMS = [
     ParamDef("PP_CORR", 0.0, 0.0, 1.0, "", "Weight of the prediction's error now added to the predicted "
              "error of P (classic Smith correction); 0 = off"),
     ParamDef("PP_CORR_S", 0.0, 0.0, 60.0, "s", "Low-pass time constant of that correction; 0 = none"),
+    ParamDef("PP_COAST_S", 0.0, 0.0, 30.0, "s", "Two-mode: P on the value coasted this long past the delay "
+             "with no further input; 0 = on the predicted value"),
     ParamDef("PP_MIN_N", 80, 4, 10000, "samples", "Two-mode model used after this many learned samples", is_int=True),
 ]
 
@@ -89,7 +91,8 @@ class PredictivePid:
                  valid_window_s: float = 10.0, check_s: float = 3.0, name: str = "predictive",
                  two_mode: bool = False, sample_s: float = 0.5, forgetting: float = 0.998, min_samples: int = 80,
                  excitation_min: float = 10.0, u_saturation: float | None = None, bias_tc_s: float = 0.0,
-                 smith_integral: bool = False, correction: float = 0.0, correction_tc_s: float = 0.0):
+                 smith_integral: bool = False, correction: float = 0.0, correction_tc_s: float = 0.0,
+                 coast_s: float = 0.0):
         if not (0.0 <= model.delay_s <= _HISTORY_MAX_S):
             raise ValueError(f"delay {model.delay_s} s outside 0..{_HISTORY_MAX_S} s")
         if err_max < 0 or valid_window_s <= 0 or check_s <= 0:
@@ -113,6 +116,7 @@ class PredictivePid:
         self.smith_integral = bool(smith_integral)
         self.correction = float(correction)
         self.correction_tc_s = float(correction_tc_s)
+        self.coast_s = float(coast_s)
         self._miss_f = 0.0
         self.sample_s = float(sample_s)
         if two_mode and not self.sample_s > 0:
@@ -144,7 +148,7 @@ class PredictivePid:
                    excitation_min=get("ID_EXC_MIN" if loop == "heading" else "ID_D_EXC_MIN", 10.0),
                    u_saturation=usat if usat > 0 else None, bias_tc_s=params["PP_BIAS_S"],
                    smith_integral=int(params["PP_IMODE"]) == 1, correction=params["PP_CORR"],
-                   correction_tc_s=params["PP_CORR_S"])
+                   correction_tc_s=params["PP_CORR_S"], coast_s=params["PP_COAST_S"])
 
     def _clear_history(self) -> None:
         self._inputs: deque[tuple[float, float, float]] = deque()  # (start time_s, duration_s, u), oldest first
@@ -411,6 +415,12 @@ class PredictivePid:
         self._predictions.append((t + self.model.delay_s, y_p))
         while len(self._predictions) > 1 and self._predictions[0][0] < t - 2.0 * max(dt_s, 0.0) - 1e-9:
             self._predictions.popleft()
+        m = round(self.coast_s / self.sample_s)
+        if m > 0 and self._arx is not None and means is not None and self._arx_delay() is not None:
+            # P on where the heading would coast to coast_s after the delay with no further input:
+            # the slow mode's share of the motion, which the delay-free PD on (y, r) does not see
+            y_c, _ = self._propagate_arx(y, means[0], means[1], t, self._arx_delay() + m)
+            return y_c, r_p
         return y_p, r_p
 
     def _error(self, reference: float, y_p: float, r_p: float) -> tuple[float, float]:
