@@ -135,3 +135,50 @@ def test_params_declared():
     names = {p.name for p in PARAMS}
     assert {"PP_MODES", "PP_LAMBDA", "PP_BIAS_S", "PP_IMODE", "PP_CORR", "PP_CORR_S", "PP_MIN_N"} <= names
     assert all(len(p.name) <= 16 for p in PARAMS)
+
+
+def closed_loop(law, duration_s, disturbance_units=0.0, step_at_s=200.0, step_deg=20.0):
+    """The two-mode plant under ``law`` (heading reference 0, then ``step_deg`` from ``step_at_s``),
+    with a constant input disturbance (control units, as a current's yaw moment)."""
+    n = int(round(duration_s / DT))
+    n_del = int(round(DELAY_S / DT))
+    sent = np.zeros(n)
+    y = np.zeros(n)
+    yk = rf = rs = 0.0
+    pf, ps = math.exp(-DT / TAU_FAST), math.exp(-DT / TAU_SLOW)
+    for k in range(n):
+        t = k * DT
+        y[k] = yk
+        ref = step_deg if t >= step_at_s else (5.0 if 20.0 <= t < 120.0 and int(t // 10) % 2 else 0.0)
+        sent[k] = law.update(ref, LoopState(yk, rf + rs, t), DT)
+        ud = (sent[k - n_del] if k >= n_del else 0.0) + disturbance_units
+        yk += (TAU_FAST * (1 - pf) * rf + K_FAST * (DT - TAU_FAST * (1 - pf)) * ud
+               + TAU_SLOW * (1 - ps) * rs + K_SLOW * (DT - TAU_SLOW * (1 - ps)) * ud)
+        rf = pf * rf + K_FAST * (1 - pf) * ud
+        rs = ps * rs + K_SLOW * (1 - ps) * ud
+    return y, sent
+
+
+def test_full_law_ends_on_target_against_a_steady_disturbance_and_beats_first_order():
+    # what the predictive-heading file turns on (with the default 2 deg integral band), in closed
+    # loop against a steady 10-unit input disturbance (a current's moment): the two-mode fit's
+    # constant takes it (without it the closed-loop fit put a pole at 1.009 and was refused), and
+    # the integral still ends at zero measured error
+    t, y, r, u = two_mode_plant(400.0)
+    K, tau = best_first_order(t, r, u)
+    kw = dict(wn=0.5, zeta=1.3, eta=2.0, excitation_min=1.0)
+    full = PredictivePid(LoopModel(K, tau, DELAY_S), two_mode=True, bias_tc_s=20.0, smith_integral=True,
+                         correction=1.0, coast_s=1.5, **kw)
+    plain = PredictivePid(LoopModel(K, tau, DELAY_S), **kw)
+    y_full, u_full = closed_loop(full, 400.0, disturbance_units=-10.0)
+    y_plain, _ = closed_loop(plain, 400.0, disturbance_units=-10.0)
+    t = np.arange(len(y_full)) * DT
+    late = t > 380.0
+    assert full.using_two_mode
+    assert full.two_mode.theta(6)[-1] == pytest.approx(-10.0 * sum(full.two_mode.theta(6)[2:5]), rel=0.2)
+    assert abs(np.mean(y_full[late]) - 20.0) < 0.05
+    assert abs(np.mean(u_full[late]) - 10.0) < 1.0                  # the integral carries it
+    after = t >= 200.0
+    os_full = max(0.0, y_full[after].max() - 20.0) / 20.0
+    os_plain = max(0.0, y_plain[after].max() - 20.0) / 20.0
+    assert os_full < 0.3 * os_plain, (os_full, os_plain)          # measured 0.56 vs 2.91 deg

@@ -18,9 +18,14 @@ sample before k) and a delay of d samples the relation is exact:
     rbar_k = -a1 rbar_k-1 - a2 rbar_k-2 + b1 u_k-1-d + b2 u_k-2-d + b3 u_k-3-d
 
 (one b more than the point-sampled form: the mean sees the input within its
-own sample). It is identified by RLS with forgetting (rls.ArmaxEstimator,
-seed 001 eqs. 30-32), one estimator per delay asked for (the delay itself
-comes from the first-order identification's scan, which stays the reference).
+own sample), plus a constant c: a steady input disturbance (a current's yaw
+moment) that the held input cancels would otherwise drag the fit towards a
+zero gain or a pole at 1 (measured: a pole at 1.009 in closed loop against a
+10-unit disturbance), and with c the model predicts the rest that comes, not
+the phantom motion of the held input. It is identified by RLS with forgetting
+(rls.RecursiveLeastSquares, seed 001 eqs. 30-32), one estimator per delay asked
+for (the delay itself comes from the first-order identification's scan, which
+stays the reference). theta = (a1, a2, b1, b2, b3, c).
 
 Learning follows the first-order identifier's gates (online.py): only while
 the input is exciting, and never on samples whose regressors hold a
@@ -44,14 +49,43 @@ from collections import deque
 
 import numpy as np
 
-from .rls import ArmaxEstimator
+from .rls import RecursiveLeastSquares
 
 
 NB = 3       # b terms of the sample-mean form
 
 
+class _Arx2:
+    """RLS on rbar_k = -a1 rbar_k-1 - a2 rbar_k-2 + b1 u_k-1-d + ... + bNB u_k-NB-d + c."""
+
+    def __init__(self, d: int, forgetting: float, p0: float):
+        self.d = d
+        self.rls = RecursiveLeastSquares(2 + NB + 1, forgetting=forgetting, p0=p0)
+        self.restart()
+
+    def restart(self) -> None:
+        self._r: deque[float] = deque(maxlen=2)
+        self._u: deque[float] = deque(maxlen=self.d + NB)
+
+    @property
+    def theta(self) -> np.ndarray:
+        return self.rls.theta.copy()
+
+    def ready(self) -> bool:
+        return len(self._r) == 2 and len(self._u) == self.d + NB
+
+    def push(self, r: float, u_prev: float, learn: bool = True) -> None:
+        self._u.append(u_prev)
+        if self.ready():
+            us = list(self._u)[::-1]                  # u_k-1, u_k-2, ...
+            phi = [-self._r[-1], -self._r[-2]] + us[self.d:self.d + NB] + [1.0]
+            if learn:
+                self.rls.update(phi, r)
+        self._r.append(r)
+
+
 def arx2_from_first_order(K: float, tau_s: float, sample_s: float) -> tuple[float, ...]:
-    """(a1, a2, b1, b2, b3) of the first-order model rate/u = K / (tau s + 1) in sample-mean form.
+    """(a1, a2, b1, b2, b3, c = 0) of the first-order model rate/u = K / (tau s + 1) in sample-mean form.
 
     With a = e^(-T/tau), alpha = tau (1 - a) / T and beta = K (1 - alpha) (the hold's
     mean response, models.zoh_step): rbar_k = a rbar_k-1 + beta u_k-1-d + (alpha K (1 - a) - a beta) u_k-2-d.
@@ -59,7 +93,7 @@ def arx2_from_first_order(K: float, tau_s: float, sample_s: float) -> tuple[floa
     a = math.exp(-sample_s / tau_s)
     alpha = tau_s * (1.0 - a) / sample_s
     beta = K * (1.0 - alpha)
-    return -a, 0.0, beta, alpha * K * (1.0 - a) - a * beta, 0.0
+    return -a, 0.0, beta, alpha * K * (1.0 - a) - a * beta, 0.0, 0.0
 
 
 def arx2_usable(theta, min_dc: float = 0.0) -> bool:
@@ -71,19 +105,20 @@ def arx2_usable(theta, min_dc: float = 0.0) -> bool:
     # z^2 + a1 z + a2 stable (Jury): |a2| < 1 and |a1| < 1 + a2
     if not (abs(a2) < 1.0 and abs(a1) < 1.0 + a2):
         return False
-    return sum(th[2:]) / (1.0 + a1 + a2) > min_dc
+    return sum(th[2:2 + NB]) / (1.0 + a1 + a2) > min_dc
 
 
 def arx2_run(theta, r0: float, r_prev: float, u_past, n: int) -> list[float]:
     """Sample means rbar_1..rbar_n from rbar_0, rbar_-1 and the inputs: ``u_past[j]`` is
     u_(j-NB-d+1) for j = 0..n+NB-2 (so rbar_j+1 takes b1 u_past[j+NB-1] ... bNB u_past[j])."""
     a1, a2 = theta[0], theta[1]
-    b = theta[2:]
+    b = theta[2:2 + NB]
+    c = theta[2 + NB] if len(theta) > 2 + NB else 0.0
     nb = len(b)
     out = []
     rm, r = r_prev, r0
     for j in range(n):
-        nxt = -a1 * r - a2 * rm
+        nxt = -a1 * r - a2 * rm + c
         for i in range(nb):
             nxt += b[i] * u_past[j + nb - 1 - i]
         out.append(nxt)
@@ -114,7 +149,7 @@ class TwoModeRateIdentifier:
         # the samples (r_k, u_k-1 mean, saturated?, learnable?) kept to start an estimator for a
         # newly asked delay and for the prediction check
         self._samples: deque[tuple[float, float, bool, bool]] = deque(maxlen=history)
-        self._bank: dict[int, ArmaxEstimator] = {}
+        self._bank: dict[int, _Arx2] = {}
         self._learned: dict[int, int] = {}
         self._verdict: dict[int, bool] = {}     # the last comparison's outcome per d
         self.n_samples = 0
@@ -127,8 +162,8 @@ class TwoModeRateIdentifier:
         for est in self._bank.values():
             est.restart()
 
-    def _new(self, d: int) -> ArmaxEstimator:
-        est = ArmaxEstimator(2, NB, d, forgetting=self.forgetting, p0=self.p0)
+    def _new(self, d: int) -> _Arx2:
+        est = _Arx2(d, self.forgetting, self.p0)
         n = 0
         sat_hist: deque[bool] = deque(maxlen=d + NB + 1)
         for r, u, sat, excited in self._samples:            # replay what is kept
@@ -180,7 +215,7 @@ class TwoModeRateIdentifier:
         u = [x[1] for x in s]
         sat = [x[2] for x in s]
         errs = []
-        nb = len(theta) - 2
+        nb = NB
         first = max(d + nb + 1, len(s) - n - self.check_window)
         for k in range(first, len(s) - n):
             if any(sat[k - d - nb:k + n + 1]):

@@ -49,7 +49,7 @@ from collections import deque
 import numpy as np
 
 from autopilot.adaptive.models import LoopModel, zoh_step
-from autopilot.adaptive.twomode import TwoModeRateIdentifier, arx2_run
+from autopilot.adaptive.twomode import NB, TwoModeRateIdentifier, arx2_run
 from autopilot.control.base import LoopState
 from autopilot.control.selftuning import PidGains, SeparatedPid, design_gains, loop_error
 from autopilot.params import ParamDef
@@ -64,7 +64,7 @@ PARAMS = [
     ParamDef("PP_VALID_S", 10.0, 0.5, 600.0, "s", "Window of the prediction-error RMS"),
     ParamDef("PP_CHECK_S", 3.0, 0.1, 30.0, "s", "Horizon of the model check behind the predictor's validity"),
     ParamDef("PP_MODES", 1, 1, 2, "", "Predictor model: 1 the identified first-order K, tau; 2 also a two-mode "
-             "rate model identified by the law, used when it predicts better", is_int=True),
+             "rate model identified by the law, used once usable and not clearly worse", is_int=True),
     ParamDef("PP_LAMBDA", 0.998, 0.9, 1.0, "", "Forgetting factor of the two-mode model's RLS (0.998 ~ 250 s)"),
     ParamDef("PP_BIAS_S", 0.0, 0.0, 600.0, "s", "Time constant of the predictor's rate-offset estimate "
              "(rate against the value's own motion); 0 = off"),
@@ -276,7 +276,7 @@ class PredictivePid:
             return y, r0
         T = self.sample_s
         d = self._arx_delay() or 0
-        nb = len(self._arx) - 2
+        nb = NB
         u_past = self._input_means(t_from + (np.arange(n + nb - 1) - nb + 1 - d) * T)
         rates = arx2_run(self._arx, r0, r_prev, u_past, n)
         before = rates[-2] if n >= 2 else r0
@@ -457,7 +457,9 @@ class PredictivePid:
                 if self._period is not None:
                     miss = (miss + self._period / 2.0) % self._period - self._period / 2.0
                 if self.smith_integral:
-                    e_int = e - miss
+                    # on the prediction at the delay, not the coasted one (a coast with no input
+                    # would leave the integral the phantom coast of a held input to end on)
+                    e_int = self._error(reference, *self.last_prediction)[0] - miss
         if miss is not None and self.correction > 0.0:
             # the classic Smith correction: the prediction's error now, added to the prediction
             # (a mismatch that lasts, e.g. the navigation's heading settling after a turn, is then
