@@ -61,7 +61,7 @@ def run_lawnmower(law: int = 1, current_ned_m_s=(0.0, 0.3, 0.0), seed: int = 0, 
     """Fly the survey with WPNAV_LAW ``law``; the summary of tools.mission_run.run_mission plus the set-up.
 
     The default law is LOS (1): on seed 0 it meets the criteria in the current
-    (0.44 m), where L1 (0) does not (1.28 m); docs/CLIENTS.md has the figures.
+    (0.32 m), where L1 (0) does not (1.16 m); docs/CLIENTS.md has the figures.
     """
     p = {"WPNAV_LAW": law, **(params or {})}
     opts = MissionRunOptions(seed=seed, params=p, current_ned_m_s=tuple(current_ned_m_s), tlog=tlog,

@@ -43,9 +43,11 @@ PARAMS = [
     ParamDef("POS_KI", 0.5, 0.0, 100.0, "N/(m s)", "station-keeping integral gain (holds against a current)"),
     ParamDef("POS_KD", 150.0, 0.0, 5000.0, "N/(m/s)", "station-keeping damping on the measured velocity"),
     ParamDef("POS_IMAX", 60.0, 0.0, 500.0, "N", "station-keeping integrator limit"),
-    ParamDef("WPNAV_HKP", 50.0, 0.0, 2000.0, "N m/rad",
+    # On the predicted state the plant is (I_z - N_rdot) r' = N + N_r r without the dead time: 200 / 300
+    # place its poles near wn 1.2 rad/s, zeta 1.0 (137 kg m^2, 41 N m s); 500 / 600 still flies the survey.
+    ParamDef("WPNAV_HKP", 200.0, 0.0, 2000.0, "N m/rad",
              "path-following heading gain on the predicted state (no dead time left: stiffer than HDG_KP)"),
-    ParamDef("WPNAV_HKD", 110.0, 0.0, 5000.0, "N m/(rad/s)", "path-following heading damping on the predicted yaw rate"),
+    ParamDef("WPNAV_HKD", 300.0, 0.0, 5000.0, "N m/(rad/s)", "path-following heading damping on the predicted yaw rate"),
     ParamDef("HDG_LAW", 2, 0, 2, "", "heading law: 0 fixed PID only, 1 up to self-tuning, 2 up to predictive PID",
              is_int=True),
     ParamDef("DEP_LAW", 1, 0, 1, "", "depth law: 0 fixed PID only, 1 up to self-tuning (no delay: no predictor)",
