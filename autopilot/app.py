@@ -122,6 +122,7 @@ class Autopilot:
         self.reboot_requested = False
         self.shutdown_requested = False
         self._commands = [0.0] * self.control.allocator.count
+        self._sent_wrench = (0.0,) * 6
         self._last_reply: bytes | None = None
         self._last_answered_usec = -1
         self._last_frame_wall = time.monotonic()
@@ -213,7 +214,7 @@ class Autopilot:
             nav=self.nav_health(now_s) if self.nav.initialised else None,
             depth_m=nav.depth_m if nav else None, gcs_last_heartbeat_wall_s=self.gcs.last_heartbeat_s,
             sim_link_lost=self._sim_link_lost, armed=self.modes.armed,
-            wrench=sent_wrench(self.control.allocator, self._commands), wrench_limited=self.control.limited,
+            wrench=self._sent_wrench, wrench_limited=self.control.limited,
             velocity_body_m_s=nav.velocity_body_m_s if nav else None,
             body_rate_rad_s=nav.body_rate_rad_s if nav else None,
             roll_rad=nav.roll_rad if nav else 0.0, pitch_rad=nav.pitch_rad if nav else 0.0,
@@ -244,25 +245,20 @@ class Autopilot:
         if not self.modes.armed or self.nav_state is None:
             self._commands = [0.0] * self.control.allocator.count
             self.control.reset()
-            self._record_thrust()
-            return
-        setpoints = self.modes.run(self.nav_state)
-        self._setpoints = setpoints
-        self._commands = self.control.update(setpoints, self.nav_state, self.scheduler.period_s)
-        self._record_thrust()
-        self.adaptive.observe(self.control.u_heading, self.control.u_depth, self.scheduler.period_s)
-
-    def _record_thrust(self) -> None:
-        """The horizontal thrust just commanded, for the predictor (its commands in flight), armed or not.
-
-        On the navigation's clock, which the predictions run on (sim time, also when not in lockstep)."""
-        if self.predictor is None:
-            return
-        if self.nav_state is None:
-            self.predictor.reset()
-            return
-        X, Y, _, _, _, N = sent_wrench(self.control.allocator, self._commands)
-        self.predictor.record(self.nav_state.time_s, X, Y, N)
+        else:
+            setpoints = self.modes.run(self.nav_state)
+            self._setpoints = setpoints
+            self._commands = self.control.update(setpoints, self.nav_state, self.scheduler.period_s)
+            self.adaptive.observe(self.control.u_heading, self.control.u_depth, self.scheduler.period_s)
+        # What the thrusters were told, once a cycle: the thruster check (next cycle's diagnosis)
+        # and the predictor's commands in flight, armed or not.
+        self._sent_wrench = sent_wrench(self.control.allocator, self._commands)
+        if self.predictor is not None:
+            if self.nav_state is None:
+                self.predictor.reset()
+            else:   # on the navigation's clock, which the predictions run on (sim time, also in real time)
+                X, Y, _, _, _, N = self._sent_wrench
+                self.predictor.record(self.nav_state.time_s, X, Y, N)
 
     def _adapt(self, now_s: float) -> None:
         """Adaptive layer: identify, judge validity, retune and let the supervisors choose (seed 001 Fig. 6)."""

@@ -217,21 +217,18 @@ class ControlLayer:
         measured = LoopState(nav.yaw_rad, nav.body_rate_rad_s[2] - ff, nav.time_s)
         switch, unit = self.heading.switch, self.params["CU_MOMENT_NM"]
         path = setpoints.heading_ahead is not None and not self.heading.fallback
-        if path != self._path_heading:             # bumpless either way
+        if path != self._path_heading:             # bumpless either way: the switch holds the last demand
             if path:
                 self.path_heading_pid.reset(switch.last_output * unit)
             else:
-                switch.reset(self.path_heading_pid.last_output / unit)
+                switch.reset(switch.last_output)
             self._path_heading = path
         if not path:
             return switch.update(setpoints.heading_rad, measured, dt_s, self.limited) * unit
         yaw, rate = setpoints.heading_ahead
         moment = self.path_heading_pid.update(setpoints.heading_rad, LoopState(yaw, rate - ff, nav.time_s),
                                               dt_s, self.limited)
-        switch.last_output = moment / unit
-        for law in switch.laws.values():           # the predictive law keeps judging its own predictor
-            if hasattr(law, "track"):
-                law.track(switch.last_output, setpoints.heading_rad, measured, dt_s)
+        switch.track(moment / unit, setpoints.heading_rad, measured, dt_s)
         return moment
 
     def _station_keep(self, target_ne_m, nav, dt_s: float) -> tuple[float, float]:

@@ -93,9 +93,5 @@ class FixedPid:
         self._last = {"p": p, "i": self._i_term, "d": d, "error": error, "output": out}
         return out
 
-    @property
-    def last_output(self) -> float:
-        return self._last["output"]
-
     def report(self) -> dict[str, float]:
         return dict(self._last)

@@ -412,9 +412,10 @@ class PredictivePid:
         self._snapshots.append((t, y, r, means))
         y_p, r_p = self.predict(y, r, t)
         self.last_prediction = (y_p, r_p)
-        self._predictions.append((t + self.model.delay_s, y_p))
-        while len(self._predictions) > 1 and self._predictions[0][0] < t - 2.0 * max(dt_s, 0.0) - 1e-9:
-            self._predictions.popleft()
+        if self.smith_integral or self.correction > 0.0:      # the only readers (update's miss)
+            self._predictions.append((t + self.model.delay_s, y_p))
+            while len(self._predictions) > 1 and self._predictions[0][0] < t - 2.0 * max(dt_s, 0.0) - 1e-9:
+                self._predictions.popleft()
         m = round(self.coast_s / self.sample_s)
         if m > 0 and self._arx is not None and means is not None and self._arx_delay() is not None:
             # P on where the heading would coast to coast_s after the delay with no further input:

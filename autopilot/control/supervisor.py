@@ -151,11 +151,19 @@ class SupervisorySwitch:
         u = self.law.update(reference, state, dt_s, limited)
         if not math.isfinite(u):
             u = 0.0
-        for name, law in self.laws.items():
-            if name != self.active and hasattr(law, "track"):
-                law.track(u, reference, state, dt_s)
-        self.last_output = u
+        self._track(u, reference, state, dt_s, skip=self.active)
         return u
+
+    def track(self, output: float, reference: float, state: LoopState, dt_s: float) -> None:
+        """While something else drives the loop: every law that tracks is fed the applied ``output``
+        (the predictor keeps judging itself), and a later ``reset`` starts from it (bumpless)."""
+        self._track(output, reference, state, dt_s)
+
+    def _track(self, output: float, reference: float, state: LoopState, dt_s: float, skip: str = "") -> None:
+        for name, law in self.laws.items():
+            if name != skip and hasattr(law, "track"):
+                law.track(output, reference, state, dt_s)
+        self.last_output = output
 
     def report(self) -> dict[str, float]:
         out = {"active": float(LAW_INDEX[self.active]), "switches": float(self.switch_count), "out": self.last_output}
