@@ -19,7 +19,7 @@ straightforward numpy form; the fast path is plain-float Python generated
 once per plant from one template (``_BODY``) with the vehicle's constants
 inlined: ``Plant.derivative`` and a fused RK4 ``Plant.step`` that evaluates
 the four stages without building a list or calling a function per stage
-(shared/notes/lockstep-performance.md: numpy's per-call overhead dominates
+(docs/REFERENCES.md: numpy's per-call overhead dominates
 at this size). Tests hold the three equal.
 """
 

@@ -74,7 +74,7 @@ def test_output_error_scan_recovers_heading_model_at_compass_noise():
 
 
 def test_papers_angle_arx_is_biased_at_compass_noise():
-    # shared/notes/identification.md: at 0.3 deg the heading-angle ARX picks the edge of the scan
+    # the identification study, docs/REFERENCES.md: at 0.3 deg the heading-angle ARX picks the edge of the scan
     rec = heading_record(400.0, y_noise=0.3, rate_noise=0.05, seed=0)
     best = scan_delays(fit_angle_arx, rec.y, rec.u, sample_s=T).best
     assert best.delay_steps == 9 and best.tau_s < 0.5 * HEADING["tau_s"]

@@ -1,6 +1,6 @@
 """The notes' continuous loop plants, simulated exactly, for the adaptive tests.
 
-shared/notes/identification.md: heading psi/u = K / (s (tau s + 1)) e^(-3 s)
+the identification study, docs/REFERENCES.md: heading psi/u = K / (s (tau s + 1)) e^(-3 s)
 with K = 0.0286 deg/s per unit, tau = 3.35 s; depth w/u = K / (tau s + 1)
 with K = 0.0042, tau = 0.4965 s. The plant is propagated exactly (zero-order
 hold) at a fine step; the controller runs at its own period with the input

@@ -3,7 +3,7 @@
 MAVProxy runs as a subprocess with its own HOME, `--master=udpin:127.0.0.1:PORT`
 where one of the autopilot's --gcs outputs goes, and its commands fed on
 stdin one at a time, each waited for by what MAVProxy prints
-(shared/notes/mavlink-clients.md). The Rig's own ground station watches the
+(docs/REFERENCES.md). The Rig's own ground station watches the
 vehicle's side: heartbeats, MISSION_ITEM_REACHED, and a pymavlink client
 reads parameters and missions back.
 """

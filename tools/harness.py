@@ -4,7 +4,7 @@ benchmarks and the integration tests share.
 
 In lockstep both processes are pinned to one core: only one of them runs at
 a time, and a same-core UDP wake-up costs a few microseconds against 50-70
-across cores (shared/notes/lockstep-performance.md).
+across cores (docs/REFERENCES.md).
 """
 
 from __future__ import annotations

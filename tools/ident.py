@@ -14,7 +14,7 @@ no message carries one):
   (autopilot.adaptive.telemetry), held between messages and averaged over
   each sample period (the zero-order hold the discrete models assume).
 
-Methods per loop (shared/notes/identification.md): the paper's angle ARX
+Methods per loop (the identification study, docs/REFERENCES.md): the paper's angle ARX
 (eq. 43, to compare), the rate ARX and an output-error fit; for depth also
 the two-b ARX, with the residual buoyancy (section 7.1.2) taken out of the
 input first. The chosen model is the output-error fit when its delay agrees

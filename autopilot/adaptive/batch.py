@@ -4,7 +4,7 @@ The delay d (in samples) is the one with the least residual variance over
 d = 0..9 (seed 001 Tables 2 and 4). Every fit in a scan uses the same
 samples, so the variances compare like with like.
 
-Methods (shared/notes/identification.md says which survive realistic noise):
+Methods (docs/REFERENCES.md, the identification study, says which survive realistic noise):
 - ``fit_angle_arx``: the paper's heading model (eq. 43) on the angle, tau and
   K from eqs. 46-47. Kept to compare: biased under compass noise.
 - ``fit_angle_arx2b``: the same with a second b term, the exact hold

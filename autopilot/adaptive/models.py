@@ -15,7 +15,7 @@ laws convert from SI with a scale (``HEADING_SCALE`` = degrees per radian,
 Three discrete forms are used, sampled with a zero-order hold at T:
 - the paper's (eq. 43, 58): y_k = -a1 y_k-1 - a2 y_k-2 + b1 u_k-1-d, with
   tau = T / -ln(a2) (eq. 46) and K = (1/T) b1 / (1 - a2) (eq. 47). This is
-  not the exact hold equivalent (shared/notes/identification.md);
+  not the exact hold equivalent (the identification study, docs/REFERENCES.md);
 - the exact one, with two b terms (``zoh_coefficients``);
 - the rate model, exact for this plant: r_k = a r_k-1 + b u_k-1-d with
   a = exp(-T/tau), b = K (1 - a).

@@ -7,7 +7,7 @@ d of least recent residual variance (the online form of seed 001 Tables 2
 and 4), converts the chosen model to K and tau, and judges validity (seed
 001 Fig. 16(b)): the judgement the supervisory switch acts on.
 
-Model choice (``model``), per shared/notes/identification.md:
+Model choice (``model``), per the identification study, docs/REFERENCES.md:
 - "rate" (default): r_k = a r_k-1 + b u_k-1-d on the measured rate (gyro yaw
   rate, depth rate); exact for the plant and unbiased by compass noise.
 - "angle": the paper's eq. 43 on the angle, eqs. 46-47 for tau and K. Kept

@@ -3,7 +3,7 @@
 Pure logic: ``handle(msg, now_s)`` takes decoded pymavlink messages,
 ``tick(now_s)`` paces the list download, replies go out through ``send``.
 
-Wire choices (shared/notes/mavlink-clients.md):
+Wire choices (docs/REFERENCES.md):
 - every value is MAV_PARAM_TYPE_REAL32 on the wire, as ArduPilot does. Integer
   parameters are exact below 2**24, MAVProxy's C-cast sets and MAVSDK's
   "same type as PARAM_VALUE" sets both land right;

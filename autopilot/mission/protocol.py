@@ -11,7 +11,7 @@ the active mission as it was. Download: MISSION_REQUEST_LIST -> COUNT ->
 REQUEST_INT/REQUEST -> ITEM_INT/ITEM -> the client's ACK (served statelessly:
 any request for an existing seq gets its item).
 
-Clients measured (shared/notes/mavlink-clients.md): MAVSDK gives up on a
+Clients measured (docs/REFERENCES.md): MAVSDK gives up on a
 vehicle that requests with the legacy MISSION_REQUEST, so uploads are
 always requested with REQUEST_INT, except from a client seen using the
 legacy MISSION_REQUEST itself in a download. A client that answers with the

@@ -1,7 +1,7 @@
 # The "Arctic AUV" of seed 001 (Wu, Han, Hui): a hover-capable frame AUV with
 # six thrusters and four actuated degrees of freedom (surge, sway, heave, yaw).
 # Body frame FRD with its origin at the centre of gravity (r_g = 0).
-# Every number says where it comes from. "seed 001" = ../shared/seeds/001_*.
+# Every number says where it comes from. "seed 001": docs/REFERENCES.md.
 name: arctic
 # All six DOF move (seed 001 controls four; roll and pitch are left to the
 # restoring moment). 1 = free, 0 = held: surge sway heave roll pitch yaw.

@@ -5,7 +5,7 @@
 #   m_u u_dot = m_v v r + f_u + tau_u,  m_v v_dot = -m_u u r + f_v,
 #   m_r r_dot = (m_u - m_v) u v + f_r + tau_r,
 # which is this plant's C_RB + C_A with m_u = m - X_udot, m_v = m - Y_vdot,
-# m_r = I_z - N_rdot (the Coriolis terms of a diagonal M). "seed 003" = ../shared/seeds/003_*.
+# m_r = I_z - N_rdot (the Coriolis terms of a diagonal M). "seed 003": docs/REFERENCES.md.
 name: ship
 description: underactuated ship of seed 003 section 5 (m_u 121e3, m_v 177.5e3, m_r 637e5), 3-DOF
 

@@ -2,7 +2,7 @@
 # 15, 1698), Table 1, in Fossen's notation and sign. The paper's model is
 # 5-DOF (surge, sway, heave, pitch, yaw; section 2, eq. for M, C, D, G):
 # roll is held here (dof_mask). Body frame FRD, origin at the CG.
-# Every number says where it comes from. "seed 002" = ../shared/seeds/002_*.
+# Every number says where it comes from. "seed 002": docs/REFERENCES.md.
 # Table 1 checked against the text: M = diag(m - X_udot, m - Y_vdot,
 # m - Z_wdot, I_yy - M_qdot, I_zz - N_rdot), D = diag(X_u|u| |u| + X_u, ...)
 # (section 2); Y_v and Y_vdot are both -243, Z_w and Z_wdot both -230, as printed.
