@@ -11,10 +11,10 @@ from pathlib import Path
 
 from .app import Autopilot, all_param_defs
 from .control.allocation import load_frame
+from .files import PARAMS_DIR
 from .links.udp import MavlinkUdp, load_signing_key
 from .params import ParamError, ParamRegistry, load_yaml_defaults
 
-PARAMS_DIR = Path(__file__).resolve().parent.parent / "params"
 VEHICLE_DIR = PARAMS_DIR / "vehicles"
 
 

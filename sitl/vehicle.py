@@ -18,8 +18,7 @@ import numpy as np
 import yaml
 
 from .environment import Environment
-
-VEHICLE_DIR = Path(__file__).resolve().parent.parent / "params" / "vehicles"
+from .files import VEHICLE_DIR
 
 _AXES_ADDED = ("X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot")
 _AXES_LINEAR = ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r")

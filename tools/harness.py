@@ -79,7 +79,8 @@ class Rig:
     def _python(self, module: str, args: list[str]) -> subprocess.Popen:
         env = dict(os.environ)
         env["PYTHONPATH"] = str(REPO) + os.pathsep + env.get("PYTHONPATH", "")
-        return subprocess.Popen([sys.executable, "-m", module, *args], cwd=REPO, env=env,
+        # The user's working directory: their relative paths (--vehicle my.yaml) mean what they typed.
+        return subprocess.Popen([sys.executable, "-m", module, *args], env=env,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
     def start(self) -> "Rig":

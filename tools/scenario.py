@@ -56,10 +56,9 @@ from pathlib import Path
 
 import yaml
 
-from .harness import REPO, Rig, RigOptions
+from .files import SCENARIO_DIR, shipped
+from .harness import Rig, RigOptions
 from .udpproxy import Impairment, UdpProxy
-
-SCENARIO_DIR = REPO / "params" / "scenarios"
 
 # ArduSub custom-mode numbers (docs/ARCHITECTURE.md).
 MODES = {"STABILIZE": 0, "ACRO": 1, "ALT_HOLD": 2, "DEPTH_HOLD": 2, "AUTO": 3, "GUIDED": 4, "CIRCLE": 7,
@@ -375,10 +374,7 @@ def load_scenario(path) -> Scenario:
 
 def resolve(name_or_path) -> Path:
     """A scenario path, or a name under params/scenarios/ (``dive-hold``)."""
-    p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml") or p.exists():
-        return p
-    return SCENARIO_DIR / f"{name_or_path}.yaml"
+    return shipped(name_or_path, SCENARIO_DIR, (".yaml",))
 
 
 # -- running --------------------------------------------------------------------

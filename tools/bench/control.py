@@ -26,9 +26,9 @@ from pathlib import Path
 
 import yaml
 
-from tools.harness import REPO
+from sitl.files import VEHICLE_DIR
 
-VEHICLE = REPO / "params" / "vehicles" / "arctic.yaml"
+VEHICLE = VEHICLE_DIR / "arctic.yaml"
 # The paper's PD in HDG_* / DEP_* SI units (params/scenarios/ident-*.yaml).
 HEADING_PD = {"HDG_KP": 11.238, "HDG_KD": 22.476, "HDG_KI": 0.0}
 HEADING_LAWS = {"fixed": 0, "selftuning": 1, "predictive": 2}
