@@ -38,6 +38,7 @@ class GroundStation:
         self.latest: dict[tuple[int, str], object] = {}
         self.statustexts: list[str] = []
         self.handlers = []                                # callables(msg), e.g. to record series
+        self.watchdogs = []                               # callables() run at every poll; they raise to stop a wait
         self._tlog = open(tlog, "wb") if tlog else None
         self._last_heartbeat = 0.0
 
@@ -61,6 +62,8 @@ class GroundStation:
     def poll(self, timeout_s: float = 0.0) -> int:
         """Read what has arrived (waiting up to timeout_s for the first datagram); returns messages read."""
         n = 0
+        for check in self.watchdogs:
+            check()
         ready, _, _ = select.select([self.sock], [], [], timeout_s)
         if not ready:
             return 0

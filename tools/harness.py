@@ -20,7 +20,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .gcs import SITL_COMPONENT, GroundStation
+from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT, GroundStation
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -52,6 +52,18 @@ def quat_yaw_rad(q) -> float:
     return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
+class ChildExited(RuntimeError):
+    """sitl or the autopilot exited while the rig was starting: its exit status and last lines of stderr."""
+
+    def __init__(self, name: str, status: int, stderr_tail: list[str]):
+        self.name, self.status, self.stderr_tail = name, status, stderr_tail
+        tail = "".join(f"\n  {line}" for line in stderr_tail) or " (nothing on stderr)"
+        super().__init__(f"{name} exited during start-up with status {status}; its last lines of stderr:{tail}")
+
+
+STDERR_TAIL_LINES = 10
+
+
 class Rig:
     """Context manager: ``with Rig(RigOptions(...)) as rig: rig.gcs.arm() ...``."""
 
@@ -61,10 +73,12 @@ class Rig:
         self.sim_port = free_udp_port()
         self.truth: list[tuple[float, float, float]] = []   # (time_s, depth_m, yaw_rad)
         self.gcs.handlers.append(self._record_truth)
+        self.gcs.watchdogs.append(self._check_start_up)
         self.sitl: subprocess.Popen | None = None
         self.autopilot: subprocess.Popen | None = None
         self.sitl_stats: dict = {}
         self._own_affinity: set | None = None
+        self._stderr_text: dict[int, str] = {}
         self._tmp = None
         if options.state_dir is None:
             self._tmp = tempfile.TemporaryDirectory(prefix="auv-state-")
@@ -75,6 +89,16 @@ class Rig:
     def _record_truth(self, msg) -> None:
         if msg.get_type() == "HIL_STATE_QUATERNION" and msg.get_srcComponent() == SITL_COMPONENT:
             self.truth.append((msg.time_usec * 1e-6, -msg.alt / 1000.0, quat_yaw_rad(msg.attitude_quaternion)))
+
+    def _check_start_up(self) -> None:
+        """Fail fast: a child that exits before both programs are heard from is reported at once
+        (not as a timeout a minute later). Once both are up, exits are the run's business."""
+        if SITL_COMPONENT in self.gcs.peers and AUTOPILOT_COMPONENT in self.gcs.peers:
+            self.gcs.watchdogs.remove(self._check_start_up)
+            return
+        for name, p in (("auv-sitl", self.sitl), ("auv-autopilot", self.autopilot)):
+            if p is not None and p.poll() is not None:
+                raise ChildExited(name, p.returncode, self._read_stderr(p).strip().splitlines()[-STDERR_TAIL_LINES:])
 
     def _python(self, module: str, args: list[str]) -> subprocess.Popen:
         env = dict(os.environ)
@@ -200,8 +224,14 @@ class Rig:
         out = []
         for name, p in (("sitl", self.sitl), ("autopilot", self.autopilot)):
             if p is not None and p.stderr is not None and p.poll() is not None:
-                out.append(f"--- {name} ---\n{p.stderr.read()}")
+                out.append(f"--- {name} ---\n{self._read_stderr(p)}")
         return "\n".join(out)
+
+    def _read_stderr(self, p: subprocess.Popen) -> str:
+        """An exited child's whole stderr, read once (a pipe reads empty the second time)."""
+        if p.pid not in self._stderr_text:
+            self._stderr_text[p.pid] = p.stderr.read()
+        return self._stderr_text[p.pid]
 
     def arm_when_ready(self, timeout_s: float = 60.0) -> None:
         """Arm as soon as the autopilot's pre-arm checks pass (navigation initialised)."""

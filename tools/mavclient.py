@@ -301,6 +301,7 @@ class VehicleClient:
         self.link.send(count_msg)
         last_sent = count_msg
         misses = 0
+        last_seq = None
         while True:
             msg = self.wait(("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"), timeout_s,
                             lambda m: getattr(m, "mission_type", 0) == mission_type)
@@ -315,19 +316,22 @@ class VehicleClient:
                 if msg.type != mavlink.MAV_MISSION_ACCEPTED:
                     self.recv(0.1)
                     why = self._texts_since(n_texts)
-                    raise Refused(f"mission refused: {enum_name('MAV_MISSION_RESULT', msg.type)}"
-                                  + (f" ({why})" if why else ""))
+                    where = "" if last_seq is None else f" at item {last_seq} ({describe_item(items[last_seq])})"
+                    raise Refused(f"mission refused: {enum_name('MAV_MISSION_RESULT', msg.type)}{where}"
+                                  + (f"; the vehicle says: {why}" if why else ""))
                 return
             if not 0 <= msg.seq < len(items):
                 continue
             it = items[msg.seq]
+            last_seq = msg.seq
             legacy = msg.get_type() == "MISSION_REQUEST"
             last_sent = self._item_message(it, msg.seq, mission_type, legacy)
             self.link.send(last_sent)
 
     def _item_message(self, it, seq: int, mission_type: int, legacy: bool):
         frame = int(it.frame)
-        if legacy:
+        # MISSION_ITEM_INT cannot carry a non-finite coordinate: the float form lets the vehicle judge it.
+        if legacy or not (math.isfinite(it.x) and math.isfinite(it.y)):
             return self.mav.mission_item_encode(self.target_system, self.target_component, seq, frame,
                                                 int(it.command), int(it.current), int(it.autocontinue),
                                                 it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z,
@@ -386,6 +390,14 @@ class VehicleClient:
                     raise Refused(f"mission clear refused: {enum_name('MAV_MISSION_RESULT', ack.type)}")
                 return
         raise NoVehicle("mission clear: no MISSION_ACK")
+
+
+def describe_item(it) -> str:
+    """One mission item in words, as a refusal names it."""
+    command = enum_name("MAV_CMD", int(it.command)).removeprefix("MAV_CMD_")
+    frame = enum_name("MAV_FRAME", int(it.frame)).removeprefix("MAV_FRAME_")
+    return (f"{command} frame {frame}, params {it.param1:g} {it.param2:g} {it.param3:g} {it.param4:g}, "
+            f"x {it.x:g} y {it.y:g} z {it.z:g}")
 
 
 def _e7(deg: float) -> int:

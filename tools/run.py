@@ -31,7 +31,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--heading", type=float, default=90.0, help="heading to hold (deg, default 90)")
     p.add_argument("--vehicle", default="arctic")
     p.add_argument("--seed", type=int, default=0, help="sensor noise seed")
-    p.add_argument("--tlog", default=None, help="telemetry log path (default logs/run-<time>.tlog)")
+    p.add_argument("--tlog", default=None, help="telemetry log path (default logs/run-<time>.tlog), for every kind of run")
     p.add_argument("--scenario", default=None,
                    help="run a scenario file (a name under params/scenarios/ or a YAML path) instead of the dive; "
                         "built in: lawnmower (tools/scenarios_lawnmower.py)")
@@ -43,8 +43,7 @@ def heading_error_deg(target_deg: float, yaw_rad: float) -> float:
 
 
 def run(args) -> dict:
-    tlog = Path(args.tlog) if args.tlog else Path("logs") / time.strftime("run-%Y%m%d-%H%M%S.tlog")
-    tlog.parent.mkdir(parents=True, exist_ok=True)
+    tlog = Path(args.tlog)
     options = RigOptions(vehicle=args.vehicle, duration_s=args.duration, seed=args.seed, tlog=tlog,
                          params={"DH_DEPTH_M": args.depth, "DH_HEADING_DEG": args.heading % 360.0})
     bar = None
@@ -86,11 +85,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="auv run", description=__doc__)
     add_arguments(parser)
     args = parser.parse_args(argv)
+    # Every run writes a tlog: the dive, a mission and a scenario alike.
+    args.tlog = args.tlog or str(Path("logs") / time.strftime("run-%Y%m%d-%H%M%S.tlog"))
+    Path(args.tlog).parent.mkdir(parents=True, exist_ok=True)
     if args.mission or args.scenario in mission_run.builtin_scenarios():
         return mission_run.main(args)
     if args.scenario:
         from . import scenario
-        forwarded = [args.scenario] + (["--json"] if args.json else []) + (["--tlog", args.tlog] if args.tlog else [])
+        forwarded = [args.scenario, "--tlog", args.tlog] + (["--json"] if args.json else [])
         return scenario.main(forwarded)
     try:
         summary = run(args)

@@ -57,7 +57,7 @@ from pathlib import Path
 import yaml
 
 from .files import SCENARIO_DIR, shipped
-from .harness import Rig, RigOptions
+from .harness import ChildExited, Rig, RigOptions
 from .udpproxy import Impairment, UdpProxy
 
 # ArduSub custom-mode numbers (docs/ARCHITECTURE.md).
@@ -657,8 +657,9 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None) -> dict:
     except (TimeoutError, OSError, RuntimeError) as exc:
         failures.append(f"run: {exc}")
         rig.stop()
-        tail = rig.stderr().strip().splitlines()[-6:]
-        failures += [f"  {line}" for line in tail]
+        if not isinstance(exc, ChildExited):             # that one names the child and its stderr already
+            tail = rig.stderr().strip().splitlines()[-6:]
+            failures += [f"  {line}" for line in tail]
     finally:
         if tmp is not None:
             Path(tmp.name).unlink(missing_ok=True)
