@@ -30,7 +30,7 @@ from .adaptive import all_params as adaptive_params
 from .adaptive import layer as adaptive_layer
 from .adaptive.layer import AdaptiveLayer
 from .control import predictive, selftuning, supervisor
-from .clock import LockstepClock, MonotonicClock
+from .clock import LockstepClock, MonotonicClock, Pacer
 from .control import layer as control_layer
 from .control.allocation import Allocator
 from .coordination import modes as modes_module
@@ -87,9 +87,11 @@ def all_param_defs() -> list[ParamDef]:
 
 class Autopilot:
     def __init__(self, params: ParamRegistry, frame, sim: MavlinkUdp, gcs: MavlinkUdp, lockstep: bool = True,
-                 state_dir: Path | None = None, vehicle_file: Path | None = None):
+                 state_dir: Path | None = None, vehicle_file: Path | None = None, speed: float = math.inf):
         self.params = params
         self.lockstep = lockstep
+        self.pacer = Pacer(speed)                    # --speed: a lockstep frame waits until it is due
+        self._frame_pending = False
         self.clock = LockstepClock() if lockstep else MonotonicClock()
         self.sim = sim
         self.inbox = SensorInbox()
@@ -620,7 +622,15 @@ class Autopilot:
                     self.gcs.statustext(mavlink.MAV_SEVERITY_CRITICAL, f"GCS {msg.get_type()} failed: {type(exc).__name__}")
         for msg in self.sim.receive():
             if self.inbox.take(msg):
-                self.on_frame()
+                self._frame_pending = True
+        if self._frame_pending and self._frame_wait_s() == 0.0:
+            self._frame_pending = False
+            self.on_frame()
+
+    def _frame_wait_s(self) -> float:
+        if not self.lockstep:
+            return 0.0
+        return self.pacer.wait_s(self.inbox.frame_time_usec / 1e6, time.monotonic())
 
     def run(self, stop=lambda: False) -> None:
         """Serve both links until ``stop()`` is true or a reboot / shutdown is asked for."""
@@ -637,8 +647,10 @@ class Autopilot:
                 self.sim.send(self.sim.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC,
                                                             0, 0, mavlink.MAV_STATE_ACTIVE))
             timeout = 0.1 if self.lockstep else max(0.0, next_tick - now_wall)   # 0.1: sim link loss seen in time
+            if self._frame_pending:
+                timeout = min(timeout, self._frame_wait_s())
             ready, _, _ = select.select(socks, [], [], timeout)
-            if ready:
+            if ready or self._frame_pending:
                 self._service_links()
             silent_s = now_wall - self._last_frame_wall
             if self.inbox.frames and silent_s > self.params["SIM_LINK_TMO_S"] and not self._sim_link_lost:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import signal
 import sys
@@ -38,6 +39,17 @@ def parse_param(text: str) -> tuple[str, str]:
     return name.strip(), value.strip()
 
 
+def parse_speed(text: str) -> float:
+    """--speed N|max: a positive factor, or max (inf)."""
+    try:
+        value = math.inf if text == "max" else float(text)
+    except ValueError:
+        value = math.nan
+    if not 0 < value <= math.inf:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive number or max")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="auv-autopilot", description=__doc__)
     p.add_argument("--sim", type=parse_address, default=("127.0.0.1", 14560),
@@ -48,6 +60,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="address the ground-station socket binds (default: any free loopback port)")
     p.add_argument("--vehicle", default="arctic", help="frame (thruster geometry): a vehicle name or YAML path")
     p.add_argument("--realtime", action="store_true", help="run on the wall clock instead of lockstep")
+    p.add_argument("--speed", type=parse_speed, default=None, metavar="N|max",
+                   help="lockstep paced at N times real time (default 1, as a vehicle): a frame is handled no "
+                        "earlier than its time; max: as fast as sitl sends them")
     p.add_argument("--param", type=parse_param, action="append", default=[], metavar="NAME=VALUE",
                    help="override a parameter default for this run; repeatable")
     p.add_argument("--defaults", default=str(PARAMS_DIR / "autopilot.yaml"),
@@ -66,6 +81,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     gcs_outputs = args.gcs or [("127.0.0.1", 14550)]
+    if args.realtime and args.speed is not None:
+        print("auv-autopilot: --speed paces lockstep; --realtime runs on the wall clock (choose one)", file=sys.stderr)
+        return 2
     params = ParamRegistry(all_param_defs())
     state_dir = Path(args.state_dir) if args.state_dir else default_state_dir()
     try:
@@ -86,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, ValueError) as exc:
         print(f"auv-autopilot: {exc}", file=sys.stderr)
         return 2
-    app = Autopilot(params, frame, sim, gcs, lockstep=not args.realtime, state_dir=state_dir, vehicle_file=vehicle)
+    app = Autopilot(params, frame, sim, gcs, lockstep=not args.realtime, state_dir=state_dir, vehicle_file=vehicle,
+                    speed=args.speed or 1.0)
     try:
         app.param_store.load(params)
         if app.param_store.unknown:

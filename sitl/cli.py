@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import signal
@@ -43,6 +44,16 @@ def parse_step(text: str) -> tuple[float, tuple[float, float, float]]:
         raise argparse.ArgumentTypeError(f"{text!r} is not TIME:N,E,D") from None
 
 
+def parse_speed(text: str) -> float:
+    """--speed N|max: a positive factor, or max (inf)."""
+    if text == "max":
+        return math.inf
+    with contextlib.suppress(ValueError):
+        if float(text) > 0:
+            return float(text)
+    raise argparse.ArgumentTypeError(f"{text!r} is not a positive number or max")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="auv-sitl", description=__doc__)
     p.add_argument("--vehicle", default="arctic", help="vehicle name under params/vehicles/ or a YAML path")
@@ -51,6 +62,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--monitor", type=parse_address, action="append", default=[],
                    help="also send heartbeat and ground truth (HIL_STATE_QUATERNION) to HOST:PORT; repeatable")
     p.add_argument("--realtime", action="store_true", help="run on the wall clock instead of lockstep")
+    p.add_argument("--speed", type=parse_speed, default=None, metavar="N|max",
+                   help="lockstep paced at N times real time (default 1, as a vehicle); max: as fast as both "
+                        "programs go. Lockstep stays the clock, so runs repeat exactly at any speed")
     p.add_argument("--frame-rate", type=float, default=50.0, help="sensor frames per second (Hz)")
     p.add_argument("--physics-rate", type=float, default=100.0, help="RK4 steps per second (Hz)")
     p.add_argument("--duration", type=float, default=None, help="stop after this much simulated time (s)")
@@ -81,6 +95,9 @@ def main(argv: list[str] | None = None) -> int:
     if not args.sim[0].startswith("127."):
         print(f"auv-sitl: refusing to bind {args.sim[0]}: only loopback (127.0.0.0/8) is allowed", file=sys.stderr)
         return 2
+    if args.realtime and args.speed is not None:
+        print("auv-sitl: --speed paces lockstep; --realtime runs on the wall clock (choose one)", file=sys.stderr)
+        return 2
     if not args.truth_rate > 0:
         print("auv-sitl: --truth-rate must be > 0", file=sys.stderr)
         return 2
@@ -101,11 +118,12 @@ def main(argv: list[str] | None = None) -> int:
         server = SimServer(Plant(vehicle, env), x0, args.sim, args.monitor, args.frame_rate, args.physics_rate,
                            lockstep=not args.realtime, duration_s=args.duration, timeout_s=args.timeout,
                            truth_rate_hz=args.truth_rate,
-                           seed=args.seed, current=current, faults=faults, settle_s=args.settle)
+                           seed=args.seed, current=current, faults=faults, settle_s=args.settle,
+                           speed=args.speed or 1.0)
     except (VehicleError, SimParamError, SensorConfigError) as exc:
         print(f"auv-sitl: {exc}", file=sys.stderr)
         return 2
-    mode = "real time" if args.realtime else "lockstep"
+    mode = "real time" if args.realtime else f"lockstep at {'max' if server.speed == math.inf else f'{server.speed:g}x'} speed"
     print(f"auv-sitl: {vehicle.name} on sim link {args.sim[0]}:{server.sim.address[1]} ({mode}, "
           f"{args.physics_rate:g} Hz physics, {args.frame_rate:g} Hz frames); bound to loopback only",
           file=sys.stderr, flush=True)

@@ -138,6 +138,7 @@ class SimServer:
         faults: list[FaultEvent] = (),
         log=None,
         settle_s: float = 60.0,
+        speed: float = math.inf,
     ):
         substeps = physics_rate_hz / frame_rate_hz
         if substeps < 1 or abs(substeps - round(substeps)) > 1e-9:
@@ -157,6 +158,8 @@ class SimServer:
         self.frame_us = int(round(1e6 / frame_rate_hz))
         self.substeps = int(round(substeps))
         self.lockstep = lockstep
+        self.speed = speed                  # lockstep paced at this many times real time (--speed)
+        self._pace_origin = None            # (wall s, sim us) the pacing counts from
         self.duration_s = duration_s
         self.timeout_s = timeout_s
         self.truth_every = max(1, int(round(frame_rate_hz / truth_rate_hz)))
@@ -391,6 +394,20 @@ class SimServer:
             self._handle_monitor(m)
         return answered
 
+    def _pace(self, max_lag_s: float = 0.25) -> None:
+        """Hold the next frame until it is due at ``speed`` x real time, serving the monitor link
+        meanwhile; after a stall (lag over ``max_lag_s``) count again from now instead of rushing."""
+        now = time.monotonic()
+        if self._pace_origin is None:
+            self._pace_origin = (now, self.time_us)
+        due = self._pace_origin[0] + (self.time_us - self._pace_origin[1]) / 1e6 / self.speed
+        if due < now - max_lag_s:
+            self._pace_origin = (now, self.time_us)
+        while (remaining := due - time.monotonic()) > 0:
+            select.select([self.monitor.sock], [], [], remaining)
+            for m in self.monitor.receive():
+                self._handle_monitor(m)
+
     def _wait_for_autopilot(self) -> None:
         while not self.sim.peers:
             select.select([self.sim.sock, self.monitor.sock], [], [], 0.5)
@@ -417,6 +434,8 @@ class SimServer:
         frame = 0
         next_wall = time.monotonic()
         while self.duration_s is None or self.time_us < self.duration_s * 1e6 - 1:
+            if self.lockstep and self.speed != math.inf:
+                self._pace()
             now = time.monotonic()
             self._heartbeat(now)
             self._apply_due_faults()

@@ -174,7 +174,7 @@ def test_sigkill_of_the_autopilot_while_it_saves_leaves_old_or_new_files(tmp_pat
         tlog = tmp_path / f"round{round_}.tlog"
         with GroundStation(tlog=tlog) as gcs:
             args = [sys.executable, "-m", "autopilot", "--sim", f"127.0.0.1:{free_udp_port()}",
-                    "--gcs", f"127.0.0.1:{gcs.port}", "--state-dir", str(state)]
+                    "--gcs", f"127.0.0.1:{gcs.port}", "--state-dir", str(state), "--speed", "max"]
             ap = subprocess.Popen(args, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
             try:
                 gcs.wait_autopilot(30)

@@ -50,7 +50,8 @@ def test_sim_params_and_fault_schedule_over_mavlink(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(REPO))
     proc = subprocess.Popen(
         [sys.executable, "-m", "sitl", "--sim", f"127.0.0.1:{sim_port}", "--monitor",
-         f"127.0.0.1:{gcs.sock.getsockname()[1]}", "--duration", "6", "--faults", str(faults), "--json"],
+         f"127.0.0.1:{gcs.sock.getsockname()[1]}", "--duration", "6", "--faults", str(faults), "--json",
+         "--speed", "max"],
         cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         sim_addr = ("127.0.0.1", sim_port)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -39,6 +40,7 @@ class RigOptions:
     duration_s: float | None = None
     seed: int = 0
     realtime: bool = False
+    speed: str | None = "max"                         # --speed of both in lockstep; None: their default (1)
     params: dict = field(default_factory=dict)        # autopilot --param overrides
     sitl_args: list = field(default_factory=list)
     autopilot_args: list = field(default_factory=list)
@@ -91,13 +93,14 @@ class Rig:
             self.truth.append((msg.time_usec * 1e-6, -msg.alt / 1000.0, quat_yaw_rad(msg.attitude_quaternion)))
 
     def _check_start_up(self) -> None:
-        """Fail fast: a child that exits before both programs are heard from is reported at once
-        (not as a timeout a minute later). Once both are up, exits are the run's business."""
+        """Fail fast: a child that fails before both programs are heard from is reported at once, not
+        as a timeout a minute later. A clean exit or one asked for (SIGTERM, SIGINT) is not a failure;
+        once both are up, exits are the run's business."""
         if SITL_COMPONENT in self.gcs.peers and AUTOPILOT_COMPONENT in self.gcs.peers:
             self.gcs.watchdogs.remove(self._check_start_up)
             return
         for name, p in (("auv-sitl", self.sitl), ("auv-autopilot", self.autopilot)):
-            if p is not None and p.poll() is not None:
+            if p is not None and p.poll() not in (None, 0, -signal.SIGTERM, -signal.SIGINT):
                 raise ChildExited(name, p.returncode, self._read_stderr(p).strip().splitlines()[-STDERR_TAIL_LINES:])
 
     def _python(self, module: str, args: list[str]) -> subprocess.Popen:
@@ -109,12 +112,14 @@ class Rig:
 
     def start(self) -> "Rig":
         o = self.options
+        speed = ["--speed", o.speed] if o.speed is not None and not o.realtime else []
         sitl_args = ["--vehicle", o.vehicle, "--sim", f"127.0.0.1:{self.sim_port}",
-                     "--monitor", f"127.0.0.1:{self.gcs.port}", "--seed", str(o.seed), "--json", *o.sitl_args]
+                     "--monitor", f"127.0.0.1:{self.gcs.port}", "--seed", str(o.seed), "--json", *speed, *o.sitl_args]
         if o.duration_s is not None:
             sitl_args += ["--duration", str(o.duration_s)]
         ap_args = ["--vehicle", o.vehicle, "--sim", f"127.0.0.1:{self.sim_port}",
-                   "--gcs", f"127.0.0.1:{self.gcs.port}", "--state-dir", str(self.state_dir), *o.autopilot_args]
+                   "--gcs", f"127.0.0.1:{self.gcs.port}", "--state-dir", str(self.state_dir), *speed,
+                   *o.autopilot_args]
         for name, value in o.params.items():
             ap_args += ["--param", f"{name}={value}"]
         if o.realtime:
@@ -140,8 +145,6 @@ class Rig:
 
     def kill_autopilot(self) -> int:
         """SIGKILL the autopilot (a crash, a power cut of the computer); returns its exit status."""
-        import signal
-
         os.kill(self.autopilot.pid, signal.SIGKILL)
         return self.autopilot.wait(timeout=10)
 
