@@ -188,3 +188,38 @@ def test_unused_command_parameters_may_be_nan(vehicle):
         mavlink.MAV_RESULT_ACCEPTED
     hb = gcs.wait_message("HEARTBEAT", 5)
     assert hb.custom_mode == 2 and not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+def test_mission_plan_files_mean_the_same_as_wpl_to_the_vehicle(vehicle, capsys, tmp_path):
+    """Upload WPL, download as .plan, upload that .plan, download as WPL: the vehicle holds the same items;
+    a plan it cannot fly is refused naming the item, and the mission on board stays."""
+    src = tmp_path / "survey.waypoints"
+    src.write_text(WPL)
+    assert auv(vehicle, capsys, "mission", "upload", str(src))[0] == 0
+    plan = tmp_path / "survey.plan"
+    code, out, _ = auv(vehicle, capsys, "mission", "download", str(plan))
+    assert code == 0 and "downloaded 4 items" in out
+    doc = json.loads(plan.read_text())
+    assert doc["fileType"] == "Plan" and len(doc["mission"]["items"]) == 3
+    assert auv(vehicle, capsys, "mission", "clear")[0] == 0
+    code, out, _ = auv(vehicle, capsys, "mission", "upload", str(plan))
+    assert code == 0 and "uploaded 4 items" in out
+    back = tmp_path / "back.waypoints"
+    assert auv(vehicle, capsys, "mission", "download", str(back))[0] == 0
+    fields = ("seq", "current", "frame", "command", "param1", "param2", "param3", "param4", "z", "autocontinue")
+    sent, got = load_mission_file(src), load_mission_file(back)
+    assert [[getattr(w, f) for f in fields] for w in got] == [[getattr(w, f) for f in fields] for w in sent]
+    assert [(round(w.x, 7), round(w.y, 7)) for w in got] == [(w.x, w.y) for w in sent]
+    # A complex item (a QGC survey) is refused here, by name, before anything is sent.
+    doc["mission"]["items"].insert(1, {"type": "ComplexItem", "complexItemType": "survey"})
+    bad = tmp_path / "survey-pattern.plan"
+    bad.write_text(json.dumps(doc))
+    code, _, err = auv(vehicle, capsys, "mission", "upload", str(bad))
+    assert code == 2 and "mission.items[1]" in err and "survey" in err
+    # An item the vehicle cannot fly (NAV_TAKEOFF) is refused by the vehicle, naming result and item.
+    doc["mission"]["items"][1] = dict(doc["mission"]["items"][0], command=22, doJumpId=2)
+    bad.write_text(json.dumps(doc))
+    code, _, err = auv(vehicle, capsys, "mission", "upload", str(bad))
+    assert code == 1 and "MAV_MISSION_UNSUPPORTED at item 2" in err, err
+    code, out, _ = auv(vehicle, capsys, "mission", "download", str(back))
+    assert "downloaded 4 items" in out and load_mission_file(back)[2].command == sent[2].command   # untouched

@@ -12,7 +12,7 @@ TOOLS = {
     "ident": ("tools.ident", "identify the heading / depth loops from a .tlog (seed 001 Tables 2-5)"),
 }
 # The tools for people (tools/mavtools.py): one module, the tool name goes with the arguments.
-MAVTOOLS = {"mission": "upload, download or clear the mission (QGC WPL 110)",
+MAVTOOLS = {"mission": "upload, download or clear the mission (QGC WPL 110 or QGC .plan)",
             "param": "list, get, set, save or load parameters (.param)", "mode": "change the flight mode",
             "arm": "arm the thrusters", "disarm": "disarm the thrusters", "watch": "a live one-screen view"}
 TOOLS.update({name: ("tools.mavtools", text) for name, text in MAVTOOLS.items()})

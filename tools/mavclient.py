@@ -34,6 +34,8 @@ from autopilot.params import from_real32  # noqa: E402
 from pymavlink import mavutil, mavwp  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mavlink  # noqa: E402
 
+from .qgcplan import load_plan, save_plan  # noqa: E402
+
 DEFAULT_CONNECTION = "udpin:127.0.0.1:14550"
 
 # ArduSub's custom modes: what MAVProxy and pymavlink show for MAV_TYPE_SUBMARINE (docs/ARCHITECTURE.md).
@@ -425,7 +427,10 @@ def item_from_int(msg):
 
 # ----------------------------------------------------------------------------- files
 def load_mission_file(path: str | os.PathLike) -> list:
-    """A QGC WPL 110 file through mavwp: MISSION_ITEM messages, float degrees, seq as in the file."""
+    """A mission file as MISSION_ITEM messages, float degrees: a QGroundControl ``.plan``
+    (tools/qgcplan.py), else QGC WPL 110 through mavwp, seq as in the file."""
+    if Path(path).suffix.lower() == ".plan":
+        return load_plan(path)
     loader = mavwp.MAVWPLoader()
     try:
         loader.load(str(path))
@@ -440,7 +445,11 @@ def _num(v: float) -> str:
 
 
 def save_mission_file(path: str | os.PathLike, items) -> None:
-    """QGC WPL 110, mavwp's column layout, with every digit (mavwp.save's %f keeps 6 decimals: 0.1 m)."""
+    """A ``.plan`` path gets QGroundControl's plan (tools/qgcplan.py); any other QGC WPL 110, mavwp's
+    column layout, with every digit (mavwp.save's %f keeps 6 decimals: 0.1 m)."""
+    if Path(path).suffix.lower() == ".plan":
+        save_plan(path, items)
+        return
     loader = mavwp.MAVWPLoader()
     for it in items:
         loader.add(it)

@@ -15,7 +15,8 @@ file or argument.
 Mission files are QGC WPL 110 (MAVProxy's `wp save`/`wp load`), read with
 pymavlink's mavwp and uploaded line for line: a seq 0 home line
 (`0 1 0 16 ...`, MAV_FRAME_GLOBAL) is stored and never flown
-(docs/MISSIONS.md). Parameter files are `NAME VALUE` lines (.param).
+(docs/MISSIONS.md); or QGroundControl's `.plan` (JSON, tools/qgcplan.py), whose
+plannedHomePosition becomes that home line. Parameter files are `NAME VALUE` lines (.param).
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 def register(sub) -> None:
     """Add the tools as `auv` subcommands (``sub`` from ArgumentParser.add_subparsers)."""
-    p = sub.add_parser("mission", help="upload, download or clear the mission (QGC WPL 110 file)")
+    p = sub.add_parser("mission", help="upload, download or clear the mission (QGC WPL 110 or .plan file)")
     msub = p.add_subparsers(dest="action", required=True)
     for action, helptext in (("upload", "upload FILE"), ("download", "download into FILE")):
         a = msub.add_parser(action, help=helptext)
