@@ -39,7 +39,7 @@ from .coordination.faults import Action, FaultInputs, FaultMonitor, load_nominal
 from .coordination.modes import AUTO, GUIDED, SURFACE, ModeManager
 from .guidance.executor import CurrentChanged, ItemReached, MissionFinished
 from .guidance.predictor import ManoeuvringPredictor
-from .links.gcs import DEFAULT_STREAMS_HZ, STREAM_IDS, GroundStationLink
+from .links.gcs import DEFAULT_STREAMS_HZ, PX4_CUSTOM_MODES, STREAM_IDS, GroundStationLink
 from .links.param_protocol import ParamProtocol, ftp_nak_reply, preflight_storage
 from .links.simlink import SensorInbox
 from .links.udp import MavlinkUdp
@@ -72,10 +72,9 @@ CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT | mavlink.MAV_PROT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
-# PX4 main modes (custom_mode bits 16-23) and AUTO sub-modes (bits 24-31), for MAVSDK (see docs/MISSIONS.md).
-PX4_MODES = {(1, 0): modes_module.MANUAL, (2, 0): modes_module.ALT_HOLD, (3, 0): modes_module.POSHOLD,
-             (4, 3): modes_module.POSHOLD, (4, 4): modes_module.AUTO, (6, 0): modes_module.GUIDED,
-             (7, 0): modes_module.STABILIZE}
+# PX4 main modes (custom_mode bits 16-23) and AUTO sub-modes (bits 24-31), for MAVSDK (see docs/MISSIONS.md):
+# the heartbeat's table (links/gcs.py) read backwards, and PX4's POSCTL as POSHOLD too.
+PX4_MODES = {pair: number for number, pair in PX4_CUSTOM_MODES.items()} | {(3, 0): modes_module.POSHOLD}
 
 
 def all_param_defs() -> list[ParamDef]:

@@ -56,6 +56,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="sitl's sim-link address, default 127.0.0.1:14560")
     p.add_argument("--gcs", type=parse_address, action="append", default=None,
                    help="send telemetry to this ground station HOST:PORT; repeatable (default 127.0.0.1:14550)")
+    p.add_argument("--gcs-px4", type=parse_address, action="append", default=[], metavar="HOST:PORT",
+                   help="a ground station that reads modes the PX4 way (MAVSDK: telemetry.flight_mode): like --gcs, "
+                        "with HEARTBEAT.custom_mode in PX4's numbering; repeatable (docs/CLIENTS.md)")
     p.add_argument("--gcs-bind", type=parse_address, default=("127.0.0.1", 0),
                    help="address the ground-station socket binds (default: any free loopback port)")
     p.add_argument("--vehicle", default="arctic", help="frame (thruster geometry): a vehicle name or YAML path")
@@ -80,7 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    gcs_outputs = args.gcs or [("127.0.0.1", 14550)]
+    gcs_outputs = (args.gcs or ([] if args.gcs_px4 else [("127.0.0.1", 14550)])) + args.gcs_px4
     if args.realtime and args.speed is not None:
         print("auv-autopilot: --speed paces lockstep; --realtime runs on the wall clock (choose one)", file=sys.stderr)
         return 2
@@ -115,6 +118,7 @@ def main(argv: list[str] | None = None) -> int:
         # Never overwritten silently: the next save keeps the bad file aside (ParamStore).
         print(f"auv-autopilot: saved parameters not loaded: {exc}", file=sys.stderr)
     app.param_store.attach(params)
+    app.gcs.px4_mode_peers = set(args.gcs_px4)
     app.load_mission()
     app.scheduler.keep_cycle_times = args.stats_json
     outs = ", ".join(f"{h}:{p}" for h, p in gcs_outputs)

@@ -172,3 +172,49 @@ def test_px4_style_mission_arm_start_hold_and_telemetry(session):
     # Seq 0 flown first this time: no home entry in a PX4-style list.
     assert reached[:2] == [0, 1]
     assert depth_m == pytest.approx(3.0, abs=0.6)
+
+
+def test_flight_mode_and_landed_state_through_mavsdk():
+    """With --gcs-px4, MAVSDK's telemetry.flight_mode names our modes (PX4's numbering on that output only:
+    the rig's plain --gcs output keeps ArduSub's), and EXTENDED_SYS_STATE gives landed_state: surfaced is
+    ON_GROUND, submerged IN_AIR, rising in SURFACE mode LANDING."""
+    from mavsdk.asyncio.plugins.telemetry.telemetry import FlightMode, LandedState, TelemetryAsync
+
+    port = free_udp_port()
+    rig = Rig(RigOptions(autopilot_args=["--gcs-px4", f"127.0.0.1:{port}"], params={"DH_DEPTH_M": 2.0}))
+    depth = []
+    rig.gcs.handlers.append(lambda m: depth.append(-m.alt / 1000.0) if m.get_type() == "HIL_STATE_QUATERNION" else None)
+    seen = []
+
+    async def body(system):
+        telemetry = TelemetryAsync(system)
+
+        async def wait_for(read, wanted, timeout_s, what):
+            deadline = time.monotonic() + timeout_s
+            while (value := await read()) != wanted:
+                if time.monotonic() > deadline:
+                    raise AssertionError(f"{what}: {value!r}, not {wanted!r}")
+                await asyncio.sleep(0.05)
+            seen.append((what, value))
+
+        await wait_for(telemetry.landed_state, LandedState.ON_GROUND, 20, "at the surface")
+        rig.arm_when_ready()
+        assert rig.gcs.set_mode(2) == mavlink.MAV_RESULT_ACCEPTED                      # ALT_HOLD, ArduSub's number
+        await wait_for(telemetry.flight_mode, FlightMode.ALTCTL, 10, "ALT_HOLD")
+        assert rig.gcs.get("HEARTBEAT").custom_mode == 2                               # the plain output: ArduSub
+        await until(lambda: depth and depth[-1] > 1.5, 120, "the dive")
+        await wait_for(telemetry.landed_state, LandedState.IN_AIR, 10, "submerged")
+        assert rig.gcs.set_mode(9) == mavlink.MAV_RESULT_ACCEPTED                      # SURFACE
+        await wait_for(telemetry.flight_mode, FlightMode.LAND, 10, "SURFACE")
+        await wait_for(telemetry.landed_state, LandedState.LANDING, 10, "rising")
+        await wait_for(telemetry.landed_state, LandedState.ON_GROUND, 240, "surfaced")
+        return depth[-1]
+
+    rig.start()
+    try:
+        rig.gcs.wait_autopilot(60)
+        final_depth = run({"rig": rig, "port": port}, body)
+    finally:
+        rig.stop()
+    assert [what for what, _ in seen] == ["at the surface", "ALT_HOLD", "submerged", "SURFACE", "rising", "surfaced"]
+    assert final_depth < 0.6                                                           # ground truth: at the top

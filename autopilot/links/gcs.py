@@ -15,6 +15,7 @@ import math
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from ..coordination import modes
 from .udp import MavlinkUdp
 
 # MAV_MODE_FLAG bits ArduSub sets.
@@ -33,13 +34,14 @@ DEFAULT_STREAMS_HZ = {
     "HOME_POSITION": 0.2,
     "NAMED_VALUE_FLOAT": 2.0,
     "NAV_CONTROLLER_OUTPUT": 2.0,
+    "EXTENDED_SYS_STATE": 1.0,
 }
 STREAM_IDS = {getattr(mavlink, f"MAVLINK_MSG_ID_{name}"): name for name in DEFAULT_STREAMS_HZ}
 
 # REQUEST_DATA_STREAM groups (MAV_DATA_STREAM) -> the streams they govern.
 DATA_STREAM_GROUPS = {
     mavlink.MAV_DATA_STREAM_EXTENDED_STATUS: ("SYS_STATUS", "MISSION_CURRENT", "EKF_STATUS_REPORT",
-                                              "NAV_CONTROLLER_OUTPUT"),
+                                              "NAV_CONTROLLER_OUTPUT", "EXTENDED_SYS_STATE"),
     mavlink.MAV_DATA_STREAM_POSITION: ("GLOBAL_POSITION_INT", "LOCAL_POSITION_NED"),
     mavlink.MAV_DATA_STREAM_EXTRA1: ("ATTITUDE",),
     mavlink.MAV_DATA_STREAM_EXTRA2: ("VFR_HUD",),
@@ -50,6 +52,28 @@ DATA_STREAM_GROUPS = {
 
 # Sent whatever a GCS asks: a vehicle that stops its heartbeat is a lost vehicle.
 _ALWAYS = ("HEARTBEAT",)
+
+# Our modes in PX4's numbering (main mode, AUTO sub-mode), for ground stations that read HEARTBEAT.custom_mode
+# the PX4 way (MAVSDK with MAV_AUTOPILOT_GENERIC: --gcs-px4). SURFACE takes LAND's place, as ArduSub's SURFACE
+# takes ArduCopter's LAND number; docs/CLIENTS.md lists what has no PX4 counterpart.
+PX4_CUSTOM_MODES = {modes.MANUAL: (1, 0), modes.ALT_HOLD: (2, 0), modes.POSHOLD: (4, 3), modes.AUTO: (4, 4),
+                    modes.SURFACE: (4, 6), modes.GUIDED: (6, 0), modes.STABILIZE: (7, 0)}
+
+
+def px4_custom_mode(number: int) -> int:
+    """HEARTBEAT.custom_mode in PX4's layout (main mode bits 16-23, sub-mode 24-31); 0 if it has none."""
+    main, sub = PX4_CUSTOM_MODES.get(number, (0, 0))
+    return main << 16 | sub << 24
+
+
+def landed_state(depth_m: float | None, surfaced_depth_m: float, surfacing: bool) -> int:
+    """EXTENDED_SYS_STATE.landed_state for a submarine: the surface is its ground. Surfaced (no deeper than
+    SURF_DEPTH_M) is ON_GROUND, submerged IN_AIR, rising in SURFACE mode LANDING; UNDEFINED before a depth."""
+    if depth_m is None or not math.isfinite(depth_m):
+        return mavlink.MAV_LANDED_STATE_UNDEFINED
+    if depth_m <= surfaced_depth_m:
+        return mavlink.MAV_LANDED_STATE_ON_GROUND
+    return mavlink.MAV_LANDED_STATE_LANDING if surfacing else mavlink.MAV_LANDED_STATE_IN_AIR
 
 
 class GroundStationLink:
@@ -62,6 +86,7 @@ class GroundStationLink:
         self.refused = 0                                  # hostile or malformed values, dropped
         self.last_heartbeat_s: float | None = None        # last GCS heartbeat, autopilot time
         self.services = []                                # objects with handle(msg, now) -> bool
+        self.px4_mode_peers: set = set()                  # --gcs-px4: these get PX4's custom_mode numbering
         self._handlers = {
             "COMMAND_LONG": self._command_long,
             "COMMAND_INT": self._command_int,
@@ -85,8 +110,17 @@ class GroundStationLink:
         state = mavlink.MAV_STATE_ACTIVE if v.modes.armed else mavlink.MAV_STATE_STANDBY
         if v.failsafe_active():
             state = mavlink.MAV_STATE_CRITICAL
-        self.link.send(self.link.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC,
-                                                      base, v.modes.mode.number, state))
+        number = v.modes.mode.number
+        heartbeat = self.link.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC,
+                                                   base, number, state)
+        if not self.px4_mode_peers:
+            self.link.send(heartbeat)
+            return
+        px4 = self.link.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC,
+                                             base, px4_custom_mode(number), state)
+        self.link.send_bytes(heartbeat.pack(self.link.mav),
+                             [p for p in self.link.peers if p not in self.px4_mode_peers])
+        self.link.send_bytes(px4.pack(self.link.mav), [p for p in self.link.peers if p in self.px4_mode_peers])
 
     def send_streams(self, now_s: float) -> None:
         for name, interval in self.intervals_s.items():
@@ -135,6 +169,10 @@ class GroundStationLink:
                                                         f["terrain_alt_variance"], 0.0))
         elif nav is None:
             return False
+        elif name == "EXTENDED_SYS_STATE":
+            surfacing = v.modes.mode.number == modes.SURFACE
+            self.link.send(mav.extended_sys_state_encode(
+                mavlink.MAV_VTOL_STATE_UNDEFINED, landed_state(nav.depth_m, v.params["SURF_DEPTH_M"], surfacing)))
         elif name == "ATTITUDE":
             p, q, r = nav.body_rate_rad_s
             self.link.send(mav.attitude_encode(boot_ms, nav.roll_rad, nav.pitch_rad, nav.yaw_rad, p, q, r))

@@ -120,8 +120,9 @@ class MavlinkUdp:
         self.send_bytes(data)
         return data
 
-    def send_bytes(self, data: bytes) -> None:
-        for peer in self.peers:
+    def send_bytes(self, data: bytes, peers=None) -> None:
+        """To every peer, or to ``peers`` (some of them)."""
+        for peer in self.peers if peers is None else peers:
             try:
                 self.sock.sendto(data, peer)
             except OSError:             # an absent peer must not stop the vehicle: count it, go on
