@@ -411,6 +411,12 @@ class Autopilot:
                "LAW_H": float(supervisor.LAW_INDEX[c.heading.switch.active]),
                "LAW_D": float(supervisor.LAW_INDEX[c.depth.switch.active])}
         out.update(self.adaptive.named_values())
+        sp = self._setpoints                                 # the set-points flown, for plots (tools/plot.py)
+        if sp is not None and self.modes.armed:
+            if sp.depth_m is not None:
+                out["SP_DEP"] = sp.depth_m
+            if sp.heading_rad is not None:
+                out["SP_HDG"] = math.degrees(sp.heading_rad) % 360.0
         return out
 
     def nav_controller_message(self):

@@ -10,6 +10,7 @@ TOOLS = {
     "run": ("tools.run", "a SITL + autopilot dive (or scenario) end to end, judged from ground truth"),
     "bench": ("tools.bench.cli", "benchmarks: figures against a baseline measured in the same run"),
     "ident": ("tools.ident", "identify the heading / depth loops from a .tlog (seed 001 Tables 2-5)"),
+    "plot": ("tools.plot", "PNG plots of a run from its .tlog (depth, heading, track, thrusters, models)"),
 }
 # The tools for people (tools/mavtools.py): one module, the tool name goes with the arguments.
 MAVTOOLS = {"mission": "upload, download or clear the mission (QGC WPL 110 or QGC .plan)",

@@ -28,7 +28,6 @@ from autopilot.guidance.laws import track
 from autopilot.mission.items import NAV_COMMANDS
 from pymavlink.dialects.v20 import common as mavlink
 
-from .files import MISSION_DIR, shipped
 from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT
 from .harness import Rig, RigOptions
 from .mavclient import MODES, NoVehicle, Refused, RigLink, VehicleClient, load_mission_file
@@ -291,7 +290,7 @@ def main(args) -> int:
                 kwargs["current_ned_m_s"] = current
             summary = runner(**kwargs)
         else:
-            items = load_mission_file(shipped(args.mission, MISSION_DIR, (".waypoints", ".plan")))
+            items = load_mission_file(args.mission)
             params = {} if args.law is None else {"WPNAV_LAW": args.law}
             opts = MissionRunOptions(vehicle=args.vehicle, seed=args.seed, params=params, tlog=args.tlog,
                                      time_limit_s=args.time_limit, current_ned_m_s=current or (0.0, 0.0, 0.0))

@@ -16,7 +16,8 @@ import sys
 import time
 from pathlib import Path
 
-from . import mission_run
+from . import mission_run, plot
+from .files import MISSION_DIR, shipped
 from .harness import Rig, RigOptions
 
 ALT_HOLD = 2
@@ -35,6 +36,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenario", default=None,
                    help="run a scenario file (a name under params/scenarios/ or a YAML path) instead of the dive; "
                         "built in: lawnmower (tools/scenarios_lawnmower.py)")
+    p.add_argument("--plot", action="store_true",
+                   help="write the run's plots (auv plot) next to the tlog when it ends (needs the plot extra)")
     mission_run.add_arguments(p)                     # --mission FILE, --time-limit, --law, --current
 
 
@@ -88,6 +91,26 @@ def main(argv: list[str] | None = None) -> int:
     # Every run writes a tlog: the dive, a mission and a scenario alike.
     args.tlog = args.tlog or str(Path("logs") / time.strftime("run-%Y%m%d-%H%M%S.tlog"))
     Path(args.tlog).parent.mkdir(parents=True, exist_ok=True)
+    if args.mission:
+        args.mission = str(shipped(args.mission, MISSION_DIR, (".waypoints", ".plan")))   # a name: the shipped one
+    if args.plot:
+        try:
+            plot.require_matplotlib()
+        except ImportError as exc:
+            print(f"auv run: --plot: {exc}", file=sys.stderr)
+            return 2
+    code = _dispatch(args)
+    if args.plot and Path(args.tlog).is_file():
+        mission = None
+        if args.mission:
+            mission = mission_run.load_mission_file(args.mission)
+        written, warnings = plot.write_plots(args.tlog, mission=mission)
+        for line in [f"warning: {w}" for w in warnings] + [f"plot {p}" for p in written]:
+            print(f"auv run: {line}", file=sys.stderr)
+    return code
+
+
+def _dispatch(args) -> int:
     if args.mission or args.scenario in mission_run.builtin_scenarios():
         return mission_run.main(args)
     if args.scenario:
