@@ -6,4 +6,3 @@ from pathlib import Path
 
 _ROOT = Path(__file__).resolve().parent.parent
 PARAMS_DIR = _ROOT / "auvpilot_params" if (_ROOT / "auvpilot_params").is_dir() else _ROOT / "params"
-DEFAULTS_FILE = PARAMS_DIR / "autopilot.yaml"

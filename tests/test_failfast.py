@@ -51,3 +51,14 @@ def test_a_refused_mission_names_result_and_item_and_still_logs(tmp_path):
     assert len(logs) == 1
     log = mavutil.mavlink_connection(str(logs[0]))
     assert log.recv_match(type="HEARTBEAT", blocking=False) is not None
+
+
+def test_a_scenario_stops_at_once_with_the_childs_reason(tmp_path):
+    from tools.scenario import run_scenario
+
+    path = tmp_path / "bad.yaml"
+    path.write_text("name: bad\nvehicle: no-such-vehicle\nduration_s: 5\nactions:\n  - {at_s: 0, arm: true}\n")
+    result = run_scenario(path, tlog=str(tmp_path / "bad.tlog"))
+    assert result["ok"] is False
+    assert "auv-sitl exited during start-up with status 2" in result["failures"][0], result["failures"]
+    assert "no-such-vehicle.yaml" in result["failures"][0]

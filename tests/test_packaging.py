@@ -34,9 +34,10 @@ def test_every_params_file_ships_in_the_package(built):
 
 
 def test_installed_programs_find_their_files_from_another_directory(built, tmp_path):
-    probe = ("import json; from sitl.vehicle import resolve_vehicle_path; from autopilot.files import DEFAULTS_FILE;"
+    probe = ("import json; from sitl.vehicle import resolve_vehicle_path; from autopilot.cli import build_parser;"
              "from tools.scenario import resolve; from tools.files import MISSION_DIR, shipped;"
-             "print(json.dumps([str(resolve_vehicle_path('arctic')), str(DEFAULTS_FILE), str(resolve('dive-hold')),"
+             "print(json.dumps([str(resolve_vehicle_path('arctic')), build_parser().get_default('defaults'),"
+             "str(resolve('dive-hold')),"
              "str(shipped('box', MISSION_DIR, ('.waypoints',)))]))")
     env = dict(os.environ, PYTHONPATH=str(built))
     out = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, env=env, capture_output=True, text=True,
@@ -53,3 +54,4 @@ def test_a_user_file_by_path_wins_over_the_shipped_name(tmp_path, monkeypatch):
     (tmp_path / "dive-hold.yaml").write_text("name: mine\n")
     assert shipped("dive-hold.yaml", SCENARIO_DIR, (".yaml",)) == Path("dive-hold.yaml")
     assert shipped("nowhere.yaml", SCENARIO_DIR, (".yaml",)) == Path("nowhere.yaml")   # the error names the user's path
+    assert shipped("mine/dive-hold.yaml", SCENARIO_DIR, (".yaml",)) == Path("mine/dive-hold.yaml")   # no stand-in

@@ -16,10 +16,11 @@ MISSION_DIR = PARAMS_DIR / "missions"
 
 
 def shipped(name_or_path: str | Path, folder: Path, suffixes: tuple[str, ...]) -> Path:
-    """``name_or_path`` if that file exists, else the shipped file of that name in ``folder``
-    (``box``, ``box.waypoints`` or ``params/missions/box.waypoints`` all name the shipped box)."""
+    """``name_or_path`` if that file exists, else the shipped file it names in ``folder``: a bare name
+    (``box``, ``box.waypoints``) or the repository's spelling (``params/missions/box.waypoints``).
+    Any other path is the user's, returned as given (a typo is an error, never a shipped stand-in)."""
     p = Path(name_or_path)
-    if p.exists():
+    if p.exists() or (p.parent != Path(".") and p.parent.parts[-2:] != ("params", folder.name)):
         return p
     for candidate in [folder / p.name] + [folder / (p.name + s) for s in suffixes]:
         if candidate.is_file():

@@ -19,6 +19,7 @@ from pathlib import Path
 from . import mission_run, plot
 from .files import MISSION_DIR, shipped
 from .harness import Rig, RigOptions
+from .mavclient import load_mission_file
 
 ALT_HOLD = 2
 DEPTH_TOLERANCE_M = 0.2
@@ -103,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.plot and Path(args.tlog).is_file():
         mission = None
         if args.mission:
-            mission = mission_run.load_mission_file(args.mission)
+            mission = load_mission_file(args.mission)
         written, warnings = plot.write_plots(args.tlog, mission=mission)
         for line in [f"warning: {w}" for w in warnings] + [f"plot {p}" for p in written]:
             print(f"auv run: {line}", file=sys.stderr)
