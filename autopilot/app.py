@@ -39,8 +39,9 @@ from .coordination.faults import Action, FaultInputs, FaultMonitor, load_nominal
 from .coordination.modes import AUTO, GUIDED, SURFACE, ModeManager
 from .guidance.executor import CurrentChanged, ItemReached, MissionFinished
 from .guidance.predictor import ManoeuvringPredictor
-from .links.gcs import DEFAULT_STREAMS_HZ, PX4_CUSTOM_MODES, STREAM_IDS, GroundStationLink
+from .links.gcs import DEFAULT_STREAMS_HZ, STREAM_IDS, GroundStationLink
 from .links.param_protocol import ParamProtocol, ftp_nak_reply, preflight_storage
+from .links.px4 import mode_from_px4
 from .links.simlink import SensorInbox
 from .links.udp import MavlinkUdp
 from .mission import items as mission_items
@@ -72,9 +73,6 @@ CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT | mavlink.MAV_PROT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
-# PX4 main modes (custom_mode bits 16-23) and AUTO sub-modes (bits 24-31), for MAVSDK (see docs/MISSIONS.md):
-# the heartbeat's table (links/gcs.py) read backwards, and PX4's POSCTL as POSHOLD too.
-PX4_MODES = {pair: number for number, pair in PX4_CUSTOM_MODES.items()} | {(3, 0): modes_module.POSHOLD}
 
 
 def all_param_defs() -> list[ParamDef]:
@@ -90,7 +88,6 @@ class Autopilot:
         self.params = params
         self.lockstep = lockstep
         self.pacer = Pacer(speed)                    # --speed: a lockstep frame waits until it is due
-        self._frame_pending = False
         self.clock = LockstepClock() if lockstep else MonotonicClock()
         self.sim = sim
         self.inbox = SensorInbox()
@@ -312,6 +309,9 @@ class Autopilot:
                 self.inbox.time_s = self._last_answered_usec * 1e-6
                 self.inbox.frame_time_usec = self._last_answered_usec
                 return
+            wait_s = self.pacer.wait_s(self.inbox.time_s, time.monotonic())
+            if wait_s > 0.0:
+                time.sleep(wait_s)                          # --speed: not due yet (at most a frame period)
             self.clock.advance_to(self.inbox.time_s)
             self.scheduler.tick(self.clock.now())
             self._reply(self.inbox.frame_time_usec)
@@ -503,7 +503,7 @@ class Autopilot:
         custom, sub = int(p[1]), int(p[2])
         if sub:
             # MAVSDK (PX4 numbering) puts a sub-mode in param3; ArduSub never does.
-            number = PX4_MODES.get((custom, sub))
+            number = mode_from_px4(custom, sub)
             if number is None:
                 return mavlink.MAV_RESULT_DENIED
             return self.set_mode(number)
@@ -627,15 +627,7 @@ class Autopilot:
                     self.gcs.statustext(mavlink.MAV_SEVERITY_CRITICAL, f"GCS {msg.get_type()} failed: {type(exc).__name__}")
         for msg in self.sim.receive():
             if self.inbox.take(msg):
-                self._frame_pending = True
-        if self._frame_pending and self._frame_wait_s() == 0.0:
-            self._frame_pending = False
-            self.on_frame()
-
-    def _frame_wait_s(self) -> float:
-        if not self.lockstep:
-            return 0.0
-        return self.pacer.wait_s(self.inbox.frame_time_usec / 1e6, time.monotonic())
+                self.on_frame()
 
     def run(self, stop=lambda: False) -> None:
         """Serve both links until ``stop()`` is true or a reboot / shutdown is asked for."""
@@ -652,10 +644,8 @@ class Autopilot:
                 self.sim.send(self.sim.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC,
                                                             0, 0, mavlink.MAV_STATE_ACTIVE))
             timeout = 0.1 if self.lockstep else max(0.0, next_tick - now_wall)   # 0.1: sim link loss seen in time
-            if self._frame_pending:
-                timeout = min(timeout, self._frame_wait_s())
             ready, _, _ = select.select(socks, [], [], timeout)
-            if ready or self._frame_pending:
+            if ready:
                 self._service_links()
             silent_s = now_wall - self._last_frame_wall
             if self.inbox.frames and silent_s > self.params["SIM_LINK_TMO_S"] and not self._sim_link_lost:

@@ -118,15 +118,15 @@ def main(argv: list[str] | None = None) -> int:
         server = SimServer(Plant(vehicle, env), x0, args.sim, args.monitor, args.frame_rate, args.physics_rate,
                            lockstep=not args.realtime, duration_s=args.duration, timeout_s=args.timeout,
                            truth_rate_hz=args.truth_rate,
-                           seed=args.seed, current=current, faults=faults, settle_s=args.settle,
-                           speed=args.speed or 1.0)
+                           seed=args.seed, current=current, faults=faults, settle_s=args.settle)
     except (VehicleError, SimParamError, SensorConfigError) as exc:
         print(f"auv-sitl: {exc}", file=sys.stderr)
         return 2
-    mode = "real time" if args.realtime else f"lockstep at {'max' if server.speed == math.inf else f'{server.speed:g}x'} speed"
+    mode = "real time" if args.realtime else "lockstep"
     print(f"auv-sitl: {vehicle.name} on sim link {args.sim[0]}:{server.sim.address[1]} ({mode}, "
           f"{args.physics_rate:g} Hz physics, {args.frame_rate:g} Hz frames); bound to loopback only",
           file=sys.stderr, flush=True)
+    server.speed = args.speed or 1.0                 # --speed: lockstep paced at N x real time (default 1)
     signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
     try:
         stats = server.run()

@@ -138,7 +138,6 @@ class SimServer:
         faults: list[FaultEvent] = (),
         log=None,
         settle_s: float = 60.0,
-        speed: float = math.inf,
     ):
         substeps = physics_rate_hz / frame_rate_hz
         if substeps < 1 or abs(substeps - round(substeps)) > 1e-9:
@@ -158,7 +157,7 @@ class SimServer:
         self.frame_us = int(round(1e6 / frame_rate_hz))
         self.substeps = int(round(substeps))
         self.lockstep = lockstep
-        self.speed = speed                  # lockstep paced at this many times real time (--speed)
+        self.speed = math.inf               # lockstep paced at this many times real time (--speed)
         self._pace_origin = None            # (wall s, sim us) the pacing counts from
         self.duration_s = duration_s
         self.timeout_s = timeout_s
@@ -394,20 +393,6 @@ class SimServer:
             self._handle_monitor(m)
         return answered
 
-    def _pace(self, max_lag_s: float = 0.25) -> None:
-        """Hold the next frame until it is due at ``speed`` x real time, serving the monitor link
-        meanwhile; after a stall (lag over ``max_lag_s``) count again from now instead of rushing."""
-        now = time.monotonic()
-        if self._pace_origin is None:
-            self._pace_origin = (now, self.time_us)
-        due = self._pace_origin[0] + (self.time_us - self._pace_origin[1]) / 1e6 / self.speed
-        if due < now - max_lag_s:
-            self._pace_origin = (now, self.time_us)
-        while (remaining := due - time.monotonic()) > 0:
-            select.select([self.monitor.sock], [], [], remaining)
-            for m in self.monitor.receive():
-                self._handle_monitor(m)
-
     def _wait_for_autopilot(self) -> None:
         while not self.sim.peers:
             select.select([self.sim.sock, self.monitor.sock], [], [], 0.5)
@@ -426,6 +411,20 @@ class SimServer:
             self.x = plant.step(self.x, self.tau, dt)
         self.time_us += self.frame_us
 
+    def _pace(self, max_lag_s: float = 0.25) -> None:
+        """Hold the next frame until it is due at ``speed`` x real time, serving the monitor link
+        meanwhile; after a stall (lag over ``max_lag_s``) count again from now instead of rushing."""
+        now = time.monotonic()
+        if self._pace_origin is None:
+            self._pace_origin = (now, self.time_us)
+        due = self._pace_origin[0] + (self.time_us - self._pace_origin[1]) / 1e6 / self.speed
+        if due < now - max_lag_s:
+            self._pace_origin = (now, self.time_us)
+        while (remaining := due - time.monotonic()) > 0:
+            select.select([self.monitor.sock], [], [], remaining)
+            for m in self.monitor.receive():
+                self._handle_monitor(m)
+
     def run(self) -> ServerStats:
         wall0 = time.monotonic()
         if self.lockstep:
@@ -434,8 +433,6 @@ class SimServer:
         frame = 0
         next_wall = time.monotonic()
         while self.duration_s is None or self.time_us < self.duration_s * 1e6 - 1:
-            if self.lockstep and self.speed != math.inf:
-                self._pace()
             now = time.monotonic()
             self._heartbeat(now)
             self._apply_due_faults()
@@ -464,6 +461,8 @@ class SimServer:
             self.advance()
             frame += 1
             self.stats.frames = frame
+            if self.lockstep and self.speed != math.inf:
+                self._pace()                        # the next frame waits until it is due
         self._send_truth()
         self.stats.sim_time_s = self.time_us / 1e6
         self.stats.wall_time_s = time.monotonic() - wall0

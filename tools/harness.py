@@ -112,19 +112,20 @@ class Rig:
 
     def start(self) -> "Rig":
         o = self.options
-        speed = ["--speed", o.speed] if o.speed is not None and not o.realtime else []
         sitl_args = ["--vehicle", o.vehicle, "--sim", f"127.0.0.1:{self.sim_port}",
-                     "--monitor", f"127.0.0.1:{self.gcs.port}", "--seed", str(o.seed), "--json", *speed, *o.sitl_args]
+                     "--monitor", f"127.0.0.1:{self.gcs.port}", "--seed", str(o.seed), "--json", *o.sitl_args]
         if o.duration_s is not None:
             sitl_args += ["--duration", str(o.duration_s)]
         ap_args = ["--vehicle", o.vehicle, "--sim", f"127.0.0.1:{self.sim_port}",
-                   "--gcs", f"127.0.0.1:{self.gcs.port}", "--state-dir", str(self.state_dir), *speed,
-                   *o.autopilot_args]
+                   "--gcs", f"127.0.0.1:{self.gcs.port}", "--state-dir", str(self.state_dir), *o.autopilot_args]
         for name, value in o.params.items():
             ap_args += ["--param", f"{name}={value}"]
         if o.realtime:
             sitl_args.append("--realtime")
             ap_args.append("--realtime")
+        elif o.speed is not None:                     # a --speed among the caller's own options wins
+            sitl_args += [] if "--speed" in o.sitl_args else ["--speed", o.speed]
+            ap_args += [] if "--speed" in o.autopilot_args else ["--speed", o.speed]
         self._ap_args = ap_args
         self.sitl = self._python("sitl", sitl_args)
         self.autopilot = self._python("autopilot", ap_args)

@@ -57,7 +57,8 @@ from pathlib import Path
 import yaml
 
 from .files import SCENARIO_DIR, shipped
-from .harness import ChildExited, Rig, RigOptions
+from .harness import ChildExited
+from .harness import REPO, Rig, RigOptions
 from .udpproxy import Impairment, UdpProxy
 
 # ArduSub custom-mode numbers (docs/ARCHITECTURE.md).

@@ -15,8 +15,8 @@ import math
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from ..coordination import modes
 from .udp import MavlinkUdp
+from .px4 import landed_state, px4_custom_mode
 
 # MAV_MODE_FLAG bits ArduSub sets.
 _BASE_MODE = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
@@ -53,28 +53,6 @@ DATA_STREAM_GROUPS = {
 # Sent whatever a GCS asks: a vehicle that stops its heartbeat is a lost vehicle.
 _ALWAYS = ("HEARTBEAT",)
 
-# Our modes in PX4's numbering (main mode, AUTO sub-mode), for ground stations that read HEARTBEAT.custom_mode
-# the PX4 way (MAVSDK with MAV_AUTOPILOT_GENERIC: --gcs-px4). SURFACE takes LAND's place, as ArduSub's SURFACE
-# takes ArduCopter's LAND number; docs/CLIENTS.md lists what has no PX4 counterpart.
-PX4_CUSTOM_MODES = {modes.MANUAL: (1, 0), modes.ALT_HOLD: (2, 0), modes.POSHOLD: (4, 3), modes.AUTO: (4, 4),
-                    modes.SURFACE: (4, 6), modes.GUIDED: (6, 0), modes.STABILIZE: (7, 0)}
-
-
-def px4_custom_mode(number: int) -> int:
-    """HEARTBEAT.custom_mode in PX4's layout (main mode bits 16-23, sub-mode 24-31); 0 if it has none."""
-    main, sub = PX4_CUSTOM_MODES.get(number, (0, 0))
-    return main << 16 | sub << 24
-
-
-def landed_state(depth_m: float | None, surfaced_depth_m: float, surfacing: bool) -> int:
-    """EXTENDED_SYS_STATE.landed_state for a submarine: the surface is its ground. Surfaced (no deeper than
-    SURF_DEPTH_M) is ON_GROUND, submerged IN_AIR, rising in SURFACE mode LANDING; UNDEFINED before a depth."""
-    if depth_m is None or not math.isfinite(depth_m):
-        return mavlink.MAV_LANDED_STATE_UNDEFINED
-    if depth_m <= surfaced_depth_m:
-        return mavlink.MAV_LANDED_STATE_ON_GROUND
-    return mavlink.MAV_LANDED_STATE_LANDING if surfacing else mavlink.MAV_LANDED_STATE_IN_AIR
-
 
 class GroundStationLink:
     def __init__(self, link: MavlinkUdp, vehicle):
@@ -83,10 +61,10 @@ class GroundStationLink:
         self.intervals_s = {name: 1.0 / hz for name, hz in DEFAULT_STREAMS_HZ.items()}
         self._next_due = {name: 0.0 for name in self.intervals_s}
         self.unhandled = 0
+        self.px4_mode_peers: set = set()                  # --gcs-px4: these get PX4's custom_mode numbering
         self.refused = 0                                  # hostile or malformed values, dropped
         self.last_heartbeat_s: float | None = None        # last GCS heartbeat, autopilot time
         self.services = []                                # objects with handle(msg, now) -> bool
-        self.px4_mode_peers: set = set()                  # --gcs-px4: these get PX4's custom_mode numbering
         self._handlers = {
             "COMMAND_LONG": self._command_long,
             "COMMAND_INT": self._command_int,
@@ -170,9 +148,8 @@ class GroundStationLink:
         elif nav is None:
             return False
         elif name == "EXTENDED_SYS_STATE":
-            surfacing = v.modes.mode.number == modes.SURFACE
             self.link.send(mav.extended_sys_state_encode(
-                mavlink.MAV_VTOL_STATE_UNDEFINED, landed_state(nav.depth_m, v.params["SURF_DEPTH_M"], surfacing)))
+                mavlink.MAV_VTOL_STATE_UNDEFINED, landed_state(nav.depth_m, v.params["SURF_DEPTH_M"], v.modes.mode.number)))
         elif name == "ATTITUDE":
             p, q, r = nav.body_rate_rad_s
             self.link.send(mav.attitude_encode(boot_ms, nav.roll_rad, nav.pitch_rad, nav.yaw_rad, p, q, r))
