@@ -30,7 +30,7 @@ from .adaptive import all_params as adaptive_params
 from .adaptive import layer as adaptive_layer
 from .adaptive.layer import AdaptiveLayer
 from .control import predictive, selftuning, supervisor
-from .clock import LockstepClock, MonotonicClock
+from .clock import LockstepClock, MonotonicClock, Pacer
 from .control import layer as control_layer
 from .control.allocation import Allocator
 from .coordination import modes as modes_module
@@ -41,6 +41,7 @@ from .guidance.executor import CurrentChanged, ItemReached, MissionFinished
 from .guidance.predictor import ManoeuvringPredictor
 from .links.gcs import DEFAULT_STREAMS_HZ, STREAM_IDS, GroundStationLink
 from .links.param_protocol import ParamProtocol, ftp_nak_reply, preflight_storage
+from .links.px4 import mode_from_px4
 from .links.simlink import SensorInbox
 from .links.udp import MavlinkUdp
 from .mission import items as mission_items
@@ -72,10 +73,6 @@ CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT | mavlink.MAV_PROT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
-# PX4 main modes (custom_mode bits 16-23) and AUTO sub-modes (bits 24-31), for MAVSDK (see docs/MISSIONS.md).
-PX4_MODES = {(1, 0): modes_module.MANUAL, (2, 0): modes_module.ALT_HOLD, (3, 0): modes_module.POSHOLD,
-             (4, 3): modes_module.POSHOLD, (4, 4): modes_module.AUTO, (6, 0): modes_module.GUIDED,
-             (7, 0): modes_module.STABILIZE}
 
 
 def all_param_defs() -> list[ParamDef]:
@@ -87,9 +84,10 @@ def all_param_defs() -> list[ParamDef]:
 
 class Autopilot:
     def __init__(self, params: ParamRegistry, frame, sim: MavlinkUdp, gcs: MavlinkUdp, lockstep: bool = True,
-                 state_dir: Path | None = None, vehicle_file: Path | None = None):
+                 state_dir: Path | None = None, vehicle_file: Path | None = None, speed: float = math.inf):
         self.params = params
         self.lockstep = lockstep
+        self.pacer = Pacer(speed)                    # --speed: a lockstep frame waits until it is due
         self.clock = LockstepClock() if lockstep else MonotonicClock()
         self.sim = sim
         self.inbox = SensorInbox()
@@ -311,6 +309,9 @@ class Autopilot:
                 self.inbox.time_s = self._last_answered_usec * 1e-6
                 self.inbox.frame_time_usec = self._last_answered_usec
                 return
+            wait_s = self.pacer.wait_s(self.inbox.time_s, time.monotonic())
+            if wait_s > 0.0:
+                time.sleep(wait_s)                          # --speed: not due yet (at most a frame period)
             self.clock.advance_to(self.inbox.time_s)
             self.scheduler.tick(self.clock.now())
             self._reply(self.inbox.frame_time_usec)
@@ -410,6 +411,12 @@ class Autopilot:
                "LAW_H": float(supervisor.LAW_INDEX[c.heading.switch.active]),
                "LAW_D": float(supervisor.LAW_INDEX[c.depth.switch.active])}
         out.update(self.adaptive.named_values())
+        sp = self._setpoints                                 # the set-points flown, for plots (tools/plot.py)
+        if sp is not None and self.modes.armed:
+            if sp.depth_m is not None:
+                out["SP_DEP"] = sp.depth_m
+            if sp.heading_rad is not None:
+                out["SP_HDG"] = math.degrees(sp.heading_rad) % 360.0
         return out
 
     def nav_controller_message(self):
@@ -496,7 +503,7 @@ class Autopilot:
         custom, sub = int(p[1]), int(p[2])
         if sub:
             # MAVSDK (PX4 numbering) puts a sub-mode in param3; ArduSub never does.
-            number = PX4_MODES.get((custom, sub))
+            number = mode_from_px4(custom, sub)
             if number is None:
                 return mavlink.MAV_RESULT_DENIED
             return self.set_mode(number)

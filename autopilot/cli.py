@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import signal
 import sys
@@ -11,10 +12,10 @@ from pathlib import Path
 
 from .app import Autopilot, all_param_defs
 from .control.allocation import load_frame
+from .files import PARAMS_DIR
 from .links.udp import MavlinkUdp, load_signing_key
 from .params import ParamError, ParamRegistry, load_yaml_defaults
 
-PARAMS_DIR = Path(__file__).resolve().parent.parent / "params"
 VEHICLE_DIR = PARAMS_DIR / "vehicles"
 
 
@@ -38,16 +39,33 @@ def parse_param(text: str) -> tuple[str, str]:
     return name.strip(), value.strip()
 
 
+def parse_speed(text: str) -> float:
+    """--speed N|max: a positive factor, or max (inf)."""
+    try:
+        value = math.inf if text == "max" else float(text)
+    except ValueError:
+        value = math.nan
+    if not 0 < value <= math.inf:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive number or max")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="auv-autopilot", description=__doc__)
     p.add_argument("--sim", type=parse_address, default=("127.0.0.1", 14560),
                    help="sitl's sim-link address, default 127.0.0.1:14560")
     p.add_argument("--gcs", type=parse_address, action="append", default=None,
                    help="send telemetry to this ground station HOST:PORT; repeatable (default 127.0.0.1:14550)")
+    p.add_argument("--gcs-px4", type=parse_address, action="append", default=[], metavar="HOST:PORT",
+                   help="a ground station that reads modes the PX4 way (MAVSDK: telemetry.flight_mode): like --gcs, "
+                        "with HEARTBEAT.custom_mode in PX4's numbering; repeatable (docs/CLIENTS.md)")
     p.add_argument("--gcs-bind", type=parse_address, default=("127.0.0.1", 0),
                    help="address the ground-station socket binds (default: any free loopback port)")
     p.add_argument("--vehicle", default="arctic", help="frame (thruster geometry): a vehicle name or YAML path")
     p.add_argument("--realtime", action="store_true", help="run on the wall clock instead of lockstep")
+    p.add_argument("--speed", type=parse_speed, default=None, metavar="N|max",
+                   help="lockstep paced at N times real time (default 1, as a vehicle): a frame is handled no "
+                        "earlier than its time; max: as fast as sitl sends them")
     p.add_argument("--param", type=parse_param, action="append", default=[], metavar="NAME=VALUE",
                    help="override a parameter default for this run; repeatable")
     p.add_argument("--defaults", default=str(PARAMS_DIR / "autopilot.yaml"),
@@ -65,7 +83,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    gcs_outputs = args.gcs or [("127.0.0.1", 14550)]
+    gcs_outputs = (args.gcs or ([] if args.gcs_px4 else [("127.0.0.1", 14550)])) + args.gcs_px4
+    if args.realtime and args.speed is not None:
+        print("auv-autopilot: --speed paces lockstep; --realtime runs on the wall clock (choose one)", file=sys.stderr)
+        return 2
     params = ParamRegistry(all_param_defs())
     state_dir = Path(args.state_dir) if args.state_dir else default_state_dir()
     try:
@@ -86,7 +107,8 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, ValueError) as exc:
         print(f"auv-autopilot: {exc}", file=sys.stderr)
         return 2
-    app = Autopilot(params, frame, sim, gcs, lockstep=not args.realtime, state_dir=state_dir, vehicle_file=vehicle)
+    app = Autopilot(params, frame, sim, gcs, lockstep=not args.realtime, state_dir=state_dir, vehicle_file=vehicle,
+                    speed=args.speed or 1.0)
     try:
         app.param_store.load(params)
         if app.param_store.unknown:
@@ -96,6 +118,7 @@ def main(argv: list[str] | None = None) -> int:
         # Never overwritten silently: the next save keeps the bad file aside (ParamStore).
         print(f"auv-autopilot: saved parameters not loaded: {exc}", file=sys.stderr)
     app.param_store.attach(params)
+    app.gcs.px4_mode_peers = set(args.gcs_px4)
     app.load_mission()
     app.scheduler.keep_cycle_times = args.stats_json
     outs = ", ".join(f"{h}:{p}" for h, p in gcs_outputs)

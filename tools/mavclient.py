@@ -34,6 +34,8 @@ from autopilot.params import from_real32  # noqa: E402
 from pymavlink import mavutil, mavwp  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mavlink  # noqa: E402
 
+from .qgcplan import load_plan, save_plan  # noqa: E402
+
 DEFAULT_CONNECTION = "udpin:127.0.0.1:14550"
 
 # ArduSub's custom modes: what MAVProxy and pymavlink show for MAV_TYPE_SUBMARINE (docs/ARCHITECTURE.md).
@@ -301,6 +303,7 @@ class VehicleClient:
         self.link.send(count_msg)
         last_sent = count_msg
         misses = 0
+        last_seq = None
         while True:
             msg = self.wait(("MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"), timeout_s,
                             lambda m: getattr(m, "mission_type", 0) == mission_type)
@@ -315,19 +318,22 @@ class VehicleClient:
                 if msg.type != mavlink.MAV_MISSION_ACCEPTED:
                     self.recv(0.1)
                     why = self._texts_since(n_texts)
-                    raise Refused(f"mission refused: {enum_name('MAV_MISSION_RESULT', msg.type)}"
-                                  + (f" ({why})" if why else ""))
+                    where = "" if last_seq is None else f" at item {last_seq} ({describe_item(items[last_seq])})"
+                    raise Refused(f"mission refused: {enum_name('MAV_MISSION_RESULT', msg.type)}{where}"
+                                  + (f"; the vehicle says: {why}" if why else ""))
                 return
             if not 0 <= msg.seq < len(items):
                 continue
             it = items[msg.seq]
+            last_seq = msg.seq
             legacy = msg.get_type() == "MISSION_REQUEST"
             last_sent = self._item_message(it, msg.seq, mission_type, legacy)
             self.link.send(last_sent)
 
     def _item_message(self, it, seq: int, mission_type: int, legacy: bool):
         frame = int(it.frame)
-        if legacy:
+        # MISSION_ITEM_INT cannot carry a non-finite coordinate: the float form lets the vehicle judge it.
+        if legacy or not (math.isfinite(it.x) and math.isfinite(it.y)):
             return self.mav.mission_item_encode(self.target_system, self.target_component, seq, frame,
                                                 int(it.command), int(it.current), int(it.autocontinue),
                                                 it.param1, it.param2, it.param3, it.param4, it.x, it.y, it.z,
@@ -388,6 +394,14 @@ class VehicleClient:
         raise NoVehicle("mission clear: no MISSION_ACK")
 
 
+def describe_item(it) -> str:
+    """One mission item in words, as a refusal names it."""
+    command = enum_name("MAV_CMD", int(it.command)).removeprefix("MAV_CMD_")
+    frame = enum_name("MAV_FRAME", int(it.frame)).removeprefix("MAV_FRAME_")
+    return (f"{command} frame {frame}, params {it.param1:g} {it.param2:g} {it.param3:g} {it.param4:g}, "
+            f"x {it.x:g} y {it.y:g} z {it.z:g}")
+
+
 def _e7(deg: float) -> int:
     return int(round(deg * 1e7)) if math.isfinite(deg) else 0
 
@@ -413,7 +427,10 @@ def item_from_int(msg):
 
 # ----------------------------------------------------------------------------- files
 def load_mission_file(path: str | os.PathLike) -> list:
-    """A QGC WPL 110 file through mavwp: MISSION_ITEM messages, float degrees, seq as in the file."""
+    """A mission file as MISSION_ITEM messages, float degrees: a QGroundControl ``.plan``
+    (tools/qgcplan.py), else QGC WPL 110 through mavwp, seq as in the file."""
+    if Path(path).suffix.lower() == ".plan":
+        return load_plan(path)
     loader = mavwp.MAVWPLoader()
     try:
         loader.load(str(path))
@@ -428,7 +445,11 @@ def _num(v: float) -> str:
 
 
 def save_mission_file(path: str | os.PathLike, items) -> None:
-    """QGC WPL 110, mavwp's column layout, with every digit (mavwp.save's %f keeps 6 decimals: 0.1 m)."""
+    """A ``.plan`` path gets QGroundControl's plan (tools/qgcplan.py); any other QGC WPL 110, mavwp's
+    column layout, with every digit (mavwp.save's %f keeps 6 decimals: 0.1 m)."""
+    if Path(path).suffix.lower() == ".plan":
+        save_plan(path, items)
+        return
     loader = mavwp.MAVWPLoader()
     for it in items:
         loader.add(it)

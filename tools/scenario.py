@@ -56,10 +56,10 @@ from pathlib import Path
 
 import yaml
 
+from .files import SCENARIO_DIR, shipped
+from .harness import ChildExited
 from .harness import REPO, Rig, RigOptions
 from .udpproxy import Impairment, UdpProxy
-
-SCENARIO_DIR = REPO / "params" / "scenarios"
 
 # ArduSub custom-mode numbers (docs/ARCHITECTURE.md).
 MODES = {"STABILIZE": 0, "ACRO": 1, "ALT_HOLD": 2, "DEPTH_HOLD": 2, "AUTO": 3, "GUIDED": 4, "CIRCLE": 7,
@@ -375,10 +375,7 @@ def load_scenario(path) -> Scenario:
 
 def resolve(name_or_path) -> Path:
     """A scenario path, or a name under params/scenarios/ (``dive-hold``)."""
-    p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml") or p.exists():
-        return p
-    return SCENARIO_DIR / f"{name_or_path}.yaml"
+    return shipped(name_or_path, SCENARIO_DIR, (".yaml",))
 
 
 # -- running --------------------------------------------------------------------
@@ -661,8 +658,9 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None) -> dict:
     except (TimeoutError, OSError, RuntimeError) as exc:
         failures.append(f"run: {exc}")
         rig.stop()
-        tail = rig.stderr().strip().splitlines()[-6:]
-        failures += [f"  {line}" for line in tail]
+        if not isinstance(exc, ChildExited):             # that one names the child and its stderr already
+            tail = rig.stderr().strip().splitlines()[-6:]
+            failures += [f"  {line}" for line in tail]
     finally:
         if tmp is not None:
             Path(tmp.name).unlink(missing_ok=True)

@@ -16,6 +16,7 @@ import math
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from .udp import MavlinkUdp
+from .px4 import landed_state, px4_custom_mode
 
 # MAV_MODE_FLAG bits ArduSub sets.
 _BASE_MODE = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
@@ -33,13 +34,14 @@ DEFAULT_STREAMS_HZ = {
     "HOME_POSITION": 0.2,
     "NAMED_VALUE_FLOAT": 2.0,
     "NAV_CONTROLLER_OUTPUT": 2.0,
+    "EXTENDED_SYS_STATE": 1.0,
 }
 STREAM_IDS = {getattr(mavlink, f"MAVLINK_MSG_ID_{name}"): name for name in DEFAULT_STREAMS_HZ}
 
 # REQUEST_DATA_STREAM groups (MAV_DATA_STREAM) -> the streams they govern.
 DATA_STREAM_GROUPS = {
     mavlink.MAV_DATA_STREAM_EXTENDED_STATUS: ("SYS_STATUS", "MISSION_CURRENT", "EKF_STATUS_REPORT",
-                                              "NAV_CONTROLLER_OUTPUT"),
+                                              "NAV_CONTROLLER_OUTPUT", "EXTENDED_SYS_STATE"),
     mavlink.MAV_DATA_STREAM_POSITION: ("GLOBAL_POSITION_INT", "LOCAL_POSITION_NED"),
     mavlink.MAV_DATA_STREAM_EXTRA1: ("ATTITUDE",),
     mavlink.MAV_DATA_STREAM_EXTRA2: ("VFR_HUD",),
@@ -59,6 +61,7 @@ class GroundStationLink:
         self.intervals_s = {name: 1.0 / hz for name, hz in DEFAULT_STREAMS_HZ.items()}
         self._next_due = {name: 0.0 for name in self.intervals_s}
         self.unhandled = 0
+        self.px4_mode_peers: set = set()                  # --gcs-px4: these get PX4's custom_mode numbering
         self.refused = 0                                  # hostile or malformed values, dropped
         self.last_heartbeat_s: float | None = None        # last GCS heartbeat, autopilot time
         self.services = []                                # objects with handle(msg, now) -> bool
@@ -85,8 +88,17 @@ class GroundStationLink:
         state = mavlink.MAV_STATE_ACTIVE if v.modes.armed else mavlink.MAV_STATE_STANDBY
         if v.failsafe_active():
             state = mavlink.MAV_STATE_CRITICAL
-        self.link.send(self.link.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC,
-                                                      base, v.modes.mode.number, state))
+        number = v.modes.mode.number
+        heartbeat = self.link.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC,
+                                                   base, number, state)
+        if not self.px4_mode_peers:
+            self.link.send(heartbeat)
+            return
+        px4 = self.link.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC,
+                                             base, px4_custom_mode(number), state)
+        self.link.send_bytes(heartbeat.pack(self.link.mav),
+                             [p for p in self.link.peers if p not in self.px4_mode_peers])
+        self.link.send_bytes(px4.pack(self.link.mav), [p for p in self.link.peers if p in self.px4_mode_peers])
 
     def send_streams(self, now_s: float) -> None:
         for name, interval in self.intervals_s.items():
@@ -135,6 +147,9 @@ class GroundStationLink:
                                                         f["terrain_alt_variance"], 0.0))
         elif nav is None:
             return False
+        elif name == "EXTENDED_SYS_STATE":
+            self.link.send(mav.extended_sys_state_encode(
+                mavlink.MAV_VTOL_STATE_UNDEFINED, landed_state(nav.depth_m, v.params["SURF_DEPTH_M"], v.modes.mode.number)))
         elif name == "ATTITUDE":
             p, q, r = nav.body_rate_rad_s
             self.link.send(mav.attitude_encode(boot_ms, nav.roll_rad, nav.pitch_rad, nav.yaw_rad, p, q, r))
