@@ -39,7 +39,9 @@ from .coordination.faults import Action, FaultInputs, FaultMonitor, load_nominal
 from .coordination.modes import AUTO, GUIDED, SURFACE, ModeManager
 from .guidance.executor import CurrentChanged, ItemReached, MissionFinished
 from .guidance.predictor import ManoeuvringPredictor
+from .links import intake as intake_module
 from .links.gcs import DEFAULT_STREAMS_HZ, STREAM_IDS, GroundStationLink
+from .links.intake import Intake
 from .links.param_protocol import ParamProtocol, ftp_nak_reply, preflight_storage
 from .links.simlink import SensorInbox
 from .links.udp import MavlinkUdp
@@ -67,6 +69,7 @@ HEALTH_PERIOD_S = 0.1     # fault persistence is 0.5 s: a 0.1 s old health keeps
 # Lockstep frames are one period apart (a re-sent frame repeats its time). A frame stamped
 # before the last answered one, or this far after it, is not from the plant's clock: refused.
 MAX_FRAME_STEP_S = 5.0
+SIM_RX_MAX = 64           # sim datagrams read per pass (sitl sends one a frame; the socket takes only sitl's)
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
@@ -82,7 +85,7 @@ def all_param_defs() -> list[ParamDef]:
     """Every parameter the autopilot declares, in a stable order (the MAVLink index)."""
     return [*PARAMS, *modes_module.PARAMS, *faults_module.PARAMS, *control_layer.PARAMS, *adaptive_layer.PARAMS, *adaptive_params(),
             *selftuning.PARAMS, *predictive.PARAMS, *supervisor.PARAMS, *NAV_PARAMS, *mission_items.PARAMS,
-            *guidance.PARAMS]
+            *guidance.PARAMS, *intake_module.PARAMS]
 
 
 class Autopilot:
@@ -113,11 +116,13 @@ class Autopilot:
         self._health_time_s = -1.0
         self._setpoints = None                       # the last cycle's guidance output (adaptive layer, telemetry)
         self.gcs = GroundStationLink(gcs, self)
-        self.param_service = ParamProtocol(params, gcs.send, self.gcs.statustext)
+        # Each cycle: the sim link first, then ground-station input within its budget (links/intake.py).
+        self.gcs_intake = Intake(gcs, params)
+        self.param_service = ParamProtocol(params, gcs.send, self.gcs.refusal_text)
         self.mission_service = MissionProtocol(
             self.mission_store, gcs.send, mission_items.validator_from_params(params), params=params,
-            statustext=self.gcs.statustext, on_mission_changed=self._mission_changed,
-            on_set_current=self._mission_set_current)
+            statustext=self.gcs.refusal_text, on_mission_changed=self._mission_changed,
+            on_set_current=self._mission_set_current, allow_reply=self.gcs.allow_reply)
         self.gcs.services = [self.param_service, self.mission_service]
         self.reboot_requested = False
         self.shutdown_requested = False
@@ -278,6 +283,9 @@ class Autopilot:
         # time (a person, MAVProxy, MAVSDK): their timeouts, retries and pacing
         # run on the wall clock, also in lockstep.
         now_s = time.monotonic()
+        self.gcs_intake.new_cycle()
+        self.gcs.link.peer_expiry_s = self.params["GCS_PEER_TMO_S"]
+        self.gcs.link.expire_peers(now_s)
         self.param_service.tick(now_s)
         self.mission_service.tick(now_s)
         if self.param_store is not None:
@@ -368,6 +376,13 @@ class Autopilot:
             "send_errors": self.sim.send_errors + self.gcs.link.send_errors,
             "gcs_refused": self.gcs.refused,
             "gcs_handler_errors": self.gcs_handler_errors,
+            "gcs_rx": self.gcs_intake.stats(),
+            "gcs_rx_dropped": self.gcs_intake.drops,
+            "sim_rx_dropped": self.sim.kernel_drops,
+            "gcs_peers": len(self.gcs.link.peers), "gcs_peers_expired": self.gcs.link.peers_expired,
+            "gcs_peers_refused": self.gcs.link.peers_refused,
+            "gcs_requests_unanswered": self.gcs.replies.refused, "gcs_texts_suppressed": self.gcs.texts.refused,
+            "param_lists_coalesced": self.param_service.stats["lists_coalesced"],
             "armed": self.modes.armed,
             "mode": self.modes.mode.number,
             "faults": self.faults.report(),
@@ -381,7 +396,8 @@ class Autopilot:
         return self.scheduler.load
 
     def dropped_packets(self) -> int:
-        return self.sim.bad_packets + self.gcs.link.bad_packets + self.refused_frames
+        return (self.sim.bad_packets + self.gcs.link.bad_packets + self.refused_frames
+                + self.sim.kernel_drops + self.gcs_intake.drops)
 
     def commands(self) -> list[float]:
         return [float(c) for c in self._commands]
@@ -609,18 +625,22 @@ class Autopilot:
 
     # -- the shell loop ---------------------------------------------------
     def _service_links(self) -> None:
+        """The sim link first; then ground-station input within this cycle's budget."""
         now = time.monotonic()                    # see _services: the GCS side lives on the wall clock
-        for msg in self.gcs.link.receive():
-            try:
-                self.gcs.handle(msg, now)
-            except Exception as exc:       # a handler bug must not take the vehicle down: count, report once
-                self.gcs_handler_errors += 1
-                if self.gcs_handler_errors == 1:
-                    traceback.print_exception(exc, file=sys.stderr)
-                    self.gcs.statustext(mavlink.MAV_SEVERITY_CRITICAL, f"GCS {msg.get_type()} failed: {type(exc).__name__}")
-        for msg in self.sim.receive():
+        for msg in self.sim.receive(max_datagrams=SIM_RX_MAX):
             if self.inbox.take(msg):
                 self.on_frame()
+        if not self.gcs_intake.exhausted:
+            self.gcs_intake.service(self._gcs_message, now_s=now)
+
+    def _gcs_message(self, msg) -> None:
+        try:
+            self.gcs.handle(msg, time.monotonic())
+        except Exception as exc:       # a handler bug must not take the vehicle down: count, report once
+            self.gcs_handler_errors += 1
+            if self.gcs_handler_errors == 1:
+                traceback.print_exception(exc, file=sys.stderr)
+                self.gcs.statustext(mavlink.MAV_SEVERITY_CRITICAL, f"GCS {msg.get_type()} failed: {type(exc).__name__}")
 
     def run(self, stop=lambda: False) -> None:
         """Serve both links until ``stop()`` is true or a reboot / shutdown is asked for."""
@@ -628,7 +648,7 @@ class Autopilot:
         next_tick = time.monotonic()
         last_hello = 0.0
         last_idle_heartbeat = 0.0
-        socks = [self.sim.sock, self.gcs.link.sock]
+        sim_only, both = [self.sim.sock], [self.sim.sock, self.gcs.link.sock]
         while not (stop() or self.reboot_requested or self.shutdown_requested):
             now_wall = time.monotonic()
             if now_wall - last_hello >= 1.0:
@@ -637,9 +657,9 @@ class Autopilot:
                 self.sim.send(self.sim.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC,
                                                             0, 0, mavlink.MAV_STATE_ACTIVE))
             timeout = 0.1 if self.lockstep else max(0.0, next_tick - now_wall)   # 0.1: sim link loss seen in time
-            ready, _, _ = select.select(socks, [], [], timeout)
-            if ready:
-                self._service_links()
+            # A spent ground-station budget leaves its input in the socket until the next cycle.
+            select.select(sim_only if self.gcs_intake.exhausted else both, [], [], timeout)
+            self._service_links()
             silent_s = now_wall - self._last_frame_wall
             if self.inbox.frames and silent_s > self.params["SIM_LINK_TMO_S"] and not self._sim_link_lost:
                 self._sim_link_lost = True

@@ -80,6 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         frame = load_frame(vehicle)
         sim = MavlinkUdp(("127.0.0.1", 0), [args.sim])
+        sim.accept_only_output()
         gcs = MavlinkUdp(args.gcs_bind, gcs_outputs)
         if args.signing_key:
             gcs.setup_signing(load_signing_key(args.signing_key))
@@ -105,6 +106,8 @@ def main(argv: list[str] | None = None) -> int:
           file=sys.stderr, flush=True)
     stopping = []
     signal.signal(signal.SIGTERM, lambda *_: stopping.append(1))
+    if args.stats_json:   # the figures so far, on demand (benches read cycle counts over a window)
+        signal.signal(signal.SIGUSR1, lambda *_: print(json.dumps(app.statistics()), flush=True))
     try:
         app.run(stop=lambda: bool(stopping))
     except KeyboardInterrupt:

@@ -43,6 +43,10 @@ from .sensors import SensorSuite
 from .thrusters import ThrusterBank
 
 SITL_COMPONENT_ID = mavlink.MAV_COMP_ID_IMU      # 200: "the sensors"
+# The monitor's turn: once a frame, and every MONITOR_TURN_S of wall time while a frame waits for the autopilot.
+MONITOR_TURN_S = 0.02
+MONITOR_RX_PER_TURN = 32       # monitor datagrams handled per turn; the rest wait in the socket
+PARAM_LIST_PER_TURN = 10       # PARAM_VALUEs of a list request sent per turn
 EARTH_RADIUS_M = 6378137.0
 
 
@@ -66,13 +70,15 @@ class ServerStats:
 class UdpPeerSocket:
     """One bound UDP socket, a MAVLink codec, and the peers it sends to."""
 
-    def __init__(self, bind: tuple[str, int], peers: list[tuple[str, int]] = (), learn_peers: bool = True):
+    def __init__(self, bind: tuple[str, int], peers: list[tuple[str, int]] = (), learn_peers: bool = True,
+                 max_learned: int = 16):
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
         self.sock.bind(bind)
         self.sock.setblocking(False)
         self.peers = list(peers)
         self.learn_peers = learn_peers
+        self.max_peers = len(self.peers) + max_learned      # bounded: a flood from many ports adds no sends
         self.mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=SITL_COMPONENT_ID)
         self.mav.robust_parsing = True
         self.bad_packets = 0
@@ -94,16 +100,19 @@ class UdpPeerSocket:
             except OSError:                # a peer that went away must not stop the plant: count it, go on
                 self.send_errors += 1
 
-    def receive(self) -> list:
+    def receive(self, max_datagrams: int | None = None) -> list:
+        """Messages from the waiting datagrams, at most ``max_datagrams`` of them (the rest wait)."""
         out = []
-        while True:
+        self.datagrams_read = 0
+        while max_datagrams is None or self.datagrams_read < max_datagrams:
             try:
                 data, addr = self.sock.recvfrom(65535)
             except (BlockingIOError, InterruptedError):
                 return out
             except OSError:
                 return out                # e.g. ICMP port unreachable reported on a later call
-            if self.learn_peers and addr not in self.peers:
+            self.datagrams_read += 1
+            if self.learn_peers and addr not in self.peers and len(self.peers) < self.max_peers:
                 self.peers.append(addr)
             msgs = self.mav.parse_buffer(data) or []
             for m in msgs:
@@ -111,6 +120,7 @@ class UdpPeerSocket:
                     self.bad_packets += 1
                 else:
                     out.append(m)
+        return out
 
 
 HIL_ACC = 0x7
@@ -176,6 +186,13 @@ class SimServer:
         self._next_fault = 0
         self.param_changes = 0
         self._last_gps = None
+        # The monitor link (ground truth out, SIM_* parameters in) is served after the sim link and
+        # within a per-frame budget, so no flood on it delays a physics step.
+        self._monitor_left = MONITOR_RX_PER_TURN
+        self._monitor_turn_wall = 0.0
+        self._param_list: list[str] = []      # PARAM_VALUEs of a list request still to send, paced per turn
+        self.stats.extra["monitor_deferred"] = 0
+        self.stats.extra["param_lists_coalesced"] = 0
 
     # -- parameters and faults -------------------------------------------
     def _init_params(self, c: CurrentSettings) -> None:
@@ -251,8 +268,10 @@ class SimServer:
     def _handle_monitor(self, m) -> None:
         kind = m.get_type()
         if kind == "PARAM_REQUEST_LIST" and self._for_me(m):
-            for d in self.params.defs:
-                self.monitor.send(self._param_value(d.name))
+            if self._param_list:                      # one list at a time: a repeat joins the one being sent
+                self.stats.extra["param_lists_coalesced"] += 1
+            else:
+                self._param_list = [d.name for d in self.params.defs]
         elif kind == "PARAM_REQUEST_READ" and self._for_me(m):
             name = _param_id(m.param_id)
             if m.param_index >= 0:
@@ -375,7 +394,7 @@ class SimServer:
     def _take_reply(self, expect_us: int | None) -> bool:
         """Read the sim socket; True when the reply for ``expect_us`` arrived."""
         answered = False
-        for m in self.sim.receive():
+        for m in self.sim.receive(max_datagrams=64):
             if m.get_type() != "HIL_ACTUATOR_CONTROLS":
                 continue
             if expect_us is None or m.time_usec == expect_us:
@@ -387,13 +406,37 @@ class SimServer:
                 answered = True
             else:
                 self.stats.stale_replies += 1
-        for m in self.monitor.receive():
-            self._handle_monitor(m)
+        if self._monitor_left > 0:
+            msgs = self.monitor.receive(max_datagrams=self._monitor_left)
+            self._monitor_left -= max(1, self.monitor.datagrams_read)
+            for m in msgs:
+                self._handle_monitor(m)
         return answered
+
+    def _monitor_turn(self, now_wall: float, new_frame: bool = False) -> float:
+        """A new monitor budget and the next values of a parameter list, once a frame and every
+        MONITOR_TURN_S while waiting for the autopilot; returns how long a wait may block before the next."""
+        if new_frame or now_wall - self._monitor_turn_wall >= MONITOR_TURN_S:
+            if self._monitor_left <= 0:
+                self.stats.extra["monitor_deferred"] += 1          # the budget ran out: input waited
+            self._monitor_turn_wall = now_wall
+            self._monitor_left = MONITOR_RX_PER_TURN
+            for name in self._param_list[:PARAM_LIST_PER_TURN]:
+                self.monitor.send(self._param_value(name))
+            del self._param_list[:PARAM_LIST_PER_TURN]
+        if self._monitor_left > 0 and not self._param_list:
+            return math.inf
+        return max(0.0, self._monitor_turn_wall + MONITOR_TURN_S - now_wall)
+
+    def _wait(self, timeout_s: float) -> None:
+        """Sleep until a datagram or ``timeout_s``; the monitor socket only while its budget lasts."""
+        timeout_s = min(timeout_s, self._monitor_turn(time.monotonic()))
+        socks = [self.sim.sock, self.monitor.sock] if self._monitor_left > 0 else [self.sim.sock]
+        select.select(socks, [], [], timeout_s)
 
     def _wait_for_autopilot(self) -> None:
         while not self.sim.peers:
-            select.select([self.sim.sock, self.monitor.sock], [], [], 0.5)
+            self._wait(0.5)
             self._take_reply(None)
 
     def advance(self) -> None:
@@ -419,6 +462,7 @@ class SimServer:
         while self.duration_s is None or self.time_us < self.duration_s * 1e6 - 1:
             now = time.monotonic()
             self._heartbeat(now)
+            self._monitor_turn(now, new_frame=True)
             self._apply_due_faults()
             datagram = self._send_sensors()
             if frame % self.truth_every == 0:
@@ -433,7 +477,7 @@ class SimServer:
                         self.sim.send_bytes(datagram)      # the same frame again; the autopilot answers duplicates
                         deadline = time.monotonic() + self.timeout_s
                         remaining = self.timeout_s
-                    select.select([self.sim.sock, self.monitor.sock], [], [], remaining)
+                    self._wait(remaining)
             else:
                 next_wall += self.frame_us / 1e6
                 while True:
@@ -441,7 +485,7 @@ class SimServer:
                     remaining = next_wall - time.monotonic()
                     if remaining <= 0:
                         break
-                    select.select([self.sim.sock, self.monitor.sock], [], [], remaining)
+                    self._wait(remaining)
             self.advance()
             frame += 1
             self.stats.frames = frame
@@ -451,8 +495,8 @@ class SimServer:
         self.stats.bad_packets += self.sim.bad_packets + self.monitor.bad_packets
         self.stats.send_errors = self.sim.send_errors + self.monitor.send_errors
         roll, pitch, yaw = quat_to_euler(np.asarray(self.x[3:7]))
-        self.stats.extra = {"final_depth_m": float(self.x[2]), "final_yaw_deg": math.degrees(yaw),
-                            "param_changes": self.param_changes}
+        self.stats.extra.update({"final_depth_m": float(self.x[2]), "final_yaw_deg": math.degrees(yaw),
+                                 "param_changes": self.param_changes})
         return self.stats
 
 

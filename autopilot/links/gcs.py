@@ -12,9 +12,11 @@ EKF_STATUS_REPORT reaches MAVProxy and MAVExplorer.
 from __future__ import annotations
 
 import math
+import time
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from .intake import ReplyBudget
 from .udp import MavlinkUdp
 
 # MAV_MODE_FLAG bits ArduSub sets.
@@ -62,6 +64,11 @@ class GroundStationLink:
         self.refused = 0                                  # hostile or malformed values, dropped
         self.last_heartbeat_s: float | None = None        # last GCS heartbeat, autopilot time
         self.services = []                                # objects with handle(msg, now) -> bool
+        params = vehicle.params
+        # Replies a flood would multiply (commands, missions) and STATUSTEXT about refusals are rate-bounded.
+        self.replies = ReplyBudget(lambda: params["GCS_REPLY_RATE"])
+        self.texts = ReplyBudget(lambda: params["GCS_TEXT_RATE"], burst_s=0.0)
+        self._texts_summarised = 0
         self._handlers = {
             "COMMAND_LONG": self._command_long,
             "COMMAND_INT": self._command_int,
@@ -78,6 +85,20 @@ class GroundStationLink:
 
     def statustext(self, severity: int, text: str) -> None:
         self.link.send(self.link.mav.statustext_encode(severity, text[:50].encode()))
+
+    def refusal_text(self, severity: int, text: str) -> None:
+        """STATUSTEXT about a refused request, at most GCS_TEXT_RATE a second; the rest are counted and
+        summarised in the next one that goes out."""
+        if not self.texts.allow(time.monotonic()):
+            return
+        suppressed = self.texts.refused - self._texts_summarised
+        if suppressed:
+            self._texts_summarised = self.texts.refused
+            self.statustext(mavlink.MAV_SEVERITY_NOTICE, f"{suppressed} similar messages suppressed")
+        self.statustext(severity, text)
+
+    def allow_reply(self, now_s: float, msg) -> bool:
+        return self.replies.allow(now_s, (msg.get_srcSystem(), msg.get_srcComponent()))
 
     def send_heartbeat(self) -> None:
         v = self.vehicle
@@ -194,13 +215,13 @@ class GroundStationLink:
                                                         msg.get_srcComponent()))
 
     def _command_long(self, msg, now_s: float) -> None:
-        if not self._for_us(msg):
-            return
+        if not self._for_us(msg) or not self.allow_reply(now_s, msg):
+            return                        # over GCS_REPLY_RATE: dropped unanswered (counted), the GCS retries
         params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
         self.ack(msg.command, self.vehicle.command(msg.command, params, None), msg)
 
     def _command_int(self, msg, now_s: float) -> None:
-        if not self._for_us(msg):
+        if not self._for_us(msg) or not self.allow_reply(now_s, msg):
             return
         # x, y are degrees * 1e7 in global frames (MAV_CMD_DO_REPOSITION and friends).
         params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x * 1e-7, msg.y * 1e-7, msg.z)

@@ -87,7 +87,7 @@ class ParamProtocol:
         self._tokens = float(burst)
         self._last_tick_s: float | None = None
         self._quiet = False        # set while a PARAM_SET echoes by itself
-        self.stats = {"list_requests": 0, "sent": 0, "refused_sets": 0}
+        self.stats = {"list_requests": 0, "sent": 0, "refused_sets": 0, "lists_coalesced": 0}
         registry.on_change(self._on_change)
 
     # ------------------------------------------------------------------ API
@@ -137,7 +137,11 @@ class ParamProtocol:
         return ts in (0, self.system_id) and tc in (0, self.component_id)
 
     def _start_list(self, now_s: float) -> None:
-        # A repeated request restarts the list; an index already waiting is not queued twice.
+        # A request while a list is being sent is coalesced into it: the one download answers both
+        # (a client that missed values re-asks them by index), so requests cannot multiply replies.
+        if self._queue:
+            self.stats["lists_coalesced"] += 1
+            return
         for index in range(len(self.registry)):
             if index not in self._queued:
                 self._queue.append(index)

@@ -2,8 +2,10 @@
 
 It sends every message to its configured outputs (``udpout`` peers such as
 MAVProxy on 14550 and MAVSDK on 14540) and to every peer that has sent it a
-packet, so replies go back where requests came from. Whatever fails to parse
-is dropped and counted; nothing a peer sends can raise out of ``receive``.
+packet, so replies go back where requests came from (a bounded table whose
+silent entries expire). Whatever fails to parse is dropped and counted;
+nothing a peer sends can raise out of ``receive`` or ``parse``. Datagrams the
+kernel dropped on a full receive buffer are counted too (``kernel_drops``).
 
 Optional MAVLink 2 signing (``setup_signing``): outgoing packets are signed;
 incoming ones must carry a valid signature, except unsigned HEARTBEATs, which
@@ -16,12 +18,16 @@ from __future__ import annotations
 
 import hashlib
 import socket
+import sys
 import time
 from pathlib import Path
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 MAX_LEARNED_PEERS = 16
+PEER_EXPIRY_S = 30.0                  # a learned peer silent this long is forgotten (GCS_PEER_TMO_S)
+SO_RXQ_OVFL = getattr(socket, "SO_RXQ_OVFL", 40)    # Linux: the socket's drop count with each datagram
+_CMSG_U32 = socket.CMSG_SPACE(4)
 SIGNING_EPOCH_S = 1420070400          # MAVLink 2 signing timestamps count 10 us from 2015-01-01
 UNSIGNED_ADMITTED = frozenset({mavlink.MAVLINK_MSG_ID_HEARTBEAT})
 
@@ -87,6 +93,17 @@ class MavlinkUdp:
         self.send_errors = 0          # datagrams a peer could not take (ICMP unreachable: nobody listening)
         self.received = 0
         self.signing = False
+        self.peer_expiry_s = PEER_EXPIRY_S
+        self._last_heard: dict = {}   # learned peer -> when last heard (monotonic s)
+        self.peers_expired = 0
+        self.peers_refused = 0        # new peers turned away while the table was full of live ones
+        self.kernel_drops = 0         # datagrams the kernel dropped on a full receive buffer
+        self._rx_view = memoryview(bytearray(65536))
+        try:
+            self.sock.setsockopt(socket.SOL_SOCKET, SO_RXQ_OVFL, 1)
+            self._rxq_ovfl = True
+        except OSError:
+            self._rxq_ovfl = False
 
     @property
     def address(self) -> tuple[str, int]:
@@ -127,34 +144,85 @@ class MavlinkUdp:
             except OSError:             # an absent peer must not stop the vehicle: count it, go on
                 self.send_errors += 1
 
-    def receive(self) -> list:
-        out = []
-        while True:
-            try:
-                data, addr = self.sock.recvfrom(65535)
-            except (BlockingIOError, InterruptedError):
-                return out
-            except OSError:
-                return out
-            if not self.signing:
-                self._learn(addr)
-            try:
-                msgs = self.mav.parse_buffer(data) or []
-            except Exception:                      # pymavlink can raise on hostile bytes
-                self.bad_packets += 1
-                self.mav.buf = bytearray()
-                self.mav.buf_index = 0
-                continue
-            for m in msgs:
-                kind = m.get_type()
-                if kind == "BAD_DATA":
-                    self.bad_packets += 1
-                else:
-                    if self.signing and not kind.startswith("UNKNOWN"):
-                        self._learn(addr)           # signed (or an admitted heartbeat): a real peer
-                    self.received += 1
-                    out.append(m)
+    def recv_datagram(self, count_drops: bool = False):
+        """One waiting datagram as (bytes, address), or None. ``count_drops``: read the kernel's
+        count of datagrams it dropped on a full receive buffer (Linux SO_RXQ_OVFL) with it."""
+        try:
+            if count_drops and self._rxq_ovfl:
+                n, ancillary, _flags, addr = self.sock.recvmsg_into([self._rx_view], _CMSG_U32)
+                for level, kind, value in ancillary:
+                    if level == socket.SOL_SOCKET and kind == SO_RXQ_OVFL and len(value) >= 4:
+                        self.kernel_drops = int.from_bytes(value[:4], sys.byteorder)
+            else:
+                n, addr = self.sock.recvfrom_into(self._rx_view)
+        except OSError:          # nothing waiting, or an ICMP error reported on a later call
+            return None
+        return bytes(self._rx_view[:n]), addr
 
-    def _learn(self, addr) -> None:
-        if addr not in self.peers and len(self.peers) < len(self.outputs) + MAX_LEARNED_PEERS:
-            self.peers.append(addr)
+    def receive(self, max_datagrams: int | None = None) -> list:
+        """The messages waiting in the socket (up to ``max_datagrams`` datagrams; the rest wait)."""
+        out = []
+        n = 0
+        while (max_datagrams is None or n < max_datagrams) and \
+                (item := self.recv_datagram(count_drops=n == 0)) is not None:
+            out.extend(self.parse(*item))
+            n += 1
+        return out
+
+    def accept_only_output(self) -> None:
+        """Connect the socket to its one output (the sim link to sitl): the kernel then drops any
+        datagram from another address, so nobody else can fill its receive buffer."""
+        if len(self.outputs) != 1:
+            raise ValueError("accept_only_output needs exactly one output")
+        self.sock.connect(self.outputs[0])
+
+    def parse(self, data: bytes, addr, now_s: float | None = None) -> list:
+        """The messages of one datagram; bad frames are counted. MAVLink over UDP never splits a
+        frame across datagrams, so the parser starts afresh on each: a truncated frame from one
+        sender can never swallow the next sender's bytes."""
+        mav = self.mav
+        mav.buf = bytearray()
+        mav.buf_index = 0
+        mav.expected_length = mavlink.HEADER_LEN_V1 + 2
+        mav.have_prefix_error = False
+        if not self.signing:
+            self._learn(addr, now_s)
+        out = []
+        try:
+            msgs = mav.parse_buffer(data) or []
+        except Exception:                      # pymavlink can raise on hostile bytes
+            self.bad_packets += 1
+            return out
+        for m in msgs:
+            kind = m.get_type()
+            if kind == "BAD_DATA":
+                self.bad_packets += 1
+            else:
+                if self.signing and not kind.startswith("UNKNOWN"):
+                    self._learn(addr, now_s)    # signed (or an admitted heartbeat): a real peer
+                self.received += 1
+                out.append(m)
+        return out
+
+    def _learn(self, addr, now_s: float | None = None) -> None:
+        """Reply to whoever talks to us: a bounded table, entries silent for ``peer_expiry_s`` expire."""
+        now_s = time.monotonic() if now_s is None else now_s
+        if addr in self._last_heard:
+            self._last_heard[addr] = now_s
+            return
+        if addr in self.outputs:
+            return
+        if len(self._last_heard) >= MAX_LEARNED_PEERS:
+            self.expire_peers(now_s)
+            if len(self._last_heard) >= MAX_LEARNED_PEERS:
+                self.peers_refused += 1
+                return
+        self._last_heard[addr] = now_s
+        self.peers.append(addr)
+
+    def expire_peers(self, now_s: float) -> None:
+        old = [a for a, t in self._last_heard.items() if now_s - t > self.peer_expiry_s]
+        for addr in old:
+            del self._last_heard[addr]
+            self.peers.remove(addr)
+        self.peers_expired += len(old)

@@ -77,6 +77,7 @@ class MissionProtocol:
                  statustext: Callable[[int, str], None] | None = None,
                  on_mission_changed: Callable[[], None] | None = None,
                  on_set_current: Callable[[int, bool], None] | None = None,
+                 allow_reply: Callable[[float, object], bool] | None = None,
                  system_id: int = 1, component_id: int = 1):
         self.store = store
         self.send = send
@@ -86,12 +87,15 @@ class MissionProtocol:
         self.statustext = statustext or (lambda severity, text: None)
         self.on_mission_changed = on_mission_changed or (lambda: None)
         self.on_set_current = on_set_current or (lambda seq, reset: None)
+        # Reply pacing: a request over the link's reply budget is dropped before it changes anything
+        # (the client retries as it would after a lost packet), so a flood of requests cannot amplify.
+        self.allow_reply = allow_reply or (lambda now_s, msg: True)
         self.system_id = system_id
         self.component_id = component_id
         self._upload: _Upload | None = None
         self._finished: tuple[tuple[int, int], int, int] | None = None   # partner, count, result
         self._legacy: set[tuple[int, int]] = set()
-        self.stats = {"uploads": 0, "uploads_failed": 0, "re_requests": 0, "ignored": 0}
+        self.stats = {"uploads": 0, "uploads_failed": 0, "re_requests": 0, "ignored": 0, "unanswered": 0}
 
     # ------------------------------------------------------------------ API
     def handle(self, msg, now_s: float) -> bool:
@@ -102,6 +106,9 @@ class MissionProtocol:
         if getattr(msg, "target_system", 0) not in (0, self.system_id) or \
                 getattr(msg, "target_component", 0) not in (0, self.component_id):
             return False
+        if not self.allow_reply(now_s, msg):
+            self.stats["unanswered"] += 1
+            return True
         handler(self, msg, now_s)
         return True
 

@@ -178,14 +178,19 @@ class Fuzzer:
 
 
 def fuzz(addr: tuple[str, int], fuzzer: Fuzzer, frames: int, max_wall_s: float, pace_every: int = 200,
-         on_pause=None) -> dict:
+         on_pause=None, sock: socket.socket | None = None) -> dict:
     """Send up to ``frames`` fuzz datagrams to ``addr`` within ``max_wall_s``; returns what was sent.
-    ``on_pause`` is called every ``pace_every`` datagrams (drain telemetry, let the target read)."""
+    ``on_pause`` is called every ``pace_every`` datagrams (drain telemetry, let the target read).
+    ``sock``: send from this socket (another's: it is neither read nor closed), e.g. the sim proxy's
+    own, to reach a socket that takes datagrams from its peer only."""
     if not addr[0].startswith("127."):
         raise ValueError("fuzz only loopback addresses")
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    s.setblocking(False)
+    borrowed = sock is not None
+    if not borrowed:
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sock.bind(("127.0.0.1", 0))
+        sock.setblocking(False)
+    s = sock
     sent = 0
     t0 = time.monotonic()
     try:
@@ -205,14 +210,15 @@ def fuzz(addr: tuple[str, int], fuzzer: Fuzzer, frames: int, max_wall_s: float, 
                 else:
                     time.sleep(0.001)
             # drain whatever the target sends back to us (it learns us as a peer)
-            if sent % 64 == 0:
+            if sent % 64 == 0 and not borrowed:
                 try:
                     while s.recv(65535):
                         pass
                 except OSError:
                     pass
     finally:
-        s.close()
+        if not borrowed:
+            s.close()
     return {"sent": sent, "wall_s": time.monotonic() - t0, "kinds": dict(fuzzer.counts)}
 
 
@@ -220,8 +226,9 @@ def fuzz(addr: tuple[str, int], fuzzer: Fuzzer, frames: int, max_wall_s: float, 
 def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float = 60.0) -> dict:
     """Arm, hold depth, fuzz the GCS port then the sim port, and judge the autopilot.
 
-    The autopilot's sim socket is found through a transparent UdpProxy on the sim
-    link (the proxy knows its client); the fuzzer then sends to it directly.
+    The autopilot's sim socket takes datagrams from sitl's address only, so the sim-port
+    fuzz goes through a transparent UdpProxy on the sim link: the proxy knows its client,
+    and the fuzzer sends from the proxy's own socket, as a bad sitl would.
     """
     from tools.gcs import LinkTimeout
     from tools.harness import RigOptions
@@ -244,8 +251,9 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
         sim_addr = rig.sim_proxy.clients()[0]
         t_start = rig.sim_time_s()
         results = {}
-        for port, addr in (("gcs", gcs_addr), ("sim", sim_addr)):
-            results[port] = fuzz(addr, Fuzzer(port, seed), frames_per_port, max_wall_s, on_pause=lambda: gcs.poll(0.0))
+        for port, addr, sock in (("gcs", gcs_addr, None), ("sim", sim_addr, rig.sim_proxy.sock)):
+            results[port] = fuzz(addr, Fuzzer(port, seed), frames_per_port, max_wall_s,
+                                 on_pause=lambda: gcs.poll(0.0), sock=sock)
         t_end = rig.sim_time_s()
         after_error = ""
         try:
