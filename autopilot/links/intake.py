@@ -14,7 +14,7 @@ socket for at most ``GCS_RX_US`` microseconds and ``GCS_RX_MAX`` messages.
   station's PARAM_REQUEST_READ still waits at most one turn.
 - What the budget did not reach waits in the socket or its queue for the
   next cycle; what overflows the kernel's receive buffer is dropped by the
-  kernel and counted (``kernel_drops``, SO_RXQ_OVFL).
+  kernel and counted (``kernel_drops``, from /proc/net/udp).
 - The sim socket needs none of this: it is connected to sitl
   (``MavlinkUdp.accept_only_output``), so the kernel drops whatever anyone
   else sends it, and sitl sends one datagram a frame.
@@ -120,7 +120,7 @@ class Intake:
         drain_end = start + 0.5 * (budget_us - self._spent_us)
         queue_len = int(self.params["GCS_RX_QUEUE"])
         link, queues = self.link, self.queues
-        item = link.recv_datagram(count_drops=True)
+        item = link.recv_datagram()
         while item is not None:
             data, addr = item
             q = queues.get(addr)

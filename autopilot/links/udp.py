@@ -17,8 +17,9 @@ peer and gets telemetry) but never command. Refused packets are counted
 from __future__ import annotations
 
 import hashlib
+import math
+import os
 import socket
-import sys
 import time
 from pathlib import Path
 
@@ -26,8 +27,6 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 MAX_LEARNED_PEERS = 16
 PEER_EXPIRY_S = 30.0                  # a learned peer silent this long is forgotten (GCS_PEER_TMO_S)
-SO_RXQ_OVFL = getattr(socket, "SO_RXQ_OVFL", 40)    # Linux: the socket's drop count with each datagram
-_CMSG_U32 = socket.CMSG_SPACE(4)
 SIGNING_EPOCH_S = 1420070400          # MAVLink 2 signing timestamps count 10 us from 2015-01-01
 UNSIGNED_ADMITTED = frozenset({mavlink.MAVLINK_MSG_ID_HEARTBEAT})
 
@@ -69,6 +68,18 @@ def _check_signature_first(mav, msgbuf, src_system: int, src_component: int) -> 
     return True
 
 
+def _proc_udp_drops(inode: str, default: int) -> int:
+    try:
+        with open("/proc/net/udp") as fh:
+            for line in fh:
+                fields = line.split()
+                if len(fields) > 12 and fields[9] == inode:
+                    return int(fields[12])
+    except OSError:
+        pass
+    return default                      # not Linux: unknown, keep the last figure
+
+
 def check_loopback(host: str) -> None:
     if not host.startswith("127."):
         raise ValueError(f"{host}: only loopback addresses (127.0.0.0/8) are allowed")
@@ -97,13 +108,10 @@ class MavlinkUdp:
         self._last_heard: dict = {}   # learned peer -> when last heard (monotonic s)
         self.peers_expired = 0
         self.peers_refused = 0        # new peers turned away while the table was full of live ones
-        self.kernel_drops = 0         # datagrams the kernel dropped on a full receive buffer
         self._rx_view = memoryview(bytearray(65536))
-        try:
-            self.sock.setsockopt(socket.SOL_SOCKET, SO_RXQ_OVFL, 1)
-            self._rxq_ovfl = True
-        except OSError:
-            self._rxq_ovfl = False
+        self._inode = str(os.fstat(self.sock.fileno()).st_ino)
+        self._kernel_drops = 0
+        self._drops_read_s = -math.inf
 
     @property
     def address(self) -> tuple[str, int]:
@@ -144,27 +152,30 @@ class MavlinkUdp:
             except OSError:             # an absent peer must not stop the vehicle: count it, go on
                 self.send_errors += 1
 
-    def recv_datagram(self, count_drops: bool = False):
-        """One waiting datagram as (bytes, address), or None. ``count_drops``: read the kernel's
-        count of datagrams it dropped on a full receive buffer (Linux SO_RXQ_OVFL) with it."""
+    def recv_datagram(self):
+        """One waiting datagram as (bytes, address), or None."""
         try:
-            if count_drops and self._rxq_ovfl:
-                n, ancillary, _flags, addr = self.sock.recvmsg_into([self._rx_view], _CMSG_U32)
-                for level, kind, value in ancillary:
-                    if level == socket.SOL_SOCKET and kind == SO_RXQ_OVFL and len(value) >= 4:
-                        self.kernel_drops = int.from_bytes(value[:4], sys.byteorder)
-            else:
-                n, addr = self.sock.recvfrom_into(self._rx_view)
+            n, addr = self.sock.recvfrom_into(self._rx_view)
         except OSError:          # nothing waiting, or an ICMP error reported on a later call
             return None
         return bytes(self._rx_view[:n]), addr
+
+    @property
+    def kernel_drops(self) -> int:
+        """Datagrams the kernel dropped on this socket's full receive buffer (Linux: the ``drops``
+        column of /proc/net/udp; read at most every 0.5 s, it costs a file read)."""
+        now = time.monotonic()
+        if now - self._drops_read_s >= 0.5:
+            self._drops_read_s = now
+            self._kernel_drops = _proc_udp_drops(self._inode, self._kernel_drops)
+        return self._kernel_drops
 
     def receive(self, max_datagrams: int | None = None) -> list:
         """The messages waiting in the socket (up to ``max_datagrams`` datagrams; the rest wait)."""
         out = []
         n = 0
         while (max_datagrams is None or n < max_datagrams) and \
-                (item := self.recv_datagram(count_drops=n == 0)) is not None:
+                (item := self.recv_datagram()) is not None:
             out.extend(self.parse(*item))
             n += 1
         return out

@@ -148,6 +148,13 @@ def udp_ports_of(pid: int) -> list[int]:
     return ports
 
 
+def cpu_s(pid: int) -> float:
+    """User + system CPU seconds the process has used (Linux /proc)."""
+    with open(f"/proc/{pid}/stat") as fh:
+        fields = fh.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def rss_mb(pid: int) -> float:
     with open(f"/proc/{pid}/status") as fh:
         for line in fh:
@@ -225,6 +232,7 @@ def flood_campaign(kinds=KINDS, seconds: float = 10.0, realtime: bool = False, g
             addr = ("127.0.0.1", sim_ports[0]) if kind == "garbage_sim" else gcs_addr
             mem0 = rss_mb(rig.autopilot.pid)
             s0 = stats.snapshot()
+            cpu0 = cpu_s(rig.autopilot.pid)
             sim0 = rig.sim_time_s()
             n_texts = len(texts)
             sender = start_sender(addr, kind, seconds)
@@ -232,6 +240,7 @@ def flood_campaign(kinds=KINDS, seconds: float = 10.0, realtime: bool = False, g
                 gcs.poll(0.02)
             t_end = time.monotonic()
             s1 = stats.snapshot()
+            cpu1 = cpu_s(rig.autopilot.pid)
             sim1 = rig.sim_time_s()
             sent = json.loads(sender.stdout.read().strip().splitlines()[-1])
             recovery = _recovery_s(gcs, t_end)
@@ -248,9 +257,13 @@ def flood_campaign(kinds=KINDS, seconds: float = 10.0, realtime: bool = False, g
                    "sim_s": sim1 - sim0, "false_failsafes": false,
                    "depth_dev_m": max((abs(d - HOLD_DEPTH_M) for d in truth), default=math.nan),
                    "recovery_s": recovery, "memory_growth_mb": mem1 - mem0,
-                   "counters": {k: s1.get(k, 0) - s0.get(k, 0) if isinstance(s1.get(k), (int, float)) else s1.get(k)
-                                for k in ("gcs_bad_packets", "sim_bad_packets", "gcs_rx_dropped", "gcs_rx_deferred",
-                                          "sim_rx_dropped")}}
+                   "autopilot_cpu_pct": 100.0 * (cpu1 - cpu0) / wall,
+                   "tasks_max_us": {n: t["max_us"] for n, t in s1["tasks"].items()},
+                   "counters": {k: s1[k] - s0[k] for k in ("gcs_bad_packets", "sim_bad_packets", "gcs_rx_dropped",
+                                                           "sim_rx_dropped", "gcs_requests_unanswered",
+                                                           "gcs_texts_suppressed", "param_lists_coalesced")},
+                   "gcs_rx": {k: s1["gcs_rx"][k] - s0["gcs_rx"][k] for k in ("handled", "dropped", "kernel_drops",
+                                                                           "exhausted_cycles")}}
             rows.append(row)
             t_gap = time.monotonic() + gap_s
             while time.monotonic() < t_gap:
@@ -271,7 +284,7 @@ def print_human(result: dict, out=sys.stdout) -> None:
     for r in result["floods"]:
         extra = "" if result["realtime"] else f", {r['lockstep_cycles_per_s']:.0f} cycles/s, {r['resent_frames']} re-sent"
         print(f"  {r['kind']:<21} {r['send_rate_per_s']:>8.0f}/s sent: cycles {r['cycles']} ratio "
-              f"{r['cycle_ratio']:.3f}{extra}; failsafes {len(r['false_failsafes'])}; depth dev "
+              f"{r['cycle_ratio']:.3f}{extra}; autopilot CPU {r['autopilot_cpu_pct']:.0f} %; failsafes {len(r['false_failsafes'])}; depth dev "
               f"{r['depth_dev_m']:.3f} m; recovery {r['recovery_s']:.2f} s; memory +{r['memory_growth_mb']:.1f} MB",
               file=out)
     print(f"flood_cycle_ratio_min {result['flood_cycle_ratio_min']:.3f}, flood_false_failsafes "
