@@ -118,6 +118,7 @@ class Autopilot:
         self.gcs = GroundStationLink(gcs, self)
         # Each cycle: the sim link first, then ground-station input within its budget (links/intake.py).
         self.gcs_intake = Intake(gcs, params)
+        self._drop_mark = (0, 0)                     # (dropped, received) at the last SYS_STATUS
         self.param_service = ParamProtocol(params, gcs.send, self.gcs.refusal_text)
         self.mission_service = MissionProtocol(
             self.mission_store, gcs.send, mission_items.validator_from_params(params), params=params,
@@ -398,6 +399,14 @@ class Autopilot:
     def dropped_packets(self) -> int:
         return (self.sim.bad_packets + self.gcs.link.bad_packets + self.refused_frames
                 + self.sim.kernel_drops + self.gcs_intake.drops)
+
+    def drop_rate_comm(self) -> int:
+        """SYS_STATUS drop_rate_comm: the share of datagrams dropped since the last call, in c%."""
+        dropped = self.dropped_packets()
+        received = self.sim.received + self.gcs.link.received
+        d_drop, d_recv = dropped - self._drop_mark[0], received - self._drop_mark[1]
+        self._drop_mark = (dropped, received)
+        return int(round(10000 * d_drop / (d_drop + d_recv))) if d_drop > 0 else 0
 
     def commands(self) -> list[float]:
         return [float(c) for c in self._commands]

@@ -36,6 +36,8 @@ def test_a_flood_of_two_kinds_costs_no_cycle_no_failsafe_and_no_depth():
         rig.arm_when_ready(timeout_s=60)
         assert gcs.set_mode(ALT_HOLD) == mavlink.MAV_RESULT_ACCEPTED
         rig.run_until(3.0, wall_timeout_s=60)
+        drop_rates = []
+        gcs.handlers.append(lambda m: drop_rates.append(m.drop_rate_comm) if m.get_type() == "SYS_STATUS" else None)
         stats = StatsReader(rig)
         s0, sim0, mem0 = stats.snapshot(), rig.sim_time_s(), rss_mb(rig.autopilot.pid)
         sent = [_flood(rig, "param_set", 2.0), _flood(rig, "request_message", 2.0)]
@@ -59,7 +61,7 @@ def test_a_flood_of_two_kinds_costs_no_cycle_no_failsafe_and_no_depth():
     assert max(abs(d - HOLD_M) for d in during) <= 0.1                      # on ground truth
     # What the budget did not take was dropped and counted, and a ground station is answered at once.
     dropped = s1["gcs_rx_dropped"] - s0["gcs_rx_dropped"]
-    assert dropped > 10000 and sys_status.errors_comm > 0
+    assert dropped > 10000 and sys_status.errors_comm > 0 and max(drop_rates) > 5000   # > 50 % dropped
     assert s1["gcs_requests_unanswered"] > s0["gcs_requests_unanswered"]  # REQUEST_MESSAGE rate-bounded
     assert recovery_s <= 1.0
     assert mem1 - mem0 <= 10.0

@@ -134,7 +134,8 @@ class GroundStationLink:
         elif name == "SYS_STATUS":
             present, enabled, health = v.sensor_bits()
             self.link.send(mav.sys_status_encode(present, enabled, health, int(min(v.load(), 1.0) * 1000),
-                                                 16000, -1, -1, 0, v.dropped_packets() & 0xFFFF, 0, 0, 0, 0))
+                                                 16000, -1, -1, v.drop_rate_comm(), v.dropped_packets() & 0xFFFF,
+                                                 0, 0, 0, 0))
         elif name == "MISSION_CURRENT":
             self.link.send(v.mission_current_message())
         elif name == "AUTOPILOT_VERSION":

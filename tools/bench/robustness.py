@@ -612,13 +612,18 @@ def run(frames_per_port: int = BENCH_FRAMES_PER_PORT, loss_rates=(0.1, 0.2, 0.3)
     sig = unsigned_refusal()
     faults = fault_detection(seed=seed)
     quiet = no_fault_dive(seed=seed + 1)
+    from tools.bench.flood import figures, flood_campaign
+
+    floods = {"lockstep": flood_campaign(seed=seed), "realtime": flood_campaign(realtime=True, seed=seed)}
+    flood = figures(floods["lockstep"], floods["realtime"])
     ok = (camp["crashes"] == 0 and camp["heartbeat_after"] and camp["ack_after"] == 0 and camp["task_errors"] == 0
           and camp["mode_after"] == camp["mode_before"] and camp["armed_after"] == camp["armed_before"]
           and camp["params_after"] == camp["params_before"]
           and sig["unsigned_acked"] == 0 and sig["unsigned_refused"] >= sig["unsigned_sent"]
           and faults["faults_detected"] == faults["faults_injected"] and faults["max_detection_latency_s"] <= 1.0
           and faults["max_depth_m"] <= faults["depth_limit_m"] and not quiet["false_alarms"]
-          and all(r.get("ok") for r in loss if r["loss"] <= 0.2))                # the bar: 20 % each way
+          and all(r.get("ok") for r in loss if r["loss"] <= 0.2)                 # the bar: 20 % each way
+          and flood["flood_ok"])
     return {
         "fuzz_frames": camp["fuzz_frames"],
         "fuzz_frames_gcs": camp["fuzz"]["gcs"]["sent"],
@@ -650,6 +655,8 @@ def run(frames_per_port: int = BENCH_FRAMES_PER_PORT, loss_rates=(0.1, 0.2, 0.3)
         "loss": loss,
         "unsigned_refused": sig["unsigned_refused"],
         "unsigned_acked": sig["unsigned_acked"],
+        **flood,
+        "floods": floods,
         "ok": bool(ok),
     }
 
@@ -675,6 +682,10 @@ def print_human(result: dict, out=sys.stdout) -> None:
         print(f"loss {r['loss']:.0%} each way on both links: {'survived' if r.get('ok') else 'FAILED'} ({extra})",
               file=out)
     print(f"signing: {result['unsigned_refused']} unsigned refused, {result['unsigned_acked']} answered", file=out)
+    from tools.bench.flood import print_human as print_floods
+
+    for clock in ("lockstep", "realtime"):
+        print_floods(result["floods"][clock], out)
     print("PASS" if result["ok"] else "FAIL", file=out)
 
 
