@@ -99,7 +99,7 @@ class Autopilot:
         self.nav = Navigator(NavConfig.from_params(params))
         self.nav_state = None
         self.mission_store = MissionStore(state_dir / "mission.waypoints" if state_dir else None)
-        self.param_store = ParamStore(state_dir / "params.param") if state_dir else None
+        self.param_store = ParamStore(state_dir / "params.param", background=True) if state_dir else None
         self.modes = ModeManager(params, context=self)
         self.control = control_layer.ControlLayer(params, Allocator(frame))
         self.adaptive = AdaptiveLayer(params)
@@ -689,5 +689,7 @@ class Autopilot:
                 self.scheduler.tick(self.clock.now())
                 if self.inbox.frame_time_usec >= 0:
                     self._reply(self.inbox.frame_time_usec)
-        if self.param_store is not None and self.param_store.dirty:
-            self.param_store.save(self.params)
+        if self.param_store is not None:
+            if self.param_store.dirty:
+                self.param_store.save(self.params)
+            self.param_store.flush()

@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 import os
 import struct
+import threading
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable
@@ -233,6 +234,46 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> None:
         os.close(dir_fd)
 
 
+class BackgroundWriter:
+    """Writes the latest text handed to it with ``atomic_write_text``, on its own thread: an fsync
+    can take 10-200 ms on a busy disk, which must not stop the control loop. A newer text replaces
+    one not yet written (the file only ever needs the latest)."""
+
+    def __init__(self, path: str | os.PathLike):
+        self.path = Path(path)
+        self.written = 0
+        self.errors = 0
+        self._cond = threading.Condition()
+        self._pending: str | None = None
+        self._busy = False
+        threading.Thread(target=self._run, name="param-writer", daemon=True).start()
+
+    def submit(self, text: str) -> None:
+        with self._cond:
+            self._pending = text
+            self._cond.notify_all()
+
+    def flush(self, timeout_s: float = 10.0) -> bool:
+        """Wait until everything submitted is on disk; False if that took longer than ``timeout_s``."""
+        with self._cond:
+            return self._cond.wait_for(lambda: self._pending is None and not self._busy, timeout_s)
+
+    def _run(self) -> None:
+        while True:
+            with self._cond:
+                self._cond.wait_for(lambda: self._pending is not None)
+                text, self._pending, self._busy = self._pending, None, True
+            try:
+                atomic_write_text(self.path, text)
+                self.written += 1
+            except OSError:
+                self.errors += 1
+            finally:
+                with self._cond:
+                    self._busy = False
+                    self._cond.notify_all()
+
+
 def load_yaml_defaults(registry: ParamRegistry, path: str | os.PathLike) -> dict[str, float]:
     """Read a YAML mapping ``NAME: value`` and make it ``registry``'s defaults.
 
@@ -389,9 +430,11 @@ class ParamStore:
     back by every save, so going back to the release that has it loses nothing.
     """
 
-    def __init__(self, path: str | os.PathLike, save_delay_s: float = 0.5):
+    def __init__(self, path: str | os.PathLike, save_delay_s: float = 0.5, background: bool = False):
         self.path = Path(path)
         self.save_delay_s = save_delay_s
+        # background: ``tick``'s saves are written by a BackgroundWriter (``save`` stays synchronous).
+        self._writer = BackgroundWriter(self.path) if background else None
         self.load_error: ParamError | None = None
         self.unknown: dict[str, float] = {}         # kept from the file, for the release that has them
         self._dirty_since_s: float | None = None
@@ -424,17 +467,25 @@ class ParamStore:
 
     def save(self, registry: ParamRegistry) -> Path | None:
         """Write the changed values atomically; returns the backup path of a corrupt file kept aside."""
+        self.flush()                         # a background write still under way must not land after this
         backup = None
         if self.load_error is not None and self.path.exists():
             backup = self._free_backup_name()
             os.replace(self.path, backup)
-        values = {**registry.changed(), **self.unknown}
-        atomic_write_text(self.path, format_param_text(
-            values, "auvpilot: user parameter changes (differences from the defaults)"))
+        atomic_write_text(self.path, self._text(registry))
         self.load_error = None
         self._dirty = False
         self._dirty_since_s = None
         return backup
+
+    def _text(self, registry: ParamRegistry) -> str:
+        values = {**registry.changed(), **self.unknown}
+        return format_param_text(values, "auvpilot: user parameter changes (differences from the defaults)")
+
+    def flush(self) -> None:
+        """Wait for a background save to reach the disk."""
+        if self._writer is not None:
+            self._writer.flush()
 
     def attach(self, registry: ParamRegistry) -> None:
         """Mark the store dirty on every accepted change (call after ``load``)."""
@@ -456,7 +507,11 @@ class ParamStore:
         if self._dirty_since_s is None:
             self._dirty_since_s = now_s
         if now_s - self._dirty_since_s >= self.save_delay_s:
-            return self.save(self._registry)
+            if self._writer is None or self.load_error is not None:
+                return self.save(self._registry)     # a bad file is first kept aside, in this thread
+            self._writer.submit(self._text(self._registry))
+            self._dirty = False
+            self._dirty_since_s = None
         return None
 
     def _free_backup_name(self) -> Path:
