@@ -9,7 +9,7 @@ import time
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.coordination.modes import ALT_HOLD
-from tools.bench.flood import FAILSAFE_PREFIXES, StatsReader, _recovery_s, rss_mb, start_sender
+from tools.bench.flood import FAILSAFE_PREFIXES, StatsReader, _recovery_s, datagrams, rss_mb, start_sender
 from tools.gcs import AUTOPILOT_COMPONENT, LinkTimeout
 from tools.harness import Rig, RigOptions
 
@@ -17,8 +17,10 @@ HOLD_M = 5.0
 
 
 def _hold_rig(tmp_path=None, **kw):
-    # sitl --timeout 2: a reply missing for 2 s of wall time is starvation, not a loaded machine's pause
-    return Rig(RigOptions(params={"DH_DEPTH_M": HOLD_M, "DH_HEADING_DEG": 90.0},
+    # sitl --timeout 2: a reply missing for 2 s of wall time is starvation, not a loaded machine's pause.
+    # FS_GCS_TIMEOUT 30: the flood makes the kernel drop this station's heartbeats with its own
+    # datagrams (a true loss of the link, docs/ROBUSTNESS.md); every other failsafe must stay quiet.
+    return Rig(RigOptions(params={"DH_DEPTH_M": HOLD_M, "DH_HEADING_DEG": 90.0, "FS_GCS_TIMEOUT": 30.0},
                           sitl_args=["--depth", str(HOLD_M), "--heading", "90", "--timeout", "2.0", "--json"],
                           autopilot_args=["--stats-json"], state_dir=tmp_path, **kw))
 
@@ -109,3 +111,26 @@ def test_kill_9_during_paced_parameter_sets_under_a_flood_loses_nothing_older_th
     assert back is not None
     assert back >= old_enough[-1]            # every change acknowledged 1 s before the kill is on disk
     assert back <= value and (back - 100.0) % 0.5 == 0                  # and it is one that was set
+
+
+def test_flood_datagrams_are_what_they_say():
+    expect = {"param_set": "PARAM_SET", "param_request_list": "PARAM_REQUEST_LIST",
+              "request_message": "COMMAND_LONG", "mission_request_list": "MISSION_REQUEST_LIST",
+              "heartbeats": "HEARTBEAT"}
+    for kind, msg_type in expect.items():
+        msgs = []
+        for data in datagrams(kind, 100):
+            parser = mavlink.MAVLink(None)
+            msgs += parser.parse_buffer(data) or []
+        assert len(msgs) == 100 and {m.get_type() for m in msgs} == {msg_type}, kind
+        if kind == "heartbeats":
+            assert len({m.get_srcSystem() for m in msgs}) == 50
+    for kind in ("garbage_gcs", "garbage_sim"):
+        for data in datagrams(kind, 300):
+            parser = mavlink.MAVLink(None)
+            parser.robust_parsing = True
+            try:
+                types = {m.get_type() for m in parser.parse_buffer(data) or []}
+            except Exception:            # pymavlink can raise on such bytes: garbage indeed
+                continue
+            assert all(t == "BAD_DATA" or t.startswith("UNKNOWN") for t in types), types

@@ -13,6 +13,7 @@ import sys
 # or its own main(argv).
 BENCHES = {
     "control": "tools.bench.control",
+    "flood": "tools.bench.flood",
     "loop": "tools.bench.loop",
     "link": "tools.bench.link",
     "nav": "tools.bench.nav",

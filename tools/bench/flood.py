@@ -11,8 +11,8 @@ at its sim-link socket. Kinds (``KINDS``):
 - ``mission_request_list``: MISSION_REQUEST_LIST;
 - ``none``: nothing (the baseline window, measured in the same run);
 - ``heartbeats``: GCS heartbeats from 50 systems (ids 200-249);
-- ``garbage_gcs`` / ``garbage_sim``: random bytes, truncated, oversized, bad-CRC and
-  unknown-id frames (``tools.bench.robustness.Fuzzer``) at the GCS port / the sim socket.
+- ``garbage_gcs`` / ``garbage_sim``: random bytes, truncated, bad-CRC and unknown-id
+  frames (``tools.bench.robustness.Fuzzer``) at the GCS port / the sim socket.
 
 Per flood (``flood_campaign``): the autopilot's cycle count over the flood from its
 ``--stats-json`` figures (snapshots on SIGUSR1), false failsafes (any "Failsafe:" /
@@ -26,7 +26,7 @@ to send again (each after its lockstep timeout): cycles / (cycles + re-sent fram
 the autopilot saw, ``duplicate_frames``); the lockstep rate (cycles per wall second)
 is reported beside it.
 
-    python -m tools.bench.flood [--realtime] [--seconds S] [--kinds a,b] [--json]
+    auv bench flood [--realtime] [--seconds S] [--kinds a,b] [--json]   (also in auv bench robustness)
     python -m tools.bench.flood send --kind KIND --to 127.0.0.1:PORT --seconds S [--max N]
 """
 
@@ -64,7 +64,7 @@ def datagrams(kind: str, n: int = 512, seed: int = 0) -> list[bytes]:
         out = []
         while len(out) < n:
             k, data = fz.next()
-            if k != "hostile":
+            if k in ("random", "truncated", "bad_crc", "unknown_id"):    # nothing in them parses
                 out.append(data)
         return out
     if kind == "heartbeats":
@@ -267,11 +267,12 @@ def flood_campaign(kinds=KINDS, seconds: float = 10.0, realtime: bool = False, g
                    "recovery_s": recovery, "memory_growth_mb": mem1 - mem0,
                    "autopilot_cpu_pct": 100.0 * (cpu1 - cpu0) / wall,
                    "tasks_max_us": {n: t["max_us"] for n, t in s1["tasks"].items()},
-                   "counters": {k: s1[k] - s0[k] for k in ("gcs_bad_packets", "sim_bad_packets", "gcs_rx_dropped",
-                                                           "sim_rx_dropped", "gcs_requests_unanswered",
-                                                           "gcs_texts_suppressed", "param_lists_coalesced")},
-                   "gcs_rx": {k: s1["gcs_rx"][k] - s0["gcs_rx"][k] for k in ("handled", "dropped", "kernel_drops",
-                                                                           "exhausted_cycles")}}
+                   # .get: the same bench measures builds from before these counters existed
+                   "counters": {k: s1.get(k, 0) - s0.get(k, 0) for k in (
+                       "gcs_bad_packets", "sim_bad_packets", "gcs_rx_dropped", "sim_rx_dropped",
+                       "gcs_requests_unanswered", "gcs_texts_suppressed", "param_lists_coalesced")},
+                   "gcs_rx": {k: s1.get("gcs_rx", {}).get(k, 0) - s0.get("gcs_rx", {}).get(k, 0)
+                              for k in ("handled", "dropped", "kernel_drops", "exhausted_cycles")}}
             rows.append(row)
             t_gap = time.monotonic() + gap_s
             while time.monotonic() < t_gap:
@@ -287,25 +288,26 @@ def flood_campaign(kinds=KINDS, seconds: float = 10.0, realtime: bool = False, g
             "flood_memory_growth_mb": max(r["memory_growth_mb"] for r in rows)}
 
 
-def figures(lockstep: dict, realtime: dict | None) -> dict:
-    """The issue's figures over both clocks, and whether each meets its target (``flood_ok``)."""
+def figures(lockstep: dict | None, realtime: dict | None) -> dict:
+    """The issue's figures over both clocks (either may be None), and whether all meet their targets."""
     runs = [r for r in (lockstep, realtime) if r is not None]
-    out = {"flood_cycle_ratio_min": lockstep["flood_cycle_ratio_min"],
+    out = {"flood_cycle_ratio_min": lockstep["flood_cycle_ratio_min"] if lockstep else None,
            "flood_cycle_ratio_min_realtime": realtime["flood_cycle_ratio_min"] if realtime else None,
            "flood_false_failsafes": sum(r["flood_false_failsafes"] for r in runs),
            "flood_gcs_lost": sum(r["flood_gcs_lost"] for r in runs),
            "flood_depth_dev_m": max(r["flood_depth_dev_m"] for r in runs),
            "flood_recovery_s": max(r["flood_recovery_s"] for r in runs),
            "flood_memory_growth_mb": max(r["flood_memory_growth_mb"] for r in runs)}
-    out["flood_ok"] = bool(out["flood_cycle_ratio_min"] >= TARGETS["cycle_ratio_lockstep"]
-                           and (realtime is None or out["flood_cycle_ratio_min_realtime"] >= TARGETS["cycle_ratio_realtime"])
+    out["flood_ok"] = bool((lockstep is None or out["flood_cycle_ratio_min"] >= TARGETS["cycle_ratio_lockstep"])
+                           and (realtime is None
+                                or out["flood_cycle_ratio_min_realtime"] >= TARGETS["cycle_ratio_realtime"])
                            and out["flood_false_failsafes"] == 0 and out["flood_depth_dev_m"] <= TARGETS["depth_dev_m"]
                            and out["flood_recovery_s"] <= TARGETS["recovery_s"]
                            and out["flood_memory_growth_mb"] <= TARGETS["memory_mb"])
     return out
 
 
-def print_human(result: dict, out=sys.stdout) -> None:
+def print_campaign(result: dict, out=sys.stdout) -> None:
     clock = "real time" if result["realtime"] else "lockstep"
     print(f"floods ({clock}, {result['seconds']:g} s each, one sender on loopback):", file=out)
     for r in result["floods"]:
@@ -338,10 +340,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", action="store_true")
     a = p.parse_args(argv)
     result = flood_campaign(a.kinds.split(","), min(a.seconds, 60.0), a.realtime)
-    print_human(result)
+    print_campaign(result)
+    fig = figures(None, result) if a.realtime else figures(result, None)
     if a.json:
         print(json.dumps(result))
-    return 0
+    return 0 if fig["flood_ok"] else 1
 
 
 if __name__ == "__main__":

@@ -682,7 +682,7 @@ def print_human(result: dict, out=sys.stdout) -> None:
         print(f"loss {r['loss']:.0%} each way on both links: {'survived' if r.get('ok') else 'FAILED'} ({extra})",
               file=out)
     print(f"signing: {result['unsigned_refused']} unsigned refused, {result['unsigned_acked']} answered", file=out)
-    from tools.bench.flood import print_human as print_floods
+    from tools.bench.flood import print_campaign as print_floods
 
     for clock in ("lockstep", "realtime"):
         print_floods(result["floods"][clock], out)
