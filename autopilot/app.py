@@ -483,7 +483,7 @@ class Autopilot:
     def set_mode(self, number: int) -> int:
         ok, why = self.modes.set_mode(number, self.nav_state, self.nav_ok(), self.position_ok())
         if not ok:
-            self.gcs.statustext(mavlink.MAV_SEVERITY_WARNING, why)
+            self.gcs.refusal_text(mavlink.MAV_SEVERITY_WARNING, why)
             return mavlink.MAV_RESULT_DENIED
         return mavlink.MAV_RESULT_ACCEPTED
 
@@ -507,7 +507,7 @@ class Autopilot:
         if p[0] == 1.0:
             ok, why = self.modes.arm(self.nav_ok())
             if not ok:
-                self.gcs.statustext(mavlink.MAV_SEVERITY_CRITICAL, why)
+                self.gcs.refusal_text(mavlink.MAV_SEVERITY_CRITICAL, why)
                 return mavlink.MAV_RESULT_DENIED
             return mavlink.MAV_RESULT_ACCEPTED
         if p[0] == 0.0:
@@ -579,7 +579,7 @@ class Autopilot:
 
     def _cmd_reboot(self, p, frame) -> int:
         if self.modes.armed:
-            self.gcs.statustext(mavlink.MAV_SEVERITY_WARNING, "Reboot refused: disarm first")
+            self.gcs.refusal_text(mavlink.MAV_SEVERITY_WARNING, "Reboot refused: disarm first")
             return mavlink.MAV_RESULT_DENIED
         if p[0] == 1.0:
             self.reboot_requested = True
