@@ -24,19 +24,21 @@ HOLD_M = 5.0
 
 
 def _hold_rig(tmp_path=None, **kw):
-    # sitl --timeout 2: a reply missing for 2 s of wall time is starvation, not a loaded machine's pause.
+    # sitl --timeout 5: a reply missing for 5 s of wall time is starvation (the flood lasts 6 s), not a
+    # loaded machine's pause (up to 2.6 s seen with load average 20 on 2 cores).
     # FS_GCS_TIMEOUT 30: the flood makes the kernel drop this station's heartbeats with its own
     # datagrams (a true loss of the link, docs/ROBUSTNESS.md); every other failsafe must stay quiet.
     return Rig(RigOptions(params={"DH_DEPTH_M": HOLD_M, "DH_HEADING_DEG": 90.0, "FS_GCS_TIMEOUT": 30.0},
-                          sitl_args=["--depth", str(HOLD_M), "--heading", "90", "--timeout", "2.0", "--json"],
+                          sitl_args=["--depth", str(HOLD_M), "--heading", "90", "--timeout", "5.0", "--json"],
                           autopilot_args=["--stats-json"], state_dir=tmp_path, **kw))
 
 
-def _flood(rig, kind, seconds):
-    sender = start_sender(rig.gcs.peers[AUTOPILOT_COMPONENT], kind, seconds)
-    while sender.poll() is None:
+def _flood(rig, kinds, seconds):
+    """One sender process per kind, all at once, at the autopilot's ground-station port."""
+    senders = [start_sender(rig.gcs.peers[AUTOPILOT_COMPONENT], kind, seconds) for kind in kinds]
+    while any(s.poll() is None for s in senders):
         rig.gcs.poll(0.02)
-    return json.loads(sender.stdout.read().strip().splitlines()[-1])
+    return [json.loads(s.stdout.read().strip().splitlines()[-1]) for s in senders]
 
 
 def test_a_flood_of_two_kinds_costs_no_cycle_no_failsafe_and_no_depth():
@@ -49,7 +51,7 @@ def test_a_flood_of_two_kinds_costs_no_cycle_no_failsafe_and_no_depth():
         gcs.handlers.append(lambda m: drop_rates.append(m.drop_rate_comm) if m.get_type() == "SYS_STATUS" else None)
         stats = StatsReader(rig)
         s0, sim0, mem0 = stats.snapshot(), rig.sim_time_s(), rss_mb(rig.autopilot.pid)
-        sent = [_flood(rig, "param_set", 2.0), _flood(rig, "request_message", 2.0)]
+        sent = _flood(rig, ("param_set", "request_message"), 6.0)
         t_end = time.monotonic()
         s1, sim1 = stats.snapshot(), rig.sim_time_s()
         recovery_s = _recovery_s(gcs, t_end)

@@ -190,7 +190,7 @@ class StatsReader:
                 stats["wall_s"] = wall
                 self.lines.append(stats)
                 return stats
-        raise TimeoutError("the autopilot printed no statistics")
+        raise TimeoutError(f"the autopilot printed no statistics (exit status {p.poll()})")
 
 
 def _recovery_s(gcs, t_end: float, limit_s: float = 10.0) -> float:
