@@ -114,6 +114,9 @@ class UdpPeerSocket:
             self.datagrams_read += 1
             if self.learn_peers and addr not in self.peers and len(self.peers) < self.max_peers:
                 self.peers.append(addr)
+            # A frame never spans datagrams: start each afresh, so a truncated one cannot eat the next.
+            self.mav.buf, self.mav.buf_index = bytearray(), 0
+            self.mav.expected_length, self.mav.have_prefix_error = mavlink.HEADER_LEN_V1 + 2, False
             msgs = self.mav.parse_buffer(data) or []
             for m in msgs:
                 if m.get_type() == "BAD_DATA":
@@ -408,7 +411,7 @@ class SimServer:
                 self.stats.stale_replies += 1
         if self._monitor_left > 0:
             msgs = self.monitor.receive(max_datagrams=self._monitor_left)
-            self._monitor_left -= max(1, self.monitor.datagrams_read)
+            self._monitor_left -= self.monitor.datagrams_read
             for m in msgs:
                 self._handle_monitor(m)
         return answered
