@@ -171,7 +171,7 @@ class StatsReader:
         self.rig = rig
         self.lines: list[dict] = []
 
-    def snapshot(self, timeout_s: float = 10.0) -> dict:
+    def snapshot(self, timeout_s: float = 30.0) -> dict:
         import select
 
         p = self.rig.autopilot
