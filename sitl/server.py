@@ -411,12 +411,16 @@ class SimServer:
                 answered = True
             else:
                 self.stats.stale_replies += 1
+        self._serve_monitor()
+        return answered
+
+    def _serve_monitor(self) -> None:
+        """The monitor link's requests, within this turn's budget (the rest waits in the socket)."""
         if self._monitor_left > 0:
             msgs = self.monitor.receive(max_datagrams=self._monitor_left)
             self._monitor_left -= self.monitor.datagrams_read
             for m in msgs:
                 self._handle_monitor(m)
-        return answered
 
     def _monitor_turn(self, now_wall: float, new_frame: bool = False) -> float:
         """A new monitor budget and the next values of a parameter list, once a frame and every
@@ -467,9 +471,9 @@ class SimServer:
         if due < now - max_lag_s:
             self._pace_origin = (now, self.time_us)
         while (remaining := due - time.monotonic()) > 0:
-            select.select([self.monitor.sock], [], [], remaining)
-            for m in self.monitor.receive():
-                self._handle_monitor(m)
+            timeout_s = min(remaining, self._monitor_turn(time.monotonic()))
+            select.select([self.monitor.sock] if self._monitor_left > 0 else [], [], [], timeout_s)
+            self._serve_monitor()
 
     def run(self) -> ServerStats:
         wall0 = time.monotonic()

@@ -35,9 +35,9 @@ def test_a_monitor_flood_does_not_stop_the_physics():
     mav_ap = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
     mav_gcs = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
     env = dict(os.environ, PYTHONPATH=str(REPO))
-    proc = subprocess.Popen(   # speed: lockstep max
+    proc = subprocess.Popen(
         [sys.executable, "-m", "sitl", "--sim", f"127.0.0.1:{sim_addr[1]}", "--monitor",
-         f"127.0.0.1:{gcs.getsockname()[1]}", "--duration", "60", "--json"],
+         f"127.0.0.1:{gcs.getsockname()[1]}", "--duration", "60", "--json", "--speed", "max"],
         cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     flooder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
