@@ -11,6 +11,7 @@ import sys
 from .dynamics import Plant, initial_state
 from .environment import Environment
 from .params import SimParamError, load_fault_schedule
+from .perturb import PerturbError, parse_perturb, perturb_vehicle
 from .sea import CurrentSettings
 from .sensors import SensorConfigError
 from .server import SimServer
@@ -72,6 +73,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seafloor", type=float, default=None, help="seafloor depth (m), default 60")
     p.add_argument("--faults", default=None, metavar="FILE",
                    help="fault schedule: YAML list of {time_s, param, value} with SIM_* parameter names")
+    p.add_argument("--perturb", default=None, metavar="SEED[:SCALE]",
+                   help="fly a plant drawn around the vehicle file (sitl/perturb.py's spreads times SCALE, "
+                        "default 1); the draw is printed and sent to the monitor outputs as NAMED_VALUE_FLOAT")
     p.add_argument("--json", action="store_true", help="print the run's statistics as one JSON line at exit")
     return p
 
@@ -96,16 +100,23 @@ def main(argv: list[str] | None = None) -> int:
         current.gm_time_constant_s = args.current_gm[2]
     try:
         vehicle = load_vehicle(args.vehicle, env)
+        draw = None
+        if args.perturb is not None:
+            vehicle, draw = perturb_vehicle(vehicle, *parse_perturb(args.perturb))
         faults = load_fault_schedule(args.faults) if args.faults else []
         x0 = initial_state((0.0, 0.0, args.depth), (0.0, 0.0, math.radians(args.heading)))
         server = SimServer(Plant(vehicle, env), x0, args.sim, args.monitor, args.frame_rate, args.physics_rate,
                            lockstep=not args.realtime, duration_s=args.duration, timeout_s=args.timeout,
                            truth_rate_hz=args.truth_rate,
                            seed=args.seed, current=current, faults=faults, settle_s=args.settle)
-    except (VehicleError, SimParamError, SensorConfigError) as exc:
+        server.plant_draw = draw
+    except (VehicleError, SimParamError, SensorConfigError, PerturbError) as exc:
         print(f"auv-sitl: {exc}", file=sys.stderr)
         return 2
     mode = "real time" if args.realtime else "lockstep"
+    if draw is not None:
+        print(f"auv-sitl: plant drawn by --perturb {draw.seed}:{draw.scale:g}: " + ", ".join(draw.lines()),
+              file=sys.stderr, flush=True)
     print(f"auv-sitl: {vehicle.name} on sim link {args.sim[0]}:{server.sim.address[1]} ({mode}, "
           f"{args.physics_rate:g} Hz physics, {args.frame_rate:g} Hz frames); bound to loopback only",
           file=sys.stderr, flush=True)

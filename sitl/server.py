@@ -176,6 +176,7 @@ class SimServer:
         self._next_fault = 0
         self.param_changes = 0
         self._last_gps = None
+        self.plant_draw = None              # sitl.perturb.Draw of a --perturb plant, announced on the monitor
 
     # -- parameters and faults -------------------------------------------
     def _init_params(self, c: CurrentSettings) -> None:
@@ -371,6 +372,16 @@ class SimServer:
                 mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE)
             self.monitor.send(hb)
 
+    def _announce_draw(self) -> None:
+        """The --perturb plant into the monitor's log: a STATUSTEXT and one NAMED_VALUE_FLOAT per figure."""
+        d = self.plant_draw
+        if d is None:
+            return
+        ms = int(self.time_us // 1000)
+        self._statustext(f"plant perturbed: seed {d.seed} scale {d.scale:g}", mavlink.MAV_SEVERITY_INFO)
+        for name, value in d.values.items():
+            self.monitor.send(self.monitor.mav.named_value_float_encode(ms, name.encode(), float(value)))
+
     # -- the loop ---------------------------------------------------------
     def _take_reply(self, expect_us: int | None) -> bool:
         """Read the sim socket; True when the reply for ``expect_us`` arrived."""
@@ -414,6 +425,7 @@ class SimServer:
         if self.lockstep:
             self._wait_for_autopilot()
             wall0 = time.monotonic()
+        self._announce_draw()
         frame = 0
         next_wall = time.monotonic()
         while self.duration_s is None or self.time_us < self.duration_s * 1e6 - 1:
@@ -446,6 +458,7 @@ class SimServer:
             frame += 1
             self.stats.frames = frame
         self._send_truth()
+        self._announce_draw()
         self.stats.sim_time_s = self.time_us / 1e6
         self.stats.wall_time_s = time.monotonic() - wall0
         self.stats.bad_packets += self.sim.bad_packets + self.monitor.bad_packets

@@ -48,6 +48,7 @@ class MissionRunOptions:
     survey_from: int = 0                               # judge tracking from the N-th waypoint reached (0: first)
     surface_wait_s: float = 20.0                      # simulated s of surface GPS after the origin, before the dive
     keep_series: bool = False                          # add the raw truth and events to the summary ("series")
+    perturb: str | None = None                         # sitl --perturb SEED[:SCALE]: a drawn plant
 
 
 def sitl_has_current_option() -> bool:
@@ -122,6 +123,8 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
         else:
             print("auv run: this sitl has no --current option (calm sea); running without the current",
                   file=sys.stderr)
+    if o.perturb is not None:
+        sitl_args += ["--perturb", o.perturb]
     truth: list[tuple[float, float, float, float]] = []
     reached: list[tuple[float, int]] = []
     texts: list[str] = []
@@ -270,6 +273,12 @@ def builtin_scenarios() -> set[str]:
     return set(SCENARIOS)
 
 
+def run_perturb_text(args) -> str | None:
+    """sitl's --perturb SEED:SCALE for `auv run --perturb [SCALE]`: the plant draw follows the run's --seed."""
+    scale = getattr(args, "perturb", None)
+    return None if scale is None else f"{args.seed}:{scale:g}"
+
+
 def main(args) -> int:
     """`auv run --mission FILE` or `auv run --scenario lawnmower` (parsed by tools/run.py)."""
     from .scenarios_lawnmower import SCENARIOS
@@ -283,7 +292,7 @@ def main(args) -> int:
                 print(f"auv run: unknown scenario {args.scenario!r}; built in: {' '.join(sorted(SCENARIOS))}",
                       file=sys.stderr)
                 return 2
-            kwargs = {"seed": args.seed, "tlog": args.tlog}
+            kwargs = {"seed": args.seed, "tlog": args.tlog, "perturb": run_perturb_text(args)}
             if args.law is not None:
                 kwargs["law"] = args.law
             if current is not None:
@@ -293,6 +302,7 @@ def main(args) -> int:
             items = load_mission_file(args.mission)
             params = {} if args.law is None else {"WPNAV_LAW": args.law}
             opts = MissionRunOptions(vehicle=args.vehicle, seed=args.seed, params=params, tlog=args.tlog,
+                                     perturb=run_perturb_text(args),
                                      time_limit_s=args.time_limit, current_ned_m_s=current or (0.0, 0.0, 0.0))
             if not args.json and sys.stderr.isatty():
                 from tqdm import tqdm

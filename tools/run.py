@@ -30,12 +30,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--depth", type=float, default=5.0, help="depth to hold (m, default 5)")
     p.add_argument("--heading", type=float, default=90.0, help="heading to hold (deg, default 90)")
     p.add_argument("--vehicle", default="arctic")
-    p.add_argument("--seed", type=int, default=0, help="sensor noise seed")
+    p.add_argument("--seed", type=int, default=None,
+                   help="sensor noise seed (default 0; overrides a scenario file's seed:)")
+    p.add_argument("--perturb", type=float, nargs="?", const=1.0, default=None, metavar="SCALE",
+                   help="fly a plant drawn by sitl (--perturb SEED:SCALE, SEED = this run's --seed), "
+                        "SCALE times the documented spreads (default 1)")
     p.add_argument("--tlog", default=None, help="telemetry log path (default logs/run-<time>.tlog)")
     p.add_argument("--scenario", default=None,
                    help="run a scenario file (a name under params/scenarios/ or a YAML path) instead of the dive; "
                         "built in: lawnmower (tools/scenarios_lawnmower.py)")
     mission_run.add_arguments(p)                     # --mission FILE, --time-limit, --law, --current
+
+
+def perturb_args(args) -> list[str]:
+    text = mission_run.run_perturb_text(args)
+    return [] if text is None else ["--perturb", text]
 
 
 def heading_error_deg(target_deg: float, yaw_rad: float) -> float:
@@ -46,7 +55,8 @@ def run(args) -> dict:
     tlog = Path(args.tlog) if args.tlog else Path("logs") / time.strftime("run-%Y%m%d-%H%M%S.tlog")
     tlog.parent.mkdir(parents=True, exist_ok=True)
     options = RigOptions(vehicle=args.vehicle, duration_s=args.duration, seed=args.seed, tlog=tlog,
-                         params={"DH_DEPTH_M": args.depth, "DH_HEADING_DEG": args.heading % 360.0})
+                         params={"DH_DEPTH_M": args.depth, "DH_HEADING_DEG": args.heading % 360.0},
+                         sitl_args=perturb_args(args))
     bar = None
     if not args.json and sys.stderr.isatty():
         from tqdm import tqdm
@@ -86,11 +96,24 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="auv run", description=__doc__)
     add_arguments(parser)
     args = parser.parse_args(argv)
+    given_seed = args.seed
+    args.seed = 0 if args.seed is None else args.seed
+    if args.seed < 0:
+        parser.error("--seed must be >= 0")
+    if args.perturb is not None and not (math.isfinite(args.perturb) and args.perturb >= 0):
+        parser.error("--perturb SCALE must be finite and >= 0")
     if args.mission or args.scenario in mission_run.builtin_scenarios():
         return mission_run.main(args)
     if args.scenario:
         from . import scenario
+        unused = [flag for flag, v in (("--law", args.law), ("--current", args.current),
+                                       ("--time-limit", args.time_limit), ("--mission", args.mission))
+                  if v is not None]
+        if unused:
+            parser.error(f"{', '.join(unused)} do not apply to a scenario file (set them in the file)")
         forwarded = [args.scenario] + (["--json"] if args.json else []) + (["--tlog", args.tlog] if args.tlog else [])
+        forwarded += ["--seed", str(given_seed)] if given_seed is not None else []
+        forwarded += ["--perturb", mission_run.run_perturb_text(args)] if args.perturb is not None else []
         return scenario.main(forwarded)
     try:
         summary = run(args)

@@ -13,7 +13,8 @@ Schema (every key but ``duration_s`` optional; unknown keys are errors)::
     description: free text
     vehicle: arctic                 # a name under params/vehicles/ or a YAML path
     duration_s: 90                  # simulated seconds
-    seed: 0                         # sitl's sensor noise seed (and the proxies')
+    seed: 0                         # sitl's sensor noise seed (and the proxies'); run_scenario(seed=) overrides it
+    perturb: 3:1                    # sitl --perturb SEED[:SCALE] (a drawn plant), or none (the default)
     initial: {depth_m: 0.0, heading_deg: 0.0}
     params: {DH_DEPTH_M: 5.0}       # autopilot --param overrides at start
     faults: faults.yaml             # sitl --faults FILE (path relative to this file) or an inline list
@@ -94,7 +95,10 @@ def _construct_map(loader, node):
     out.key_lines = {}
     for key_node, value_node in node.value:
         key = loader.construct_object(key_node, deep=True)
-        out[key] = loader.construct_object(value_node, deep=True)
+        if key == "perturb" and isinstance(value_node, yaml.ScalarNode):
+            out[key] = value_node.value          # raw text: YAML 1.1 would read 3:1 as the base-60 number 181
+        else:
+            out[key] = loader.construct_object(value_node, deep=True)
         out.key_lines[key] = key_node.start_mark.line + 1
     return out
 
@@ -149,6 +153,7 @@ class Scenario:
     description: str = ""
     vehicle: str = "arctic"
     seed: int = 0
+    perturb: str | None = None       # sitl --perturb SEED[:SCALE]
     initial_depth_m: float = 0.0
     initial_heading_deg: float = 0.0
     params: dict = field(default_factory=dict)
@@ -224,7 +229,7 @@ def load_scenario(path) -> Scenario:
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         raise ScenarioError(f"{path}:{mark.line + 1 if mark else 0}: {exc.problem or exc}") from None
-    top = {"name", "description", "vehicle", "duration_s", "seed", "initial", "params", "faults", "link",
+    top = {"name", "description", "vehicle", "duration_s", "seed", "perturb", "initial", "params", "faults", "link",
            "actions", "pass", "sitl_args", "judge", "experiment"}
     r.mapping(doc, "the scenario", 1, top)
     if "duration_s" not in doc:
@@ -240,6 +245,11 @@ def load_scenario(path) -> Scenario:
             sc.vehicle = str((path.parent / sc.vehicle).resolve())
     if "seed" in doc:
         sc.seed = int(r.number(doc, "seed", "scenario", minimum=0, integer=True))
+    if "perturb" in doc:
+        try:
+            sc.perturb = check_perturb(doc["perturb"])
+        except ValueError as exc:
+            r.fail(r.line_of(doc, "perturb"), f"perturb: {exc}")
     if "initial" in doc:
         ini = r.mapping(doc["initial"], "initial", r.line_of(doc, "initial"), {"depth_m", "heading_deg"})
         if "depth_m" in ini:
@@ -371,6 +381,18 @@ def load_scenario(path) -> Scenario:
                 r.fail(cline, f"{figure} takes no target")
             sc.criteria.append(crit)
     return sc
+
+
+def check_perturb(value) -> str | None:
+    """A ``perturb`` value (``SEED[:SCALE]``, an integer SEED, or none) as sitl's --perturb text, or None."""
+    from sitl.perturb import parse_perturb
+
+    if value is None or (isinstance(value, str) and value.strip().lower() == "none"):
+        return None
+    if isinstance(value, bool):
+        raise ValueError(f"{value!r} is not SEED[:SCALE] or none")
+    seed, scale = parse_perturb(str(value))
+    return f"{seed}:{scale:g}"
 
 
 def resolve(name_or_path) -> Path:
@@ -604,16 +626,30 @@ def _sitl_has_faults_option() -> bool:
     return any("--faults" in a.option_strings for a in build_parser()._actions)
 
 
-def run_scenario(path, tlog=None, wall_timeout_s: float | None = None) -> dict:
+def run_scenario(path, tlog=None, wall_timeout_s: float | None = None, *, seed: int | None = None,
+                 perturb: str | None = None) -> dict:
     """Run one scenario file end to end; returns its figures, criteria and ``ok``.
+
+    ``seed`` (sensor noise) and ``perturb`` (sitl's plant draw, ``SEED[:SCALE]``) override the file's.
 
     Raises ScenarioError for a bad file; a run that fails (an action refused,
     a criterion missed, the simulation stalled) returns ``ok: False`` with the reason.
     """
     sc = load_scenario(resolve(path))
+    if seed is not None:
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ScenarioError(f"seed {seed!r} must be a non-negative integer")
+        sc.seed = seed
+    if perturb is not None:
+        try:
+            sc.perturb = check_perturb(perturb)
+        except ValueError as exc:
+            raise ScenarioError(f"perturb: {exc}") from None
     sitl_args = ["--depth", str(sc.initial_depth_m), "--heading", str(sc.initial_heading_deg), *sc.sitl_args]
     if sc.sitl_timeout_s is not None:
         sitl_args += ["--timeout", str(sc.sitl_timeout_s)]
+    if sc.perturb is not None:
+        sitl_args += ["--perturb", sc.perturb]
     tmp = None
     if sc.faults is not None:
         if not _sitl_has_faults_option():
@@ -684,6 +720,8 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None) -> dict:
     out = {
         "scenario": sc.name,
         "path": str(sc.path),
+        "seed": sc.seed,
+        "perturb": sc.perturb,
         "sim_time_s": final[0],
         "wall_time_s": time.monotonic() - t_wall,
         "final_depth_m": final[1],
@@ -729,9 +767,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("scenario", help="a scenario file, or a name under params/scenarios/")
     p.add_argument("--tlog", default=None)
     p.add_argument("--json", action="store_true")
+    p.add_argument("--seed", type=int, default=None, help="sensor noise seed (overrides the file's seed:)")
+    p.add_argument("--perturb", default=None, metavar="SEED[:SCALE]",
+                   help="sitl's plant draw (overrides the file's perturb:)")
     args = p.parse_args(argv)
     try:
-        result = run_scenario(args.scenario, tlog=args.tlog)
+        result = run_scenario(args.scenario, tlog=args.tlog, seed=args.seed, perturb=args.perturb)
     except ScenarioError as exc:
         print(f"scenario: {exc}", file=sys.stderr)
         return 2
