@@ -15,7 +15,8 @@ from .links.udp import MavlinkUdp, load_signing_key
 from .params import ParamError, ParamRegistry, load_yaml_defaults
 
 PARAMS_DIR = Path(__file__).resolve().parent.parent / "params"
-VEHICLE_DIR = PARAMS_DIR / "vehicles"
+# The autopilot's own vehicle descriptions (geometry, limits, nominal model): never the simulator's plant files.
+FRAME_DIR = PARAMS_DIR / "frames"
 
 
 def default_state_dir() -> Path:
@@ -46,7 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="send telemetry to this ground station HOST:PORT; repeatable (default 127.0.0.1:14550)")
     p.add_argument("--gcs-bind", type=parse_address, default=("127.0.0.1", 0),
                    help="address the ground-station socket binds (default: any free loopback port)")
-    p.add_argument("--vehicle", default="arctic", help="frame (thruster geometry): a vehicle name or YAML path")
+    p.add_argument("--vehicle", default="arctic",
+                   help="this vehicle's own description (frame and nominal model): a name under params/frames/ "
+                        "or a YAML path")
     p.add_argument("--realtime", action="store_true", help="run on the wall clock instead of lockstep")
     p.add_argument("--param", type=parse_param, action="append", default=[], metavar="NAME=VALUE",
                    help="override a parameter default for this run; repeatable")
@@ -76,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     except (ParamError, OSError) as exc:
         print(f"auv-autopilot: {exc}", file=sys.stderr)
         return 2
-    vehicle = Path(args.vehicle) if args.vehicle.endswith((".yaml", ".yml")) else VEHICLE_DIR / f"{args.vehicle}.yaml"
+    vehicle = Path(args.vehicle) if args.vehicle.endswith((".yaml", ".yml")) else FRAME_DIR / f"{args.vehicle}.yaml"
     try:
         frame = load_frame(vehicle)
         sim = MavlinkUdp(("127.0.0.1", 0), [args.sim])

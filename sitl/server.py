@@ -37,13 +37,13 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
 from .dynamics import Plant, quat_to_euler, settle
+from .geodesy import Geodesy
 from .params import SENSOR_PREFIX, AXES, FaultEvent, SimParamError, SimParams
 from .sea import CurrentSettings, Sea
 from .sensors import SensorSuite
 from .thrusters import ThrusterBank
 
 SITL_COMPONENT_ID = mavlink.MAV_COMP_ID_IMU      # 200: "the sensors"
-EARTH_RADIUS_M = 6378137.0
 
 
 @dataclass
@@ -176,6 +176,7 @@ class SimServer:
         self._next_fault = 0
         self.param_changes = 0
         self._last_gps = None
+        self.geodesy = Geodesy(plant.env.origin_lat_deg, plant.env.origin_lon_deg)   # WGS-84 (sitl/geodesy.py)
         self.plant_draw = None              # sitl.perturb.Draw of a --perturb plant, announced on the monitor
 
     # -- parameters and faults -------------------------------------------
@@ -326,10 +327,7 @@ class SimServer:
         return datagram
 
     def _lat_lon_deg(self, dn_m: float = 0.0, de_m: float = 0.0) -> tuple[float, float]:
-        env = self.plant.env
-        lat = env.origin_lat_deg + math.degrees((self.x[0] + dn_m) / EARTH_RADIUS_M)
-        lon = env.origin_lon_deg + math.degrees((self.x[1] + de_m) / (EARTH_RADIUS_M * math.cos(math.radians(env.origin_lat_deg))))
-        return lat, lon
+        return self.geodesy.lat_lon_deg(self.x[0] + dn_m, self.x[1] + de_m)
 
     def _gps_message(self, f):
         err = f.gps_error_ned_m

@@ -353,23 +353,23 @@ def judge_selftune(sc, run: dict, tlog: str) -> dict:
     final_s = float(x.get("final_s", 10.0))
     k = t >= t[-1] - final_s
     truth_err = float(np.max(np.abs(_wrap(final_target - hdg[k]))))
-    # The pass figure is the heading the vehicle measures (ATTITUDE.yaw, the paper's Fig. 17
-    # is its compass): the control error. The true error adds the navigation's heading error.
+    # The pass figure is the true heading error (sitl's HIL_STATE_QUATERNION); the vehicle's own
+    # (ATTITUDE.yaw, the paper's Fig. 17 is its compass) is printed beside it and decides nothing.
     from tools.ident import read_tlog
     tm, yaw, _ = read_tlog(tlog).heading
     km = tm >= tm[-1] - final_s
-    final_err = float(np.max(np.abs(_wrap(final_target - np.degrees(yaw[km])))))
+    measured_err = float(np.max(np.abs(_wrap(final_target - np.degrees(yaw[km])))))
     first_adaptive = next((e for e in events if e[1] == "adaptive"), None)
     fell_back = first_adaptive is not None and any(e[1] == "fixed" and e[0] > first_adaptive[0] for e in events)
     last_fixed = max((e[0] for e in events if e[1] == "fixed"), default=None)
     returned = last_fixed is not None and any(e[1] == "adaptive" and e[0] > last_fixed for e in events)
-    out = {"switches_to_fixed": to_fixed, "switches_to_adaptive": to_adaptive, "final_error_deg": final_err,
-           "final_true_error_deg": truth_err,
+    out = {"switches_to_fixed": to_fixed, "switches_to_adaptive": to_adaptive, "final_error_deg": truth_err,
+           "final_measured_error_deg": measured_err,
            "law_events": events, "failures": [],
            "final_law": float(law.v[-1]) if law is not None and len(law.v) else math.nan}
     out["figures_text"] = [f"law switches (t s, law): {', '.join(f'{a:.1f} {b}' for a, b in events) or 'none'}",
                            f"switches to fixed {to_fixed}, to adaptive {to_adaptive}; final heading error "
-                           f"{final_err:.3f} deg measured, {truth_err:.3f} deg true (target {final_target:g}, "
+                           f"{truth_err:.3f} deg true, {measured_err:.3f} deg measured (target {final_target:g}, "
                            f"last {final_s:g} s)"]
     for name in ("IDH_K", "IDH_TAU", "IDH_D"):
         s = named.get(name)
@@ -379,8 +379,8 @@ def judge_selftune(sc, run: dict, tlog: str) -> dict:
         out["failures"].append("no switch to the fixed PID after the self-tuning law had taken over")
     if not returned:
         out["failures"].append("no return to the self-tuning law after the last fallback")
-    if not final_err < float(x.get("final_error_max_deg", 1.0)):
-        out["failures"].append(f"final heading error {final_err:.3f} deg")
+    if not truth_err < float(x.get("final_error_max_deg", 1.0)):
+        out["failures"].append(f"final true heading error {truth_err:.3f} deg")
     out["ok"] = not out["failures"]
     return out
 
@@ -417,15 +417,8 @@ def compare_steps(sc, tlog_a: str, truth_a, tlog_b: str, truth_b, x: dict) -> di
     judged_after = float(x.get("judged_after_s", 0.0))
     large = float(x.get("large_step_deg", 45.0))
     figs = {}
-    from tools.ident import read_tlog
     for name, tlog, truth in (("predictive", tlog_a, truth_a), ("pid", tlog_b, truth_b)):
-        if x.get("heading_source", "measured") == "truth":
-            t, _, hdg = truth_arrays(truth)
-        else:
-            # the vehicle's own heading (ATTITUDE.yaw): the control error, as the paper's figures
-            # show it; the truth adds the navigation's heading error (about 1 deg here)
-            t, yaw, _ = read_tlog(tlog).heading
-            hdg = np.degrees(np.unwrap(yaw))
+        t, _, hdg = truth_arrays(truth)              # judged on sitl's truth, never the vehicle's estimate
         u = read_named(tlog, {"U_HDG"}).get("U_HDG")
         servo = read_servo(tlog)
         steps = [s for s in step_figures(t, hdg, sched, u, servo, steady_s=float(x.get("steady_s", 10.0)))
@@ -503,18 +496,16 @@ def judge_predictive(sc, run: dict, tlog: str) -> dict:
 def judge_steps(sc, run: dict, tlog: str) -> dict:
     """Step figures of one loop (``experiment.loop``: heading or depth) after ``judged_after_s``;
     for tools/bench/control.py. Always ok (a benchmark compares, it does not pass)."""
-    from tools.ident import read_tlog
-
     x = sc.extra
     loop = x.get("loop", "heading")
     after = float(x.get("judged_after_s", 0.0))
+    t, depth, hdg = truth_arrays(run["truth"])      # sitl's truth, never the vehicle's estimate
     if loop == "heading":
-        t, yaw, _ = read_tlog(tlog).heading
-        y = np.degrees(np.unwrap(yaw))
+        y = hdg
         sched = heading_schedule(sc)
         u = read_named(tlog, {"U_HDG"}).get("U_HDG")
     else:
-        t, y, _ = read_tlog(tlog).depth
+        y = depth
         sched = [(0.0, float(sc.params.get("DH_DEPTH_M", 5.0)))] + [
             (a.at_s, float(a.value["DH_DEPTH_M"])) for a in sc.actions if a.kind == "param" and "DH_DEPTH_M" in a.value]
         u = read_named(tlog, {"U_DEP"}).get("U_DEP")

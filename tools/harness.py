@@ -35,7 +35,8 @@ def free_udp_port() -> int:
 
 @dataclass
 class RigOptions:
-    vehicle: str = "arctic"
+    vehicle: str = "arctic"                           # sitl's plant: a name under params/vehicles/ or a YAML path
+    frame: str | None = None                          # the autopilot's description; None: frame_for(vehicle)
     duration_s: float | None = None
     seed: int = 0
     realtime: bool = False
@@ -45,6 +46,17 @@ class RigOptions:
     tlog: str | Path | None = None
     pin_core: bool = True
     state_dir: str | Path | None = None               # autopilot --state-dir; None: a fresh temporary one
+
+
+def frame_for(vehicle: str) -> str:
+    """The autopilot's vehicle description for a plant: the same name under params/frames/; for a
+    plant file (a variant), the frame named by its ``name:`` - the autopilot never reads the plant."""
+    if not str(vehicle).endswith((".yaml", ".yml")):
+        return str(vehicle)
+    import yaml
+
+    doc = yaml.safe_load(Path(vehicle).read_text())
+    return str(doc.get("name", "arctic")) if isinstance(doc, dict) else "arctic"
 
 
 def quat_yaw_rad(q) -> float:
@@ -88,7 +100,7 @@ class Rig:
                      "--monitor", f"127.0.0.1:{self.gcs.port}", "--seed", str(o.seed), "--json", *o.sitl_args]
         if o.duration_s is not None:
             sitl_args += ["--duration", str(o.duration_s)]
-        ap_args = ["--vehicle", o.vehicle, "--sim", f"127.0.0.1:{self.sim_port}",
+        ap_args = ["--vehicle", o.frame or frame_for(o.vehicle), "--sim", f"127.0.0.1:{self.sim_port}",
                    "--gcs", f"127.0.0.1:{self.gcs.port}", "--state-dir", str(self.state_dir), *o.autopilot_args]
         for name, value in o.params.items():
             ap_args += ["--param", f"{name}={value}"]

@@ -32,6 +32,7 @@ from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT
 from .harness import Rig, RigOptions
 from .mavclient import MODES, NoVehicle, Refused, RigLink, VehicleClient, load_mission_file
 
+REACHED_MARGIN_M = 0.5       # true distance allowed beyond the acceptance radius at MISSION_ITEM_REACHED
 HOME_FRAMES = (mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT)
 
 
@@ -49,6 +50,7 @@ class MissionRunOptions:
     surface_wait_s: float = 20.0                      # simulated s of surface GPS after the origin, before the dive
     keep_series: bool = False                          # add the raw truth and events to the summary ("series")
     perturb: str | None = None                         # sitl --perturb SEED[:SCALE]: a drawn plant
+    frame: str | None = None                           # the autopilot's description (default: the vehicle's frame)
 
 
 def sitl_has_current_option() -> bool:
@@ -130,6 +132,7 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
     texts: list[str] = []
     finished = []
     nav: list[tuple] = []             # (t_s, nav lat, nav lon, truth lat, truth lon): the estimate's own error
+    reached_truth: list[tuple] = []   # (seq, true lat, true lon) at each MISSION_ITEM_REACHED
 
     def record(msg):
         t = msg.get_type()
@@ -142,12 +145,14 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
             nav.append((truth[-1][0], msg.lat * 1e-7, msg.lon * 1e-7, truth[-1][1], truth[-1][2]))
         elif t == "MISSION_ITEM_REACHED":
             reached.append((truth[-1][0] if truth else 0.0, msg.seq))
+            reached_truth.append((msg.seq, *(truth[-1][1:3] if truth else (math.nan, math.nan))))
         elif t == "STATUSTEXT":
             texts.append(msg.text)
             if msg.text.startswith("Mission complete"):
                 finished.append(truth[-1][0] if truth else 0.0)
 
-    rig = Rig(RigOptions(vehicle=o.vehicle, seed=o.seed, params=dict(o.params), sitl_args=sitl_args, tlog=o.tlog))
+    rig = Rig(RigOptions(vehicle=o.vehicle, frame=o.frame, seed=o.seed, params=dict(o.params), sitl_args=sitl_args,
+                         tlog=o.tlog))
     rig.gcs.handlers.append(record)
     wall0 = time.monotonic()
     speed = float(o.params.get("WPNAV_SPEED", 1.0))
@@ -215,8 +220,18 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
     t_last = reached[-1][0] if reached else -math.inf
     nav_err = [math.dist(frame.to_ned(a, b), frame.to_ned(c, d)) for t, a, b, c, d in nav if t_first <= t <= t_last]
     at_auto = [math.dist(frame.to_ned(a, b), frame.to_ned(c, d)) for t, a, b, c, d in nav if t >= t_auto][:1]
+    # "Reached" on truth: the true horizontal distance at MISSION_ITEM_REACHED within the item's
+    # acceptance radius (param2, else WPNAV_RADIUS) + 0.5 m; the autopilot's word alone is not enough.
+    radius_default = float(o.params.get("WPNAV_RADIUS", 2.0))
+    by_seq = {w.seq: w for w in wps}
+    true_dist = {seq: math.dist(frame.to_ned(lat, lon), frame.to_ned(by_seq[seq].x, by_seq[seq].y))
+                 for seq, lat, lon in reached_truth if seq in by_seq}
+    too_far = {seq: round(d, 3) for seq, d in true_dist.items()
+               if not d <= (by_seq[seq].param2 if by_seq[seq].param2 > 0 else radius_default) + REACHED_MARGIN_M}
     summary = {
         "waypoints_total": len(expected),
+        "reached_true_distance_m": {str(k): round(v, 3) for k, v in true_dist.items()},
+        "reached_too_far": too_far,
         "waypoints_reached": len(set(got) & set(expected)),
         "reached_seq": got,
         "reached_in_order": in_order,
@@ -233,7 +248,8 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
         "lockstep_timeouts": stats.get("lockstep_timeouts", -1),
         "tlog": str(o.tlog) if o.tlog else None,
     }
-    verdicts = {"waypoints": summary["waypoints_reached"] == len(expected) and in_order and complete}
+    verdicts = {"waypoints": summary["waypoints_reached"] == len(expected) and in_order and complete,
+                "reached_on_truth": not too_far and len(true_dist) == len(set(got) & set(expected))}
     for figure, limit_value in o.criteria.items():
         value = summary.get(figure, float("nan"))
         verdicts[figure] = bool(math.isfinite(value) and value <= limit_value)

@@ -7,7 +7,7 @@ Both loops of the Arctic AUV are modelled (seed 001 eq. 20, 55) as
 with the heading in degrees (rate in deg/s, K in deg/s per control unit, as
 the paper reports it, eq. 54) and the depth in centimetres (eq. 59: K = 0.0042
 cm/s per unit; read in metres it would need a 6 kg vehicle, docs/EXPERIMENTS.md
-and params/vehicles/arctic.yaml). The control quantity ``u`` is in the paper's
+and params/frames/arctic.yaml). The control quantity ``u`` is in the paper's
 thruster-command units. Everything here is in those "model units"; the control
 laws convert from SI with a scale (``HEADING_SCALE`` = degrees per radian,
 ``DEPTH_SCALE`` = centimetres per metre).

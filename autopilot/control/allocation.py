@@ -1,7 +1,7 @@
 """Thrust allocation: a body wrench demand -> one normalised command per thruster.
 
 The frame's thrust matrix B (6 x n: thruster forces in N -> [X Y Z K M N])
-comes from the vehicle file's ``thrusters`` section (the frame definition,
+comes from the vehicle description's ``thrusters`` section (params/frames/) (the frame definition,
 like ArduSub's motor matrix). The minimum-norm solution f = B^+ tau is exact
 for every wrench the frame can produce; the axes it cannot produce (roll on
 a frame with every thruster in one plane) are zeroed. Surge has the lowest
@@ -33,7 +33,7 @@ class ThrusterGeometry:
 
 
 def load_frame(path: Path) -> list[ThrusterGeometry]:
-    """The ``thrusters`` section of a vehicle file."""
+    """The ``thrusters`` section of the autopilot's vehicle description (params/frames/NAME.yaml)."""
     doc = yaml.safe_load(Path(path).read_text())
     out = []
     for i, t in enumerate(doc.get("thrusters", [])):

@@ -37,7 +37,7 @@ PARAMS = [
     ParamDef("SPD_KP", 30.0, 0.0, 5000.0, "N/(m/s)", "surge speed loop proportional gain"),
     ParamDef("SPD_KI", 3.0, 0.0, 2000.0, "N/m", "surge speed loop integral gain"),
     ParamDef("SPD_IMAX", 60.0, 0.0, 1000.0, "N", "surge speed loop integrator limit"),
-    ParamDef("SPD_FF_LIN", 60.7, 0.0, 1e4, "N/(m/s)", "surge feed-forward, linear drag (-X_u of the vehicle file)"),
+    ParamDef("SPD_FF_LIN", 60.7, 0.0, 1e4, "N/(m/s)", "surge feed-forward, linear drag (-X_u of params/frames/arctic.yaml)"),
     ParamDef("SPD_FF_QUAD", 215.0, 0.0, 1e5, "N/(m/s)^2", "surge feed-forward, quadratic drag (-X_uu)"),
     ParamDef("POS_KP", 20.0, 0.0, 1000.0, "N/m", "station-keeping proportional gain (surge and sway)"),
     ParamDef("POS_KI", 0.5, 0.0, 100.0, "N/(m s)", "station-keeping integral gain (holds against a current)"),

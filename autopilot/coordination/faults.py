@@ -10,7 +10,7 @@ action parameter per fault). The shell applies the actions (docs/FAULTS.md).
 
 The thruster check is model based: a nominal 1-DOF model per axis,
 (m - X_udot) v' = tau - (linear + quadratic damping) v + coupling + restoring
-(seed 001 eq. 1-5, 10; Fossen's notation, numbers from the vehicle file),
+(seed 001 eq. 1-5, 10; Fossen's notation, numbers from the autopilot's own vehicle description, params/frames/),
 predicts the force that explains the measured velocity change; the
 unexplained part, normalised by the commanded force, is the residual.
 
@@ -129,10 +129,11 @@ class NominalModel:
     delays_s: tuple = (0.0, 0.0, 0.0)   # transport delay of the thrust on each of those axes
     sway: AxisModel | None = None       # not checked (seed 001 does not identify it); the manoeuvring predictor's
     sway_delay_s: float = 0.0
+    added_mass_coriolis: bool = True    # False: the predictor leaves C_A out (hydrodynamics.added_mass_coriolis)
 
 
 def load_nominal_model(path: str | Path) -> NominalModel:
-    """The thruster check's model from a vehicle file's rigid_body, hydrodynamics and thrusters sections.
+    """The thruster check's model from the vehicle description's (params/frames/) rigid_body, hydrodynamics and thrusters.
 
     Data only (the autopilot never imports sitl). Raises ValueError naming what is missing.
     """
@@ -162,9 +163,12 @@ def load_nominal_model(path: str | Path) -> NominalModel:
             AxisModel("yaw", 5, inertia[2] + added[5], float(lin["N_r"]), float(quad["N_rr"]), 0.0, cap[5]),
         )
         sway = AxisModel("sway", 1, m + added[1], float(lin["Y_v"]), float(quad["Y_vv"]), 0.0, cap[1])
+        coriolis = hy.get("added_mass_coriolis", True)
+        if not isinstance(coriolis, bool):
+            raise ValueError(f"hydrodynamics.added_mass_coriolis must be true or false, not {coriolis!r}")
     except (yaml.YAMLError, KeyError, TypeError, ValueError, ZeroDivisionError) as exc:
-        raise ValueError(f"{path}: vehicle file lacks what the thruster check needs: {exc!r}") from None
-    return NominalModel(m, added, inertia, tau, axes, (delay[0], delay[2], delay[5]), sway, delay[1])
+        raise ValueError(f"{path}: vehicle description lacks what the thruster check needs: {exc!r}") from None
+    return NominalModel(m, added, inertia, tau, axes, (delay[0], delay[2], delay[5]), sway, delay[1], coriolis)
 
 
 def sent_wrench(allocator, commands) -> tuple:

@@ -1,19 +1,15 @@
 """Local NED coordinates from latitude/longitude, flat earth around an origin.
 
-Good to well under a metre over the few kilometres of an AUV mission: the
-WGS-84 meridian and prime-vertical radii of curvature at the origin's
-latitude scale degree differences to metres (Fossen 2011, section 2.4,
-"flat-earth navigation"). Private to guidance: the navigation layer owns the
-vehicle's own origin and may pass its converter to the executor instead.
+A thin view of the navigation's earth model (autopilot/navigation/geodesy.py:
+WGS-84 radii of curvature at the origin, Fossen 2011 section 2.4), so that
+guidance, navigation and the judges share one implementation.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-WGS84_A_M = 6378137.0
-WGS84_E2 = 6.69437999014e-3
+from autopilot.navigation.geodesy import GeoOrigin, geodetic_to_ned, ned_to_geodetic
 
 
 @dataclass(frozen=True)
@@ -24,24 +20,13 @@ class LocalFrame:
     origin_lon_deg: float
 
     @property
-    def _radii_m(self) -> tuple[float, float]:
-        s = math.sin(math.radians(self.origin_lat_deg))
-        w = 1.0 - WGS84_E2 * s * s
-        r_meridian = WGS84_A_M * (1.0 - WGS84_E2) / w ** 1.5
-        r_prime = WGS84_A_M / math.sqrt(w)
-        return r_meridian, r_prime
+    def _origin(self) -> GeoOrigin:
+        return GeoOrigin(self.origin_lat_deg, self.origin_lon_deg)
 
     def to_ned(self, lat_deg: float, lon_deg: float) -> tuple[float, float]:
         """(north_m, east_m) of a point; longitude differences are wrapped to +-180 degrees."""
-        r_m, r_n = self._radii_m
-        dlon = (lon_deg - self.origin_lon_deg + 180.0) % 360.0 - 180.0
-        north = math.radians(lat_deg - self.origin_lat_deg) * r_m
-        east = math.radians(dlon) * r_n * math.cos(math.radians(self.origin_lat_deg))
-        return north, east
+        return geodetic_to_ned(self._origin, lat_deg, lon_deg)[:2]
 
     def to_geo(self, north_m: float, east_m: float) -> tuple[float, float]:
         """(lat_deg, lon_deg) of a local point; the inverse of ``to_ned``."""
-        r_m, r_n = self._radii_m
-        lat = self.origin_lat_deg + math.degrees(north_m / r_m)
-        lon = self.origin_lon_deg + math.degrees(east_m / (r_n * math.cos(math.radians(self.origin_lat_deg))))
-        return lat, (lon + 180.0) % 360.0 - 180.0
+        return ned_to_geodetic(self._origin, north_m, east_m)[:2]

@@ -14,7 +14,7 @@ The model is Fossen's three-degree-of-freedom manoeuvring model (surge,
 sway, yaw; 2021, sec. 6.5 and 10.3) in the water-relative velocity, with
 the rigid-body and added-mass Coriolis terms (the Munk moment that makes
 the yaw at 1 knot three times as sensitive as at hover) and linear plus
-quadratic damping, from the vehicle file's ``rigid_body`` and
+quadratic damping, from the autopilot's nominal model (params/frames/): its ``rigid_body`` and
 ``hydrodynamics`` sections (``load_nominal_model``), and the current from
 the autopilot's own estimate. Roll and pitch are left out (passively
 stable). It is integrated with the midpoint rule in steps of ``step_s``.
@@ -63,7 +63,7 @@ class ManoeuvringPredictor:
     """
 
     def __init__(self, mass_kg: float, added: tuple, inertia_z: float, surge: tuple, sway: tuple, yaw: tuple,
-                 delay_s: float, step_s: float = 0.3):
+                 delay_s: float, step_s: float = 0.3, added_mass_coriolis: bool = True):
         if delay_s < 0 or step_s <= 0:
             raise ValueError("delay_s must be >= 0 and step_s > 0")
         self.m = mass_kg
@@ -72,6 +72,8 @@ class ManoeuvringPredictor:
         self.surge, self.sway, self.yaw = surge, sway, yaw   # (linear, quadratic) damping, Fossen's signs (< 0)
         self.delay_s = delay_s
         self.step_s = step_s
+        # False: the added-mass Coriolis terms (C_A, the Munk moment) left out, as seed 001 eq. 6 does at low speed
+        self.added_mass_coriolis = added_mass_coriolis
         self.block_s = 0.1
         self._blocks: deque[list[float]] = deque()     # [start_s, duration_s, X, Y, N], oldest first
         self._pending: tuple[float, float, float, float] | None = None   # the last command, held until now
@@ -79,10 +81,11 @@ class ManoeuvringPredictor:
 
     @classmethod
     def from_nominal(cls, model, **kw) -> "ManoeuvringPredictor":
-        """From ``coordination.faults.NominalModel`` (the vehicle file); the delay includes the rotor lag."""
+        """From ``coordination.faults.NominalModel`` (params/frames/); the delay includes the rotor lag."""
         surge = next(a for a in model.axes if a.name == "surge")
         yaw = next(a for a in model.axes if a.name == "yaw")
         delay = max(model.delays_s[0], model.delays_s[2], model.sway_delay_s) + model.thruster_tau_s
+        kw.setdefault("added_mass_coriolis", model.added_mass_coriolis)
         return cls(model.mass_kg, (model.added[0], model.added[1], model.added[5]), model.inertia_kg_m2[2],
                    (surge.linear, surge.quadratic), (model.sway.linear, model.sway.quadratic),
                    (yaw.linear, yaw.quadratic), delay, **kw)
@@ -140,6 +143,8 @@ class ManoeuvringPredictor:
         m, a_u, a_v = self.m, self.a_u, self.a_v
         m_u, m_v, m_r = self.m_u, self.m_v, self.m_r
         (xu, xuu), (yv, yvv), (nr, nrr) = self.surge, self.sway, self.yaw
+        if not self.added_mass_coriolis:
+            a_u = a_v = 0.0              # the masses (m_u, m_v) keep their added mass; C_A is left out
         munk = a_v - a_u
         c_n, c_e = current_ne_m_s
         cos, sin = math.cos, math.sin

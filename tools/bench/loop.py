@@ -27,10 +27,11 @@ from autopilot.params import ParamRegistry
 from sitl.dynamics import Plant, initial_state, quat_to_euler
 from sitl.environment import Environment
 from sitl.thrusters import ThrusterBank
-from sitl.vehicle import load_vehicle, resolve_vehicle_path
-from tools.harness import Rig, RigOptions
+from sitl.vehicle import load_vehicle
+from tools.harness import REPO, Rig, RigOptions
 
 TARGET_REALTIME_FACTOR = 20.0
+FRAME = REPO / "params" / "frames" / "arctic.yaml"     # the autopilot's own description
 
 
 class _TruthNav:
@@ -48,7 +49,7 @@ def baseline(duration_s: float, physics_hz: float = 100.0, control_hz: float = 5
     vehicle = load_vehicle("arctic", env)
     plant = Plant(vehicle, env)
     thrusters = ThrusterBank(vehicle)
-    control = ControlLayer(ParamRegistry(all_param_defs()), Allocator(load_frame(resolve_vehicle_path("arctic"))))
+    control = ControlLayer(ParamRegistry(all_param_defs()), Allocator(load_frame(FRAME)))
     x = initial_state()
     dt = 1.0 / physics_hz
     sub = int(round(physics_hz / control_hz))
@@ -89,7 +90,7 @@ def predictor_cost_us(calls: int = 2000) -> float:
     from autopilot.coordination.faults import load_nominal_model
     from autopilot.guidance.predictor import HorizontalState, ManoeuvringPredictor
 
-    pred = ManoeuvringPredictor.from_nominal(load_nominal_model(resolve_vehicle_path("arctic")))
+    pred = ManoeuvringPredictor.from_nominal(load_nominal_model(FRAME))
     for k in range(200):
         pred.record(0.02 * k, 40.0, 1.0 * (k % 5), 5.0 * (k % 3))
     state = HorizontalState(0.0, 0.0, 0.3, 0.5, 0.02, 0.01)
