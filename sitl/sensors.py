@@ -41,7 +41,8 @@ class Channel:
     ``take(t)`` returns the newest sample whose latency has passed (or None)."""
 
     def __init__(self, name: str, dim: int, rate_hz: float, noise_std, seed, *, bias=0.0,
-                 turn_on_bias_sigma=0.0, bias_rw=0.0, quant=0.0, latency_s: float = 0.0):
+                 turn_on_bias_sigma=0.0, bias_rw=0.0, quant=0.0, latency_s: float = 0.0, gm_sigma=0.0,
+                 gm_tau_s: float = 0.0):
         if not rate_hz > 0:
             raise SensorConfigError(f"{name}: rate_hz must be > 0")
         if latency_s < 0:
@@ -61,6 +62,16 @@ class Channel:
         sqrt_dt = math.sqrt(self.period_s)
         self._rw_step = [k * sqrt_dt for k in self.bias_rw] if any(self.bias_rw) else None
         self._noisy = any(self.noise_std)
+        # First-order Gauss-Markov error per axis (a receiver's slowly wandering error), stationary from
+        # the start: e_k+1 = phi e_k + sigma sqrt(1 - phi^2) n_k, phi = exp(-period / tau).
+        gm = self._axes(gm_sigma, "Gauss-Markov sigma")
+        self._gm = None
+        if any(gm):
+            if not gm_tau_s > 0:
+                raise SensorConfigError(f"{name}: a Gauss-Markov error needs a correlation time > 0")
+            phi = math.exp(-self.period_s / gm_tau_s)
+            self._gm_phi, self._gm_q = phi, [sg * math.sqrt(1.0 - phi * phi) for sg in gm]
+            self._gm = [sg * n for sg, n in zip(gm, self.noise.take(dim))]
         self._quantised = any(self.quant)
         self.next_sample_s = 0.0
         self.pending: list[tuple[float, list[float]]] = []
@@ -86,6 +97,10 @@ class Channel:
             for i, (k, n) in enumerate(zip(self._rw_step, self.noise.take(self.dim))):
                 bias[i] += k * n
         out = [t + b + s for t, b, s in zip(truth, bias, self.bias_step)]
+        if self._gm is not None:
+            phi, ns = self._gm_phi, self.noise_scale
+            self._gm = [phi * e + q * n for e, q, n in zip(self._gm, self._gm_q, self.noise.take(self.dim))]
+            out = [y + ns * e for y, e in zip(out, self._gm)]
         if self._noisy:
             ns = self.noise_scale
             out = [y + ns * sd * n for y, sd, n in zip(out, self.noise_std, self.noise.take(self.dim))]
@@ -196,10 +211,12 @@ class SensorSuite:
         self.dvl_max_altitude_m = float(_get(d, "max_altitude_m", 80.0))
         self.dvl_rate_hz = self.dvl.rate_hz
         g = config.get("gps", {}) or {}
-        self.gps_h_std_m = float(_get(g, "noise_h_m", 1.5))
-        self.gps_v_std_m = float(_get(g, "noise_v_m", 3.0))
-        self.gps = Channel("gps", 3, float(_get(g, "rate_hz", 5.0)),
-                           [self.gps_h_std_m, self.gps_h_std_m, self.gps_v_std_m], seeds["gps"],
+        white_h, white_v = float(_get(g, "noise_h_m", 1.5)), float(_get(g, "noise_v_m", 3.0))
+        gm_h, gm_v = float(_get(g, "gm_h_m", 0.0)), float(_get(g, "gm_v_m", 0.0))
+        # The receiver reports its whole error (eph, epv): white and correlated parts together.
+        self.gps_h_std_m, self.gps_v_std_m = math.hypot(white_h, gm_h), math.hypot(white_v, gm_v)
+        self.gps = Channel("gps", 3, float(_get(g, "rate_hz", 5.0)), [white_h, white_h, white_v], seeds["gps"],
+                           gm_sigma=[gm_h, gm_h, gm_v], gm_tau_s=float(_get(g, "gm_tau_s", 0.0)),
                            latency_s=float(_get(g, "latency_s", 0.0)))
         self.gps_antenna_depth_m = float(_get(g, "max_depth_m", 0.3))
         self.channels = {"accel": self.accel, "gyro": self.gyro, "compass": self.compass,

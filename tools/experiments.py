@@ -136,6 +136,48 @@ def identify_window(tlog: str, loop: str, after_s: float, before_s: float = math
     return identify_arrays(t, ys, rs, us, loop=loop, sample_s=sample_s)
 
 
+_DRAW = ("mass", "Iz", "MA_w", "MA_r", "DL_w", "DL_r", "delay_s", "buoy_res",
+         "thr1_gain", "thr2_gain", "thr3_gain", "thr4_gain", "thr5_gain", "thr6_gain")
+
+
+def plant_reference(sc, tlog: str | None, sample_s: float = 0.5) -> dict:
+    """The loops' tau, K, d and the residual buoyancy the plant itself implies, analytically.
+
+    Heading: rate / u = K / (tau s + 1) e^(-d T s) with tau = (I_z - N_rdot) / -N_r, K = CU_MOMENT_NM
+    g / -N_r in deg/s per unit, d = dead time / T; depth (cm): tau = (m - Z_wdot) / -Z_w + the
+    thrusters' lag (the loop sees both poles; the lag is the closer one's stand-in), K = CU_FORCE_N
+    g / -Z_w x 100. g: the mean thrust gain of the thrusters on that axis (1 without --perturb). The
+    coefficients are sitl's: the plant drawn by --perturb (its NAMED_VALUE_FLOAT in the tlog), else
+    the scenario's vehicle file. The judge may read the plant; the autopilot never does.
+    """
+    from autopilot.adaptive.layer import PARAMS as CU
+    from sitl.vehicle import load_vehicle
+
+    drawn = {k: float(v.v[-1]) for k, v in (read_named(tlog, set(_DRAW)) if tlog else {}).items() if len(v.v)}
+    veh = load_vehicle(sc.vehicle)
+    delays = [t.delay_s for t in veh.thrusters if t.delay_s > 0]
+    lag = float(np.mean([t.time_constant_s for t in veh.thrusters]))
+    base = {"mass": veh.mass_kg, "Iz": veh.inertia_kg_m2[2], "MA_w": veh.added_mass[2], "MA_r": veh.added_mass[5],
+            "DL_w": veh.linear_damping[2], "DL_r": veh.linear_damping[5], "delay_s": max(delays, default=0.0),
+            "buoy_res": veh.buoyancy_n - veh.weight_n}
+    v = {**base, **{k: drawn[k] for k in base if k in drawn}}
+    gains = [drawn.get(f"thr{i + 1}_gain", 1.0) for i in range(len(veh.thrusters))]
+    col = veh.thrust_matrix()
+    yaw_gain = float(np.mean([g for g, c in zip(gains, col[5]) if abs(c) > 1e-9] or [1.0]))
+    heave_gain = float(np.mean([g for g, c in zip(gains, col[2]) if abs(c) > 1e-9] or [1.0]))
+    cu = {p.name: float(sc.params.get(p.name, p.default)) for p in CU if p.name in ("CU_FORCE_N", "CU_MOMENT_NM")}
+    v = {k: float(x) for k, x in v.items()}
+    return {
+        "heading": {"tau_s": (v["Iz"] + v["MA_r"]) / v["DL_r"],
+                    "K": cu["CU_MOMENT_NM"] * yaw_gain / v["DL_r"] * math.degrees(1.0),
+                    "d": round(v["delay_s"] / sample_s)},
+        "depth": {"tau_s": (v["mass"] + v["MA_w"]) / v["DL_w"] + lag,
+                  "K": cu["CU_FORCE_N"] * heave_gain / v["DL_w"] * DEPTH_K_SCALE, "d": 0},
+        "buoyancy_n": v["buoy_res"],
+        "source": "perturb draw" if drawn else str(sc.vehicle),
+    }
+
+
 def judge_ident(sc, run: dict, tlog: str) -> dict:
     """Seed 001 section 7.1: identified tau, K, d of the loop(s) within ``rel`` of the paper's,
     and for depth the residual buoyancy from the mean depth-hold control (section 7.1.2)."""
@@ -144,6 +186,13 @@ def judge_ident(sc, run: dict, tlog: str) -> dict:
     x = sc.extra
     rel = float(x.get("rel", 0.15))
     out: dict = {"figures_text": [], "failures": []}
+    # reference: paper (seed 001's identified models, default) or plant (the simulated plant's own
+    # analytic values: an altered or --perturb plant, docs/EXPERIMENTS.md)
+    reference = x.get("reference", "paper")
+    if reference not in ("paper", "plant"):
+        raise ValueError(f"experiment.reference {reference!r} is neither paper nor plant")
+    expected = PAPER if reference == "paper" else plant_reference(sc, tlog)
+    out["reference"] = {k: expected[k] for k in ("heading", "depth", "buoyancy_n")}
     for loop in x.get("loops", ["heading"]):
         g_units = None
         if loop == "depth" and "hold_s" in x:
@@ -162,11 +211,12 @@ def judge_ident(sc, run: dict, tlog: str) -> dict:
                 g_units = -u_hold
                 out["figures_text"].append(f"residual buoyancy: mean control U = {u_hold:.4g} units over "
                                            f"[{a:g}, {b:g}] s = {bn:.4g} N (paper U = 55.062, 2.7 N)")
-                if not _within(bn, PAPER["buoyancy_n"], rel):
-                    out["failures"].append(f"residual buoyancy {bn:.4g} N, not within {rel:.0%} of 2.7 N")
+                if not _within(bn, expected["buoyancy_n"], rel):
+                    out["failures"].append(f"residual buoyancy {bn:.4g} N, not within {rel:.0%} of "
+                                           f"{expected['buoyancy_n']:.4g} N")
         rep = identify_window(tlog, loop, float(x.get("after_s", 0.0)), float(x.get("before_s", math.inf)),
                               g_units=g_units)
-        paper = PAPER[loop]
+        paper = expected[loop]
         # Depth K in the paper's units: cm/s per control unit (docs/EXPERIMENTS.md); ident works in m.
         ks = DEPTH_K_SCALE if loop == "depth" else 1.0
         if ks != 1.0:
@@ -184,18 +234,20 @@ def judge_ident(sc, run: dict, tlog: str) -> dict:
                                     "coeffs": dict(ang.coeffs)}
         out["figures_text"].append(
             f"{loop}: {c.method} d = {c.delay_steps}, tau = {c.tau_s:.4g} s, K = {c.K:.4g} "
-            f"(paper d = {paper['d']}, tau = {paper['tau_s']}, K = {paper['K']}); rate ARX d = {ra.delay_steps}, "
+            f"({reference} d = {paper['d']}, tau = {paper['tau_s']:.4g}, K = {paper['K']:.4g}); "
+            f"rate ARX d = {ra.delay_steps}, "
             f"tau = {ra.tau_s:.4g}, K = {ra.K:.4g}; output error d = {oe.delay_steps}, tau = {oe.tau_s:.4g}, "
             f"K = {oe.K:.4g}; paper's angle ARX d = {ang.delay_steps}, tau = {ang.tau_s:.4g}, "
             f"K = {ang.K:.4g}")
         if x.get("print_tables", True):
             out["figures_text"] += format_report(rep).splitlines()
         if c.delay_steps != paper["d"]:
-            out["failures"].append(f"{loop} delay d = {c.delay_steps}, paper {paper['d']}")
+            out["failures"].append(f"{loop} delay d = {c.delay_steps}, {reference} {paper['d']}")
         for key, name in (("tau_s", "tau"), ("K", "K")):
             v = getattr(c, key)
             if not _within(v, paper[key], rel):
-                out["failures"].append(f"{loop} {name} = {v:.4g}, not within {rel:.0%} of {paper[key]}")
+                out["failures"].append(f"{loop} {name} = {v:.4g}, not within {rel:.0%} of the {reference}'s "
+                                       f"{paper[key]:.4g}")
         if loop == "depth" and "hold_s" not in x:
             if rep.buoyancy is None:
                 out["residual_buoyancy_n"] = math.nan
@@ -206,8 +258,9 @@ def judge_ident(sc, run: dict, tlog: str) -> dict:
                 out["residual_buoyancy_units"] = rep.buoyancy.u_hold
                 out["figures_text"].append(f"residual buoyancy: mean hold control U = {rep.buoyancy.u_hold:.4g} "
                                            f"units = {b:.4g} N (paper U = 55.062, 2.7 N)")
-                if not _within(b, PAPER["buoyancy_n"], rel):
-                    out["failures"].append(f"residual buoyancy {b:.4g} N, not within {rel:.0%} of 2.7 N")
+                if not _within(b, expected["buoyancy_n"], rel):
+                    out["failures"].append(f"residual buoyancy {b:.4g} N, not within {rel:.0%} of "
+                                           f"{expected['buoyancy_n']:.4g} N")
     out["ok"] = not out["failures"]
     return out
 

@@ -219,7 +219,13 @@ sensors:
     latency_s: 0.05
   # GPS antenna on the top: fix only at the surface (CG depth < 0.4 m). u-blox
   # NEO-M8 class: 2.5 m CEP horizontal (u-blox NEO-M8 datasheet) = 2.1 m per
-  # axis; vertical 4 m assumed; 5 Hz.
+  # axis; vertical 4 m assumed; 5 Hz. White here. Most of a real single receiver's
+  # error is slow (geometry, ionosphere, multipath): sitl models it as a first-order
+  # Gauss-Markov error per axis (gm_h_m, gm_v_m, gm_tau_s; docs/PLANT.md section 5).
+  # The realistic split, noise_h_m 0.7, noise_v_m 1.4, gm_h_m 2.0, gm_v_m 3.75,
+  # gm_tau_s 300, is not the default: with it no surface wait can remove the 2 m
+  # offset and the survey criteria (0.5 m cross-track, "reached" on truth) cannot
+  # hold with this receiver class (docs/NAVIGATION.md, measured).
   gps:
     rate_hz: 5
     noise_h_m: 2.1

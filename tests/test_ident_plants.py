@@ -1,0 +1,73 @@
+"""Identification that follows the plant (seed 001 section 7.1 on altered plants): the identified
+tau, K and d track the plant's own analytic values (tools.experiments.plant_reference), not the
+paper's numbers the Arctic plant was calibrated to. Shortened runs; the autopilot flies its own
+nominal model (params/frames/arctic.yaml) throughout, the plant file is sitl's alone."""
+
+from __future__ import annotations
+
+import pytest
+import yaml
+
+from tools.experiments import shortened
+from tools.harness import REPO
+from tools.scenario import run_scenario
+
+PLANT = REPO / "params" / "vehicles" / "arctic.yaml"
+
+
+def _variant(tmp_path, name: str, edit) -> str:
+    doc = yaml.safe_load(PLANT.read_text())
+    edit(doc)
+    p = tmp_path / f"arctic-{name}.yaml"
+    p.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return str(p)
+
+
+def _scale(section: str, key: str, factor: float):
+    def edit(doc):
+        doc["hydrodynamics"][section][key] *= factor
+    return edit
+
+
+def _dead_time(seconds: float):
+    def edit(doc):
+        for t in doc["thrusters"]:
+            if t["delay_s"] > 0:
+                t["delay_s"] = seconds
+    return edit
+
+
+def _yaw_inertia(factor: float):
+    def edit(doc):
+        doc["rigid_body"]["inertia_kg_m2"][2] *= factor
+        doc["hydrodynamics"]["added_mass"]["N_rdot"] *= factor
+    return edit
+
+
+def _run(tmp_path, scenario: str, duration_s: float, vehicle: str) -> dict:
+    p = shortened(scenario, duration_s, tmp_path, print_tables=False, reference="plant")
+    doc = yaml.safe_load(p.read_text())
+    doc["vehicle"] = vehicle
+    p.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return run_scenario(p, wall_timeout_s=900)
+
+
+HEADING = [
+    ("dead-time-2s", _dead_time(2.0), 4),
+    ("yaw-inertia+30", _yaw_inertia(1.3), 6),
+    # Damping +30 % (tau and K / 1.3). At -30 % (K x 1.43 under the paper's PD, gain margin 1.85 at
+    # the nominal K) the identification failed once (d = 9, the scan's edge): docs/EXPERIMENTS.md.
+    ("yaw-damping+30", lambda d: (_scale("linear_damping", "N_r", 1.3)(d),
+                                  _scale("quadratic_damping", "N_rr", 1.3)(d)), 6),
+]
+
+
+@pytest.mark.parametrize("name,edit,d", HEADING, ids=[h[0] for h in HEADING])
+def test_heading_identification_follows_the_plant(tmp_path, name, edit, d):
+    res = _run(tmp_path, "ident-heading", 240.0, _variant(tmp_path, name, edit))
+    ref = res["reference"]["heading"]
+    assert ref["d"] == d
+    assert res["ok"], res["failures"]                                # d exact, tau and K within 15 %
+    assert res["heading_delay_steps"] == d
+    assert res["heading_tau_s"] == pytest.approx(ref["tau_s"], rel=0.15)
+    assert res["heading_k"] == pytest.approx(ref["K"], rel=0.15)
