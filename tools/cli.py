@@ -8,6 +8,7 @@ import sys
 # tool name -> (module, one-line help); each module has main(argv) -> exit code.
 TOOLS = {
     "run": ("tools.run", "a SITL + autopilot dive (or scenario) end to end, judged from ground truth"),
+    "sweep": ("tools.campaign.cli", "a campaign: scenarios over seeds, plant draws and parameter grids, on Dask"),
     "bench": ("tools.bench.cli", "benchmarks: figures against a baseline measured in the same run"),
     "ident": ("tools.ident", "identify the heading / depth loops from a .tlog (seed 001 Tables 2-5)"),
 }

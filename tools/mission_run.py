@@ -23,14 +23,22 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from pymavlink.dialects.v20 import common as mavlink
+
 from autopilot.guidance.geo import LocalFrame
 from autopilot.guidance.laws import track
 from autopilot.mission.items import NAV_COMMANDS
-from pymavlink.dialects.v20 import common as mavlink
 
 from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT
 from .harness import Rig, RigOptions
-from .mavclient import MODES, NoVehicle, Refused, RigLink, VehicleClient, load_mission_file
+from .mavclient import (
+    MODES,
+    NoVehicle,
+    Refused,
+    RigLink,
+    VehicleClient,
+    load_mission_file,
+)
 
 HOME_FRAMES = (mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT)
 
@@ -48,6 +56,7 @@ class MissionRunOptions:
     survey_from: int = 0                               # judge tracking from the N-th waypoint reached (0: first)
     surface_wait_s: float = 20.0                      # simulated s of surface GPS after the origin, before the dive
     keep_series: bool = False                          # add the raw truth and events to the summary ("series")
+    perturb: str | None = None                         # sitl --perturb SEED[:SCALE]: a drawn plant
 
 
 def sitl_has_current_option() -> bool:
@@ -115,6 +124,8 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
     wps = nav_waypoints(items)
     sitl_args = []
     current_applied = False
+    if o.perturb is not None:
+        sitl_args += ["--perturb", o.perturb]
     if any(o.current_ned_m_s):
         if sitl_has_current_option():
             sitl_args += ["--current", ",".join(f"{c:g}" for c in o.current_ned_m_s)]
@@ -283,7 +294,10 @@ def main(args) -> int:
                 print(f"auv run: unknown scenario {args.scenario!r}; built in: {' '.join(sorted(SCENARIOS))}",
                       file=sys.stderr)
                 return 2
-            kwargs = {"seed": args.seed, "tlog": args.tlog}
+            kwargs = {"seed": args.seed or 0, "tlog": args.tlog, "perturb": getattr(args, "perturb", None)}
+            if getattr(args, "param", None):
+                from .campaign.cli import parse_params
+                kwargs["params"] = parse_params(args.param)
             if args.law is not None:
                 kwargs["law"] = args.law
             if current is not None:
@@ -292,7 +306,7 @@ def main(args) -> int:
         else:
             items = load_mission_file(args.mission)
             params = {} if args.law is None else {"WPNAV_LAW": args.law}
-            opts = MissionRunOptions(vehicle=args.vehicle, seed=args.seed, params=params, tlog=args.tlog,
+            opts = MissionRunOptions(vehicle=args.vehicle, seed=args.seed or 0, params=params, tlog=args.tlog,
                                      time_limit_s=args.time_limit, current_ned_m_s=current or (0.0, 0.0, 0.0))
             if not args.json and sys.stderr.isatty():
                 from tqdm import tqdm

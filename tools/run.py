@@ -30,12 +30,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--depth", type=float, default=5.0, help="depth to hold (m, default 5)")
     p.add_argument("--heading", type=float, default=90.0, help="heading to hold (deg, default 90)")
     p.add_argument("--vehicle", default="arctic")
-    p.add_argument("--seed", type=int, default=0, help="sensor noise seed")
+    p.add_argument("--seed", type=int, default=None, help="sensor noise seed (default 0, or the scenario's own)")
+    p.add_argument("--seeds", default=None, metavar="A-B",
+                   help="with --scenario: run every seed (a campaign on the local cores; docs/CAMPAIGNS.md)")
+    p.add_argument("--perturb", nargs="?", const="", default=None, metavar="SEED[:SCALE] | SCALE",
+                   help="fly a drawn plant (auv-sitl --perturb): alone, draw N for seed N; with --seeds, "
+                        "an optional SCALE of the spreads")
+    p.add_argument("--param", action="append", default=None, metavar="NAME=VALUE",
+                   help="with --scenario: an autopilot parameter over the scenario's (repeatable)")
     p.add_argument("--tlog", default=None, help="telemetry log path (default logs/run-<time>.tlog)")
     p.add_argument("--scenario", default=None,
                    help="run a scenario file (a name under params/scenarios/ or a YAML path) instead of the dive; "
                         "built in: lawnmower (tools/scenarios_lawnmower.py)")
     mission_run.add_arguments(p)                     # --mission FILE, --time-limit, --law, --current
+    from .campaign.cli import add_execution_arguments
+    add_execution_arguments(p)                       # with --seeds: --out, --scheduler, --workers, --csv, --plot, ...
 
 
 def heading_error_deg(target_deg: float, yaw_rad: float) -> float:
@@ -45,7 +54,7 @@ def heading_error_deg(target_deg: float, yaw_rad: float) -> float:
 def run(args) -> dict:
     tlog = Path(args.tlog) if args.tlog else Path("logs") / time.strftime("run-%Y%m%d-%H%M%S.tlog")
     tlog.parent.mkdir(parents=True, exist_ok=True)
-    options = RigOptions(vehicle=args.vehicle, duration_s=args.duration, seed=args.seed, tlog=tlog,
+    options = RigOptions(vehicle=args.vehicle, duration_s=args.duration, seed=args.seed or 0, tlog=tlog,
                          params={"DH_DEPTH_M": args.depth, "DH_HEADING_DEG": args.heading % 360.0})
     bar = None
     if not args.json and sys.stderr.isatty():
@@ -86,11 +95,34 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="auv run", description=__doc__)
     add_arguments(parser)
     args = parser.parse_args(argv)
+    campaign_only = [f"--{name}" for name in ("out", "scheduler", "workers", "csv", "plot", "resume")
+                     if getattr(args, name) not in (None, False)]
+    if args.seeds is not None:
+        if not args.scenario or args.seed is not None or args.mission or args.tlog:
+            parser.error("--seeds runs a --scenario over seeds (no --seed, --mission or --tlog with it)")
+        from .campaign.cli import run_seeds
+        return run_seeds(args)
+    if campaign_only:
+        parser.error(f"{', '.join(campaign_only)} apply to --seeds only")
+    if (args.param or args.perturb is not None) and not args.scenario:
+        parser.error("--param and --perturb apply to --scenario")
+    if args.perturb is not None:
+        from .campaign.spec import sitl_has_option
+        if not sitl_has_option("--perturb"):
+            print("auv run: this sitl has no --perturb option (plant draws)", file=sys.stderr)
+            return 2
+    if args.perturb == "":
+        args.perturb = str(args.seed or 0)          # draw N for seed N, as in a campaign
     if args.mission or args.scenario in mission_run.builtin_scenarios():
         return mission_run.main(args)
     if args.scenario:
         from . import scenario
         forwarded = [args.scenario] + (["--json"] if args.json else []) + (["--tlog", args.tlog] if args.tlog else [])
+        forwarded += ["--seed", str(args.seed)] if args.seed is not None else []
+        forwarded += ["--perturb", args.perturb] if args.perturb is not None else []
+        forwarded += ["--current", args.current] if args.current else []
+        for pair in args.param or []:
+            forwarded += ["--param", pair]
         return scenario.main(forwarded)
     try:
         summary = run(args)

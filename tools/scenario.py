@@ -213,17 +213,22 @@ class _Reader:
             self.fail(line, f"{where}: {exc}")
 
 
-def load_scenario(path) -> Scenario:
-    """Parse and check a scenario file; raises ScenarioError naming the bad line."""
-    path = Path(path)
-    r = _Reader(path)
+def load_yaml_lines(path: Path):
+    """A YAML file whose mappings and lists know their lines (campaign files use it too)."""
     try:
-        doc = yaml.load(path.read_text(), Loader=_Loader)
+        return yaml.load(path.read_text(), Loader=_Loader)
     except OSError as exc:
         raise ScenarioError(f"{path}: {exc.strerror}") from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         raise ScenarioError(f"{path}:{mark.line + 1 if mark else 0}: {exc.problem or exc}") from None
+
+
+def load_scenario(path) -> Scenario:
+    """Parse and check a scenario file; raises ScenarioError naming the bad line."""
+    path = Path(path)
+    r = _Reader(path)
+    doc = load_yaml_lines(path)
     top = {"name", "description", "vehicle", "duration_s", "seed", "initial", "params", "faults", "link",
            "actions", "pass", "sitl_args", "judge", "experiment"}
     r.mapping(doc, "the scenario", 1, top)
@@ -406,7 +411,7 @@ class ProxiedRig(Rig):
                     args[i + 1] = f"127.0.0.1:{proxy.port}"
         return super()._python(module, args)
 
-    def start(self) -> "ProxiedRig":
+    def start(self) -> ProxiedRig:
         for p in (self.sim_proxy, self.gcs_proxy):
             if p is not None:
                 p.start()
@@ -604,14 +609,25 @@ def _sitl_has_faults_option() -> bool:
     return any("--faults" in a.option_strings for a in build_parser()._actions)
 
 
-def run_scenario(path, tlog=None, wall_timeout_s: float | None = None) -> dict:
+def run_scenario(path, tlog=None, wall_timeout_s: float | None = None, *, seed: int | None = None,
+                 perturb: str | None = None, params: dict | None = None, current: str | None = None) -> dict:
     """Run one scenario file end to end; returns its figures, criteria and ``ok``.
+
+    ``seed`` overrides the file's ``seed:``, ``perturb`` ("SEED[:SCALE]") draws sitl's plant,
+    ``params`` is merged over the file's ``params:``, ``current`` ("N,E,D" m/s) is sitl's sea current.
 
     Raises ScenarioError for a bad file; a run that fails (an action refused,
     a criterion missed, the simulation stalled) returns ``ok: False`` with the reason.
     """
     sc = load_scenario(resolve(path))
+    if seed is not None:
+        sc.seed = seed
+    sc.params.update(params or {})
     sitl_args = ["--depth", str(sc.initial_depth_m), "--heading", str(sc.initial_heading_deg), *sc.sitl_args]
+    if perturb is not None:
+        sitl_args += ["--perturb", perturb]
+    if current is not None:
+        sitl_args += ["--current", current]
     if sc.sitl_timeout_s is not None:
         sitl_args += ["--timeout", str(sc.sitl_timeout_s)]
     tmp = None
@@ -729,9 +745,21 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("scenario", help="a scenario file, or a name under params/scenarios/")
     p.add_argument("--tlog", default=None)
     p.add_argument("--json", action="store_true")
+    p.add_argument("--seed", type=int, default=None, help="sensor noise seed (default: the file's)")
+    p.add_argument("--perturb", default=None, metavar="SEED[:SCALE]", help="a drawn plant (auv-sitl --perturb)")
+    p.add_argument("--current", default=None, metavar="N,E,D", help="sea current (m/s)")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
     args = p.parse_args(argv)
     try:
-        result = run_scenario(args.scenario, tlog=args.tlog)
+        from .campaign.cli import parse_params
+        from .campaign.spec import SpecError
+
+        try:
+            params = parse_params(args.param)
+        except SpecError as exc:
+            raise ScenarioError(str(exc)) from None
+        result = run_scenario(args.scenario, tlog=args.tlog, seed=args.seed, perturb=args.perturb,
+                              params=params, current=args.current)
     except ScenarioError as exc:
         print(f"scenario: {exc}", file=sys.stderr)
         return 2
