@@ -72,6 +72,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seafloor", type=float, default=None, help="seafloor depth (m), default 60")
     p.add_argument("--faults", default=None, metavar="FILE",
                    help="fault schedule: YAML list of {time_s, param, value} with SIM_* parameter names")
+    p.add_argument("--hold", type=float, default=None, metavar="S",
+                   help="lockstep: stand still at simulated time S until a ground station sends "
+                        "MAV_CMD_DO_PAUSE_CONTINUE on the monitor link (scheduled actions, docs/CAMPAIGNS.md)")
     p.add_argument("--json", action="store_true", help="print the run's statistics as one JSON line at exit")
     return p
 
@@ -101,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
         server = SimServer(Plant(vehicle, env), x0, args.sim, args.monitor, args.frame_rate, args.physics_rate,
                            lockstep=not args.realtime, duration_s=args.duration, timeout_s=args.timeout,
                            truth_rate_hz=args.truth_rate,
-                           seed=args.seed, current=current, faults=faults, settle_s=args.settle)
+                           seed=args.seed, current=current, faults=faults, settle_s=args.settle,
+                           hold_at_s=args.hold)
     except (VehicleError, SimParamError, SensorConfigError) as exc:
         print(f"auv-sitl: {exc}", file=sys.stderr)
         return 2

@@ -138,6 +138,7 @@ class SimServer:
         faults: list[FaultEvent] = (),
         log=None,
         settle_s: float = 60.0,
+        hold_at_s: float | None = None,
     ):
         substeps = physics_rate_hz / frame_rate_hz
         if substeps < 1 or abs(substeps - round(substeps)) > 1e-9:
@@ -176,6 +177,10 @@ class SimServer:
         self._next_fault = 0
         self.param_changes = 0
         self._last_gps = None
+        # Lockstep holds (MAV_CMD_DO_PAUSE_CONTINUE on the monitor link): the frame time to stop at.
+        self.hold_at_us: int | None = None if hold_at_s is None else int(round(hold_at_s * 1e6))
+        self._last_datagram: bytes | None = None
+        self._held = False
 
     # -- parameters and faults -------------------------------------------
     def _init_params(self, c: CurrentSettings) -> None:
@@ -260,6 +265,8 @@ class SimServer:
                     self.monitor.send(self._param_value(self.params.name_at(m.param_index)))
             elif name in self.params:
                 self.monitor.send(self._param_value(name))
+        elif kind == "COMMAND_LONG" and self._for_me(m) and m.command == mavlink.MAV_CMD_DO_PAUSE_CONTINUE:
+            self._pause_command(m)
         elif kind == "PARAM_SET" and self._for_me(m):
             name = _param_id(m.param_id)
             if name not in self.params:
@@ -271,6 +278,44 @@ class SimServer:
                 self._log(f"auv-sitl: refused: {exc}")
                 self._statustext(f"refused: {exc}", mavlink.MAV_SEVERITY_WARNING)
             self.monitor.send(self._param_value(name))      # the new value, or the unchanged one
+
+    # -- holds: ground-station actions on simulated time -------------------
+    def _pause_command(self, m) -> None:
+        """param1 0: hold at simulated time param2 (s), acknowledged (ACCEPTED, result_param2 = the held
+        time in ms) once the clock stands there; param1 1: continue, acknowledged at once. While held the
+        autopilot sees no new frame, so what a ground station does meanwhile lands on the next one."""
+        if m.param1 >= 0.5:
+            self.hold_at_us = None
+            self._ack_pause()
+        elif math.isfinite(m.param2) and m.param2 >= 0 and self.lockstep:
+            self.hold_at_us = int(round(m.param2 * 1e3)) * 1000
+            if self.time_us >= self.hold_at_us and self._held:
+                self._ack_pause()
+        else:
+            self.monitor.send(self.monitor.mav.command_ack_encode(
+                mavlink.MAV_CMD_DO_PAUSE_CONTINUE, mavlink.MAV_RESULT_DENIED, 0, 0, 0, 0))
+
+    def _ack_pause(self) -> None:
+        self.monitor.send(self.monitor.mav.command_ack_encode(
+            mavlink.MAV_CMD_DO_PAUSE_CONTINUE, mavlink.MAV_RESULT_ACCEPTED, 0, self.time_us // 1000, 0, 0))
+
+    def _hold(self) -> None:
+        """Stand still at this frame until released. The last frame goes out again every 0.2 s (the
+        autopilot answers a repeat without running a cycle) so its sim link does not count as lost."""
+        self._held = True
+        self._ack_pause()
+        last_keepalive = time.monotonic()
+        while self.hold_at_us is not None and self.time_us >= self.hold_at_us:
+            select.select([self.sim.sock, self.monitor.sock], [], [], 0.1)
+            self.sim.receive()                       # answers to the repeats: the commands are unchanged
+            for m in self.monitor.receive():
+                self._handle_monitor(m)
+            now = time.monotonic()
+            self._heartbeat(now)
+            if now - last_keepalive >= 0.2 and self._last_datagram is not None:
+                last_keepalive = now
+                self.sim.send_bytes(self._last_datagram)
+        self._held = False
 
     # -- messages ---------------------------------------------------------
     def _nu_dot(self) -> list[float]:
@@ -417,10 +462,12 @@ class SimServer:
         frame = 0
         next_wall = time.monotonic()
         while self.duration_s is None or self.time_us < self.duration_s * 1e6 - 1:
+            if self.hold_at_us is not None and self.time_us >= self.hold_at_us and self.lockstep:
+                self._hold()
             now = time.monotonic()
             self._heartbeat(now)
             self._apply_due_faults()
-            datagram = self._send_sensors()
+            datagram = self._last_datagram = self._send_sensors()
             if frame % self.truth_every == 0:
                 self._send_truth()
             if self.lockstep:

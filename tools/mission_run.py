@@ -23,22 +23,15 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pymavlink.dialects.v20 import common as mavlink
-
 from autopilot.guidance.geo import LocalFrame
 from autopilot.guidance.laws import track
 from autopilot.mission.items import NAV_COMMANDS
+from pymavlink.dialects.v20 import common as mavlink
 
 from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT
 from .harness import Rig, RigOptions
-from .mavclient import (
-    MODES,
-    NoVehicle,
-    Refused,
-    RigLink,
-    VehicleClient,
-    load_mission_file,
-)
+from .mavclient import MODES, NoVehicle, Refused, RigLink, VehicleClient, load_mission_file
+from .simtime import START_HELD, SimClock
 
 HOME_FRAMES = (mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT)
 
@@ -155,8 +148,10 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
             if msg.text.startswith("Mission complete"):
                 finished.append(truth[-1][0] if truth else 0.0)
 
-    rig = Rig(RigOptions(vehicle=o.vehicle, seed=o.seed, params=dict(o.params), sitl_args=sitl_args, tlog=o.tlog))
+    rig = Rig(RigOptions(vehicle=o.vehicle, seed=o.seed, params=dict(o.params), sitl_args=sitl_args + START_HELD,
+                         tlog=o.tlog))
     rig.gcs.handlers.append(record)
+    clock = SimClock(rig)                 # every step of the set-up on simulated time (tools/simtime.py)
     wall0 = time.monotonic()
     speed = float(o.params.get("WPNAV_SPEED", 1.0))
     for it in items:
@@ -168,24 +163,27 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
         # Generous: on a loaded machine the two processes take many seconds to import and start.
         client = VehicleClient(RigLink(rig.gcs), target_system=1, timeout_s=60.0)
         client.wait_heartbeat(60.0)
-        rig.gcs.wait(lambda: truth, 60.0, "sitl's ground truth")
-        frame = LocalFrame(truth[0][1], truth[0][2])
         # The origin comes from the first surface GPS fix once the navigation has initialised.
-        rig.gcs.wait(lambda: any(t.startswith("Origin set") for t in texts), 60.0, "the navigation origin")
+        t_hold = clock.hold_at(0.0)
+        while not (truth and any(t.startswith("Origin set") for t in texts)):
+            if t_hold > 120.0:
+                raise TimeoutError("no navigation origin after 120 s simulated")
+            t_hold = clock.hold_at(t_hold + 1.0)
+        frame = LocalFrame(truth[0][1], truth[0][2])
         # The origin is one fix; let the filter average the surface fixes before the dive takes GPS away.
-        rig.run_until(rig.sim_time_s() + o.surface_wait_s, wall_timeout_s=60.0)
+        t_hold = clock.hold_at(t_hold + o.surface_wait_s)
         client.mission_upload(items)
-        deadline = time.monotonic() + 60.0
         while True:
             try:
                 client.arm()
                 break
             except Refused:
-                if time.monotonic() > deadline:
+                if clock.held_s - t_hold > 60.0:
                     raise
-                rig.gcs.poll(0.1)
+                clock.hold_at(clock.held_s + 0.5)
         client.set_mode(MODES["AUTO"])
-        t_auto = rig.sim_time_s()
+        t_auto = clock.held_s
+        clock.release()
         limit = o.time_limit_s
         if limit is None:
             limit = 1.6 * _path_length_m(frame, wps) / max(speed, 0.05) + 120.0

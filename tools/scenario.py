@@ -57,6 +57,7 @@ from pathlib import Path
 import yaml
 
 from .harness import REPO, Rig, RigOptions
+from .simtime import START_HELD, SimClock
 from .udpproxy import Impairment, UdpProxy
 
 SCENARIO_DIR = REPO / "params" / "scenarios"
@@ -570,7 +571,7 @@ def waypoints(n: int, depth_m: float = 5.0, lat_deg: float = 63.44, lon_deg: flo
         for seq in range(n)]
 
 
-def _perform(rig: Rig, action: Action) -> tuple[bool, str]:
+def _perform(rig: Rig, action: Action, clock: SimClock) -> tuple[bool, str]:
     from pymavlink.dialects.v20 import common as mavlink
 
     from .gcs import LinkTimeout
@@ -579,7 +580,7 @@ def _perform(rig: Rig, action: Action) -> tuple[bool, str]:
     try:
         if action.kind == "arm":
             if action.value and action.expect == RESULTS["ACCEPTED"]:
-                rig.arm_when_ready()
+                clock.arm_when_ready()
                 result = RESULTS["ACCEPTED"]
             else:
                 result = gcs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1.0 if action.value else 0.0)
@@ -656,7 +657,9 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None, *, seed: 
             tlog = str(Path(tlog_tmp.name) / "run.tlog")
     options = RigOptions(vehicle=sc.vehicle, duration_s=sc.duration_s, seed=sc.seed, params=dict(sc.params),
                          sitl_args=sitl_args, tlog=tlog)
+    options.sitl_args += START_HELD                # actions on simulated time (tools/simtime.py)
     rig = ProxiedRig(options, sc.sim_link, sc.gcs_link, proxy_seed=sc.seed)
+    clock = SimClock(rig)
     wall_timeout_s = wall_timeout_s or max(120.0, sc.duration_s * 3)
     done, failures = [], []
     stats: dict = {}
@@ -665,13 +668,13 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None, *, seed: 
         with rig:
             rig.gcs.wait_autopilot(60.0)           # a loaded machine starts the autopilot slowly
             for action in sc.actions:
-                rig.run_until(action.at_s, wall_timeout_s=wall_timeout_s)
-                t = rig.sim_time_s()
-                ok, text = _perform(rig, action)
-                done.append({"at_s": action.at_s, "done_at_s": t, "kind": action.kind, "ok": ok, "result": text,
+                clock.hold_at(action.at_s, wall_timeout_s=wall_timeout_s)
+                ok, text = _perform(rig, action, clock)
+                done.append({"at_s": action.at_s, "done_at_s": clock.held_s, "kind": action.kind, "ok": ok, "result": text,
                              "line": action.line})
                 if not ok:
                     failures.append(f"line {action.line}: {action.kind} failed: {text}")
+            clock.release()
             rig.run_until(sc.duration_s, wall_timeout_s=wall_timeout_s)
             stats = rig.wait_sitl(timeout_s=wall_timeout_s)
     except (TimeoutError, OSError, RuntimeError) as exc:

@@ -18,6 +18,7 @@ BENCHES = {
     "nav": "tools.bench.nav",
     "plant": "tools.bench.plant",
     "robustness": "tools.bench.robustness",
+    "sweep": "tools.bench.sweep",
 }
 
 

@@ -65,8 +65,7 @@ def execute(task: dict) -> dict:
         from ..scenario import load_scenario, resolve, run_scenario
 
         sc = load_scenario(resolve(task["scenario"]))
-        result = run_scenario(sc.path, tlog=task.get("tlog"), wall_timeout_s=task.get("time_limit_s"),
-                              seed=task["seed"], perturb=task.get("perturb"), params=dict(task["params"]),
+        result = run_scenario(sc.path, tlog=task.get("tlog"), seed=task["seed"], perturb=task.get("perturb"), params=dict(task["params"]),
                               current=task.get("current"))
         criteria = {}
         for crit, verdict in zip(sc.criteria, result["criteria"]):
@@ -161,7 +160,9 @@ def run_task(task: dict, core: int | None = None) -> dict:
     elif status is None:
         status = "passed" if out["ok"] else "failed"
     tail = [*stderr.strip().splitlines()[-LOG_TAIL_LINES:], *out["failures"][-LOG_TAIL_LINES:]]
-    return make_row(task, out, status, wall, "\n".join(tail) if status != "passed" else "")
+    row = make_row(task, out, status, wall, "\n".join(tail) if status != "passed" else "")
+    row["core"] = core
+    return row
 
 
 def make_row(task: dict, out: dict, status: str, wall_time_s: float, log_tail: str) -> dict:
@@ -263,19 +264,20 @@ def become_subreaper() -> None:
         pass
 
 
-def _children() -> list[int]:
-    me = os.getpid()
+def processes() -> list[dict]:
+    """Every process in /proc that is not a zombie: pid, ppid, session id and command line."""
     out = []
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit():
             continue
         try:
             stat = (entry / "stat").read_text()
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
         except OSError:
             continue
-        fields = stat[stat.rfind(")") + 2:].split()
-        if int(fields[1]) == me:
-            out.append(int(entry.name))
+        fields = stat[stat.rfind(")") + 2:].split()       # state ppid pgrp session ...
+        if fields[0] != "Z":
+            out.append({"pid": int(entry.name), "ppid": int(fields[1]), "sid": int(fields[3]), "cmdline": cmdline})
     return out
 
 
@@ -286,14 +288,12 @@ def reap_descendants(grace_s: float = 20.0) -> None:
     t0 = time.monotonic()
     sent = None
     while True:
-        kids = _children()
-        for pid in kids:
-            try:
-                os.waitpid(pid, os.WNOHANG)
-            except ChildProcessError:
+        try:
+            while os.waitpid(-1, os.WNOHANG)[0]:        # reap the zombies among our children
                 pass
-        kids = [pid for pid in _children() if Path(f"/proc/{pid}").exists()
-                and (Path(f"/proc/{pid}/stat").read_text().split(") ")[-1][:1] != "Z")]
+        except ChildProcessError:
+            pass
+        kids = [p["pid"] for p in processes() if p["ppid"] == os.getpid()]
         if not kids:
             return
         elapsed = time.monotonic() - t0
