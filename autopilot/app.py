@@ -301,6 +301,7 @@ class Autopilot:
         if self.lockstep:
             if self.inbox.frame_time_usec == self._last_answered_usec and self._last_reply is not None:
                 self.duplicate_frames += 1                  # sitl re-sent a frame: answer it again, run nothing
+                self.inbox.clear_new()                      # and forget its samples: they were used once already
                 self.sim.send_bytes(self._last_reply)
                 return
             if self._last_answered_usec >= 0 and not (
