@@ -233,17 +233,21 @@ def test_unreachable_scheduler_is_a_clear_error(tmp_path, dive):
     assert "Traceback" not in r.stderr
 
 
-def test_auv_run_seeds_prints_the_distribution(tmp_path, dive):
-    r = subprocess.run([*AUV, "run", "--scenario", str(dive), "--seeds", "0-1", "--param", "HDG_KP=30",
+def test_auv_run_seeds_on_drawn_plants_prints_the_distribution(tmp_path, dive):
+    r = subprocess.run([*AUV, "run", "--scenario", str(dive), "--seeds", "0-1", "--perturb", "--param", "HDG_KP=30",
                         "--out", str(tmp_path / "out"), "--json"], capture_output=True, text=True, cwd=REPO,
                        timeout=600, check=False)
     assert r.returncode == 0, r.stdout + r.stderr
     s = last_json(r.stdout)
-    assert (s["runs"], s["passed"], s["pass_rate"]) == (2, 2, 1.0)
+    assert (s["runs"], s["passed"], s["pass_rate"], s["plant"]) == (2, 2, 1.0, "draw")
     for name in ("depth_m", "heading_error_deg"):
         assert s[f"{name}_mean"] <= s[f"{name}_p95"] <= s[f"{name}_worst"]
-    rows = pq.read_table(tmp_path / "out" / "results.parquet").to_pylist()
+    rows = sorted(pq.read_table(tmp_path / "out" / "results.parquet").to_pylist(), key=lambda row: row["seed"])
     assert {row["HDG_KP"] for row in rows} == {30.0}
+    assert [row["perturb"] for row in rows] == ["0:1", "1:1"]          # run seed N flies plant draw N
+    draws = [json.loads(row["drawn_plant"]) for row in rows]
+    assert draws[0] and draws[0].keys() == draws[1].keys() and draws[0] != draws[1]
+    assert all("--perturb 1" in row["command"] for row in rows)
     bad = subprocess.run([*AUV, "run", "--scenario", str(dive), "--seeds", "3-1"], capture_output=True, text=True,
                          cwd=REPO, timeout=120, check=False)
     assert bad.returncode == 2 and "reversed" in bad.stderr

@@ -58,6 +58,8 @@ def execute_campaign(campaign: Campaign, args, out_dir: Path) -> tuple[list[dict
 
     if args.workers is not None and args.scheduler:
         raise SpecError("--workers applies to the local cluster, not to --scheduler")
+    if args.workers is not None and args.workers < 1:
+        raise SpecError(f"--workers must be >= 1, got {args.workers}")
     journal = Journal(out_dir)
     earlier = journal.rows()
     if earlier and not args.resume:
@@ -162,21 +164,8 @@ def run_seeds(args) -> int:
         seeds = parse_seeds(args.seeds)
         check_scenario(args.scenario, "--scenario")
         plant = "none"
-        if args.perturb is not None:
-            if args.perturb:
-                try:
-                    scale = float(args.perturb)
-                except ValueError:
-                    raise SpecError(f"--perturb with --seeds takes a SCALE (run N flies draw N), "
-                                    f"got {args.perturb!r}") from None
-                if not (math.isfinite(scale) and scale >= 0):
-                    raise SpecError(f"--perturb scale must be a finite number >= 0, got {args.perturb!r}")
-                plant = f"draw:{args.perturb}"
-            else:
-                plant = "draw"
-            from .spec import sitl_has_option
-            if not sitl_has_option("--perturb"):
-                raise SpecError("this sitl has no --perturb option (plant draws)")
+        if args.perturb is not None:                   # a SCALE (tools/run.py checked it): run N flies draw N
+            plant = "draw" if args.perturb == 1.0 else f"draw:{args.perturb:g}"
         campaign = Campaign(name=f"{Path(args.scenario).stem}-seeds-{seeds[0]}-{seeds[-1]}",
                             scenarios=[args.scenario], seeds=seeds, plants=[plant],
                             currents=[args.current], params={k: [v] for k, v in parse_params(args.param).items()})
