@@ -70,6 +70,7 @@ def last_json(stdout: str) -> dict:
     ("scenario: DIVE\nseeds: 0-1\nwind: [1]\n", 3, "unknown key 'wind'"),
     ("scenario: DIVE\nseeds: 5-2\n", 2, "reversed"),
     ("scenario: DIVE\nseeds: 0-1\nplant: [none, sometimes]\n", 3, "plant 'sometimes'"),
+    ("scenario: DIVE\nseeds: 0-1\nplant: [draw, draw:-1]\n", 3, "SCALE must be finite and >= 0"),
     ("scenario: DIVE\nseeds: 0-1\ncurrent: ['0,0.3']\n", 3, "N,E,D"),
 ])
 def test_bad_spec_is_refused_naming_its_line(tmp_path, dive, capsys, body, line, words):
@@ -91,8 +92,8 @@ def test_axes_expand_to_cells_and_seeds(tmp_path, dive):
     assert {r["params"]["HDG_KP"] for r in runs} == {5.0, 7.9, 10.0}
     assert [r["run_id"] for r in load_campaign(spec).runs()] == [r["run_id"] for r in runs]   # stable: --resume
     assert parse_seeds("0-19") == list(range(20))
-    assert perturb_for("draw", 7) == "7" and perturb_for("draw:0.5", 7) == "7:0.5"
-    assert perturb_for("none", 7) is None and perturb_for("3:2", 7) == "3:2"
+    assert perturb_for("draw", 7) == "7:1" and perturb_for("draw:0.5", 7) == "7:0.5"
+    assert perturb_for("none", 7) is None
 
 
 def test_summary_per_cell_takes_the_failing_side():

@@ -11,7 +11,7 @@ import time
 
 from pymavlink import mavutil
 
-import tools.scenario as scenario
+from tools import scenario
 from tools.harness import Rig, RigOptions
 from tools.mavclient import VehicleClient
 from tools.scenarios_lawnmower import run_lawnmower

@@ -117,8 +117,6 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
     wps = nav_waypoints(items)
     sitl_args = []
     current_applied = False
-    if o.perturb is not None:
-        sitl_args += ["--perturb", o.perturb]
     if any(o.current_ned_m_s):
         if sitl_has_current_option():
             sitl_args += ["--current", ",".join(f"{c:g}" for c in o.current_ned_m_s)]
@@ -126,6 +124,8 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
         else:
             print("auv run: this sitl has no --current option (calm sea); running without the current",
                   file=sys.stderr)
+    if o.perturb is not None:
+        sitl_args += ["--perturb", o.perturb]
     truth: list[tuple[float, float, float, float]] = []
     reached: list[tuple[float, int]] = []
     texts: list[str] = []
@@ -279,6 +279,12 @@ def builtin_scenarios() -> set[str]:
     return set(SCENARIOS)
 
 
+def run_perturb_text(args) -> str | None:
+    """sitl's --perturb SEED:SCALE for `auv run --perturb [SCALE]`: the plant draw follows the run's --seed."""
+    scale = getattr(args, "perturb", None)
+    return None if scale is None else f"{args.seed}:{scale:g}"
+
+
 def main(args) -> int:
     """`auv run --mission FILE` or `auv run --scenario lawnmower` (parsed by tools/run.py)."""
     from .scenarios_lawnmower import SCENARIOS
@@ -292,7 +298,7 @@ def main(args) -> int:
                 print(f"auv run: unknown scenario {args.scenario!r}; built in: {' '.join(sorted(SCENARIOS))}",
                       file=sys.stderr)
                 return 2
-            kwargs = {"seed": args.seed or 0, "tlog": args.tlog, "perturb": getattr(args, "perturb", None)}
+            kwargs = {"seed": args.seed, "tlog": args.tlog, "perturb": run_perturb_text(args)}
             if getattr(args, "param", None):
                 from .campaign.cli import parse_params
                 kwargs["params"] = parse_params(args.param)
@@ -304,7 +310,8 @@ def main(args) -> int:
         else:
             items = load_mission_file(args.mission)
             params = {} if args.law is None else {"WPNAV_LAW": args.law}
-            opts = MissionRunOptions(vehicle=args.vehicle, seed=args.seed or 0, params=params, tlog=args.tlog,
+            opts = MissionRunOptions(vehicle=args.vehicle, seed=args.seed, params=params, tlog=args.tlog,
+                                     perturb=run_perturb_text(args),
                                      time_limit_s=args.time_limit, current_ned_m_s=current or (0.0, 0.0, 0.0))
             if not args.json and sys.stderr.isatty():
                 from tqdm import tqdm

@@ -35,8 +35,8 @@ _PR_SET_CHILD_SUBREAPER = 36
 def reproduce_command(task: dict) -> str:
     """The `auv run` command line that runs this one run alone."""
     cmd = ["auv", "run", "--scenario", task["scenario"], "--seed", str(task["seed"])]
-    if task.get("perturb"):
-        cmd += ["--perturb", task["perturb"]]
+    if task.get("perturb"):                      # SEED:SCALE with SEED the run's seed: auv run --perturb SCALE
+        cmd += ["--perturb", task["perturb"].partition(":")[2] or "1"]
     if task.get("current"):
         cmd += ["--current", task["current"]]
     for name, value in task["params"].items():
@@ -65,8 +65,8 @@ def execute(task: dict) -> dict:
         from ..scenario import load_scenario, resolve, run_scenario
 
         sc = load_scenario(resolve(task["scenario"]))
-        result = run_scenario(sc.path, tlog=task.get("tlog"), seed=task["seed"], perturb=task.get("perturb"), params=dict(task["params"]),
-                              current=task.get("current"))
+        result = run_scenario(sc.path, tlog=task.get("tlog"), seed=task["seed"], perturb=task.get("perturb"),
+                              params=dict(task["params"]), current=task.get("current"))
         criteria = {}
         for crit, verdict in zip(sc.criteria, result["criteria"]):
             name = crit.figure if crit.figure not in criteria else f"{crit.figure}_line{crit.line}"
@@ -78,8 +78,23 @@ def execute(task: dict) -> dict:
     figures = {k: float(v) for k, v in result.items()
                if isinstance(v, (int, float)) and not isinstance(v, bool) and k != "wall_time_s"}
     figures.update({name: float(c["value"]) if c["value"] is not None else math.nan for name, c in criteria.items()})
+    plant = drawn_plant(task["tlog"]) if task.get("perturb") and task.get("tlog") else None
     return {"figures": figures, "criteria": criteria, "failures": failures, "ok": bool(result.get("ok")),
-            "plant": result.get("plant")}
+            "plant": plant}
+
+
+def drawn_plant(tlog) -> dict:
+    """The plant sitl drew (--perturb), as it logged it: its NAMED_VALUE_FLOAT messages in the tlog."""
+    from pymavlink import mavutil
+
+    from ..gcs import SITL_COMPONENT
+
+    log = mavutil.mavlink_connection(str(tlog), dialect="common")
+    out = {}
+    while (msg := log.recv_match(type="NAMED_VALUE_FLOAT")) is not None:
+        if msg.get_srcComponent() == SITL_COMPONENT:
+            out[msg.name] = msg.value
+    return out
 
 
 def _child_main(argv: list[str]) -> int:
@@ -219,7 +234,7 @@ def open_client(scheduler: str | None, workers: int | None):
         except (OSError, TimeoutError) as exc:
             raise SchedulerUnreachable(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
     cluster = LocalCluster(n_workers=workers or local_core_count(), threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR, host="127.0.0.1")
+                           dashboard_address=None, silence_logs=logging.CRITICAL, host="127.0.0.1")
     return Client(cluster), cluster
 
 

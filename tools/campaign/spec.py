@@ -5,8 +5,8 @@
     name: lawnmower-heading-gains     # the campaign id (default: the file's stem)
     scenario: lawnmower               # or a list; a name (built in or under params/scenarios/) or a YAML path
     seeds: 0-19                       # "A-B", one integer, or a list of integers (sensor noise seeds)
-    plant: none                       # or a list of: none | draw | draw:SCALE | SEED | SEED:SCALE
-                                      #   draw: run seed N flies plant draw N (auv-sitl --perturb N[:SCALE])
+    plant: none                       # or a list of: none | draw | draw:SCALE
+                                      #   draw: run seed N flies plant draw N (auv-sitl --perturb N:SCALE)
     current: ["0,0.3,0"]              # optional list of sea currents N,E,D (m/s); absent: the scenario's own
     params:                           # autopilot parameters: one value or a list of values each
       HDG_KP: [5, 7.9, 10]
@@ -32,7 +32,7 @@ from ..scenario import ScenarioError, _Reader, load_scenario, load_yaml_lines, r
 KEYS = {"name", "scenario", "seeds", "plant", "current", "params", "time_limit_s"}
 DEFAULT_TIME_LIMIT_S = 1800.0
 _RANGE = re.compile(r"^\s*(\d+)\s*-\s*(\d+)\s*$")
-_PLANT = re.compile(r"^(none|draw(:[0-9.eE+-]+)?|\d+(:[0-9.eE+-]+)?)$")
+_PLANT = re.compile(r"^(none|draw(:[0-9.eE+-]+)?)$")
 
 
 class SpecError(ValueError):
@@ -69,9 +69,7 @@ def perturb_for(plant: str, seed: int) -> str | None:
     """The auv-sitl --perturb value of a plant axis value for run seed ``seed`` (None: the nominal plant)."""
     if plant == "none":
         return None
-    if plant.startswith("draw"):
-        return f"{seed}{plant[4:]}"
-    return plant
+    return f"{seed}:{plant[5:] or '1'}"
 
 
 def sitl_has_option(flag: str) -> bool:
@@ -109,13 +107,11 @@ class Campaign:
     def runs(self) -> list[dict]:
         """One task per run: what tools.campaign.runner needs, JSON-plain."""
         tasks = []
-        for cell in self.cells():
-            label = cell_label(cell)
-            for seed in self.seeds:
-                task = {**cell, "campaign": self.name, "seed": seed, "cell": label,
-                        "perturb": perturb_for(cell["plant"], seed), "time_limit_s": self.time_limit_s}
-                task["run_id"] = run_id(task)
-                tasks.append(task)
+        for seed, cell in itertools.product(self.seeds, self.cells()):   # seed-major: every cell early
+            task = {**cell, "campaign": self.name, "seed": seed, "cell": cell_label(cell),
+                    "perturb": perturb_for(cell["plant"], seed), "time_limit_s": self.time_limit_s}
+            task["run_id"] = run_id(task)
+            tasks.append(task)
         return tasks
 
 
@@ -191,7 +187,13 @@ def _campaign(path: Path, r: _Reader, doc) -> Campaign:
         for p in plants:
             p = "none" if p is None else str(p)
             if not _PLANT.match(p):
-                r.fail(line, f"plant {p!r}: expected none, draw, draw:SCALE, SEED or SEED:SCALE")
+                r.fail(line, f"plant {p!r}: expected none, draw or draw:SCALE")
+            if p != "none" and sitl_has_option("--perturb"):
+                from sitl.perturb import parse_perturb
+                try:
+                    parse_perturb(perturb_for(p, 0))
+                except ValueError as exc:
+                    r.fail(line, f"plant {p!r}: {exc}")
             c.plants.append(p)
         if any(p != "none" for p in c.plants) and not sitl_has_option("--perturb"):
             r.fail(line, "this sitl has no --perturb option (plant draws); only plant: none can run")
