@@ -58,6 +58,7 @@ from pathlib import Path
 import yaml
 
 from .harness import REPO, Rig, RigOptions
+from .simtime import START_HELD, SimClock
 from .udpproxy import Impairment, UdpProxy
 
 SCENARIO_DIR = REPO / "params" / "scenarios"
@@ -218,17 +219,22 @@ class _Reader:
             self.fail(line, f"{where}: {exc}")
 
 
-def load_scenario(path) -> Scenario:
-    """Parse and check a scenario file; raises ScenarioError naming the bad line."""
-    path = Path(path)
-    r = _Reader(path)
+def load_yaml_lines(path: Path):
+    """A YAML file whose mappings and lists know their lines (campaign files use it too)."""
     try:
-        doc = yaml.load(path.read_text(), Loader=_Loader)
+        return yaml.load(path.read_text(), Loader=_Loader)
     except OSError as exc:
         raise ScenarioError(f"{path}: {exc.strerror}") from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         raise ScenarioError(f"{path}:{mark.line + 1 if mark else 0}: {exc.problem or exc}") from None
+
+
+def load_scenario(path) -> Scenario:
+    """Parse and check a scenario file; raises ScenarioError naming the bad line."""
+    path = Path(path)
+    r = _Reader(path)
+    doc = load_yaml_lines(path)
     top = {"name", "description", "vehicle", "duration_s", "seed", "perturb", "initial", "params", "faults", "link",
            "actions", "pass", "sitl_args", "judge", "experiment"}
     r.mapping(doc, "the scenario", 1, top)
@@ -428,7 +434,7 @@ class ProxiedRig(Rig):
                     args[i + 1] = f"127.0.0.1:{proxy.port}"
         return super()._python(module, args)
 
-    def start(self) -> "ProxiedRig":
+    def start(self) -> ProxiedRig:
         for p in (self.sim_proxy, self.gcs_proxy):
             if p is not None:
                 p.start()
@@ -587,7 +593,7 @@ def waypoints(n: int, depth_m: float = 5.0, lat_deg: float = 63.44, lon_deg: flo
         for seq in range(n)]
 
 
-def _perform(rig: Rig, action: Action) -> tuple[bool, str]:
+def _perform(rig: Rig, action: Action, clock: SimClock) -> tuple[bool, str]:
     from pymavlink.dialects.v20 import common as mavlink
 
     from .gcs import LinkTimeout
@@ -596,7 +602,7 @@ def _perform(rig: Rig, action: Action) -> tuple[bool, str]:
     try:
         if action.kind == "arm":
             if action.value and action.expect == RESULTS["ACCEPTED"]:
-                rig.arm_when_ready()
+                clock.arm_when_ready()
                 result = RESULTS["ACCEPTED"]
             else:
                 result = gcs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1.0 if action.value else 0.0)
@@ -627,10 +633,11 @@ def _sitl_has_faults_option() -> bool:
 
 
 def run_scenario(path, tlog=None, wall_timeout_s: float | None = None, *, seed: int | None = None,
-                 perturb: str | None = None) -> dict:
+                 perturb: str | None = None, params: dict | None = None, current: str | None = None) -> dict:
     """Run one scenario file end to end; returns its figures, criteria and ``ok``.
 
-    ``seed`` (sensor noise) and ``perturb`` (sitl's plant draw, ``SEED[:SCALE]``) override the file's.
+    ``seed`` (sensor noise) and ``perturb`` (sitl's plant draw, ``SEED[:SCALE]``) override the file's,
+    ``params`` is merged over the file's ``params:``, ``current`` ("N,E,D" m/s) is sitl's sea current.
 
     Raises ScenarioError for a bad file; a run that fails (an action refused,
     a criterion missed, the simulation stalled) returns ``ok: False`` with the reason.
@@ -645,7 +652,10 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None, *, seed: 
             sc.perturb = check_perturb(perturb)
         except ValueError as exc:
             raise ScenarioError(f"perturb: {exc}") from None
+    sc.params.update(params or {})
     sitl_args = ["--depth", str(sc.initial_depth_m), "--heading", str(sc.initial_heading_deg), *sc.sitl_args]
+    if current is not None:
+        sitl_args += ["--current", current]
     if sc.sitl_timeout_s is not None:
         sitl_args += ["--timeout", str(sc.sitl_timeout_s)]
     if sc.perturb is not None:
@@ -676,7 +686,9 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None, *, seed: 
             tlog = str(Path(tlog_tmp.name) / "run.tlog")
     options = RigOptions(vehicle=sc.vehicle, duration_s=sc.duration_s, seed=sc.seed, params=dict(sc.params),
                          sitl_args=sitl_args, tlog=tlog)
+    options.sitl_args += START_HELD                # actions on simulated time (tools/simtime.py)
     rig = ProxiedRig(options, sc.sim_link, sc.gcs_link, proxy_seed=sc.seed)
+    clock = SimClock(rig)
     wall_timeout_s = wall_timeout_s or max(120.0, sc.duration_s * 3)
     done, failures = [], []
     stats: dict = {}
@@ -685,13 +697,13 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None, *, seed: 
         with rig:
             rig.gcs.wait_autopilot(60.0)           # a loaded machine starts the autopilot slowly
             for action in sc.actions:
-                rig.run_until(action.at_s, wall_timeout_s=wall_timeout_s)
-                t = rig.sim_time_s()
-                ok, text = _perform(rig, action)
-                done.append({"at_s": action.at_s, "done_at_s": t, "kind": action.kind, "ok": ok, "result": text,
+                clock.hold_at(action.at_s, wall_timeout_s=wall_timeout_s)
+                ok, text = _perform(rig, action, clock)
+                done.append({"at_s": action.at_s, "done_at_s": clock.held_s, "kind": action.kind, "ok": ok, "result": text,
                              "line": action.line})
                 if not ok:
                     failures.append(f"line {action.line}: {action.kind} failed: {text}")
+            clock.release()
             rig.run_until(sc.duration_s, wall_timeout_s=wall_timeout_s)
             stats = rig.wait_sitl(timeout_s=wall_timeout_s)
     except (TimeoutError, OSError, RuntimeError) as exc:
@@ -770,9 +782,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=None, help="sensor noise seed (overrides the file's seed:)")
     p.add_argument("--perturb", default=None, metavar="SEED[:SCALE]",
                    help="sitl's plant draw (overrides the file's perturb:)")
+    p.add_argument("--current", default=None, metavar="N,E,D", help="sea current (m/s)")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
     args = p.parse_args(argv)
     try:
-        result = run_scenario(args.scenario, tlog=args.tlog, seed=args.seed, perturb=args.perturb)
+        from .campaign.cli import parse_params
+        from .campaign.spec import SpecError
+
+        try:
+            params = parse_params(args.param)
+        except SpecError as exc:
+            raise ScenarioError(str(exc)) from None
+        result = run_scenario(args.scenario, tlog=args.tlog, seed=args.seed, perturb=args.perturb,
+                              params=params, current=args.current)
     except ScenarioError as exc:
         print(f"scenario: {exc}", file=sys.stderr)
         return 2
