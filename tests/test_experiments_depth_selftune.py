@@ -23,3 +23,14 @@ def test_depth_identification_becomes_valid_and_the_self_tuning_law_holds(tmp_pa
     assert len(res["steps"]) == 2
     for s in res["steps"]:
         assert s["overshoot_pct"] < 6.0 and s["steady_error_deg"] < 0.01   # (m) measured 2-4 %, 1 mm
+
+
+def test_the_control_bench_reports_the_mean_and_the_worst_draw():
+    from tools.bench.control import _aggregate
+
+    runs = [{"ok": True, "failures": [], "saturated": False, "law_share": {"fixed": 1.0},
+             "overshoot_pct": o, "settling_s": s, "iae": 10.0, "effort": 5.0} for o, s in ((1.0, 20.0), (3.0, None))]
+    row = _aggregate(runs)
+    assert row["overshoot_pct"] == 2.0 and row["overshoot_pct_worst"] == 3.0
+    assert row["settling_s"] == 20.0 and row["settling_s_worst"] == float("inf")   # one draw never settled
+    assert row["draws"] == 2 and row["law_share"]["fixed"] == 1.0

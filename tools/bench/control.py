@@ -1,19 +1,20 @@
 """Control laws on the simulated Arctic AUV (seed 001 sections 6-7): overshoot,
-2 % settling time, IAE and control effort of the fixed PID, the self-tuning
-PID and the predictive PID on a heading and a depth step series, on the
-nominal vehicle and with the yaw inertia and yaw damping both changed by
-+/-30 % (a vehicle-file variant: N_r, N_rr, I_z and N_rdot scaled; tau stays,
-the yaw gain K changes by 1/(1 +/- 0.3)). The adaptive laws should hold their
-figures across the variants; the fixed PID should not.
+2 % settling time, IAE and control effort of the delay-tuned fixed PID (the
+defaults in params/autopilot.yaml), the paper's PD, the self-tuning PID and the
+predictive PID on a heading step series, and the fixed and self-tuning depth
+laws, each flown against plants drawn by sitl (``--perturb N``, N = 0 .. draws-1:
++/-20 % hydrodynamics, +/-10 % thrust, dead time 3.0 +/- 0.5 s, buoyancy 2.7 +/-
+1.5 N; docs/PLANT.md section 10). The autopilot flies its own nominal model
+(params/frames/arctic.yaml) in every run: no run knows its plant. Each row is
+the mean and the worst over the draws, judged on sitl's ground truth
+(tools.experiments.judge_steps on HIL_STATE_QUATERNION).
 
-    python -m tools.bench.control [--json] [--quick]     or     auv bench control [--json]
+    python -m tools.bench.control [--json] [--quick] [--draws N]   or   auv bench control [--json]
 
-A benchmark, not a test (CI does not run it): about 15 lockstep runs of
-300-400 simulated seconds, 5-10 minutes on a loaded 2-core machine. Figures are
-per-step means over the judged steps (tools.experiments.judge_steps on each
-run's .tlog; heading from the vehicle's own ATTITUDE, depth from its
-GLOBAL_POSITION_INT). Heading IAE in deg s, depth IAE in m s; effort in
-control unit s. No targets: the result is the table (``ok`` is always true).
+A benchmark, not a test (CI does not run it): 6 laws x N draws (default 5)
+lockstep runs of 300-400 simulated seconds, tens of minutes on a loaded 2-core
+machine. Heading IAE in deg s, depth IAE in m s; effort in control unit s. No
+targets: the result is the table (``ok`` is always true).
 """
 
 from __future__ import annotations
@@ -31,27 +32,14 @@ from tools.harness import REPO
 VEHICLE = REPO / "params" / "vehicles" / "arctic.yaml"
 # The paper's PD in HDG_* / DEP_* SI units (params/scenarios/ident-*.yaml).
 HEADING_PD = {"HDG_KP": 11.238, "HDG_KD": 22.476, "HDG_KI": 0.0}
-HEADING_LAWS = {"fixed": 0, "selftuning": 1, "predictive": 2}
+# law name -> (HDG_LAW, parameters over the defaults); "fixed" is the delay-tuned default PID.
+HEADING_LAWS = {"fixed": (0, {}), "paper-pd": (0, HEADING_PD), "selftuning": (1, HEADING_PD),
+                "predictive": (2, HEADING_PD)}
 DEPTH_LAWS = {"fixed": 0, "selftuning": 1}
-VARIANTS = {"nominal": 1.0, "yaw+30%": 1.3, "yaw-30%": 0.7}
+FIGURES = ("overshoot_pct", "settling_s", "iae", "effort")
 
 
-def vehicle_variant(factor: float, directory: Path) -> str:
-    """arctic.yaml with yaw inertia (I_z, N_rdot) and yaw damping (N_r, N_rr) times ``factor``."""
-    doc = yaml.safe_load(VEHICLE.read_text())
-    if factor != 1.0:
-        rb, hd = doc["rigid_body"], doc["hydrodynamics"]
-        rb["inertia_kg_m2"][2] *= factor
-        hd["added_mass"]["N_rdot"] *= factor
-        hd["linear_damping"]["N_r"] *= factor
-        hd["quadratic_damping"]["N_rr"] *= factor
-        doc["name"] = f"arctic-yaw{factor:g}"
-    p = directory / f"arctic-yaw{factor:g}.yaml"
-    p.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return str(p)
-
-
-def heading_scenario(vehicle: str, law: int, quick: bool) -> dict:
+def heading_scenario(vehicle: str, law: int, quick: bool, params: dict | None = None) -> dict:
     warm = [(20, 243.0), (50, 223.0), (80, 203.0), (110, 223.0)]
     steps = [(150, 243.0), (210, 223.0), (270, 203.0), (330, 223.0)]
     if quick:
@@ -60,7 +48,7 @@ def heading_scenario(vehicle: str, law: int, quick: bool) -> dict:
     return {
         "name": f"bench-heading-law{law}", "vehicle": vehicle, "duration_s": end, "seed": 0,
         "initial": {"depth_m": 5.0, "heading_deg": 223.0}, "sitl_args": ["--current", "0.2,0.1,0"],
-        "params": {"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 223.0, "HDG_LAW": law, **HEADING_PD},
+        "params": {"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 223.0, "HDG_LAW": law, **(params or {})},
         "actions": [{"at_s": 0, "command": {"id": 511, "params": [251, 100000]}},
                     {"at_s": 0, "arm": True}, {"at_s": 0, "mode": "ALT_HOLD"}]
                    + [{"at_s": t, "param": {"DH_HEADING_DEG": h}} for t, h in warm + steps],
@@ -90,13 +78,13 @@ def depth_scenario(vehicle: str, law: int, quick: bool) -> dict:
     }
 
 
-def _run(doc: dict, directory: Path) -> dict:
+def _run(doc: dict, directory: Path, draw: int) -> dict:
     from tools.scenario import run_scenario
 
     p = directory / f"{doc['name']}.yaml"
     p.write_text(yaml.safe_dump(doc, sort_keys=False))
-    res = run_scenario(p)
-    keys = ("overshoot_pct", "settling_s", "iae", "effort", "saturated", "law_share")
+    res = run_scenario(p, perturb=f"{draw}:1")
+    keys = (*FIGURES, "saturated", "law_share")
     row = {k: res.get(k) for k in keys}
     for k, v in row.items():
         if isinstance(v, float) and not math.isfinite(v):
@@ -104,25 +92,31 @@ def _run(doc: dict, directory: Path) -> dict:
     return {"ok": res["ok"], "failures": res["failures"], **row}
 
 
-def run(quick: bool = False) -> dict:
+def _aggregate(runs: list[dict]) -> dict:
+    """Mean and worst (largest) of each figure over the draws; a figure missing in a run is its worst."""
+    out = {"draws": len(runs), "ok": all(r["ok"] for r in runs),
+           "failures": [f for r in runs for f in r["failures"]], "saturated": any(r["saturated"] for r in runs)}
+    for k in FIGURES:
+        v = [r[k] for r in runs if r[k] is not None]
+        out[k] = sum(v) / len(v) if v else None
+        out[f"{k}_worst"] = (max(v) if len(v) == len(runs) else math.inf) if v else None
+    share = [r["law_share"] or {} for r in runs]
+    out["law_share"] = {n: sum(s.get(n, 0.0) for s in share) / len(share) for n in ("fixed", "selftuning", "predictive")}
+    return out
+
+
+def run(quick: bool = False, draws: int = 5) -> dict:
     rows = []
+    vehicle = "arctic"
     with tempfile.TemporaryDirectory(prefix="auv-bench-control-") as d:
         d = Path(d)
-        for variant, factor in VARIANTS.items():
-            vehicle = vehicle_variant(factor, d)
-            for name, law in HEADING_LAWS.items():
-                rows.append({"loop": "heading", "variant": variant, "law": name,
-                             **_run(heading_scenario(vehicle, law, quick), d)})
-            if factor == 1.0:          # the yaw variants do not touch the depth loop
-                for name, law in DEPTH_LAWS.items():
-                    rows.append({"loop": "depth", "variant": variant, "law": name,
-                                 **_run(depth_scenario(vehicle, law, quick), d)})
-    spread = {}
-    for law in HEADING_LAWS:
-        v = [r["iae"] for r in rows if r["loop"] == "heading" and r["law"] == law and r["iae"] is not None]
-        if v and min(v) > 0:
-            spread[law] = max(v) / min(v)          # IAE max/min across the yaw variants
-    return {"rows": rows, "heading_iae_spread": spread, "ok": True}
+        for name, (law, params) in HEADING_LAWS.items():
+            runs = [_run(heading_scenario(vehicle, law, quick, params), d, k) for k in range(draws)]
+            rows.append({"loop": "heading", "law": name, **_aggregate(runs)})
+        for name, law in DEPTH_LAWS.items():
+            runs = [_run(depth_scenario(vehicle, law, quick), d, k) for k in range(draws)]
+            rows.append({"loop": "depth", "law": name, **_aggregate(runs)})
+    return {"rows": rows, "draws": draws, "ok": True}
 
 
 def _f(v, fmt):
@@ -130,22 +124,34 @@ def _f(v, fmt):
 
 
 def print_human(result: dict, out=sys.stdout) -> None:
-    print(f"{'loop':<8} {'variant':<9} {'law':<11} {'overshoot %':>11} {'settle 2% s':>11} {'IAE':>9} "
-          f"{'effort':>9} {'sat':>4}  law share (fixed/st/pp)  run", file=out)
+    print(f"plants drawn by sitl --perturb 0..{result['draws'] - 1}; mean / worst over the draws, on truth", file=out)
+    print(f"{'loop':<8} {'law':<11} {'overshoot %':>15} {'settle 2% s':>15} {'IAE':>15} {'effort':>9} {'sat':>4}"
+          f"  law share (fixed/st/pp)  runs", file=out)
     for r in result["rows"]:
         sh = r.get("law_share") or {}
         share = "/".join(f"{sh.get(k, 0):.2f}" for k in ("fixed", "selftuning", "predictive"))
-        print(f"{r['loop']:<8} {r['variant']:<9} {r['law']:<11} {_f(r['overshoot_pct'], '11.2f')} "
-              f"{_f(r['settling_s'], '11.1f')} {_f(r['iae'], '9.2f')} {_f(r['effort'], '9.0f')} "
-              f"{'yes' if r['saturated'] else 'no':>4}  {share:<24} {'ok' if r['ok'] else 'FAILED: ' + '; '.join(r['failures'])}",
-              file=out)
-    for law, s in result["heading_iae_spread"].items():
-        print(f"heading IAE max/min over the yaw variants, {law}: {s:.2f}", file=out)
+
+        def pair(k, fmt, r=r):
+            return f"{_f(r[k], fmt)} / {_f(r[k + '_worst'], fmt)}"
+        print(f"{r['loop']:<8} {r['law']:<11} {pair('overshoot_pct', '.2f'):>15} {pair('settling_s', '.1f'):>15} "
+              f"{pair('iae', '.1f'):>15} {_f(r['effort'], '9.0f')} {'yes' if r['saturated'] else 'no':>4}  "
+              f"{share:<24} {'ok' if r['ok'] else 'FAILED: ' + '; '.join(r['failures'])}", file=out)
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    result = run(quick="--quick" in argv)
+    draws = 5
+    if "--draws" in argv:
+        i = argv.index("--draws")
+        try:
+            draws = int(argv[i + 1])
+        except (IndexError, ValueError):
+            print("bench control: --draws needs a whole number >= 1", file=sys.stderr)
+            return 2
+        if draws < 1:
+            print("bench control: --draws needs a whole number >= 1", file=sys.stderr)
+            return 2
+    result = run(quick="--quick" in argv, draws=draws)
     print_human(result)
     if "--json" in argv:
         print(json.dumps(result, default=str))
