@@ -37,6 +37,7 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
 from .dynamics import Plant, quat_to_euler, settle
+from .geodesy import Geodesy
 from .params import SENSOR_PREFIX, AXES, FaultEvent, SimParamError, SimParams
 from .sea import CurrentSettings, Sea
 from .sensors import SensorSuite
@@ -47,7 +48,6 @@ SITL_COMPONENT_ID = mavlink.MAV_COMP_ID_IMU      # 200: "the sensors"
 MONITOR_TURN_S = 0.02
 MONITOR_RX_PER_TURN = 32       # monitor datagrams handled per turn; the rest wait in the socket
 PARAM_LIST_PER_TURN = 10       # PARAM_VALUEs of a list request sent per turn
-EARTH_RADIUS_M = 6378137.0
 
 
 @dataclass
@@ -151,6 +151,7 @@ class SimServer:
         faults: list[FaultEvent] = (),
         log=None,
         settle_s: float = 60.0,
+        hold_at_s: float | None = None,
     ):
         substeps = physics_rate_hz / frame_rate_hz
         if substeps < 1 or abs(substeps - round(substeps)) > 1e-9:
@@ -198,6 +199,12 @@ class SimServer:
         self._param_list: list[str] = []      # PARAM_VALUEs of a list request still to send, paced per turn
         self.stats.extra["monitor_deferred"] = 0
         self.stats.extra["param_lists_coalesced"] = 0
+        self.geodesy = Geodesy(plant.env.origin_lat_deg, plant.env.origin_lon_deg)   # WGS-84 (sitl/geodesy.py)
+        # Lockstep holds (MAV_CMD_DO_PAUSE_CONTINUE on the monitor link): the frame time to stop at.
+        self.hold_at_us: int | None = None if hold_at_s is None else int(round(hold_at_s * 1e6))
+        self._last_datagram: bytes | None = None
+        self._held = False
+        self.plant_draw = None              # sitl.perturb.Draw of a --perturb plant, announced on the monitor
 
     # -- parameters and faults -------------------------------------------
     def _init_params(self, c: CurrentSettings) -> None:
@@ -284,6 +291,8 @@ class SimServer:
                     self.monitor.send(self._param_value(self.params.name_at(m.param_index)))
             elif name in self.params:
                 self.monitor.send(self._param_value(name))
+        elif kind == "COMMAND_LONG" and self._for_me(m) and m.command == mavlink.MAV_CMD_DO_PAUSE_CONTINUE:
+            self._pause_command(m)
         elif kind == "PARAM_SET" and self._for_me(m):
             name = _param_id(m.param_id)
             if name not in self.params:
@@ -295,6 +304,43 @@ class SimServer:
                 self._log(f"auv-sitl: refused: {exc}")
                 self._statustext(f"refused: {exc}", mavlink.MAV_SEVERITY_WARNING)
             self.monitor.send(self._param_value(name))      # the new value, or the unchanged one
+
+    # -- holds: ground-station actions on simulated time -------------------
+    def _pause_command(self, m) -> None:
+        """param1 0: hold at simulated time param2 (s), acknowledged (ACCEPTED, result_param2 = the held
+        time in ms) once the clock stands there; param1 1: continue, acknowledged at once. While held the
+        autopilot sees no new frame, so what a ground station does meanwhile lands on the next one."""
+        if m.param1 >= 0.5:
+            self.hold_at_us = None
+            self._ack_pause()
+        elif math.isfinite(m.param2) and m.param2 >= 0 and self.lockstep:
+            self.hold_at_us = int(round(m.param2 * 1e3)) * 1000
+            if self.time_us >= self.hold_at_us and self._held:
+                self._ack_pause()
+        else:
+            self.monitor.send(self.monitor.mav.command_ack_encode(
+                mavlink.MAV_CMD_DO_PAUSE_CONTINUE, mavlink.MAV_RESULT_DENIED, 0, 0, 0, 0))
+
+    def _ack_pause(self) -> None:
+        self.monitor.send(self.monitor.mav.command_ack_encode(
+            mavlink.MAV_CMD_DO_PAUSE_CONTINUE, mavlink.MAV_RESULT_ACCEPTED, 0, self.time_us // 1000, 0, 0))
+
+    def _hold(self) -> None:
+        """Stand still at this frame until released. The last frame goes out again every 0.2 s (the
+        autopilot answers a repeat without running a cycle) so its sim link does not count as lost."""
+        self._held = True
+        self._ack_pause()
+        last_keepalive = time.monotonic()
+        while self.hold_at_us is not None and self.time_us >= self.hold_at_us:
+            self._wait(0.1)
+            self.sim.receive()                       # answers to the repeats: the commands are unchanged
+            self._serve_monitor()                    # within the monitor's per-turn budget, as in flight
+            now = time.monotonic()
+            self._heartbeat(now)
+            if now - last_keepalive >= 0.2 and self._last_datagram is not None:
+                last_keepalive = now
+                self.sim.send_bytes(self._last_datagram)
+        self._held = False
 
     # -- messages ---------------------------------------------------------
     def _nu_dot(self) -> list[float]:
@@ -349,10 +395,7 @@ class SimServer:
         return datagram
 
     def _lat_lon_deg(self, dn_m: float = 0.0, de_m: float = 0.0) -> tuple[float, float]:
-        env = self.plant.env
-        lat = env.origin_lat_deg + math.degrees((self.x[0] + dn_m) / EARTH_RADIUS_M)
-        lon = env.origin_lon_deg + math.degrees((self.x[1] + de_m) / (EARTH_RADIUS_M * math.cos(math.radians(env.origin_lat_deg))))
-        return lat, lon
+        return self.geodesy.lat_lon_deg(self.x[0] + dn_m, self.x[1] + de_m)
 
     def _gps_message(self, f):
         err = f.gps_error_ned_m
@@ -394,6 +437,16 @@ class SimServer:
             hb = self.monitor.mav.heartbeat_encode(
                 mavlink.MAV_TYPE_ONBOARD_CONTROLLER, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, mavlink.MAV_STATE_ACTIVE)
             self.monitor.send(hb)
+
+    def _announce_draw(self) -> None:
+        """The --perturb plant into the monitor's log: a STATUSTEXT and one NAMED_VALUE_FLOAT per figure."""
+        d = self.plant_draw
+        if d is None:
+            return
+        ms = int(self.time_us // 1000)
+        self._statustext(f"plant perturbed: seed {d.seed} scale {d.scale:g}", mavlink.MAV_SEVERITY_INFO)
+        for name, value in d.values.items():
+            self.monitor.send(self.monitor.mav.named_value_float_encode(ms, name.encode(), float(value)))
 
     # -- the loop ---------------------------------------------------------
     def _take_reply(self, expect_us: int | None) -> bool:
@@ -480,14 +533,17 @@ class SimServer:
         if self.lockstep:
             self._wait_for_autopilot()
             wall0 = time.monotonic()
+        self._announce_draw()
         frame = 0
         next_wall = time.monotonic()
         while self.duration_s is None or self.time_us < self.duration_s * 1e6 - 1:
+            if self.hold_at_us is not None and self.time_us >= self.hold_at_us and self.lockstep:
+                self._hold()
             now = time.monotonic()
             self._heartbeat(now)
             self._monitor_turn(now, new_frame=True)
             self._apply_due_faults()
-            datagram = self._send_sensors()
+            datagram = self._last_datagram = self._send_sensors()
             if frame % self.truth_every == 0:
                 self._send_truth()
             if self.lockstep:
@@ -515,6 +571,7 @@ class SimServer:
             if self.lockstep and self.speed != math.inf:
                 self._pace()                        # the next frame waits until it is due
         self._send_truth()
+        self._announce_draw()
         self.stats.sim_time_s = self.time_us / 1e6
         self.stats.wall_time_s = time.monotonic() - wall0
         self.stats.bad_packets += self.sim.bad_packets + self.monitor.bad_packets

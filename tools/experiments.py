@@ -136,6 +136,48 @@ def identify_window(tlog: str, loop: str, after_s: float, before_s: float = math
     return identify_arrays(t, ys, rs, us, loop=loop, sample_s=sample_s)
 
 
+_DRAW = ("mass", "Iz", "MA_w", "MA_r", "DL_w", "DL_r", "delay_s", "buoy_res",
+         "thr1_gain", "thr2_gain", "thr3_gain", "thr4_gain", "thr5_gain", "thr6_gain")
+
+
+def plant_reference(sc, tlog: str | None, sample_s: float = 0.5) -> dict:
+    """The loops' tau, K, d and the residual buoyancy the plant itself implies, analytically.
+
+    Heading: rate / u = K / (tau s + 1) e^(-d T s) with tau = (I_z - N_rdot) / -N_r, K = CU_MOMENT_NM
+    g / -N_r in deg/s per unit, d = dead time / T; depth (cm): tau = (m - Z_wdot) / -Z_w + the
+    thrusters' lag (the loop sees both poles; the lag is the closer one's stand-in), K = CU_FORCE_N
+    g / -Z_w x 100. g: the mean thrust gain of the thrusters on that axis (1 without --perturb). The
+    coefficients are sitl's: the plant drawn by --perturb (its NAMED_VALUE_FLOAT in the tlog), else
+    the scenario's vehicle file. The judge may read the plant; the autopilot never does.
+    """
+    from autopilot.adaptive.layer import PARAMS as CU
+    from sitl.vehicle import load_vehicle
+
+    drawn = {k: float(v.v[-1]) for k, v in (read_named(tlog, set(_DRAW)) if tlog else {}).items() if len(v.v)}
+    veh = load_vehicle(sc.vehicle)
+    delays = [t.delay_s for t in veh.thrusters if t.delay_s > 0]
+    lag = float(np.mean([t.time_constant_s for t in veh.thrusters]))
+    base = {"mass": veh.mass_kg, "Iz": veh.inertia_kg_m2[2], "MA_w": veh.added_mass[2], "MA_r": veh.added_mass[5],
+            "DL_w": veh.linear_damping[2], "DL_r": veh.linear_damping[5], "delay_s": max(delays, default=0.0),
+            "buoy_res": veh.buoyancy_n - veh.weight_n}
+    v = {**base, **{k: drawn[k] for k in base if k in drawn}}
+    gains = [drawn.get(f"thr{i + 1}_gain", 1.0) for i in range(len(veh.thrusters))]
+    col = veh.thrust_matrix()
+    yaw_gain = float(np.mean([g for g, c in zip(gains, col[5]) if abs(c) > 1e-9] or [1.0]))
+    heave_gain = float(np.mean([g for g, c in zip(gains, col[2]) if abs(c) > 1e-9] or [1.0]))
+    cu = {p.name: float(sc.params.get(p.name, p.default)) for p in CU if p.name in ("CU_FORCE_N", "CU_MOMENT_NM")}
+    v = {k: float(x) for k, x in v.items()}
+    return {
+        "heading": {"tau_s": (v["Iz"] + v["MA_r"]) / v["DL_r"],
+                    "K": cu["CU_MOMENT_NM"] * yaw_gain / v["DL_r"] * math.degrees(1.0),
+                    "d": round(v["delay_s"] / sample_s)},
+        "depth": {"tau_s": (v["mass"] + v["MA_w"]) / v["DL_w"] + lag,
+                  "K": cu["CU_FORCE_N"] * heave_gain / v["DL_w"] * DEPTH_K_SCALE, "d": 0},
+        "buoyancy_n": v["buoy_res"],
+        "source": "perturb draw" if drawn else str(sc.vehicle),
+    }
+
+
 def judge_ident(sc, run: dict, tlog: str) -> dict:
     """Seed 001 section 7.1: identified tau, K, d of the loop(s) within ``rel`` of the paper's,
     and for depth the residual buoyancy from the mean depth-hold control (section 7.1.2)."""
@@ -144,6 +186,13 @@ def judge_ident(sc, run: dict, tlog: str) -> dict:
     x = sc.extra
     rel = float(x.get("rel", 0.15))
     out: dict = {"figures_text": [], "failures": []}
+    # reference: paper (seed 001's identified models, default) or plant (the simulated plant's own
+    # analytic values: an altered or --perturb plant, docs/EXPERIMENTS.md)
+    reference = x.get("reference", "paper")
+    if reference not in ("paper", "plant"):
+        raise ValueError(f"experiment.reference {reference!r} is neither paper nor plant")
+    expected = PAPER if reference == "paper" else plant_reference(sc, tlog)
+    out["reference"] = {k: expected[k] for k in ("heading", "depth", "buoyancy_n")}
     for loop in x.get("loops", ["heading"]):
         g_units = None
         if loop == "depth" and "hold_s" in x:
@@ -162,11 +211,12 @@ def judge_ident(sc, run: dict, tlog: str) -> dict:
                 g_units = -u_hold
                 out["figures_text"].append(f"residual buoyancy: mean control U = {u_hold:.4g} units over "
                                            f"[{a:g}, {b:g}] s = {bn:.4g} N (paper U = 55.062, 2.7 N)")
-                if not _within(bn, PAPER["buoyancy_n"], rel):
-                    out["failures"].append(f"residual buoyancy {bn:.4g} N, not within {rel:.0%} of 2.7 N")
+                if not _within(bn, expected["buoyancy_n"], rel):
+                    out["failures"].append(f"residual buoyancy {bn:.4g} N, not within {rel:.0%} of "
+                                           f"{expected['buoyancy_n']:.4g} N")
         rep = identify_window(tlog, loop, float(x.get("after_s", 0.0)), float(x.get("before_s", math.inf)),
                               g_units=g_units)
-        paper = PAPER[loop]
+        paper = expected[loop]
         # Depth K in the paper's units: cm/s per control unit (docs/EXPERIMENTS.md); ident works in m.
         ks = DEPTH_K_SCALE if loop == "depth" else 1.0
         if ks != 1.0:
@@ -184,18 +234,20 @@ def judge_ident(sc, run: dict, tlog: str) -> dict:
                                     "coeffs": dict(ang.coeffs)}
         out["figures_text"].append(
             f"{loop}: {c.method} d = {c.delay_steps}, tau = {c.tau_s:.4g} s, K = {c.K:.4g} "
-            f"(paper d = {paper['d']}, tau = {paper['tau_s']}, K = {paper['K']}); rate ARX d = {ra.delay_steps}, "
+            f"({reference} d = {paper['d']}, tau = {paper['tau_s']:.4g}, K = {paper['K']:.4g}); "
+            f"rate ARX d = {ra.delay_steps}, "
             f"tau = {ra.tau_s:.4g}, K = {ra.K:.4g}; output error d = {oe.delay_steps}, tau = {oe.tau_s:.4g}, "
             f"K = {oe.K:.4g}; paper's angle ARX d = {ang.delay_steps}, tau = {ang.tau_s:.4g}, "
             f"K = {ang.K:.4g}")
         if x.get("print_tables", True):
             out["figures_text"] += format_report(rep).splitlines()
         if c.delay_steps != paper["d"]:
-            out["failures"].append(f"{loop} delay d = {c.delay_steps}, paper {paper['d']}")
+            out["failures"].append(f"{loop} delay d = {c.delay_steps}, {reference} {paper['d']}")
         for key, name in (("tau_s", "tau"), ("K", "K")):
             v = getattr(c, key)
             if not _within(v, paper[key], rel):
-                out["failures"].append(f"{loop} {name} = {v:.4g}, not within {rel:.0%} of {paper[key]}")
+                out["failures"].append(f"{loop} {name} = {v:.4g}, not within {rel:.0%} of the {reference}'s "
+                                       f"{paper[key]:.4g}")
         if loop == "depth" and "hold_s" not in x:
             if rep.buoyancy is None:
                 out["residual_buoyancy_n"] = math.nan
@@ -206,8 +258,9 @@ def judge_ident(sc, run: dict, tlog: str) -> dict:
                 out["residual_buoyancy_units"] = rep.buoyancy.u_hold
                 out["figures_text"].append(f"residual buoyancy: mean hold control U = {rep.buoyancy.u_hold:.4g} "
                                            f"units = {b:.4g} N (paper U = 55.062, 2.7 N)")
-                if not _within(b, PAPER["buoyancy_n"], rel):
-                    out["failures"].append(f"residual buoyancy {b:.4g} N, not within {rel:.0%} of 2.7 N")
+                if not _within(b, expected["buoyancy_n"], rel):
+                    out["failures"].append(f"residual buoyancy {b:.4g} N, not within {rel:.0%} of "
+                                           f"{expected['buoyancy_n']:.4g} N")
     out["ok"] = not out["failures"]
     return out
 
@@ -353,23 +406,23 @@ def judge_selftune(sc, run: dict, tlog: str) -> dict:
     final_s = float(x.get("final_s", 10.0))
     k = t >= t[-1] - final_s
     truth_err = float(np.max(np.abs(_wrap(final_target - hdg[k]))))
-    # The pass figure is the heading the vehicle measures (ATTITUDE.yaw, the paper's Fig. 17
-    # is its compass): the control error. The true error adds the navigation's heading error.
+    # The pass figure is the true heading error (sitl's HIL_STATE_QUATERNION); the vehicle's own
+    # (ATTITUDE.yaw, the paper's Fig. 17 is its compass) is printed beside it and decides nothing.
     from tools.ident import read_tlog
     tm, yaw, _ = read_tlog(tlog).heading
     km = tm >= tm[-1] - final_s
-    final_err = float(np.max(np.abs(_wrap(final_target - np.degrees(yaw[km])))))
+    measured_err = float(np.max(np.abs(_wrap(final_target - np.degrees(yaw[km])))))
     first_adaptive = next((e for e in events if e[1] == "adaptive"), None)
     fell_back = first_adaptive is not None and any(e[1] == "fixed" and e[0] > first_adaptive[0] for e in events)
     last_fixed = max((e[0] for e in events if e[1] == "fixed"), default=None)
     returned = last_fixed is not None and any(e[1] == "adaptive" and e[0] > last_fixed for e in events)
-    out = {"switches_to_fixed": to_fixed, "switches_to_adaptive": to_adaptive, "final_error_deg": final_err,
-           "final_true_error_deg": truth_err,
+    out = {"switches_to_fixed": to_fixed, "switches_to_adaptive": to_adaptive, "final_error_deg": truth_err,
+           "final_measured_error_deg": measured_err,
            "law_events": events, "failures": [],
            "final_law": float(law.v[-1]) if law is not None and len(law.v) else math.nan}
     out["figures_text"] = [f"law switches (t s, law): {', '.join(f'{a:.1f} {b}' for a, b in events) or 'none'}",
                            f"switches to fixed {to_fixed}, to adaptive {to_adaptive}; final heading error "
-                           f"{final_err:.3f} deg measured, {truth_err:.3f} deg true (target {final_target:g}, "
+                           f"{truth_err:.3f} deg true, {measured_err:.3f} deg measured (target {final_target:g}, "
                            f"last {final_s:g} s)"]
     for name in ("IDH_K", "IDH_TAU", "IDH_D"):
         s = named.get(name)
@@ -379,8 +432,8 @@ def judge_selftune(sc, run: dict, tlog: str) -> dict:
         out["failures"].append("no switch to the fixed PID after the self-tuning law had taken over")
     if not returned:
         out["failures"].append("no return to the self-tuning law after the last fallback")
-    if not final_err < float(x.get("final_error_max_deg", 1.0)):
-        out["failures"].append(f"final heading error {final_err:.3f} deg")
+    if not truth_err < float(x.get("final_error_max_deg", 1.0)):
+        out["failures"].append(f"final true heading error {truth_err:.3f} deg")
     out["ok"] = not out["failures"]
     return out
 
@@ -417,15 +470,8 @@ def compare_steps(sc, tlog_a: str, truth_a, tlog_b: str, truth_b, x: dict) -> di
     judged_after = float(x.get("judged_after_s", 0.0))
     large = float(x.get("large_step_deg", 45.0))
     figs = {}
-    from tools.ident import read_tlog
     for name, tlog, truth in (("predictive", tlog_a, truth_a), ("pid", tlog_b, truth_b)):
-        if x.get("heading_source", "measured") == "truth":
-            t, _, hdg = truth_arrays(truth)
-        else:
-            # the vehicle's own heading (ATTITUDE.yaw): the control error, as the paper's figures
-            # show it; the truth adds the navigation's heading error (about 1 deg here)
-            t, yaw, _ = read_tlog(tlog).heading
-            hdg = np.degrees(np.unwrap(yaw))
+        t, _, hdg = truth_arrays(truth)              # judged on sitl's truth, never the vehicle's estimate
         u = read_named(tlog, {"U_HDG"}).get("U_HDG")
         servo = read_servo(tlog)
         steps = [s for s in step_figures(t, hdg, sched, u, servo, steady_s=float(x.get("steady_s", 10.0)))
@@ -503,18 +549,16 @@ def judge_predictive(sc, run: dict, tlog: str) -> dict:
 def judge_steps(sc, run: dict, tlog: str) -> dict:
     """Step figures of one loop (``experiment.loop``: heading or depth) after ``judged_after_s``;
     for tools/bench/control.py. Always ok (a benchmark compares, it does not pass)."""
-    from tools.ident import read_tlog
-
     x = sc.extra
     loop = x.get("loop", "heading")
     after = float(x.get("judged_after_s", 0.0))
+    t, depth, hdg = truth_arrays(run["truth"])      # sitl's truth, never the vehicle's estimate
     if loop == "heading":
-        t, yaw, _ = read_tlog(tlog).heading
-        y = np.degrees(np.unwrap(yaw))
+        y = hdg
         sched = heading_schedule(sc)
         u = read_named(tlog, {"U_HDG"}).get("U_HDG")
     else:
-        t, y, _ = read_tlog(tlog).depth
+        y = depth
         sched = [(0.0, float(sc.params.get("DH_DEPTH_M", 5.0)))] + [
             (a.at_s, float(a.value["DH_DEPTH_M"])) for a in sc.actions if a.kind == "param" and "DH_DEPTH_M" in a.value]
         u = read_named(tlog, {"U_DEP"}).get("U_DEP")

@@ -13,7 +13,8 @@ Schema (every key but ``duration_s`` optional; unknown keys are errors)::
     description: free text
     vehicle: arctic                 # a name under params/vehicles/ or a YAML path
     duration_s: 90                  # simulated seconds
-    seed: 0                         # sitl's sensor noise seed (and the proxies')
+    seed: 0                         # sitl's sensor noise seed (and the proxies'); run_scenario(seed=) overrides it
+    perturb: 3:1                    # sitl --perturb SEED[:SCALE] (a drawn plant), or none (the default)
     initial: {depth_m: 0.0, heading_deg: 0.0}
     params: {DH_DEPTH_M: 5.0}       # autopilot --param overrides at start
     faults: faults.yaml             # sitl --faults FILE (path relative to this file) or an inline list
@@ -59,6 +60,7 @@ import yaml
 from .files import SCENARIO_DIR, shipped
 from .harness import ChildExited
 from .harness import REPO, Rig, RigOptions
+from .simtime import START_HELD, SimClock
 from .udpproxy import Impairment, UdpProxy
 
 # ArduSub custom-mode numbers (docs/ARCHITECTURE.md).
@@ -94,7 +96,10 @@ def _construct_map(loader, node):
     out.key_lines = {}
     for key_node, value_node in node.value:
         key = loader.construct_object(key_node, deep=True)
-        out[key] = loader.construct_object(value_node, deep=True)
+        if key == "perturb" and isinstance(value_node, yaml.ScalarNode):
+            out[key] = value_node.value          # raw text: YAML 1.1 would read 3:1 as the base-60 number 181
+        else:
+            out[key] = loader.construct_object(value_node, deep=True)
         out.key_lines[key] = key_node.start_mark.line + 1
     return out
 
@@ -149,6 +154,7 @@ class Scenario:
     description: str = ""
     vehicle: str = "arctic"
     seed: int = 0
+    perturb: str | None = None       # sitl --perturb SEED[:SCALE]
     initial_depth_m: float = 0.0
     initial_heading_deg: float = 0.0
     params: dict = field(default_factory=dict)
@@ -213,18 +219,23 @@ class _Reader:
             self.fail(line, f"{where}: {exc}")
 
 
-def load_scenario(path) -> Scenario:
-    """Parse and check a scenario file; raises ScenarioError naming the bad line."""
-    path = Path(path)
-    r = _Reader(path)
+def load_yaml_lines(path: Path):
+    """A YAML file whose mappings and lists know their lines (campaign files use it too)."""
     try:
-        doc = yaml.load(path.read_text(), Loader=_Loader)
+        return yaml.load(path.read_text(), Loader=_Loader)
     except OSError as exc:
         raise ScenarioError(f"{path}: {exc.strerror}") from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         raise ScenarioError(f"{path}:{mark.line + 1 if mark else 0}: {exc.problem or exc}") from None
-    top = {"name", "description", "vehicle", "duration_s", "seed", "initial", "params", "faults", "link",
+
+
+def load_scenario(path) -> Scenario:
+    """Parse and check a scenario file; raises ScenarioError naming the bad line."""
+    path = Path(path)
+    r = _Reader(path)
+    doc = load_yaml_lines(path)
+    top = {"name", "description", "vehicle", "duration_s", "seed", "perturb", "initial", "params", "faults", "link",
            "actions", "pass", "sitl_args", "judge", "experiment"}
     r.mapping(doc, "the scenario", 1, top)
     if "duration_s" not in doc:
@@ -240,6 +251,11 @@ def load_scenario(path) -> Scenario:
             sc.vehicle = str((path.parent / sc.vehicle).resolve())
     if "seed" in doc:
         sc.seed = int(r.number(doc, "seed", "scenario", minimum=0, integer=True))
+    if "perturb" in doc:
+        try:
+            sc.perturb = check_perturb(doc["perturb"])
+        except ValueError as exc:
+            r.fail(r.line_of(doc, "perturb"), f"perturb: {exc}")
     if "initial" in doc:
         ini = r.mapping(doc["initial"], "initial", r.line_of(doc, "initial"), {"depth_m", "heading_deg"})
         if "depth_m" in ini:
@@ -373,6 +389,18 @@ def load_scenario(path) -> Scenario:
     return sc
 
 
+def check_perturb(value) -> str | None:
+    """A ``perturb`` value (``SEED[:SCALE]``, an integer SEED, or none) as sitl's --perturb text, or None."""
+    from sitl.perturb import parse_perturb
+
+    if value is None or (isinstance(value, str) and value.strip().lower() == "none"):
+        return None
+    if isinstance(value, bool):
+        raise ValueError(f"{value!r} is not SEED[:SCALE] or none")
+    seed, scale = parse_perturb(str(value))
+    return f"{seed}:{scale:g}"
+
+
 def resolve(name_or_path) -> Path:
     """A scenario path, or a name under params/scenarios/ (``dive-hold``)."""
     return shipped(name_or_path, SCENARIO_DIR, (".yaml",))
@@ -403,7 +431,7 @@ class ProxiedRig(Rig):
                     args[i + 1] = f"127.0.0.1:{proxy.port}"
         return super()._python(module, args)
 
-    def start(self) -> "ProxiedRig":
+    def start(self) -> ProxiedRig:
         for p in (self.sim_proxy, self.gcs_proxy):
             if p is not None:
                 p.start()
@@ -562,7 +590,7 @@ def waypoints(n: int, depth_m: float = 5.0, lat_deg: float = 63.44, lon_deg: flo
         for seq in range(n)]
 
 
-def _perform(rig: Rig, action: Action) -> tuple[bool, str]:
+def _perform(rig: Rig, action: Action, clock: SimClock) -> tuple[bool, str]:
     from pymavlink.dialects.v20 import common as mavlink
 
     from .gcs import LinkTimeout
@@ -571,7 +599,7 @@ def _perform(rig: Rig, action: Action) -> tuple[bool, str]:
     try:
         if action.kind == "arm":
             if action.value and action.expect == RESULTS["ACCEPTED"]:
-                rig.arm_when_ready()
+                clock.arm_when_ready()
                 result = RESULTS["ACCEPTED"]
             else:
                 result = gcs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1.0 if action.value else 0.0)
@@ -601,16 +629,34 @@ def _sitl_has_faults_option() -> bool:
     return any("--faults" in a.option_strings for a in build_parser()._actions)
 
 
-def run_scenario(path, tlog=None, wall_timeout_s: float | None = None) -> dict:
+def run_scenario(path, tlog=None, wall_timeout_s: float | None = None, *, seed: int | None = None,
+                 perturb: str | None = None, params: dict | None = None, current: str | None = None) -> dict:
     """Run one scenario file end to end; returns its figures, criteria and ``ok``.
+
+    ``seed`` (sensor noise) and ``perturb`` (sitl's plant draw, ``SEED[:SCALE]``) override the file's,
+    ``params`` is merged over the file's ``params:``, ``current`` ("N,E,D" m/s) is sitl's sea current.
 
     Raises ScenarioError for a bad file; a run that fails (an action refused,
     a criterion missed, the simulation stalled) returns ``ok: False`` with the reason.
     """
     sc = load_scenario(resolve(path))
+    if seed is not None:
+        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+            raise ScenarioError(f"seed {seed!r} must be a non-negative integer")
+        sc.seed = seed
+    if perturb is not None:
+        try:
+            sc.perturb = check_perturb(perturb)
+        except ValueError as exc:
+            raise ScenarioError(f"perturb: {exc}") from None
+    sc.params.update(params or {})
     sitl_args = ["--depth", str(sc.initial_depth_m), "--heading", str(sc.initial_heading_deg), *sc.sitl_args]
+    if current is not None:
+        sitl_args += ["--current", current]
     if sc.sitl_timeout_s is not None:
         sitl_args += ["--timeout", str(sc.sitl_timeout_s)]
+    if sc.perturb is not None:
+        sitl_args += ["--perturb", sc.perturb]
     tmp = None
     if sc.faults is not None:
         if not _sitl_has_faults_option():
@@ -637,7 +683,9 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None) -> dict:
             tlog = str(Path(tlog_tmp.name) / "run.tlog")
     options = RigOptions(vehicle=sc.vehicle, duration_s=sc.duration_s, seed=sc.seed, params=dict(sc.params),
                          sitl_args=sitl_args, tlog=tlog)
+    options.sitl_args += START_HELD                # actions on simulated time (tools/simtime.py)
     rig = ProxiedRig(options, sc.sim_link, sc.gcs_link, proxy_seed=sc.seed)
+    clock = SimClock(rig)
     wall_timeout_s = wall_timeout_s or max(120.0, sc.duration_s * 3)
     done, failures = [], []
     stats: dict = {}
@@ -646,13 +694,13 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None) -> dict:
         with rig:
             rig.gcs.wait_autopilot(60.0)           # a loaded machine starts the autopilot slowly
             for action in sc.actions:
-                rig.run_until(action.at_s, wall_timeout_s=wall_timeout_s)
-                t = rig.sim_time_s()
-                ok, text = _perform(rig, action)
-                done.append({"at_s": action.at_s, "done_at_s": t, "kind": action.kind, "ok": ok, "result": text,
+                clock.hold_at(action.at_s, wall_timeout_s=wall_timeout_s)
+                ok, text = _perform(rig, action, clock)
+                done.append({"at_s": action.at_s, "done_at_s": clock.held_s, "kind": action.kind, "ok": ok, "result": text,
                              "line": action.line})
                 if not ok:
                     failures.append(f"line {action.line}: {action.kind} failed: {text}")
+            clock.release()
             rig.run_until(sc.duration_s, wall_timeout_s=wall_timeout_s)
             stats = rig.wait_sitl(timeout_s=wall_timeout_s)
     except (TimeoutError, OSError, RuntimeError) as exc:
@@ -682,6 +730,8 @@ def run_scenario(path, tlog=None, wall_timeout_s: float | None = None) -> dict:
     out = {
         "scenario": sc.name,
         "path": str(sc.path),
+        "seed": sc.seed,
+        "perturb": sc.perturb,
         "sim_time_s": final[0],
         "wall_time_s": time.monotonic() - t_wall,
         "final_depth_m": final[1],
@@ -727,9 +777,22 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("scenario", help="a scenario file, or a name under params/scenarios/")
     p.add_argument("--tlog", default=None)
     p.add_argument("--json", action="store_true")
+    p.add_argument("--seed", type=int, default=None, help="sensor noise seed (overrides the file's seed:)")
+    p.add_argument("--perturb", default=None, metavar="SEED[:SCALE]",
+                   help="sitl's plant draw (overrides the file's perturb:)")
+    p.add_argument("--current", default=None, metavar="N,E,D", help="sea current (m/s)")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
     args = p.parse_args(argv)
     try:
-        result = run_scenario(args.scenario, tlog=args.tlog)
+        from .campaign.cli import parse_params
+        from .campaign.spec import SpecError
+
+        try:
+            params = parse_params(args.param)
+        except SpecError as exc:
+            raise ScenarioError(str(exc)) from None
+        result = run_scenario(args.scenario, tlog=args.tlog, seed=args.seed, perturb=args.perturb,
+                              params=params, current=args.current)
     except ScenarioError as exc:
         print(f"scenario: {exc}", file=sys.stderr)
         return 2
