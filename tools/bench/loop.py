@@ -1,11 +1,11 @@
 """The closed loop, two processes in lockstep: frames per second, real-time
-factor and the autopilot's cycle time, against a single-process baseline.
+factor and the autopilot's cycle time, against the same code in one process.
 
-The baseline is the simulator a Python user would write first: the same
-plant (the straightforward numpy form of the same equations, RK4 at the same
-physics rate) and the same PID depth and heading laws and allocation, in one
-process with no MAVLink. The bar the project set itself is that the
-two-process loop outruns it.
+The baseline (tools/bench/inprocess.py) is sitl's plant, sea, thrusters and
+sensors stepped with the real Autopilot object (EKF, fault monitor, adaptive
+layer, control, telemetry at their rates) in one process, with no socket and
+no sim-link encoding: ``wire_ratio`` (two-process / one-process frames per
+second) is what the process split and MAVLink cost.
 
     python -m tools.bench.loop [--json]      or      auv bench loop [--json]
 """
@@ -17,55 +17,12 @@ import math
 import sys
 import time
 
-import numpy as np
-
-from autopilot.app import all_param_defs
-from autopilot.control.allocation import Allocator, load_frame
-from autopilot.control.layer import ControlLayer
-from autopilot.coordination.modes import Setpoints
-from autopilot.params import ParamRegistry
-from sitl.dynamics import Plant, initial_state, quat_to_euler
-from sitl.environment import Environment
-from sitl.thrusters import ThrusterBank
-from sitl.vehicle import load_vehicle
-from tools.harness import REPO, Rig, RigOptions
+from autopilot.cli import FRAME_DIR
+from tools.bench import inprocess
+from tools.harness import Rig, RigOptions
 
 TARGET_REALTIME_FACTOR = 20.0
-FRAME = REPO / "params" / "frames" / "arctic.yaml"     # the autopilot's own description
-
-
-class _TruthNav:
-    """What the baseline's controller sees: the true state (it has no estimator)."""
-
-    def __init__(self, x: np.ndarray, t: float):
-        roll, pitch, yaw = quat_to_euler(x[3:7])
-        self.time_s, self.depth_m, self.yaw_rad = t, x[2], yaw
-        self.depth_rate_m_s = float(x[9])                # level vehicle: w ~ depth rate
-        self.body_rate_rad_s = tuple(x[10:13])
-
-
-def baseline(duration_s: float, physics_hz: float = 100.0, control_hz: float = 50.0) -> dict:
-    env = Environment()
-    vehicle = load_vehicle("arctic", env)
-    plant = Plant(vehicle, env)
-    thrusters = ThrusterBank(vehicle)
-    control = ControlLayer(ParamRegistry(all_param_defs()), Allocator(load_frame(FRAME)))
-    x = initial_state()
-    dt = 1.0 / physics_hz
-    sub = int(round(physics_hz / control_hz))
-    setpoints = Setpoints(depth_m=5.0, heading_rad=np.radians(90.0))
-    frames = int(round(duration_s * control_hz))
-    t0 = time.perf_counter()
-    for k in range(frames):
-        commands = control.update(setpoints, _TruthNav(x, k / control_hz), 1.0 / control_hz)
-        for _ in range(sub):
-            tau = thrusters.step(commands, dt)
-            f = plant.reference_derivative
-            k1 = f(x, tau); k2 = f(x + 0.5 * dt * k1, tau); k3 = f(x + 0.5 * dt * k2, tau); k4 = f(x + dt * k3, tau)
-            x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-            x[3:7] /= np.linalg.norm(x[3:7])
-    wall = time.perf_counter() - t0
-    return {"frames_per_s": frames / wall, "realtime_factor": duration_s / wall, "final_depth_m": float(x[2])}
+FRAME = FRAME_DIR / "arctic.yaml"     # the autopilot's own description
 
 
 def lockstep(duration_s: float) -> dict:
@@ -104,7 +61,7 @@ def predictor_cost_us(calls: int = 2000) -> float:
 
 
 def run(duration_s: float = 60.0) -> dict:
-    base = baseline(duration_s)
+    base = inprocess.run(duration_s)
     loop = lockstep(duration_s)
     pred_us = predictor_cost_us()
     return {
@@ -116,9 +73,11 @@ def run(duration_s: float = 60.0) -> dict:
         "cycle_median_us": loop["cycle_median_us"],
         "cycle_p99_us": loop["cycle_p99_us"],
         "lockstep_timeouts": loop["lockstep_timeouts"],
-        "baseline_frames_per_s": base["frames_per_s"],
-        "baseline_ratio": loop["frames_per_s"] / base["frames_per_s"],
-        "ok": loop["realtime_factor"] >= TARGET_REALTIME_FACTOR and loop["task_errors"] == 0,
+        "single_process_frames_per_s": base["frames_per_s"],
+        "single_process_realtime_factor": base["realtime_factor"],
+        "wire_ratio": loop["frames_per_s"] / base["frames_per_s"],
+        "ok": (loop["realtime_factor"] >= TARGET_REALTIME_FACTOR and loop["task_errors"] == 0
+               and base["task_errors"] == 0),
     }
 
 
@@ -130,8 +89,9 @@ def print_human(r: dict, out=sys.stdout) -> None:
     print(f"  lockstep timeouts   {r['lockstep_timeouts']:8d}", file=out)
     print(f"  AUTO's predictor    {r['predictor_us']:8.0f} us a cycle, "
           f"{100 * r['predictor_share_of_cycle']:.0f} % of this (ALT_HOLD) cycle's median", file=out)
-    print(f"  single-process baseline {r['baseline_frames_per_s']:8.0f} frames/s; "
-          f"ratio two-process / baseline = {r['baseline_ratio']:.2f}", file=out)
+    print(f"  same code, one process  {r['single_process_frames_per_s']:8.0f} frames/s "
+          f"({r['single_process_realtime_factor']:.1f}x real time); wire ratio two / one process = "
+          f"{r['wire_ratio']:.2f}", file=out)
 
 
 if __name__ == "__main__":

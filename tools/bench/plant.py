@@ -68,6 +68,64 @@ class _Rig:
             self.x = plant.step(self.x, self.tau, self.dt)
 
 
+class NumpyPlant:
+    """The plant's f(x, tau) as a careful numpy programmer writes it: the benches' fair numpy peer.
+
+    Constants hoisted into arrays once (mass and inertia per axis, added mass, damping, the
+    masked inverse mass), cross products written out component-wise instead of ``np.cross``,
+    the rotation built in place, no concatenation: one output array filled by slices. The same
+    equations as ``Plant.reference_derivative``; tests/test_bench_plant.py holds them equal.
+    """
+
+    def __init__(self, plant: Plant):
+        self.plant = plant
+        self.rigid = np.concatenate([np.full(3, plant._m), plant._inertia])    # diag of M_RB
+        self.added = np.concatenate([plant._added_lin, plant._added_rot])
+        self.d_lin, self.d_quad = np.asarray(plant._d_lin, float), np.asarray(plant._d_quad, float)
+        self.m_inv = np.diag(plant._M_inv).copy()                             # M is diagonal (Plant checks)
+        self.W, self.B, self.r_b, self.height = plant._W, plant._B, np.asarray(plant._r_b, float), plant._height
+        self.R = np.empty((3, 3))
+        self.out = np.empty(13)
+
+    @staticmethod
+    def _cross(a, b) -> np.ndarray:
+        return np.array((a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]))
+
+    def derivative(self, x: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        cross, R, out = self._cross, self.R, self.out
+        qw, qx, qy, qz = x[3], x[4], x[5], x[6]
+        R[0, 0], R[0, 1], R[0, 2] = 1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)
+        R[1, 0], R[1, 1], R[1, 2] = 2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)
+        R[2, 0], R[2, 1], R[2, 2] = 2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)
+        v, w = x[7:10], x[10:13]
+        current_b = np.asarray(self.plant.current_ned_m_s) @ R                 # R^T v_c
+        nu_r = x[7:13].copy()
+        nu_r[:3] -= current_b
+        v_r = nu_r[:3]
+        a = self.added * nu_r                                                  # A_l v_r, A_r w
+        m_nu = self.rigid * x[7:13]                                            # m v, I w
+        force = np.array(tau, dtype=float)
+        force -= (self.d_lin + self.d_quad * np.abs(nu_r)) * nu_r              # seed 001 eq. 3-5
+        force[:3] -= cross(w, m_nu[:3] + a[:3])                                # C_RB + C_A, seed 001 eq. 2
+        force[3:] -= cross(w, m_nu[3:] + a[3:]) + cross(v_r, a[:3])
+        force[:3] -= self.added[:3] * cross(w, current_b)                      # d/dt R^T v_c, v_c constant
+        depth = x[2]
+        s = (depth + 0.5 * self.height) / self.height
+        sub = 0.0 if s <= 0.0 else 1.0 if s >= 1.0 else s
+        down_b = R[2]
+        f_b = (-self.B * sub) * down_b
+        force[:3] += self.W * down_b + f_b
+        force[3:] += cross(self.r_b, f_b)
+        out[0:3] = R @ v
+        p, q, r = w
+        out[3] = 0.5 * (-qx * p - qy * q - qz * r)
+        out[4] = 0.5 * (qw * p + qy * r - qz * q)
+        out[5] = 0.5 * (qw * q + qz * p - qx * r)
+        out[6] = 0.5 * (qw * r + qx * q - qy * p)
+        out[7:13] = self.m_inv * force
+        return out.copy()
+
+
 REPEATS = 5
 
 
@@ -142,6 +200,17 @@ def run(duration_s: float = 60.0, profile: bool = False) -> dict:
 
     baseline_us = _time(baseline, n_base) / n_base * 1e6
 
+    # The fair numpy peer: the same RK4 on NumpyPlant's derivative.
+    peer = NumpyPlant(base.plant)
+    xp = np.array(base.x)
+
+    def numpy_peer(n):
+        nonlocal xp
+        for _ in range(n):
+            xp = rk4_numpy(peer.derivative, xp, tau_b, dt)
+
+    peer_us = _time(numpy_peer, n_base) / n_base * 1e6
+
     steps_per_s = steps_done / wall_whole
     result = {
         "sim_time_s": steps_done / PHYSICS_HZ,
@@ -158,6 +227,9 @@ def run(duration_s: float = 60.0, profile: bool = False) -> dict:
         # like for like: the fused plain-float RK4 rigid body against the numpy RK4 of the same equations
         "baseline_ratio": baseline_us / us["rigid_body"],
         "whole_plant_vs_numpy_rigid_body": baseline_us / (1e6 / steps_per_s),
+        "numpy_peer_step_us": peer_us,
+        # the fair comparison: the fused plain-float RK4 against a well-written numpy RK4 of the same equations
+        "numpy_peer_ratio": peer_us / us["rigid_body"],
         "target_steps_per_s": TARGET_STEPS_PER_S,
         "ok": steps_per_s >= TARGET_STEPS_PER_S,
     }
@@ -184,8 +256,10 @@ def print_human(r: dict, out=sys.stdout) -> None:
     for key, label in (("rigid_body_step_us", "rigid body (fused RK4)"), ("thrusters_step_us", "thrusters"),
                        ("sea_step_us", "sea (Gauss-Markov current)"), ("sensors_per_step_us", "sensors (50 Hz frames)")):
         print(f"    {label:28s} {r[key]:7.1f}", file=out)
-    print(f"  numpy baseline (reference_derivative + numpy RK4) {r['baseline_step_us']:.1f} us/step; "
-          f"fused / numpy = {r['baseline_ratio']:.1f}x faster", file=out)
+    print(f"  naive numpy (reference_derivative + numpy RK4) {r['baseline_step_us']:.1f} us/step; "
+          f"fused is {r['baseline_ratio']:.1f}x faster", file=out)
+    print(f"  well-written numpy peer (NumpyPlant + numpy RK4) {r['numpy_peer_step_us']:.1f} us/step; "
+          f"fused is {r['numpy_peer_ratio']:.1f}x faster", file=out)
     if "profile" in r:
         print(r["profile"], file=out)
 

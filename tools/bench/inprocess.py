@@ -1,0 +1,115 @@
+"""The same code in one process: the fair peer of the two-process lockstep loop.
+
+sitl's server (plant, sea, thrusters, sensors: ``SimServer.advance`` and its
+sensor suite) and the autopilot (the real ``Autopilot`` object: its scheduler
+runs navigation, coordination with the fault monitor, the adaptive layer,
+control, services and telemetry at their rates) step in turn in one Python
+process. Nothing crosses a socket and no sim-link message is encoded or
+parsed: the sensor frame goes straight into the autopilot's inbox in the
+sim link's units, and the commands straight back. What the two-process loop
+costs over this is the wire: ``wire_ratio`` in ``auv bench loop``.
+
+Ground-station telemetry is still encoded (the telemetry task is part of the
+autopilot's cycle) but sent nowhere.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+from autopilot.app import Autopilot, all_param_defs
+from autopilot.cli import FRAME_DIR, PARAMS_DIR
+from autopilot.control.allocation import load_frame
+from autopilot.coordination.modes import ALT_HOLD
+from autopilot.links.udp import MavlinkUdp
+from autopilot.params import ParamRegistry, load_yaml_defaults
+from sitl.dynamics import Plant, initial_state
+from sitl.environment import Environment
+from sitl.server import SimServer
+from sitl.vehicle import load_vehicle
+
+
+class InProcessLoop:
+    """sitl and the autopilot stepped in one process, frame by frame (50 Hz, physics 100 Hz)."""
+
+    def __init__(self, vehicle: str = "arctic", seed: int = 0, params: dict | None = None,
+                 start_depth_m: float = 0.0, heading_deg: float = 0.0):
+        env = Environment()
+        x0 = initial_state((0.0, 0.0, start_depth_m), (0.0, 0.0, math.radians(heading_deg)))
+        self.sim = SimServer(Plant(load_vehicle(vehicle, env), env), x0, ("127.0.0.1", 0), seed=seed,
+                             log=lambda text: None)
+        registry = ParamRegistry(all_param_defs())
+        load_yaml_defaults(registry, PARAMS_DIR / "autopilot.yaml")
+        registry.set_defaults({k: str(v) for k, v in (params or {}).items()}, "bench")
+        vehicle_file = FRAME_DIR / f"{vehicle}.yaml"          # the autopilot's own description, as on board
+        # Sockets the autopilot's constructor wants; no peers, so nothing is ever sent.
+        self.autopilot = Autopilot(registry, load_frame(vehicle_file), MavlinkUdp(("127.0.0.1", 0), []),
+                                   MavlinkUdp(("127.0.0.1", 0), []), lockstep=True, vehicle_file=vehicle_file)
+        self.frames = 0
+
+    def _deliver(self) -> None:
+        """This frame's sensor samples into the autopilot's inbox, as SensorInbox.take would store them."""
+        srv, ib = self.sim, self.autopilot.inbox
+        t_s = srv.time_us / 1e6
+        f = srv.sensors.sample(t_s, srv.x, srv._nu_dot)
+        ib.frame_time_usec, ib.time_s = srv.time_us, t_s
+        if f.accel_m_s2 is not None or f.gyro_rad_s is not None:
+            ib.accel_m_s2 = tuple(f.accel_m_s2 if f.accel_m_s2 is not None else ib.accel_m_s2)
+            ib.gyro_rad_s = tuple(f.gyro_rad_s if f.gyro_rad_s is not None else ib.gyro_rad_s)
+            ib.new_imu = True
+        if f.mag_gauss is not None:
+            ib.mag_gauss, ib.new_mag = tuple(f.mag_gauss), True
+        if f.abs_pressure_hpa is not None:
+            ib.abs_pressure_pa, ib.temperature_c, ib.new_pressure = f.abs_pressure_hpa * 100.0, f.temperature_c, True
+        if f.dvl_new:
+            ib.dvl_velocity_m_s = tuple(f.dvl_velocity_m_s)
+            ib.dvl_variance_m2_s2 = f.dvl_variance_m2_s2
+            ib.dvl_bottom_lock = f.dvl_bottom_lock and math.isfinite(f.dvl_velocity_m_s[0])
+            ib.altitude_m, ib.new_dvl = f.altitude_m, True
+        if f.gps_new:
+            msg = srv._gps_message(f)
+            ib.gps_fix = msg.fix_type >= 3
+            ib.gps_lat_deg, ib.gps_lon_deg = msg.lat * 1e-7, msg.lon * 1e-7
+            ib.gps_h_std_m = msg.eph / 100.0 if msg.eph != 65535 else math.nan
+            ib.new_gps = True
+        ib.frames += 1
+
+    def step(self) -> None:
+        """One frame: sensors -> the autopilot's cycle -> commands -> two physics steps."""
+        ap = self.autopilot
+        self._deliver()
+        ap.clock.advance_to(ap.inbox.time_s)
+        ap.scheduler.tick(ap.clock.now())
+        self.sim.commands = ap.commands()
+        self.sim.advance()
+        self.frames += 1
+
+    def hold(self, depth_m: float, heading_deg: float, settle_frames: int = 5000) -> bool:
+        """Arm and enter ALT_HOLD as soon as navigation allows (as the rig's ground station does)."""
+        ap = self.autopilot
+        ap.params.set("DH_DEPTH_M", depth_m)
+        ap.params.set("DH_HEADING_DEG", heading_deg)
+        for _ in range(settle_frames):
+            self.step()
+            if ap.nav_ok() and ap.modes.arm(True)[0] and ap.modes.set_mode(ALT_HOLD, ap.nav_state, True)[0]:
+                return True
+        return False
+
+    @property
+    def depth_m(self) -> float:
+        return float(self.sim.x[2])
+
+
+def run(duration_s: float) -> dict:
+    """Fly ALT_HOLD (5 m, heading 90 deg) for ``duration_s`` simulated seconds; time the frames."""
+    loop = InProcessLoop()
+    if not loop.hold(5.0, 90.0):
+        raise RuntimeError("in-process loop: navigation never allowed arming")
+    frames = int(round(duration_s * 50.0))
+    t0 = time.perf_counter()
+    for _ in range(frames):
+        loop.step()
+    wall = time.perf_counter() - t0
+    return {"frames_per_s": frames / wall, "realtime_factor": duration_s / wall, "final_depth_m": loop.depth_m,
+            "task_errors": sum(t["errors"] for t in loop.autopilot.scheduler.report()["tasks"].values())}
