@@ -234,7 +234,8 @@ def open_client(scheduler: str | None, workers: int | None):
         except (OSError, TimeoutError) as exc:
             raise SchedulerUnreachable(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
     cluster = LocalCluster(n_workers=workers or local_core_count(), threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.CRITICAL, host="127.0.0.1")
+                           dashboard_address=None, scheduler_kwargs={"dashboard_address": ":0"},  # HTTP: a free port
+                           silence_logs=logging.CRITICAL, host="127.0.0.1")
     return Client(cluster), cluster
 
 
