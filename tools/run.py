@@ -109,6 +109,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.seeds is not None:
         if not args.scenario or args.seed is not None or args.mission or args.tlog:
             parser.error("--seeds runs a --scenario over seeds (no --seed, --mission or --tlog with it)")
+        if args.law is not None or args.time_limit is not None:
+            parser.error("--law and --time-limit do not apply to --seeds (use --param WPNAV_LAW=N)")
         from .campaign.cli import run_seeds
         return run_seeds(args)
     if campaign_only:

@@ -86,11 +86,6 @@ def _arrow_type(values: list):
     return pa.string()
 
 
-def read_table(out_dir: Path) -> list[dict]:
-    import pyarrow.parquet as pq
-    return pq.read_table(Path(out_dir) / TABLE).to_pylist()
-
-
 def _stats(values: list[float], worst_is_min: bool) -> dict:
     v = np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=float)
     if not len(v):
