@@ -54,6 +54,9 @@ def run(runs: int = 8, scenario: str = "dive-hold") -> dict:
         "scaling_2_vs_1": wall["dask_1"] / wall["dask_2"],
         "dask_overhead_pct": 100.0 * (wall["dask_1"] - wall["plain"]) / wall["plain"],
         "runs_passed": {way: sum(1 for r in rs if r["ok"]) for way, rs in rows.items()},
+        "failed_runs": [{"way": way, "seed": r["seed"], "status": r["status"],
+                         "why": [k[:-3] for k, v in r.items() if k.endswith("_ok") and v is False]}
+                        for way, rs in rows.items() for r in rs if not r["ok"]],
         "load_average_1min": os.getloadavg()[0] if hasattr(os, "getloadavg") else None,
     }
     result["ok"] = bool(result["scaling_2_vs_1"] >= SCALING_TARGET
