@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from autopilot.control.backlash import BacklashInverse
 from autopilot.control.neural_damping import (
     NeuralDampingController,
     ShipState,
@@ -74,6 +75,7 @@ class RunSpec:
     law: str                   # "ndc" or "pid"
     backlash: str = "paper"    # "paper": seed 003's Lambda = 1 per newton; "file": ship.yaml's, per full scale; "none"
     compensation: bool = True
+    inverse: bool = False      # send through the backlash inverse (autopilot/control/backlash.py)
 
 
 RUNS = [RunSpec("ours", "ndc"), RunSpec("comparison", "pid"),
@@ -81,7 +83,9 @@ RUNS = [RunSpec("ours", "ndc"), RunSpec("comparison", "pid"),
         RunSpec("ours, no backlash", "ndc", backlash="none"),
         RunSpec("comparison, no backlash", "pid", backlash="none"),
         RunSpec("ours, file backlash", "ndc", backlash="file"),
-        RunSpec("comparison, file backlash", "pid", backlash="file")]
+        RunSpec("comparison, file backlash", "pid", backlash="file"),
+        RunSpec("ours + inverse, file backlash", "ndc", backlash="file", inverse=True),
+        RunSpec("comparison + inverse, file backlash", "pid", backlash="file", inverse=True)]
 
 
 def _actuator(spec, limit: float, backlash: str):
@@ -124,7 +128,9 @@ def simulate(spec: RunSpec, duration_s: float | None = None) -> dict[str, np.nda
     m_r = v.inertia_kg_m2[2] - v.added_mass[5]
     law = make_law(spec, m_u, m_r)
     path = ShipPath(WAYPOINTS, ARC_RADIUS_M)
-    vs = VirtualShip(path, SPEED_M_S, lead_min_m=0.0, start=VIRTUAL_START)
+    vs = VirtualShip(path, SPEED_M_S, start=VIRTUAL_START)
+    inverses = [BacklashInverse(t.hysteresis.c, t.hysteresis.lam, t.hysteresis.b1) if spec.inverse and t.hysteresis
+                else None for t in v.thrusters]
     x = plant.constrain(initial_state((SHIP_START[0], SHIP_START[1], 0.0), (0.0, 0.0, SHIP_START[2])).tolist())
     steps = round(duration_s / DT_S) if duration_s is not None else 10 ** 7
     cols = {k: [] for k in ("t", "x", "y", "psi", "xd", "yd", "psid", "u", "v", "r", "tau_u", "tau_r",
@@ -137,7 +143,9 @@ def simulate(spec: RunSpec, duration_s: float | None = None) -> dict[str, np.nda
         d = vs.state
         cmd = law.update(ShipState(x[0], x[1], psi, x[7], x[8], x[12]),
                          ShipTarget(d.x_m, d.y_m, d.heading_rad, d.speed_m_s), DT_S)
-        wrench = bank.step([cmd.tau_u_n / TAU_U_MAX_N, cmd.tau_r_nm / TAU_R_MAX_NM])
+        commands = [cmd.tau_u_n / TAU_U_MAX_N, cmd.tau_r_nm / TAU_R_MAX_NM]
+        commands = [c if inv is None else inv.command(c) for c, inv in zip(commands, inverses)]
+        wrench = bank.step(commands)
         tau = [a + b for a, b in zip(wrench, seed003_wrench(t))]
         for k, val in (("t", t), ("x", x[0]), ("y", x[1]), ("psi", psi), ("xd", d.x_m), ("yd", d.y_m),
                        ("psid", d.heading_rad), ("u", x[7]), ("v", x[8]), ("r", x[12]), ("tau_u", cmd.tau_u_n),

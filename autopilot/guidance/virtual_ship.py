@@ -18,9 +18,9 @@ sin(eta) = l1 / (2R), so a_cmd = u^2 / R, the arc's centripetal acceleration,
 with no special case at the turns.
 
 Speed: the virtual ship runs at u_d (seed 003's u_d = 6 m/s), and faster
-when the real ship's along-path position comes within ``lead_min_m`` of it,
-so it always stays ahead of the real ship (the real ship chases it); it
-stops at the path's end. The real ship tracks (x_d, y_d, psi_d) with the
+when the real ship's along-path position comes within ``lead_min_m`` of it
+(0 by default: when the real ship would pass it), so it always stays ahead
+of the real ship, which chases it; it stops at the path's end. The real ship tracks (x_d, y_d, psi_d) with the
 controller of autopilot/control/neural_damping.py.
 """
 
@@ -48,7 +48,7 @@ class VirtualShipState:
 
 class VirtualShip:
     def __init__(self, path: ShipPath, speed_m_s: float, k_s: float = 20.0, l1_floor_m: float = 20.0,
-                 lead_min_m: float = 10.0, lead_gain_1_s: float = 0.2, start: tuple[float, float, float] | None = None):
+                 lead_min_m: float = 0.0, lead_gain_1_s: float = 0.2, start: tuple[float, float, float] | None = None):
         if not (math.isfinite(speed_m_s) and speed_m_s > 0.0):
             raise ValueError(f"virtual ship speed {speed_m_s} m/s: must be positive")
         self.path = path

@@ -1,0 +1,140 @@
+"""Seed 003's laws: the RBF vector, lambda-hat, the kinematic step, the backlash inverse, and the
+closed loop on sitl's ship plant in process (tools/ship_table1.py)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from autopilot.control.backlash import BacklashInverse, hysteresis_step
+from autopilot.control.neural_damping import (
+    NeuralDampingController,
+    NeuralDampingGains,
+    ShipState,
+    ShipTarget,
+    line_of_sight,
+    map_half_pi,
+    rbf,
+)
+from tools import ship_table1
+from tools.ship_table1 import RunSpec, metrics, simulate
+
+M_U, M_R = 121e3, 637e5
+
+
+def test_rbf_is_one_at_a_centre_and_gaussian_in_the_distance():
+    centres = np.linspace(-5, 5, 25)[:, None] * np.ones((1, 3))
+    r = rbf(np.array([5.0, 5.0, 5.0]), centres, 5.0)
+    assert r.shape == (25,) and r[-1] == pytest.approx(1.0)
+    d2 = 3 * (5.0 - centres[0, 0]) ** 2
+    assert r[0] == pytest.approx(math.exp(-d2 / 50.0))
+
+
+def test_seed_003_network_sizes_and_centres():
+    law = NeuralDampingController(M_U, M_R, 1e6, 1e8)
+    assert law.centres_u.shape == (25, 3) and law.centres_r.shape == (25, 3)
+    assert (law.centres_u.min(), law.centres_u.max()) == (-5.0, 5.0)
+    assert (law.centres_r.min(), law.centres_r.max()) == (-1.0, 1.0)
+
+
+def test_eq_25_maps_into_half_pi():
+    assert map_half_pi(math.radians(100)) == pytest.approx(math.radians(-80))
+    assert map_half_pi(math.radians(-100)) == pytest.approx(math.radians(80))
+    assert map_half_pi(0.3) == pytest.approx(0.3)
+
+
+def test_bearing_rate_matches_the_numerical_derivative():
+    ship = ShipState(10.0, -20.0, 0.4, 5.0, 0.3, 0.01)
+    target = ShipTarget(60.0, 15.0, 1.1, 6.0)
+    dt = 1e-6
+    _, psi_r, psi_r_dot, _, z_dot = line_of_sight(ship, target)
+    c, s = math.cos(ship.psi_rad), math.sin(ship.psi_rad)
+    ship2 = ShipState(ship.x_m + dt * (5.0 * c - 0.3 * s), ship.y_m + dt * (5.0 * s + 0.3 * c), ship.psi_rad,
+                      5.0, 0.3, 0.01)
+    vx, vy = target.velocity
+    target2 = ShipTarget(target.x_m + dt * vx, target.y_m + dt * vy, target.psi_rad, 6.0)
+    z2, psi_r2, *_ = line_of_sight(ship2, target2)
+    assert (psi_r2 - psi_r) / dt == pytest.approx(psi_r_dot, rel=1e-4)
+    z1 = line_of_sight(ship, target)[0]
+    assert (z2 - z1) / dt == pytest.approx(z_dot, rel=1e-4)
+
+
+def test_lambda_hat_follows_eq_32():
+    g = NeuralDampingGains()
+    law = NeuralDampingController(M_U, M_R, 1e9, 1e12, gains=g)
+    # at rest, on the virtual ship's track: the surge error is the filtered virtual control
+    ship = ShipState(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    target = ShipTarget(50.0, 0.0, 0.0, 6.0)
+    law.update(ship, target, 0.01)
+    u_err = law.step1.beta_u - 0.0                 # beta_u after one step (the next update's error)
+    lam0 = law.lambda_u
+    cmd = law.update(ship, target, 0.01)
+    chi = np.zeros(3)
+    ru = rbf(chi, law.centres_u, g.width)
+    phi = g.c / (2 * M_U) * float(ru @ ru)
+    assert law.lambda_u - lam0 == pytest.approx(0.01 * g.gamma_u * (phi * u_err ** 6 - g.zeta_u * (lam0 - g.lambda_u0)))
+    assert law.lambda_u > lam0 and cmd.tau_u_n > 0.0                # a surge error drives lambda-hat up
+    frozen = NeuralDampingController(M_U, M_R, 1e9, 1e12, gains=g, adapt=False)
+    for _ in range(3):
+        frozen.update(ship, target, 0.01)
+    assert frozen.lambda_u == g.lambda_u0                            # compensation off
+
+
+def test_lambda_hat_relaxes_to_its_preliminary_estimate_without_error():
+    g = NeuralDampingGains()
+    law = NeuralDampingController(M_U, M_R, 1e9, 1e12, gains=g)
+    law.lambda_r = 9.0
+    ship = ShipState(0.0, 0.0, 0.0, 6.0, 0.0, 0.0)
+    target = ShipTarget(1000.0, 0.0, 0.0, 6.0)      # far ahead on the ship's heading: r~ ~ 0
+    for _ in range(100):
+        law.update(ship, target, 0.01)
+    # lambda' = -Gamma zeta (lambda - lambda0), Euler steps of 0.01 s: one second of decay at 2 / s
+    assert law.lambda_r - g.lambda_r0 == pytest.approx(4.0 * (1.0 - 0.01 * g.gamma_r * g.zeta_r) ** 100, rel=1e-9)
+
+
+def test_backlash_inverse_makes_the_model_output_what_is_asked():
+    inv = BacklashInverse(1.0, 1.0, 0.346)
+    v = w = 0.0
+    for k in range(1, 1500):
+        t = k * 0.01
+        want = 0.3 * math.sin(0.5 * t) + 0.1 * math.sin(3.0 * t)
+        cmd = inv.command(want)
+        w = hysteresis_step(1.0, 1.0, 0.346, v, w, cmd)
+        v = cmd
+        assert w == pytest.approx(want, abs=1e-9)
+        assert abs(cmd) <= 1.0
+
+
+def test_backlash_inverse_saturates_on_what_it_cannot_reach():
+    inv = BacklashInverse(1.0, 1.0, 0.346)
+    assert inv.command(0.9) == 1.0                  # from rest, w(1) = 1 - 0.654 (1 - e^-1) = 0.587
+    assert inv.w == pytest.approx(1.0 - 0.654 * (1.0 - math.exp(-1.0)))
+    with pytest.raises(ValueError):
+        BacklashInverse(0.3, 1.0, 0.346)            # c > B1 is required
+
+
+def _late_errors(rec, after_s):
+    k = rec["t"] >= after_s
+    psi_e = np.degrees(np.abs(np.angle(np.exp(1j * (rec["psid"][k] - rec["psi"][k])))))
+    return float(np.max(np.hypot(rec["xd"][k] - rec["x"][k], rec["yd"][k] - rec["y"][k]))), float(psi_e.max())
+
+
+def test_seed_003_law_tracks_the_virtual_ship_on_the_plant():
+    """In process on sitl's ship (seed 003 disturbance, the paper's backlash): from 73 m off, at rest,
+    within 2 m of the virtual ship and 4 degrees of its heading after 100 s, at u_d."""
+    rec = simulate(RunSpec("ours", "ndc"), duration_s=160.0)
+    dist, psi = _late_errors(rec, 100.0)
+    assert dist < 2.0 and psi < 4.0
+    assert np.mean(rec["u"][rec["t"] > 100.0]) == pytest.approx(ship_table1.SPEED_M_S, abs=0.2)
+
+
+def test_a_wide_backlash_breaks_the_loop_and_the_inverse_restores_it():
+    """The vehicle file's backlash (65 % of the actuator's range) makes the law limit-cycle; sending
+    through the backlash inverse makes it track as without backlash."""
+    plain = metrics(simulate(RunSpec("ours, file backlash", "ndc", backlash="file"), duration_s=160.0))
+    fixed = simulate(RunSpec("ours + inverse", "ndc", backlash="file", inverse=True), duration_s=160.0)
+    dist, psi = _late_errors(fixed, 100.0)
+    assert plain["mae_psie_deg"] > 20.0
+    assert dist < 2.0 and psi < 4.0
