@@ -138,3 +138,26 @@ def test_a_wide_backlash_breaks_the_loop_and_the_inverse_restores_it():
     dist, psi = _late_errors(fixed, 100.0)
     assert plain["mae_psie_deg"] > 20.0
     assert dist < 2.0 and psi < 4.0
+
+
+def test_plant_draws_are_reproducible_and_within_their_spreads():
+    from sitl.environment import Environment
+    from sitl.vehicle import load_vehicle
+    base = load_vehicle("ship", Environment())
+    assert ship_table1.drawn(base, 0) is base
+    a, b = ship_table1.drawn(base, 3), ship_table1.drawn(base, 3)
+    assert np.array_equal(a.M, b.M) and np.array_equal(a.linear_damping, b.linear_damping)
+    ratio = np.diag(a.M)[[0, 1, 5]] / np.diag(base.M)[[0, 1, 5]]
+    assert np.all(np.abs(ratio - 1.0) <= ship_table1.MASS_SPREAD) and np.any(np.abs(ratio - 1.0) > 1e-3)
+    assert np.diag(a.M)[0] == pytest.approx(a.mass_kg + a.added_mass[0])       # M stays M_RB + M_A
+    assert np.diag(a.M)[5] == pytest.approx(a.inertia_kg_m2[2] + a.added_mass[5])
+    d = a.linear_damping[[0, 1, 5]] / base.linear_damping[[0, 1, 5]]
+    assert np.all(np.abs(d - 1.0) <= ship_table1.DAMPING_SPREAD)
+
+
+@pytest.mark.parametrize("argv", [["--duration", "0"], ["--duration", "nan"], ["--draws", "-1"],
+                                  ["--draws", "2", "--plots", "x"]])
+def test_runner_refuses_bad_options(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        ship_table1.main(argv)
+    assert exc.value.code == 2

@@ -59,6 +59,12 @@ VIRTUAL_START = (0.0, 0.0, 0.0)
 TAU_U_MAX_N = 4.0e6
 TAU_R_MAX_NM = 4.0e7
 U_MAX_M_S = 10.0               # the largest surge speed the laws may ask for
+NOMINAL_M_U_KG = 121e3         # the laws' nominal model: seed 003's m_u, m_r (never the drawn plant's)
+NOMINAL_M_R_KG_M2 = 637e5
+# Plant draws (--draws): each of m_u, m_v, m_r and each damping coefficient scaled by an independent
+# uniform factor in 1 +- the spread, reproducible from the draw's number.
+MASS_SPREAD = 0.10
+DAMPING_SPREAD = 0.30
 
 PAPER = {   # seed 003 Table 1: the proposed scheme and the scheme of its ref. [42]
     "ours": {"mae_xe_m": 17.3266, "mae_ye_m": 18.7827, "mae_psie_deg": 1.5408, "mai_tau_u": 1.9457e7,
@@ -101,11 +107,33 @@ def _actuator(spec, limit: float, backlash: str):
     return dataclasses.replace(spec, time_constant_s=0.0, max_forward_n=limit, max_reverse_n=limit, hysteresis=h)
 
 
-def ship_plant(backlash: str = "paper") -> Plant:
+def drawn(vehicle, draw: int):
+    """The ship with m_u, m_v, m_r and its damping drawn around the file's (draw 0: the file's)."""
+    if draw == 0:
+        return vehicle
+    rng = np.random.default_rng(draw)
+    f_mass = 1.0 + MASS_SPREAD * rng.uniform(-1.0, 1.0, 3)
+    added = vehicle.added_mass.copy()
+    inertia = vehicle.inertia_kg_m2.copy()
+    diag = np.diag(vehicle.M).copy()
+    for k, (dof, f) in enumerate(zip((0, 1, 5), f_mass)):
+        total = diag[dof] * f
+        if dof == 5:
+            inertia[2] = total - added[5]
+        else:
+            added[dof] = total - vehicle.mass_kg
+        diag[dof] = total
+    lin = vehicle.linear_damping * (1.0 + DAMPING_SPREAD * rng.uniform(-1.0, 1.0, 6))
+    quad = vehicle.quadratic_damping * (1.0 + DAMPING_SPREAD * rng.uniform(-1.0, 1.0, 6))
+    return dataclasses.replace(vehicle, added_mass=added, inertia_kg_m2=inertia, linear_damping=lin,
+                               quadratic_damping=quad, M=np.diag(diag), M_inv=np.diag(1.0 / diag))
+
+
+def ship_plant(backlash: str = "paper", draw: int = 0) -> Plant:
     """sitl's ship with the actuators of seed 003's simulation: room for its forces, no lag, and its
     backlash in the paper's units (``paper``), the vehicle file's (``file``), or none."""
     env = Environment()
-    vehicle = load_vehicle("ship", env)
+    vehicle = drawn(load_vehicle("ship", env), draw)
     surge, yaw = vehicle.thrusters
     thrusters = (_actuator(surge, TAU_U_MAX_N, backlash), _actuator(yaw, TAU_R_MAX_NM, backlash))
     return Plant(dataclasses.replace(vehicle, thrusters=thrusters), env, PlantOptions())
@@ -118,14 +146,13 @@ def make_law(spec: RunSpec, m_u: float, m_r: float):
     return ShipPid(m_u, m_r, TAU_U_MAX_N, TAU_R_MAX_NM, u_max_m_s=U_MAX_M_S)
 
 
-def simulate(spec: RunSpec, duration_s: float | None = None) -> dict[str, np.ndarray]:
+def simulate(spec: RunSpec, duration_s: float | None = None, draw: int = 0) -> dict[str, np.ndarray]:
     """One run until the virtual ship ends the path (or ``duration_s``); the record of every step."""
-    plant = ship_plant(spec.backlash)
+    plant = ship_plant(spec.backlash, draw)
     v = plant.vehicle
     bank = ThrusterBank(v, DT_S)
     # The law's nominal model: seed 003's m_u and m_r (mass plus added mass).
-    m_u = v.mass_kg - v.added_mass[0]
-    m_r = v.inertia_kg_m2[2] - v.added_mass[5]
+    m_u, m_r = NOMINAL_M_U_KG, NOMINAL_M_R_KG_M2
     law = make_law(spec, m_u, m_r)
     path = ShipPath(WAYPOINTS, ARC_RADIUS_M)
     vs = VirtualShip(path, SPEED_M_S, start=VIRTUAL_START)
@@ -233,14 +260,46 @@ def table(results: dict[str, dict[str, float]]) -> str:
     return "\n".join(lines)
 
 
+def draws_main(n: int, duration_s: float | None, as_json: bool) -> int:
+    per_draw = []
+    for draw in range(1, n + 1):
+        res = {spec.name: metrics(simulate(spec, duration_s, draw)) for spec in RUNS[:2]}
+        res["criteria"] = criteria(res)
+        per_draw.append(res)
+        print(f"draw {draw}: " + ", ".join(f"{k} {'ok' if ok else 'FAIL'}" for k, ok in res["criteria"].items()),
+              file=sys.stderr)
+    summary = {}
+    for name in ("ours", "comparison"):
+        summary[name] = {k: {"median": float(np.median([d[name][k] for d in per_draw])),
+                             "max": float(np.max([d[name][k] for d in per_draw]))} for k in METRICS}
+    passed = {k: sum(d["criteria"][k] for d in per_draw) for k in per_draw[0]["criteria"]}
+    if as_json:
+        print(json.dumps({"draws": n, "summary": summary, "criteria_passed": passed, "per_draw": per_draw}, indent=1))
+    else:
+        print(f"{'metric':<14}{'ours median':>14}{'ours max':>12}{'comp median':>14}{'comp max':>12}{'paper_ours':>12}")
+        for k in METRICS:
+            o, c = summary["ours"][k], summary["comparison"][k]
+            print(f"{k:<14}{o['median']:>14.5g}{o['max']:>12.5g}{c['median']:>14.5g}{c['max']:>12.5g}"
+                  f"{PAPER['ours'][k]:>12.5g}")
+        for k, count in passed.items():
+            print(f"{count}/{n}  {k}")
+    return 0 if all(count == n for count in passed.values()) else 1
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m tools.ship_table1", description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the whole path)")
     ap.add_argument("--plots", type=Path, default=None, help="write PNG plots to this folder")
     ap.add_argument("--json", action="store_true", help="print the figures as JSON")
+    ap.add_argument("--draws", type=int, default=0,
+                    help="instead: our law and the comparison on plant draws 1..N, the distribution of the figures")
     args = ap.parse_args(argv)
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         ap.error("--duration must be a positive number of seconds")
+    if args.draws < 0 or (args.draws and args.plots is not None):
+        ap.error("--draws takes a positive count and no --plots")
+    if args.draws:
+        return draws_main(args.draws, args.duration, args.json)
     records, results = {}, {}
     for spec in RUNS:
         t0 = time.perf_counter()
