@@ -35,6 +35,7 @@ from .control import layer as control_layer
 from .control.allocation import Allocator
 from .coordination import modes as modes_module
 from .coordination import faults as faults_module
+from .coordination import ship as ship_module
 from .coordination.faults import Action, FaultInputs, FaultMonitor, load_nominal_model, sent_wrench
 from .coordination.modes import AUTO, GUIDED, SURFACE, ModeManager
 from .guidance.executor import CurrentChanged, ItemReached, MissionFinished
@@ -82,7 +83,7 @@ def all_param_defs() -> list[ParamDef]:
     """Every parameter the autopilot declares, in a stable order (the MAVLink index)."""
     return [*PARAMS, *modes_module.PARAMS, *faults_module.PARAMS, *control_layer.PARAMS, *adaptive_layer.PARAMS, *adaptive_params(),
             *selftuning.PARAMS, *predictive.PARAMS, *supervisor.PARAMS, *NAV_PARAMS, *mission_items.PARAMS,
-            *guidance.PARAMS]
+            *guidance.PARAMS, *ship_module.PARAMS]
 
 
 class Autopilot:
@@ -107,6 +108,7 @@ class Autopilot:
             except ValueError as exc:
                 print(f"auv-autopilot: thruster check off: {exc}", file=sys.stderr)
         self.faults = FaultMonitor(params, model)
+        self.ship = ship_module.pilot_for(params, frame, model)     # a surface vessel: seed 003's AUTO
         # Guidance's view one thrust delay ahead (guidance/predictor.py); needs the vehicle's model.
         self.predictor = ManoeuvringPredictor.from_nominal(model) if model is not None and model.sway else None
         self._health = None                  # NavHealth, refreshed at HEALTH_PERIOD_S (it costs ~100 us)
@@ -249,6 +251,9 @@ class Autopilot:
             setpoints = self.modes.run(self.nav_state)
             self._setpoints = setpoints
             self._commands = self.control.update(setpoints, self.nav_state, self.scheduler.period_s)
+            if self.ship is not None and self.ship.active and self.modes.mode.number == AUTO:
+                tau_u, tau_r = self.ship.update(self.nav_state, self.scheduler.period_s)
+                self._commands, _ = self.control.allocator.allocate((tau_u, 0.0, 0.0, 0.0, 0.0, tau_r))
             self.adaptive.observe(self.control.u_heading, self.control.u_depth, self.scheduler.period_s)
         # What the thrusters were told, once a cycle: the thruster check (next cycle's diagnosis)
         # and the predictor's commands in flight, armed or not.
@@ -456,6 +461,14 @@ class Autopilot:
 
     # -- commands ---------------------------------------------------------------
     def set_mode(self, number: int) -> int:
+        if self.ship is not None:
+            self.ship.stop()
+            if number == AUTO and self.nav_ok() and self.position_ok():
+                why = self.ship.start(self.ship.mission_waypoints(self.mission_store.items, self.to_ned),
+                                      self.nav_state.yaw_rad)
+                if why is not None:
+                    self.gcs.statustext(mavlink.MAV_SEVERITY_WARNING, why)
+                    return mavlink.MAV_RESULT_DENIED
         ok, why = self.modes.set_mode(number, self.nav_state, self.nav_ok(), self.position_ok())
         if not ok:
             self.gcs.statustext(mavlink.MAV_SEVERITY_WARNING, why)

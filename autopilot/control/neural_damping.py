@@ -54,6 +54,7 @@ class NeuralDampingGains:
     zeta_r: float = 1.0
     lambda_u0: float = 5.0
     lambda_r0: float = 5.0
+    standoff_m: float = 0.0       # least zeta_xy (ours; 0 = the paper's): a distance kept to the virtual ship
     t_u_s: float = 0.1            # DSC filter time constants (not given in the paper)
     t_r_s: float = 0.1
     c: float = 1.0                # hysteresis slope c of eq. 4 (the vehicle description's)
@@ -149,7 +150,8 @@ class KinematicStep:
         # at speed; a ship turns instead: psi~ stays the full bearing error, alpha_u is kept >= 0.
         psi_err = map_half_pi(theta) if self.astern else theta
         xd_dot, yd_dot = target.velocity
-        zeta_xy = math.exp(-0.054 * z)                                 # section 4.1
+        # section 4.1; with navigation noise a bearing to a point ~1 m away is noise: keep a standoff
+        zeta_xy = max(math.exp(-0.054 * z), g.standoff_m)
         # eq. 22; cos(psi~) is kept away from 0 (the law is undefined at +-pi/2)
         cos_e = math.copysign(max(abs(math.cos(psi_err)), 0.1), math.cos(psi_err))
         alpha_u = (xd_dot * math.cos(psi_r) + yd_dot * math.sin(psi_r) - ship.v_m_s * math.sin(psi_err)

@@ -406,7 +406,7 @@ class FaultMonitor:
             if not mask & (1 << j):
                 deb.active, deb.cond_since = False, None
                 continue
-            if abs(ref) >= fmin * ax.capability and (
+            if ref and abs(ref) >= fmin * ax.capability and (   # a ship has no heave: ref 0, capability 0
                     ax.name != "heave" or (x.depth_m is not None and x.depth_m >= _SURFACE_BAND_M)):
                 # else too little commanded, or at the surface: no verdict. A verdict either way
                 # must hold for every current up to the bound; in between, the last one stands.

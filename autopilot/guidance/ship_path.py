@@ -22,7 +22,9 @@ from dataclasses import dataclass
 
 from .laws import Vec2, wrap_pi
 
-FIT_TOLERANCE_M = 1e-6       # seed 003's W1-W10 with R = 1000 m fit exactly: rounding must not refuse them
+# Seed 003's W1-W10 with R = 1000 m fit exactly; a mission's 1e-7 degree coordinates move each
+# waypoint by up to ~1 cm, so arcs may overlap by this much (the path then steps by as much).
+FIT_TOLERANCE_M = 0.05
 
 
 class PathError(ValueError):

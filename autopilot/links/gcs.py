@@ -85,7 +85,8 @@ class GroundStationLink:
         state = mavlink.MAV_STATE_ACTIVE if v.modes.armed else mavlink.MAV_STATE_STANDBY
         if v.failsafe_active():
             state = mavlink.MAV_STATE_CRITICAL
-        self.link.send(self.link.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC,
+        kind = mavlink.MAV_TYPE_SURFACE_BOAT if getattr(v, "ship", None) is not None else mavlink.MAV_TYPE_SUBMARINE
+        self.link.send(self.link.mav.heartbeat_encode(kind, mavlink.MAV_AUTOPILOT_GENERIC,
                                                       base, v.modes.mode.number, state))
 
     def send_streams(self, now_s: float) -> None:

@@ -1,0 +1,119 @@
+"""A surface vessel in AUTO: seed 003's path, virtual ship and law in place of the AUV's loops.
+
+A frame whose actuators give no heave force (a surge force and a yaw moment,
+seed 003's tau_u and tau_r) is a surface vessel: no depth loop, HEARTBEAT
+type SURFACE_BOAT. In AUTO the NAV_WAYPOINTs of the mission become the path
+of segments and arcs (SHIP_ARC_R_M), a virtual ship runs along it at
+SHIP_SPEED under L1 (SHIP_L1_K, SHIP_L1_E), and SHIP_LAW picks the
+neural-damping law (0) or the tuned PID (1); its tau_u, tau_r go through the
+allocator to the actuators. Starting refuses a path whose arcs do not fit,
+fewer than two waypoints, or a speed beyond the ship's (the speed at which
+the full surge force meets the nominal drag): the shell answers DENIED with
+a STATUSTEXT.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..control.neural_damping import NeuralDampingController, NeuralDampingGains, ShipState, ShipTarget
+from ..control.ship_pid import ShipPid
+from ..guidance.ship_path import PathError, ShipPath
+from ..guidance.virtual_ship import VirtualShip
+from ..mission.items import NAV_WAYPOINT, is_home_item
+from ..params import ParamDef
+
+PARAMS = [
+    ParamDef("SHIP_ARC_R_M", 1000.0, 1.0, 1e5, "m", "surface vessel: arc radius at each inner waypoint (seed 003)"),
+    ParamDef("SHIP_SPEED", 6.0, 0.1, 30.0, "m/s", "surface vessel: the virtual ship's speed u_d along the path"),
+    ParamDef("SHIP_LAW", 0, 0, 1, "", "surface vessel law: 0 neural-damping DSC (seed 003), 1 tuned PID", is_int=True),
+    ParamDef("SHIP_L1_K", 20.0, 1.0, 600.0, "s", "surface vessel: L1 distance per unit speed, l1 = k u_d"),
+    ParamDef("SHIP_L1_E", 20.0, 1.0, 5000.0, "m", "surface vessel: floor e of l1 = sqrt(d^2 + e^2)"),
+    ParamDef("SHIP_STANDOFF", 20.0, 0.0, 500.0, "m",
+             "surface vessel: least distance zeta_xy kept behind the virtual ship (0 = seed 003's ~1 m)"),
+    ParamDef("SHIP_UMAX", 10.0, 0.1, 50.0, "m/s", "surface vessel: the largest surge speed the law may ask for"),
+]
+
+
+def is_surface_vessel(thrusters) -> bool:
+    """No actuator makes a heave force: the vehicle floats (seed 003's ship: tau_u and tau_r)."""
+    return all(t.kind == "moment" or abs(t.direction[2]) < 1e-9 for t in thrusters)
+
+
+def max_speed_m_s(surge_n: float, linear_n_s_m: float, quadratic_n_s2_m2: float) -> float:
+    """The speed at which a surge force meets the drag X_u u + X_uu u^2 (positive coefficients)."""
+    if quadratic_n_s2_m2 <= 0.0:
+        return surge_n / linear_n_s_m if linear_n_s_m > 0.0 else math.inf
+    a, b = quadratic_n_s2_m2, linear_n_s_m
+    return (-b + math.sqrt(b * b + 4.0 * a * surge_n)) / (2.0 * a)
+
+
+class ShipPilot:
+    """The surface vessel's AUTO: ``start`` from the mission, ``update`` each cycle -> (tau_u, tau_r)."""
+
+    def __init__(self, params, m_u_kg: float, m_r_kg_m2: float, tau_u_max_n: float, tau_r_max_nm: float,
+                 drag_lin: float = 0.0, drag_quad: float = 0.0):
+        self.params = params
+        self.m_u, self.m_r = m_u_kg, m_r_kg_m2
+        self.tau_u_max, self.tau_r_max = tau_u_max_n, tau_r_max_nm
+        self.max_speed = max_speed_m_s(tau_u_max_n, drag_lin, drag_quad)
+        self.virtual: VirtualShip | None = None
+        self.law = None
+
+    def start(self, waypoints_ne: list[tuple[float, float]], heading_rad: float) -> str | None:
+        """Build the path and the law; a reason (str) when refused, None when started."""
+        p = self.params
+        speed = p["SHIP_SPEED"]
+        if speed > self.max_speed:
+            return f"Ship speed {speed:g} m/s beyond the ship's {self.max_speed:.1f} m/s"
+        try:
+            path = ShipPath(waypoints_ne, p["SHIP_ARC_R_M"])
+        except PathError as exc:
+            return f"Ship path refused: {exc}"
+        w0 = path.point(0.0)
+        self.virtual = VirtualShip(path, speed, k_s=p["SHIP_L1_K"], l1_floor_m=p["SHIP_L1_E"],
+                                   start=(w0.x_m, w0.y_m, heading_rad))
+        u_max = min(self.max_speed, max(p["SHIP_UMAX"], speed))
+        kinematics = NeuralDampingGains(standoff_m=p["SHIP_STANDOFF"])
+        if int(p["SHIP_LAW"]) == 1:
+            self.law = ShipPid(self.m_u, self.m_r, self.tau_u_max, self.tau_r_max, kinematics=kinematics,
+                               u_max_m_s=u_max)
+        else:
+            self.law = NeuralDampingController(self.m_u, self.m_r, self.tau_u_max, self.tau_r_max, kinematics,
+                                               u_max_m_s=u_max)
+        return None
+
+    @staticmethod
+    def mission_waypoints(items, to_ne) -> list[tuple[float, float]]:
+        """The mission's NAV_WAYPOINTs (home left out) in local NE metres."""
+        return [to_ne(it.x, it.y) for it in items if it.command == NAV_WAYPOINT and not is_home_item(it)]
+
+    def stop(self) -> None:
+        self.virtual = self.law = None
+
+    @property
+    def active(self) -> bool:
+        return self.virtual is not None
+
+    def update(self, nav, dt_s: float) -> tuple[float, float]:
+        """(tau_u N, tau_r N m) this cycle; (0, 0) once the virtual ship has ended the path."""
+        vs = self.virtual.state
+        if vs.done:
+            return 0.0, 0.0
+        n, e = nav.position_ned_m[0], nav.position_ned_m[1]
+        u, v = nav.velocity_body_m_s[0], nav.velocity_body_m_s[1]
+        cmd = self.law.update(ShipState(n, e, nav.yaw_rad, u, v, nav.body_rate_rad_s[2]),
+                              ShipTarget(vs.x_m, vs.y_m, vs.heading_rad, vs.speed_m_s), dt_s)
+        self.virtual.update((n, e), dt_s)
+        return cmd.tau_u_n, cmd.tau_r_nm
+
+
+def pilot_for(params, frame, model) -> ShipPilot | None:
+    """The surface vessel's pilot when the frame is one and its nominal model is known, else None."""
+    if model is None or not is_surface_vessel(frame):
+        return None
+    surge, _, yaw = model.axes
+    # the limits from the frame itself: the surge force of the actuators along x, the moment ones about z
+    tau_u = sum(min(t.max_forward_n, t.max_reverse_n) * abs(t.direction[0]) for t in frame if t.kind == "force")
+    tau_r = sum(min(t.max_forward_n, t.max_reverse_n) * abs(t.direction[2]) for t in frame if t.kind == "moment")
+    return ShipPilot(params, surge.inertia, yaw.inertia, tau_u, tau_r, -surge.linear, -surge.quadratic)

@@ -1,0 +1,149 @@
+"""Seed 003's path following over MAVLink: the autopilot flies sitl's ship in AUTO, judged on truth.
+
+    python -m tools.ship_hil [--duration S] [--law 0|1] [--json]
+
+sitl runs params/vehicles/ship-seed003.yaml (seed 003's ship with its
+simulation's actuators); the autopilot gets the mission W1-W10 of
+tools/ship_table1.py as NAV_WAYPOINTs at the surface, placed so that the
+ship starts 70 m south and 20 m west of W1 heading north (the paper's
+initial conditions), arms, and flies AUTO (autopilot/coordination/ship.py).
+The judge replays the virtual ship from the moment AUTO starts (it depends
+on the real ship only if the ship would pass it) and measures x_e, y_e,
+psi_e on sitl's ground truth (HIL_STATE_QUATERNION, 10 Hz). Calm sea: sitl
+has no seed-003 disturbance option yet.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+
+import numpy as np
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.guidance.geo import LocalFrame
+from autopilot.guidance.ship_path import ShipPath
+from autopilot.guidance.virtual_ship import VirtualShip
+
+from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT
+from .harness import Rig, RigOptions, quat_yaw_rad
+from .mavclient import MODES, Refused, RigLink, VehicleClient, mission_item
+from .ship_table1 import ARC_RADIUS_M, PAPER, SHIP_START, SPEED_M_S, WAYPOINTS
+
+VEHICLE = "ship-seed003"
+LOOP_DT_S = 0.02                       # the autopilot's 50 Hz cycle
+
+
+def mission(frame: LocalFrame) -> list:
+    """Home, then W1-W10 shifted so the ship (at sitl's origin) starts where seed 003 puts it."""
+    dn, de = -SHIP_START[0], -SHIP_START[1]
+    lat0, lon0 = frame.to_geo(0.0, 0.0)
+    items = [mission_item(0, mavlink.MAV_CMD_NAV_WAYPOINT, lat0, lon0, 0.0, frame=mavlink.MAV_FRAME_GLOBAL)]
+    for i, (n, e) in enumerate(WAYPOINTS, start=1):
+        lat, lon = frame.to_geo(n + dn, e + de)
+        items.append(mission_item(i, mavlink.MAV_CMD_NAV_WAYPOINT, lat, lon, 0.0))
+    return items
+
+
+def judge(truth: list[tuple], t_auto: float, heading0_rad: float, params: dict) -> dict:
+    """x_e, y_e, psi_e (seed 003 eq. 45) of the truth against the replayed virtual ship."""
+    dn, de = -SHIP_START[0], -SHIP_START[1]
+    path = ShipPath([(n + dn, e + de) for n, e in WAYPOINTS], params.get("SHIP_ARC_R_M", ARC_RADIUS_M))
+    w0 = path.point(0.0)
+    vs = VirtualShip(path, params.get("SHIP_SPEED", SPEED_M_S), k_s=params.get("SHIP_L1_K", 20.0),
+                     l1_floor_m=params.get("SHIP_L1_E", 20.0), start=(w0.x_m, w0.y_m, heading0_rad))
+    t = t_auto
+    xe, ye, pe = [], [], []
+    k = 0
+    samples = [s for s in truth if s[0] >= t_auto]
+    for ts, n, e, yaw in samples:
+        while t + 1e-9 < ts and not vs.state.done:     # advance the virtual ship to the sample's time
+            vs.update((n, e), LOOP_DT_S)
+            t += LOOP_DT_S
+        if vs.state.done:
+            break
+        xe.append(vs.x_m - n)
+        ye.append(vs.y_m - e)
+        pe.append(math.remainder(vs.psi_rad - yaw, 2 * math.pi))
+        k += 1
+    xe, ye, pe = np.abs(xe), np.abs(ye), np.degrees(np.abs(pe))
+    return {"mae_xe_m": float(xe.mean()) if k else math.nan, "mae_ye_m": float(ye.mean()) if k else math.nan,
+            "mae_psie_deg": float(pe.mean()) if k else math.nan, "samples": k,
+            "late_max_distance_m": float(np.max(np.hypot(xe, ye)[len(xe) // 2:])) if k else math.nan}
+
+
+def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: float = 900.0) -> dict:
+    # The thruster check's nominal model has no Munk moment (m_u - m_v) u v, which a 6 m/s ship in a
+    # turn makes large: it would read a yaw fault and surface the ship; it warns only here.
+    params = {"SHIP_LAW": law, "FS_THR_ACTION": 1}
+    truth: list[tuple] = []
+    texts: list[str] = []
+    heartbeat_types: set[int] = set()
+
+    def record(msg):
+        kind, comp = msg.get_type(), msg.get_srcComponent()
+        if kind == "HIL_STATE_QUATERNION" and comp == SITL_COMPONENT:
+            truth.append((msg.time_usec * 1e-6, msg.lat * 1e-7, msg.lon * 1e-7, quat_yaw_rad(msg.attitude_quaternion)))
+        elif comp == AUTOPILOT_COMPONENT and kind == "STATUSTEXT":
+            texts.append(msg.text)
+        elif comp == AUTOPILOT_COMPONENT and kind == "HEARTBEAT":
+            heartbeat_types.add(msg.type)
+
+    rig = Rig(RigOptions(vehicle=VEHICLE, seed=seed, params=params))
+    rig.gcs.handlers.append(record)
+    wall0 = time.monotonic()
+    try:
+        rig.start()
+        client = VehicleClient(RigLink(rig.gcs), target_system=1, timeout_s=60.0)
+        client.wait_heartbeat(60.0)
+        rig.gcs.wait(lambda: truth, 60.0, "sitl's ground truth")
+        frame = LocalFrame(truth[0][1], truth[0][2])
+        rig.gcs.wait(lambda: any(t.startswith("Origin set") for t in texts), 60.0, "the navigation origin")
+        rig.run_until(rig.sim_time_s() + 20.0, wall_timeout_s=60.0)
+        client.mission_upload(mission(frame))
+        deadline = time.monotonic() + 60.0
+        while True:
+            try:
+                client.arm()
+                break
+            except Refused:
+                if time.monotonic() > deadline:
+                    raise
+                rig.gcs.poll(0.1)
+        client.set_mode(MODES["AUTO"])
+        t_auto = rig.sim_time_s()
+        rig.run_until(t_auto + duration_s, wall_timeout_s=max(wall_timeout_s - (time.monotonic() - wall0), 60.0))
+    finally:
+        rig.stop()
+    local = [(t, *frame.to_ned(lat, lon), yaw) for t, lat, lon, yaw in truth]
+    at_auto = [s for s in local if s[0] >= t_auto]
+    out = judge(local, t_auto, at_auto[0][3] if at_auto else 0.0, params)
+    out["series"] = at_auto[::50]
+    out["statustexts"] = texts
+    out["stderr"] = rig.stderr()[-6000:]
+    out.update({"law": law, "sim_time_s": duration_s, "wall_time_s": time.monotonic() - wall0,
+                "heartbeat_surface_boat": mavlink.MAV_TYPE_SURFACE_BOAT in heartbeat_types,
+                "heartbeat_types": sorted(heartbeat_types),
+                "paper": {k: PAPER["ours"][k] for k in ("mae_xe_m", "mae_ye_m", "mae_psie_deg")}})
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m tools.ship_hil", description=__doc__.splitlines()[0])
+    ap.add_argument("--duration", type=float, default=200.0, help="simulated seconds of AUTO (the path: 2195)")
+    ap.add_argument("--law", type=int, choices=(0, 1), default=0, help="SHIP_LAW: 0 neural damping, 1 tuned PID")
+    ap.add_argument("--seed", type=int, default=0, help="sensor noise seed")
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args(argv)
+    if not (math.isfinite(args.duration) and args.duration > 0):
+        ap.error("--duration must be a positive number of seconds")
+    res = run(args.duration, args.law, args.seed, wall_timeout_s=max(900.0, 3.0 * args.duration))
+    print(json.dumps(res, indent=None if args.json else 1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
