@@ -8,6 +8,7 @@ import math
 import signal
 import sys
 
+from .disturbance import seed003_wrench
 from .dynamics import Plant, initial_state
 from .environment import Environment
 from .params import SimParamError, load_fault_schedule
@@ -43,6 +44,18 @@ def parse_step(text: str) -> tuple[float, tuple[float, float, float]]:
         raise argparse.ArgumentTypeError(f"{text!r} is not TIME:N,E,D") from None
 
 
+def parse_disturbance(text: str):
+    """``seed003`` or ``seed003:SCALE`` -> a function of time giving the body wrench, None if malformed."""
+    name, _, scale = text.partition(":")
+    try:
+        k = float(scale) if scale else 1.0
+    except ValueError:
+        return None
+    if name != "seed003" or not (math.isfinite(k) and k >= 0.0):
+        return None
+    return lambda t_s: seed003_wrench(t_s, scale=k)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="auv-sitl", description=__doc__)
     p.add_argument("--vehicle", default="arctic", help="vehicle name under params/vehicles/ or a YAML path")
@@ -72,6 +85,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seafloor", type=float, default=None, help="seafloor depth (m), default 60")
     p.add_argument("--faults", default=None, metavar="FILE",
                    help="fault schedule: YAML list of {time_s, param, value} with SIM_* parameter names")
+    p.add_argument("--disturbance", default=None, metavar="seed003[:SCALE]",
+                   help="time-varying body-frame disturbance wrench: seed 003 section 5's (sitl/disturbance.py)")
     p.add_argument("--json", action="store_true", help="print the run's statistics as one JSON line at exit")
     return p
 
@@ -94,6 +109,13 @@ def main(argv: list[str] | None = None) -> int:
         current.gm_speed_sigma_m_s = args.current_gm[0]
         current.gm_direction_sigma_rad = math.radians(args.current_gm[1])
         current.gm_time_constant_s = args.current_gm[2]
+    disturbance = None
+    if args.disturbance is not None:
+        disturbance = parse_disturbance(args.disturbance)
+        if disturbance is None:
+            print(f"auv-sitl: --disturbance {args.disturbance!r}: expected seed003 or seed003:SCALE (SCALE >= 0)",
+                  file=sys.stderr)
+            return 2
     try:
         vehicle = load_vehicle(args.vehicle, env)
         faults = load_fault_schedule(args.faults) if args.faults else []
@@ -105,6 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     except (VehicleError, SimParamError, SensorConfigError) as exc:
         print(f"auv-sitl: {exc}", file=sys.stderr)
         return 2
+    server.disturbance = disturbance
     mode = "real time" if args.realtime else "lockstep"
     print(f"auv-sitl: {vehicle.name} on sim link {args.sim[0]}:{server.sim.address[1]} ({mode}, "
           f"{args.physics_rate:g} Hz physics, {args.frame_rate:g} Hz frames); bound to loopback only",

@@ -163,6 +163,7 @@ class SimServer:
         self.commands = [0.0] * 16
         self.tau = [0.0] * 6
         self.external_yaw_nm = 0.0          # SIM_EXT_MZ_NM
+        self.disturbance = None             # --disturbance: t_s -> body wrench (sitl/disturbance.py)
         self.time_us = 0
         self.stats = ServerStats()
         self._last_heartbeat_wall = 0.0
@@ -406,6 +407,8 @@ class SimServer:
             if self.external_yaw_nm:
                 self.tau = list(self.tau)
                 self.tau[5] += self.external_yaw_nm
+            if self.disturbance is not None:
+                self.tau = [a + b for a, b in zip(self.tau, self.disturbance(t + k * dt))]
             self.x = plant.step(self.x, self.tau, dt)
         self.time_us += self.frame_us
 

@@ -161,3 +161,38 @@ def test_runner_refuses_bad_options(argv, capsys):
     with pytest.raises(SystemExit) as exc:
         ship_table1.main(argv)
     assert exc.value.code == 2
+
+
+def test_ship_pilot_from_a_surface_frame_and_its_refusals():
+    from pathlib import Path
+
+    from autopilot.app import all_param_defs
+    from autopilot.control.allocation import load_frame
+    from autopilot.coordination.faults import load_nominal_model
+    from autopilot.coordination.ship import is_surface_vessel, max_speed_m_s, pilot_for
+    from tools.harness import REPO
+
+    ship = REPO / "params" / "vehicles" / "ship-seed003.yaml"
+    arctic = REPO / "params" / "vehicles" / "arctic.yaml"
+    params = {d.name: d.default for d in all_param_defs()}
+    assert is_surface_vessel(load_frame(ship)) and not is_surface_vessel(load_frame(arctic))
+    assert pilot_for(params, load_frame(arctic), load_nominal_model(Path(arctic))) is None
+    pilot = pilot_for(params, load_frame(ship), load_nominal_model(ship))
+    assert (pilot.tau_u_max, pilot.tau_r_max) == (4.0e6, 4.0e7)
+    assert pilot.max_speed == pytest.approx(max_speed_m_s(4.0e6, 2.15e4, 4.3e3))
+    assert 4.3e3 * pilot.max_speed ** 2 + 2.15e4 * pilot.max_speed == pytest.approx(4.0e6)
+    assert "does not fit" in pilot.start([(0, 0), (0, 100), (100, 100)], 0.0)       # R 1000 m on 100 m legs
+    assert pilot.start([(0, 0)], 0.0).startswith("Ship path refused")
+    params["SHIP_SPEED"] = 29.0
+    assert "beyond the ship's" in pilot.start([(0, 0), (0, 5000)], 0.0)
+    params["SHIP_SPEED"] = 6.0
+    assert pilot.start([(0, 0), (0, 5000)], 0.0) is None and pilot.active
+
+
+def test_sitl_disturbance_option():
+    from sitl.cli import parse_disturbance
+    from sitl.disturbance import seed003_wrench
+    assert parse_disturbance("seed003")(3.0) == seed003_wrench(3.0)
+    assert parse_disturbance("seed003:0.5")(3.0)[0] == pytest.approx(0.5 * seed003_wrench(3.0)[0])
+    for bad in ("seed004", "seed003:x", "seed003:-1", "seed003:nan"):
+        assert parse_disturbance(bad) is None

@@ -108,6 +108,21 @@ def tracking_figures(truth, reached, wps, frame: LocalFrame, survey_from: int = 
     }
 
 
+def upload_arm_auto(rig, client, items, arm_timeout_s: float = 60.0) -> None:
+    """Upload the mission, arm (retrying while the pre-arm checks refuse) and switch to AUTO."""
+    client.mission_upload(items)
+    deadline = time.monotonic() + arm_timeout_s
+    while True:
+        try:
+            client.arm()
+            break
+        except Refused:
+            if time.monotonic() > deadline:
+                raise
+            rig.gcs.poll(0.1)
+    client.set_mode(MODES["AUTO"])
+
+
 def run_mission(items, options: MissionRunOptions | None = None, progress=None) -> dict:
     """Fly ``items`` (MISSION_ITEM-like, float degrees; mavwp's or tools.mavclient.mission_item's)."""
     o = options or MissionRunOptions()
@@ -163,17 +178,7 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
         rig.gcs.wait(lambda: any(t.startswith("Origin set") for t in texts), 60.0, "the navigation origin")
         # The origin is one fix; let the filter average the surface fixes before the dive takes GPS away.
         rig.run_until(rig.sim_time_s() + o.surface_wait_s, wall_timeout_s=60.0)
-        client.mission_upload(items)
-        deadline = time.monotonic() + 60.0
-        while True:
-            try:
-                client.arm()
-                break
-            except Refused:
-                if time.monotonic() > deadline:
-                    raise
-                rig.gcs.poll(0.1)
-        client.set_mode(MODES["AUTO"])
+        upload_arm_auto(rig, client, items)
         t_auto = rig.sim_time_s()
         limit = o.time_limit_s
         if limit is None:

@@ -9,8 +9,8 @@ ship starts 70 m south and 20 m west of W1 heading north (the paper's
 initial conditions), arms, and flies AUTO (autopilot/coordination/ship.py).
 The judge replays the virtual ship from the moment AUTO starts (it depends
 on the real ship only if the ship would pass it) and measures x_e, y_e,
-psi_e on sitl's ground truth (HIL_STATE_QUATERNION, 10 Hz). Calm sea: sitl
-has no seed-003 disturbance option yet.
+psi_e on sitl's ground truth (HIL_STATE_QUATERNION, 10 Hz), with seed 003's
+disturbance on the plant (auv-sitl --disturbance seed003).
 """
 
 from __future__ import annotations
@@ -30,7 +30,8 @@ from autopilot.guidance.virtual_ship import VirtualShip
 
 from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT
 from .harness import Rig, RigOptions, quat_yaw_rad
-from .mavclient import MODES, Refused, RigLink, VehicleClient, mission_item
+from .mavclient import RigLink, VehicleClient, mission_item
+from .mission_run import upload_arm_auto
 from .ship_table1 import ARC_RADIUS_M, PAPER, SHIP_START, SPEED_M_S, WAYPOINTS
 
 VEHICLE = "ship-seed003"
@@ -75,10 +76,11 @@ def judge(truth: list[tuple], t_auto: float, heading0_rad: float, params: dict) 
             "late_max_distance_m": float(np.max(np.hypot(xe, ye)[len(xe) // 2:])) if k else math.nan}
 
 
-def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: float = 900.0) -> dict:
+def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: float = 900.0,
+        disturbance: bool = True, extra_params: dict | None = None) -> dict:
     # The thruster check's nominal model has no Munk moment (m_u - m_v) u v, which a 6 m/s ship in a
     # turn makes large: it would read a yaw fault and surface the ship; it warns only here.
-    params = {"SHIP_LAW": law, "FS_THR_ACTION": 1}
+    params = {"SHIP_LAW": law, "FS_THR_ACTION": 1, **(extra_params or {})}
     truth: list[tuple] = []
     texts: list[str] = []
     heartbeat_types: set[int] = set()
@@ -92,7 +94,8 @@ def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: 
         elif comp == AUTOPILOT_COMPONENT and kind == "HEARTBEAT":
             heartbeat_types.add(msg.type)
 
-    rig = Rig(RigOptions(vehicle=VEHICLE, seed=seed, params=params))
+    rig = Rig(RigOptions(vehicle=VEHICLE, seed=seed, params=params,
+                         sitl_args=["--disturbance", "seed003"] if disturbance else []))
     rig.gcs.handlers.append(record)
     wall0 = time.monotonic()
     try:
@@ -103,17 +106,7 @@ def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: 
         frame = LocalFrame(truth[0][1], truth[0][2])
         rig.gcs.wait(lambda: any(t.startswith("Origin set") for t in texts), 60.0, "the navigation origin")
         rig.run_until(rig.sim_time_s() + 20.0, wall_timeout_s=60.0)
-        client.mission_upload(mission(frame))
-        deadline = time.monotonic() + 60.0
-        while True:
-            try:
-                client.arm()
-                break
-            except Refused:
-                if time.monotonic() > deadline:
-                    raise
-                rig.gcs.poll(0.1)
-        client.set_mode(MODES["AUTO"])
+        upload_arm_auto(rig, client, mission(frame))
         t_auto = rig.sim_time_s()
         rig.run_until(t_auto + duration_s, wall_timeout_s=max(wall_timeout_s - (time.monotonic() - wall0), 60.0))
     finally:
@@ -121,10 +114,8 @@ def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: 
     local = [(t, *frame.to_ned(lat, lon), yaw) for t, lat, lon, yaw in truth]
     at_auto = [s for s in local if s[0] >= t_auto]
     out = judge(local, t_auto, at_auto[0][3] if at_auto else 0.0, params)
-    out["series"] = at_auto[::50]
     out["statustexts"] = texts
-    out["stderr"] = rig.stderr()[-6000:]
-    out.update({"law": law, "sim_time_s": duration_s, "wall_time_s": time.monotonic() - wall0,
+    out.update({"law": law, "disturbance": disturbance, "sim_time_s": duration_s, "wall_time_s": time.monotonic() - wall0,
                 "heartbeat_surface_boat": mavlink.MAV_TYPE_SURFACE_BOAT in heartbeat_types,
                 "heartbeat_types": sorted(heartbeat_types),
                 "paper": {k: PAPER["ours"][k] for k in ("mae_xe_m", "mae_ye_m", "mae_psie_deg")}})
@@ -136,11 +127,15 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=200.0, help="simulated seconds of AUTO (the path: 2195)")
     ap.add_argument("--law", type=int, choices=(0, 1), default=0, help="SHIP_LAW: 0 neural damping, 1 tuned PID")
     ap.add_argument("--seed", type=int, default=0, help="sensor noise seed")
+    ap.add_argument("--calm", action="store_true", help="no disturbance")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     if not (math.isfinite(args.duration) and args.duration > 0):
         ap.error("--duration must be a positive number of seconds")
-    res = run(args.duration, args.law, args.seed, wall_timeout_s=max(900.0, 3.0 * args.duration))
+    res = run(args.duration, args.law, args.seed, wall_timeout_s=max(900.0, 3.0 * args.duration),
+              disturbance=not args.calm)
+    for key in ("series", "stderr"):
+        res.pop(key, None)
     print(json.dumps(res, indent=None if args.json else 1))
     return 0
 

@@ -16,7 +16,12 @@ from __future__ import annotations
 
 import math
 
-from ..control.neural_damping import NeuralDampingController, NeuralDampingGains, ShipState, ShipTarget
+from ..control.neural_damping import (
+    NeuralDampingController,
+    NeuralDampingGains,
+    ShipState,
+    ShipTarget,
+)
 from ..control.ship_pid import ShipPid
 from ..guidance.ship_path import PathError, ShipPath
 from ..guidance.virtual_ship import VirtualShip

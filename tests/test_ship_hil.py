@@ -1,0 +1,34 @@
+"""The ship over MAVLink (tools/ship_hil.py): sitl's seed-003 ship with the paper's disturbance, the
+autopilot in AUTO on a NAV_WAYPOINT mission at the surface, judged on ground truth; and the refusals."""
+
+from __future__ import annotations
+
+import pytest
+
+from tools import ship_hil
+from tools.mavclient import Refused
+from tools.ship_table1 import PAPER
+
+
+def test_the_autopilot_flies_seed_003_path_following_over_mavlink():
+    """300 s of AUTO from seed 003's start (73 m off, at rest): the MAE of x_e and y_e within the
+    paper's Table 1, heading error within 2 deg, never more than 30 m from the virtual ship once
+    settled, and the vehicle announces itself as a surface boat. (With the paper's standoff of ~1 m,
+    SHIP_STANDOFF 0, the heading chases the navigation's noise: psi_e 47 deg over 100 s.)"""
+    res = ship_hil.run(300.0)
+    assert res["heartbeat_surface_boat"] and res["heartbeat_types"] == [11]
+    assert res["samples"] > 2900
+    assert res["mae_xe_m"] <= PAPER["ours"]["mae_xe_m"]
+    assert res["mae_ye_m"] <= PAPER["ours"]["mae_ye_m"]
+    assert res["mae_psie_deg"] <= 2.0
+    assert res["late_max_distance_m"] <= 30.0
+
+
+@pytest.mark.parametrize("param, value, why", [
+    ("SHIP_ARC_R_M", 1001.0, "does not fit"),
+    ("SHIP_SPEED", 29.0, "beyond the ship"),
+])
+def test_a_path_or_speed_the_ship_cannot_fly_is_refused(param, value, why):
+    with pytest.raises(Refused, match="AUTO refused: MAV_RESULT_DENIED") as exc:
+        ship_hil.run(5.0, extra_params={param: value})
+    assert why in str(exc.value)                          # the STATUSTEXT the refusal came with
