@@ -462,6 +462,10 @@ class Autopilot:
     # -- commands ---------------------------------------------------------------
     def set_mode(self, number: int) -> int:
         if self.ship is not None:
+            mode = self.modes.modes.get(number)
+            if number != AUTO and mode is not None and mode.needs_depth:   # a surface vessel: no depth loop
+                self.gcs.statustext(mavlink.MAV_SEVERITY_WARNING, f"{mode.name}: no depth on a surface vessel")
+                return mavlink.MAV_RESULT_DENIED
             self.ship.stop()
             if number == AUTO and self.nav_ok() and self.position_ok():
                 why = self.ship.start(self.ship.mission_waypoints(self.mission_store.items, self.to_ned),

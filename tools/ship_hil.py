@@ -30,7 +30,7 @@ from autopilot.guidance.virtual_ship import VirtualShip
 
 from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT
 from .harness import Rig, RigOptions, quat_yaw_rad
-from .mavclient import RigLink, VehicleClient, mission_item
+from .mavclient import MODES, Refused, RigLink, VehicleClient, mission_item
 from .mission_run import upload_arm_auto
 from .ship_table1 import ARC_RADIUS_M, PAPER, SHIP_START, SPEED_M_S, WAYPOINTS
 
@@ -106,6 +106,11 @@ def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: 
         frame = LocalFrame(truth[0][1], truth[0][2])
         rig.gcs.wait(lambda: any(t.startswith("Origin set") for t in texts), 60.0, "the navigation origin")
         rig.run_until(rig.sim_time_s() + 20.0, wall_timeout_s=60.0)
+        try:                                    # a surface vessel has no depth loop: ALT_HOLD is refused
+            client.set_mode(MODES["ALT_HOLD"])
+            alt_hold_refused = False
+        except Refused:
+            alt_hold_refused = True
         upload_arm_auto(rig, client, mission(frame))
         t_auto = rig.sim_time_s()
         rig.run_until(t_auto + duration_s, wall_timeout_s=max(wall_timeout_s - (time.monotonic() - wall0), 60.0))
@@ -116,6 +121,7 @@ def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: 
     out = judge(local, t_auto, at_auto[0][3] if at_auto else 0.0, params)
     out["statustexts"] = texts
     out.update({"law": law, "disturbance": disturbance, "sim_time_s": duration_s, "wall_time_s": time.monotonic() - wall0,
+                "alt_hold_refused": alt_hold_refused,
                 "heartbeat_surface_boat": mavlink.MAV_TYPE_SURFACE_BOAT in heartbeat_types,
                 "heartbeat_types": sorted(heartbeat_types),
                 "paper": {k: PAPER["ours"][k] for k in ("mae_xe_m", "mae_ye_m", "mae_psie_deg")}})

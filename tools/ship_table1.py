@@ -8,8 +8,8 @@ neural-damping law and the tuned-PID comparison) fly sitl's ship plant
 backlash-like hysteresis) with seed 003's disturbance, at seed 003's 0.01 s
 Euler-step rate, judged on the plant's true state. This is the "same code in
 one process" peer of a lockstep run: no EKF, no link. The laws see the
-true state (the paper's assumption); the autopilot over MAVLink is not yet
-flying the ship (docs/EXPERIMENTS.md).
+true state (the paper's assumption); tools/ship_hil.py flies the same over
+MAVLink (docs/EXPERIMENTS.md).
 
 Runs: our law and the comparison on the plant as configured, our law with
 its hysteresis compensation (adaptive lambda-hat) off, and both laws with the
