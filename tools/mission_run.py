@@ -248,6 +248,9 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
 
 
 def print_summary(summary: dict, out=sys.stdout) -> None:
+    if "waypoints_total" not in summary:          # a scenario of its own figures (seed003-table1)
+        print(json.dumps(summary, indent=1), file=out)
+        return
     verdict = "PASS" if summary["ok"] else "FAIL (" + ", ".join(summary["failed"]) + ")"
     print(f"{verdict}: {summary['waypoints_reached']}/{summary['waypoints_total']} waypoints "
           f"{'in order' if summary['reached_in_order'] else 'OUT OF ORDER'}, "

@@ -34,7 +34,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tlog", default=None, help="telemetry log path (default logs/run-<time>.tlog)")
     p.add_argument("--scenario", default=None,
                    help="run a scenario file (a name under params/scenarios/ or a YAML path) instead of the dive; "
-                        "built in: lawnmower (tools/scenarios_lawnmower.py)")
+                        "built in: lawnmower, seed003-table1 (tools/scenarios_lawnmower.py)")
     mission_run.add_arguments(p)                     # --mission FILE, --time-limit, --law, --current
 
 

@@ -72,4 +72,9 @@ def run_lawnmower(law: int = 1, current_ned_m_s=(0.0, 0.3, 0.0), seed: int = 0, 
     return summary
 
 
-SCENARIOS = {"lawnmower": run_lawnmower}
+def _seed003_table1(**kwargs) -> dict:
+    from .ship_hil import run_table1         # the ship's scenario (issue 18), beside the AUV's
+    return run_table1(**kwargs)
+
+
+SCENARIOS = {"lawnmower": run_lawnmower, "seed003-table1": _seed003_table1}
