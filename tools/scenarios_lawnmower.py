@@ -73,7 +73,8 @@ def run_lawnmower(law: int = 1, current_ned_m_s=(0.0, 0.3, 0.0), seed: int = 0, 
 
 
 def _seed003_table1(**kwargs) -> dict:
-    from .ship_hil import run_table1         # the ship's scenario (issue 18), beside the AUV's
+    # the ship's scenario (issue 18), beside the AUV's
+    from .ship_hil import run_table1
     return run_table1(**kwargs)
 
 
