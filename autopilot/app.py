@@ -511,6 +511,9 @@ class Autopilot:
         if not (int(p[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED):
             return mavlink.MAV_RESULT_DENIED
         custom, sub = int(p[1]), int(p[2])
+        if self.ship is not None:                     # a surface vessel speaks Rover's mode numbers
+            number = None if sub else self.ship.mode_from_rover(custom)
+            return mavlink.MAV_RESULT_DENIED if number is None else self.set_mode(number)
         if sub:
             # MAVSDK (PX4 numbering) puts a sub-mode in param3; ArduSub never does.
             number = PX4_MODES.get((custom, sub))

@@ -18,6 +18,7 @@ def test_the_autopilot_flies_seed_003_path_following_over_mavlink():
     res = ship_hil.run(300.0)
     assert res["heartbeat_surface_boat"] and res["heartbeat_types"] == [11]
     assert res["alt_hold_refused"]                                  # no depth loop on a surface vessel
+    assert ship_hil.ROVER_AUTO in res["heartbeat_modes"] and 3 not in res["heartbeat_modes"]   # Rover's AUTO
     assert res["samples"] > 2900
     assert res["mae_xe_m"] <= PAPER["ours"]["mae_xe_m"]
     assert res["mae_ye_m"] <= PAPER["ours"]["mae_ye_m"]
@@ -30,6 +31,6 @@ def test_the_autopilot_flies_seed_003_path_following_over_mavlink():
     ("SHIP_SPEED", 29.0, "beyond the ship"),
 ])
 def test_a_path_or_speed_the_ship_cannot_fly_is_refused(param, value, why):
-    with pytest.raises(Refused, match="AUTO refused: MAV_RESULT_DENIED") as exc:
+    with pytest.raises(Refused, match="refused: MAV_RESULT_DENIED") as exc:
         ship_hil.run(5.0, extra_params={param: value})
     assert why in str(exc.value)                          # the STATUSTEXT the refusal came with

@@ -108,8 +108,9 @@ def tracking_figures(truth, reached, wps, frame: LocalFrame, survey_from: int = 
     }
 
 
-def upload_arm_auto(rig, client, items, arm_timeout_s: float = 60.0) -> None:
-    """Upload the mission, arm (retrying while the pre-arm checks refuse) and switch to AUTO."""
+def upload_arm_auto(rig, client, items, arm_timeout_s: float = 60.0, auto_mode: int = MODES["AUTO"]) -> None:
+    """Upload the mission, arm (retrying while the pre-arm checks refuse) and switch to AUTO
+    (``auto_mode``: its custom-mode number, Rover's 10 for a surface vessel)."""
     client.mission_upload(items)
     deadline = time.monotonic() + arm_timeout_s
     while True:
@@ -120,7 +121,7 @@ def upload_arm_auto(rig, client, items, arm_timeout_s: float = 60.0) -> None:
             if time.monotonic() > deadline:
                 raise
             rig.gcs.poll(0.1)
-    client.set_mode(MODES["AUTO"])
+    client.set_mode(auto_mode)
 
 
 def run_mission(items, options: MissionRunOptions | None = None, progress=None) -> dict:

@@ -35,6 +35,7 @@ from .mission_run import upload_arm_auto
 from .ship_table1 import ARC_RADIUS_M, PAPER, SHIP_START, SPEED_M_S, WAYPOINTS
 
 VEHICLE = "ship-seed003"
+ROVER_AUTO = 10                        # a SURFACE_BOAT's modes are ArduPilot Rover's
 LOOP_DT_S = 0.02                       # the autopilot's 50 Hz cycle
 
 
@@ -84,6 +85,7 @@ def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: 
     truth: list[tuple] = []
     texts: list[str] = []
     heartbeat_types: set[int] = set()
+    heartbeat_modes: set[int] = set()
 
     def record(msg):
         kind, comp = msg.get_type(), msg.get_srcComponent()
@@ -93,6 +95,7 @@ def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: 
             texts.append(msg.text)
         elif comp == AUTOPILOT_COMPONENT and kind == "HEARTBEAT":
             heartbeat_types.add(msg.type)
+            heartbeat_modes.add(msg.custom_mode)
 
     rig = Rig(RigOptions(vehicle=VEHICLE, seed=seed, params=params,
                          sitl_args=["--disturbance", "seed003"] if disturbance else [], tlog=tlog))
@@ -111,7 +114,7 @@ def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: 
             alt_hold_refused = False
         except Refused:
             alt_hold_refused = True
-        upload_arm_auto(rig, client, mission(frame))
+        upload_arm_auto(rig, client, mission(frame), auto_mode=ROVER_AUTO)
         t_auto = rig.sim_time_s()
         rig.run_until(t_auto + duration_s, wall_timeout_s=max(wall_timeout_s - (time.monotonic() - wall0), 60.0))
     finally:
@@ -123,7 +126,7 @@ def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: 
     out.update({"law": law, "disturbance": disturbance, "sim_time_s": duration_s, "wall_time_s": time.monotonic() - wall0,
                 "alt_hold_refused": alt_hold_refused,
                 "heartbeat_surface_boat": mavlink.MAV_TYPE_SURFACE_BOAT in heartbeat_types,
-                "heartbeat_types": sorted(heartbeat_types),
+                "heartbeat_types": sorted(heartbeat_types), "heartbeat_modes": sorted(heartbeat_modes),
                 "paper": {k: PAPER["ours"][k] for k in ("mae_xe_m", "mae_ye_m", "mae_psie_deg")}})
     return out
 

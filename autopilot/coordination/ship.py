@@ -9,7 +9,8 @@ neural-damping law (0) or the tuned PID (1); its tau_u, tau_r go through the
 allocator to the actuators. Starting refuses a path whose arcs do not fit,
 fewer than two waypoints, or a speed beyond the ship's (the speed at which
 the full surge force meets the nominal drag): the shell answers DENIED with
-a STATUSTEXT.
+a STATUSTEXT. Modes go to and from the ground station in ArduPilot Rover's
+numbers (MANUAL 0, HOLD 4, AUTO 10, GUIDED 15), as a SURFACE_BOAT's are read.
 """
 
 from __future__ import annotations
@@ -27,6 +28,12 @@ from ..guidance.ship_path import PathError, ShipPath
 from ..guidance.virtual_ship import VirtualShip
 from ..mission.items import NAV_WAYPOINT, is_home_item
 from ..params import ParamDef
+from .modes import AUTO, GUIDED, MANUAL, POSHOLD
+
+# A SURFACE_BOAT's custom modes are read from ArduPilot Rover's table (Rover/mode.h) by MAVProxy,
+# QGC and MAVSDK: the modes a ship has, in Rover's numbers (HOLD is our POSHOLD).
+ROVER_MODES = {MANUAL: 0, POSHOLD: 4, AUTO: 10, GUIDED: 15}
+ROVER_TO_MODE = {v: k for k, v in ROVER_MODES.items()}
 
 PARAMS = [
     ParamDef("SHIP_ARC_R_M", 1000.0, 1.0, 1e5, "m", "surface vessel: arc radius at each inner waypoint (seed 003)"),
@@ -87,6 +94,16 @@ class ShipPilot:
             self.law = NeuralDampingController(self.m_u, self.m_r, self.tau_u_max, self.tau_r_max, kinematics,
                                                u_max_m_s=u_max)
         return None
+
+    @staticmethod
+    def rover_number(mode_number: int) -> int:
+        """The Rover custom-mode number the ground station is told for one of our modes."""
+        return ROVER_MODES.get(mode_number, mode_number)
+
+    @staticmethod
+    def mode_from_rover(rover_number: int) -> int | None:
+        """Our mode for a Rover custom-mode number asked for, None for one a ship does not have."""
+        return ROVER_TO_MODE.get(rover_number)
 
     @staticmethod
     def mission_waypoints(items, to_ne) -> list[tuple[float, float]]:

@@ -85,9 +85,11 @@ class GroundStationLink:
         state = mavlink.MAV_STATE_ACTIVE if v.modes.armed else mavlink.MAV_STATE_STANDBY
         if v.failsafe_active():
             state = mavlink.MAV_STATE_CRITICAL
-        kind = mavlink.MAV_TYPE_SURFACE_BOAT if getattr(v, "ship", None) is not None else mavlink.MAV_TYPE_SUBMARINE
-        self.link.send(self.link.mav.heartbeat_encode(kind, mavlink.MAV_AUTOPILOT_GENERIC,
-                                                      base, v.modes.mode.number, state))
+        ship = getattr(v, "ship", None)
+        kind, number = mavlink.MAV_TYPE_SUBMARINE, v.modes.mode.number
+        if ship is not None:                          # a surface vessel: Rover's types and mode numbers
+            kind, number = mavlink.MAV_TYPE_SURFACE_BOAT, ship.rover_number(number)
+        self.link.send(self.link.mav.heartbeat_encode(kind, mavlink.MAV_AUTOPILOT_GENERIC, base, number, state))
 
     def send_streams(self, now_s: float) -> None:
         for name, interval in self.intervals_s.items():
