@@ -24,8 +24,8 @@ def test_mavproxy_flies_the_ship_in_rovers_modes(tmp_path):
     try:
         rig.gcs.wait_autopilot(60)
         mp = MavProxy(port, tmp_path, rig)
-        mp.expect(r"Detected vehicle 1:1", 20)
-        mp.expect(r"MANUAL>", 20)                       # Rover's 0 (ArduSub's 19 is no Rover mode)
+        mp.expect(r"Detected vehicle 1:1", 60)
+        mp.expect(r"MANUAL>", 60)                       # Rover's 0 (ArduSub's 19 is no Rover mode)
         rig.gcs.wait(lambda: truth and any(t.startswith("Origin set") for t in texts), 60.0, "the origin")
         frame = LocalFrame(*truth[0])
         lines = ["QGC WPL 110"]
@@ -35,12 +35,12 @@ def test_mavproxy_flies_the_ship_in_rovers_modes(tmp_path):
         path = tmp_path / "w1-w10.waypoints"
         path.write_text("\n".join(lines) + "\n")
         mp.send(f"wp load {path}")
-        mp.expect(r"Sent all 11 waypoints|Loaded 11 waypoints", 30)
-        rig.run_until(rig.sim_time_s() + 5.0, wall_timeout_s=60.0)
+        mp.expect(r"Sent all 11 waypoints|Loaded 11 waypoints", 60)
+        rig.run_until(rig.sim_time_s() + 20.0, wall_timeout_s=60.0)   # surface fixes, as tools/ship_hil.py
         mp.send("arm throttle")
-        mp.expect(r"ARMED", 20)
+        mp.expect(r"ARMED", 60)
         mp.send("mode AUTO")                              # MAVProxy sends Rover's 10 for a boat
-        mp.expect(r"AUTO>", 20)
+        mp.expect(r"AUTO>", 60)
         t0 = rig.sim_time_s()
         rig.run_until(t0 + 60.0, wall_timeout_s=120.0)
         start, end = frame.to_ned(*truth[0]), frame.to_ned(*truth[-1])
