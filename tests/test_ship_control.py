@@ -172,8 +172,8 @@ def test_ship_pilot_from_a_surface_frame_and_its_refusals():
     from autopilot.coordination.ship import is_surface_vessel, max_speed_m_s, pilot_for
     from tools.harness import REPO
 
-    ship = REPO / "params" / "vehicles" / "ship-seed003.yaml"
-    arctic = REPO / "params" / "vehicles" / "arctic.yaml"
+    ship = REPO / "params" / "frames" / "ship-seed003.yaml"        # the autopilot's own descriptions
+    arctic = REPO / "params" / "frames" / "arctic.yaml"
     params = {d.name: d.default for d in all_param_defs()}
     assert is_surface_vessel(load_frame(ship)) and not is_surface_vessel(load_frame(arctic))
     assert pilot_for(params, load_frame(arctic), load_nominal_model(Path(arctic))) is None

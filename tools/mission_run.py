@@ -31,7 +31,9 @@ from pymavlink.dialects.v20 import common as mavlink
 from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT
 from .harness import Rig, RigOptions
 from .mavclient import MODES, NoVehicle, Refused, RigLink, VehicleClient, load_mission_file
+from .simtime import START_HELD, SimClock
 
+REACHED_MARGIN_M = 0.5       # true distance allowed beyond the acceptance radius at MISSION_ITEM_REACHED
 HOME_FRAMES = (mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT)
 
 
@@ -48,6 +50,8 @@ class MissionRunOptions:
     survey_from: int = 0                               # judge tracking from the N-th waypoint reached (0: first)
     surface_wait_s: float = 20.0                      # simulated s of surface GPS after the origin, before the dive
     keep_series: bool = False                          # add the raw truth and events to the summary ("series")
+    perturb: str | None = None                         # sitl --perturb SEED[:SCALE]: a drawn plant
+    frame: str | None = None                           # the autopilot's description (default: the vehicle's frame)
 
 
 def sitl_has_current_option() -> bool:
@@ -108,22 +112,6 @@ def tracking_figures(truth, reached, wps, frame: LocalFrame, survey_from: int = 
     }
 
 
-def upload_arm_auto(rig, client, items, arm_timeout_s: float = 60.0, auto_mode: int = MODES["AUTO"]) -> None:
-    """Upload the mission, arm (retrying while the pre-arm checks refuse) and switch to AUTO
-    (``auto_mode``: its custom-mode number, Rover's 10 for a surface vessel)."""
-    client.mission_upload(items)
-    deadline = time.monotonic() + arm_timeout_s
-    while True:
-        try:
-            client.arm()
-            break
-        except Refused:
-            if time.monotonic() > deadline:
-                raise
-            rig.gcs.poll(0.1)
-    client.set_mode(auto_mode)
-
-
 def run_mission(items, options: MissionRunOptions | None = None, progress=None) -> dict:
     """Fly ``items`` (MISSION_ITEM-like, float degrees; mavwp's or tools.mavclient.mission_item's)."""
     o = options or MissionRunOptions()
@@ -138,11 +126,14 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
         else:
             print("auv run: this sitl has no --current option (calm sea); running without the current",
                   file=sys.stderr)
+    if o.perturb is not None:
+        sitl_args += ["--perturb", o.perturb]
     truth: list[tuple[float, float, float, float]] = []
     reached: list[tuple[float, int]] = []
     texts: list[str] = []
     finished = []
     nav: list[tuple] = []             # (t_s, nav lat, nav lon, truth lat, truth lon): the estimate's own error
+    reached_truth: list[tuple] = []   # (seq, true lat, true lon) at each MISSION_ITEM_REACHED
 
     def record(msg):
         t = msg.get_type()
@@ -155,13 +146,17 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
             nav.append((truth[-1][0], msg.lat * 1e-7, msg.lon * 1e-7, truth[-1][1], truth[-1][2]))
         elif t == "MISSION_ITEM_REACHED":
             reached.append((truth[-1][0] if truth else 0.0, msg.seq))
+            reached_truth.append((msg.seq, *(truth[-1][1:3] if truth else (math.nan, math.nan))))
         elif t == "STATUSTEXT":
             texts.append(msg.text)
             if msg.text.startswith("Mission complete"):
                 finished.append(truth[-1][0] if truth else 0.0)
 
-    rig = Rig(RigOptions(vehicle=o.vehicle, seed=o.seed, params=dict(o.params), sitl_args=sitl_args, tlog=o.tlog))
+    rig = Rig(RigOptions(vehicle=o.vehicle, frame=o.frame, seed=o.seed, params=dict(o.params),
+                         sitl_args=sitl_args + START_HELD,
+                         tlog=o.tlog))
     rig.gcs.handlers.append(record)
+    clock = SimClock(rig)                 # every step of the set-up on simulated time (tools/simtime.py)
     wall0 = time.monotonic()
     speed = float(o.params.get("WPNAV_SPEED", 1.0))
     for it in items:
@@ -173,14 +168,27 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
         # Generous: on a loaded machine the two processes take many seconds to import and start.
         client = VehicleClient(RigLink(rig.gcs), target_system=1, timeout_s=60.0)
         client.wait_heartbeat(60.0)
-        rig.gcs.wait(lambda: truth, 60.0, "sitl's ground truth")
-        frame = LocalFrame(truth[0][1], truth[0][2])
         # The origin comes from the first surface GPS fix once the navigation has initialised.
-        rig.gcs.wait(lambda: any(t.startswith("Origin set") for t in texts), 60.0, "the navigation origin")
+        t_hold = clock.hold_at(0.0)
+        while not (truth and any(t.startswith("Origin set") for t in texts)):
+            if t_hold > 120.0:
+                raise TimeoutError("no navigation origin after 120 s simulated")
+            t_hold = clock.hold_at(t_hold + 1.0)
+        frame = LocalFrame(truth[0][1], truth[0][2])
         # The origin is one fix; let the filter average the surface fixes before the dive takes GPS away.
-        rig.run_until(rig.sim_time_s() + o.surface_wait_s, wall_timeout_s=60.0)
-        upload_arm_auto(rig, client, items)
-        t_auto = rig.sim_time_s()
+        t_hold = clock.hold_at(t_hold + o.surface_wait_s)
+        client.mission_upload(items)
+        while True:
+            try:
+                client.arm()
+                break
+            except Refused:
+                if clock.held_s - t_hold > 60.0:
+                    raise
+                clock.hold_at(clock.held_s + 0.5)
+        client.set_mode(MODES["AUTO"])
+        t_auto = clock.held_s
+        clock.release()
         limit = o.time_limit_s
         if limit is None:
             limit = 1.6 * _path_length_m(frame, wps) / max(speed, 0.05) + 120.0
@@ -218,8 +226,18 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
     t_last = reached[-1][0] if reached else -math.inf
     nav_err = [math.dist(frame.to_ned(a, b), frame.to_ned(c, d)) for t, a, b, c, d in nav if t_first <= t <= t_last]
     at_auto = [math.dist(frame.to_ned(a, b), frame.to_ned(c, d)) for t, a, b, c, d in nav if t >= t_auto][:1]
+    # "Reached" on truth: the true horizontal distance at MISSION_ITEM_REACHED within the item's
+    # acceptance radius (param2, else WPNAV_RADIUS) + 0.5 m; the autopilot's word alone is not enough.
+    radius_default = float(o.params.get("WPNAV_RADIUS", 2.0))
+    by_seq = {w.seq: w for w in wps}
+    true_dist = {seq: math.dist(frame.to_ned(lat, lon), frame.to_ned(by_seq[seq].x, by_seq[seq].y))
+                 for seq, lat, lon in reached_truth if seq in by_seq}
+    too_far = {seq: round(d, 3) for seq, d in true_dist.items()
+               if not d <= (by_seq[seq].param2 if by_seq[seq].param2 > 0 else radius_default) + REACHED_MARGIN_M}
     summary = {
         "waypoints_total": len(expected),
+        "reached_true_distance_m": {str(k): round(v, 3) for k, v in true_dist.items()},
+        "reached_too_far": too_far,
         "waypoints_reached": len(set(got) & set(expected)),
         "reached_seq": got,
         "reached_in_order": in_order,
@@ -236,7 +254,8 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
         "lockstep_timeouts": stats.get("lockstep_timeouts", -1),
         "tlog": str(o.tlog) if o.tlog else None,
     }
-    verdicts = {"waypoints": summary["waypoints_reached"] == len(expected) and in_order and complete}
+    verdicts = {"waypoints": summary["waypoints_reached"] == len(expected) and in_order and complete,
+                "reached_on_truth": not too_far and len(true_dist) == len(set(got) & set(expected))}
     for figure, limit_value in o.criteria.items():
         value = summary.get(figure, float("nan"))
         verdicts[figure] = bool(math.isfinite(value) and value <= limit_value)
@@ -279,6 +298,12 @@ def builtin_scenarios() -> set[str]:
     return set(SCENARIOS)
 
 
+def run_perturb_text(args) -> str | None:
+    """sitl's --perturb SEED:SCALE for `auv run --perturb [SCALE]`: the plant draw follows the run's --seed."""
+    scale = getattr(args, "perturb", None)
+    return None if scale is None else f"{args.seed}:{scale:g}"
+
+
 def main(args) -> int:
     """`auv run --mission FILE` or `auv run --scenario lawnmower` (parsed by tools/run.py)."""
     from .scenarios_lawnmower import SCENARIOS
@@ -292,7 +317,10 @@ def main(args) -> int:
                 print(f"auv run: unknown scenario {args.scenario!r}; built in: {' '.join(sorted(SCENARIOS))}",
                       file=sys.stderr)
                 return 2
-            kwargs = {"seed": args.seed, "tlog": args.tlog}
+            kwargs = {"seed": args.seed, "tlog": args.tlog, "perturb": run_perturb_text(args)}
+            if getattr(args, "param", None):
+                from .campaign.cli import parse_params
+                kwargs["params"] = parse_params(args.param)
             if args.law is not None:
                 kwargs["law"] = args.law
             if current is not None:
@@ -302,6 +330,7 @@ def main(args) -> int:
             items = load_mission_file(args.mission)
             params = {} if args.law is None else {"WPNAV_LAW": args.law}
             opts = MissionRunOptions(vehicle=args.vehicle, seed=args.seed, params=params, tlog=args.tlog,
+                                     perturb=run_perturb_text(args),
                                      time_limit_s=args.time_limit, current_ned_m_s=current or (0.0, 0.0, 0.0))
             if not args.json and sys.stderr.isatty():
                 from tqdm import tqdm

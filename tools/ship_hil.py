@@ -31,12 +31,28 @@ from autopilot.guidance.virtual_ship import VirtualShip
 from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT
 from .harness import Rig, RigOptions, quat_yaw_rad
 from .mavclient import MODES, Refused, RigLink, VehicleClient, mission_item
-from .mission_run import upload_arm_auto
 from .ship_table1 import ARC_RADIUS_M, PAPER, SHIP_START, SPEED_M_S, WAYPOINTS
 
 VEHICLE = "ship-seed003"
 ROVER_AUTO = 10                        # a SURFACE_BOAT's modes are ArduPilot Rover's
 LOOP_DT_S = 0.02                       # the autopilot's 50 Hz cycle
+
+
+def upload_arm_auto(rig, client, items, arm_timeout_s: float = 60.0, auto_mode: int = 10) -> None:
+    """Upload the mission, arm (retrying while the pre-arm checks refuse) and switch to AUTO
+    (``auto_mode``: its custom-mode number, Rover's 10 for a surface vessel)."""
+    client.mission_upload(items)
+    deadline = time.monotonic() + arm_timeout_s
+    while True:
+        try:
+            client.arm()
+            break
+        except Refused:
+            if time.monotonic() > deadline:
+                raise
+            rig.gcs.poll(0.1)
+    client.set_mode(auto_mode)
+
 
 
 def mission(frame: LocalFrame) -> list:
