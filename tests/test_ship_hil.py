@@ -34,3 +34,18 @@ def test_a_path_or_speed_the_ship_cannot_fly_is_refused(param, value, why):
     with pytest.raises(Refused, match="refused: MAV_RESULT_DENIED") as exc:
         ship_hil.run(5.0, extra_params={param: value})
     assert why in str(exc.value)                          # the STATUSTEXT the refusal came with
+
+
+def test_the_built_in_scenario_takes_the_runners_options(monkeypatch):
+    """`auv run --scenario seed003-table1` passes seed, tlog, perturb (and params, law) to it; a
+    current does not apply to it and is refused."""
+    from tools.scenarios_lawnmower import SCENARIOS
+    seen = {}
+    monkeypatch.setattr(ship_hil, "run", lambda *a, **k: seen.update(args=a, kwargs=k) or {
+        "mae_xe_m": 1.0, "mae_ye_m": 1.0, "mae_psie_deg": 9.0})
+    res = SCENARIOS["seed003-table1"](seed=3, tlog=None, perturb="3:1", params={"SHIP_LAW": 1})
+    assert seen["kwargs"]["perturb"] == "3:1" and seen["kwargs"]["extra_params"] == {"SHIP_LAW": 1}
+    assert seen["args"][0] == 2195.0 and seen["args"][2] == 3
+    assert not res["ok"] and res["failed"] == ["mae_psie_deg"]
+    with pytest.raises(ValueError, match="does not apply"):
+        SCENARIOS["seed003-table1"](current_ned_m_s=(0.0, 0.3, 0.0))

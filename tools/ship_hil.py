@@ -94,7 +94,7 @@ def judge(truth: list[tuple], t_auto: float, heading0_rad: float, params: dict) 
 
 
 def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: float = 900.0,
-        disturbance: bool = True, extra_params: dict | None = None, tlog=None) -> dict:
+        disturbance: bool = True, extra_params: dict | None = None, tlog=None, perturb: str | None = None) -> dict:
     # The thruster check's nominal model has no Munk moment (m_u - m_v) u v, which a 6 m/s ship in a
     # turn makes large: it would read a yaw fault and surface the ship; it warns only here.
     params = {"SHIP_LAW": law, "FS_THR_ACTION": 1, **(extra_params or {})}
@@ -114,7 +114,8 @@ def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: 
             heartbeat_modes.add(msg.custom_mode)
 
     rig = Rig(RigOptions(vehicle=VEHICLE, seed=seed, params=params,
-                         sitl_args=["--disturbance", "seed003"] if disturbance else [], tlog=tlog))
+                         sitl_args=(["--disturbance", "seed003"] if disturbance else [])
+                         + (["--perturb", perturb] if perturb else []), tlog=tlog))
     rig.gcs.handlers.append(record)
     wall0 = time.monotonic()
     try:
@@ -139,7 +140,7 @@ def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: 
     at_auto = [s for s in local if s[0] >= t_auto]
     out = judge(local, t_auto, at_auto[0][3] if at_auto else 0.0, params)
     out["statustexts"] = texts
-    out.update({"law": law, "disturbance": disturbance, "sim_time_s": duration_s, "wall_time_s": time.monotonic() - wall0,
+    out.update({"law": law, "disturbance": disturbance, "perturb": perturb, "sim_time_s": duration_s, "wall_time_s": time.monotonic() - wall0,
                 "alt_hold_refused": alt_hold_refused,
                 "heartbeat_surface_boat": mavlink.MAV_TYPE_SURFACE_BOAT in heartbeat_types,
                 "heartbeat_types": sorted(heartbeat_types), "heartbeat_modes": sorted(heartbeat_modes),
@@ -147,12 +148,13 @@ def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: 
     return out
 
 
-def run_table1(seed: int = 0, tlog=None, law: int = 0, current_ned_m_s=None) -> dict:
+def run_table1(seed: int = 0, tlog=None, law: int = 0, current_ned_m_s=None, perturb: str | None = None,
+               params: dict | None = None) -> dict:
     """``auv run --scenario seed003-table1``: the whole path over MAVLink, judged against the paper's
     MAE x_e, y_e, psi_e (MAI and MTV: python -m tools.ship_table1)."""
     if current_ned_m_s is not None and any(current_ned_m_s):
         raise ValueError("seed003-table1 has seed 003's disturbance, not a current: --current does not apply")
-    res = run(2195.0, law, seed, wall_timeout_s=3600.0, tlog=tlog)
+    res = run(2195.0, law, seed, wall_timeout_s=3600.0, tlog=tlog, perturb=perturb, extra_params=params)
     res.pop("statustexts", None)
     verdicts = {k: res[k] <= PAPER["ours"][k] for k in ("mae_xe_m", "mae_ye_m", "mae_psie_deg")}
     res["criteria"] = {k: {"max": PAPER["ours"][k], "value": res[k]} for k in verdicts}
