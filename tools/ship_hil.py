@@ -175,8 +175,6 @@ def main(argv=None) -> int:
         ap.error("--duration must be a positive number of seconds")
     res = run(args.duration, args.law, args.seed, wall_timeout_s=max(900.0, 3.0 * args.duration),
               disturbance=not args.calm)
-    for key in ("series", "stderr"):
-        res.pop(key, None)
     print(json.dumps(res, indent=None if args.json else 1))
     return 0
 
