@@ -44,7 +44,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tlog", default=None, help="telemetry log path (default logs/run-<time>.tlog), for every kind of run")
     p.add_argument("--scenario", default=None,
                    help="run a scenario file (a name under params/scenarios/ or a YAML path) instead of the dive; "
-                        "built in: lawnmower (tools/scenarios_lawnmower.py)")
+                        "built in: lawnmower, seed003-table1 (tools/scenarios_lawnmower.py)")
     mission_run.add_arguments(p)                     # --mission FILE, --time-limit, --law, --current
     from .campaign.cli import add_execution_arguments
     add_execution_arguments(p)                       # --plot (a run's plots, or with --seeds the campaign's);

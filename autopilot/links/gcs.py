@@ -109,14 +109,17 @@ class GroundStationLink:
         state = mavlink.MAV_STATE_ACTIVE if v.modes.armed else mavlink.MAV_STATE_STANDBY
         if v.failsafe_active():
             state = mavlink.MAV_STATE_CRITICAL
-        number = v.modes.mode.number
-        heartbeat = self.link.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC,
-                                                   base, number, state)
+        ship = getattr(v, "ship", None)
+        kind, number = mavlink.MAV_TYPE_SUBMARINE, v.modes.mode.number
+        px4_number = px4_custom_mode(number)
+        if ship is not None:                          # a surface vessel: Rover's types and mode numbers
+            kind, number = mavlink.MAV_TYPE_SURFACE_BOAT, ship.rover_number(number)
+            px4_number = number                       # PX4 has no boat numbering of these modes
+        heartbeat = self.link.mav.heartbeat_encode(kind, mavlink.MAV_AUTOPILOT_GENERIC, base, number, state)
         if not self.px4_mode_peers:
             self.link.send(heartbeat)
             return
-        px4 = self.link.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC,
-                                             base, px4_custom_mode(number), state)
+        px4 = self.link.mav.heartbeat_encode(kind, mavlink.MAV_AUTOPILOT_GENERIC, base, px4_number, state)
         self.link.send_bytes(heartbeat.pack(self.link.mav),
                              [p for p in self.link.peers if p not in self.px4_mode_peers])
         self.link.send_bytes(px4.pack(self.link.mav), [p for p in self.link.peers if p in self.px4_mode_peers])
