@@ -3,22 +3,32 @@
     python -m tools.bench.nav [--json] [--seed N] [--distance-m 1000]
 
 A 1 km lawnmower survey at 1 knot (0.514 m/s) at depth with DVL, compass and
-pressure (GPS only in the first seconds at the surface): drift as % of the
-distance travelled, heading and depth RMS error, and the filter's cost per
-predict and per update. With --json the last stdout line is one JSON object.
-Exit status 1 when a target is missed.
+pressure (GPS only in the first seconds at the surface). The instruments are
+sitl's own: sitl.sensors.SensorSuite on the plant's ``sensors`` section (the
+Arctic's ADIS16448 IMU, PNI TCM compass, MS5837 depth gauge, DVL1000-class DVL,
+each at its own rate, with its noise, turn-on biases, random walks,
+quantisation and latency), read off the kinematic truth below; the EKF runs
+with the autopilot's deployed NAV_* parameters (params/autopilot.yaml). In the
+same run, on the same sensor samples, a dead-reckoning baseline (DVL velocity
+rotated by the tilt-compensated compass heading and integrated; no EKF).
+Figures: drift of both as % of the distance travelled, heading and depth RMS
+error, and the filter's cost per predict and per update. With --json the last
+stdout line is one JSON object. Exit status 1 when a target is missed.
 
 Truth generator: a kinematic trajectory (Euler angles and NED velocity on a
 time grid) becomes a rigid-body truth whose IMU samples are exact for the
 piecewise-constant model the strapdown uses (body rate constant over each
 step, specific force constant in the body frame over each step), so that with
 noise-free sensors the filter must reproduce truth to rounding. Sensors then
-get datasheet-class noise (see SensorNoise) and faults (dropout, stuck).
+get datasheet-class noise (see SensorNoise) and faults (dropout, stuck): the
+nav unit tests' controlled sensors. The benchmark reads the same truth with
+sitl's sensors instead (sitl_sensor_truth).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -29,7 +39,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from autopilot.navigation import NavConfig, Navigator
-from autopilot.navigation.ekf import GRAVITY_M_S2, wrap_pi
+from autopilot.navigation.ekf import GRAVITY_M_S2, tilt_compensated_heading, wrap_pi
 from autopilot.navigation.geodesy import GeoOrigin
 
 EARTH_FIELD_NED_G = (0.20, 0.0, 0.45)
@@ -83,6 +93,8 @@ class Truth:
     gps_std: float
     origin: GeoOrigin
     mag_mask: np.ndarray = field(default=None)
+    pressure_mask: np.ndarray = field(default=None)   # (N,) bool: a pressure sample at this step
+    rate_true: np.ndarray = field(default=None)       # (N, 3) true body rate the gyro sampled
 
     @property
     def yaw(self) -> np.ndarray:
@@ -181,7 +193,7 @@ def make_truth(t, roll, pitch, yaw, v_ned, noise: SensorNoise, rng: np.random.Ge
     return Truth(t=t, p=p, v=np.asarray(v_ned, float), q=q, rot=rot, bg=bg, ba=ba, gyro=gyro, accel=accel, mag=mag,
                  pressure_pa=pressure, dvl_mask=dvl_mask, dvl=dvl, dvl_var=dvl_sd ** 2, dvl_lock=dvl_lock,
                  gps_mask=gps_mask, lat=lat, lon=lon, gps_std=max(noise.gps_sd_m, 1e-3), origin=origin,
-                 mag_mask=np.ones(n, bool))
+                 mag_mask=np.ones(n, bool), pressure_mask=np.ones(n, bool), rate_true=omega)
 
 
 @dataclass
@@ -247,11 +259,12 @@ def run_navigator(truth: Truth, config: NavConfig | None = None, cov_every: int 
             c1 = pc()
             t_upd += c1 - c0
             n_upd += 1
-        c0 = pc()
-        nav.update_pressure(prs[k])
-        c1 = pc()
-        t_upd += c1 - c0
-        n_upd += 1
+        if truth.pressure_mask[k]:
+            c0 = pc()
+            nav.update_pressure(prs[k])
+            c1 = pc()
+            t_upd += c1 - c0
+            n_upd += 1
         if truth.dvl_mask[k]:
             c0 = pc()
             nav.update_dvl(dvl[k], float(truth.dvl_var[k]), bool(truth.dvl_lock[k]))
@@ -331,24 +344,137 @@ def _timed_core(nav: Navigator) -> dict:
     return acc
 
 
+def sitl_sensor_truth(seed: int = 1, distance_m: float = 1000.0, depth_m: float = 10.0, dt: float = 0.02,
+                      vehicle: str = "arctic", dvl_scale_bias: float = 0.0, mag_bias_deg: float = 0.0) -> Truth:
+    """The survey's truth read by sitl's own instruments: SensorSuite on the plant file's
+    ``sensors`` section and sitl's Environment, sensor seed ``seed``, one frame per ``dt``.
+
+    dvl_scale_bias and mag_bias_deg add errors sitl's parts do not model (a DVL
+    scale factor, an uncompensated compass deviation) to the truth they read.
+    """
+    from sitl.environment import Environment
+    from sitl.sensors import SensorSuite
+    from sitl.vehicle import load_vehicle
+
+    env = Environment()
+    prof = lawnmower_profile(dt, KNOT_M_S, leg_m=200.0, spacing_m=20.0, distance_m=distance_m, depth_m=depth_m)
+    exact = make_truth(*prof, SensorNoise.perfect(), np.random.default_rng(0), gps_max_depth_m=0.0,
+                       earth_field=env.magnetic_field_ned_gauss)
+    # a heading bias b: the compass sees the field as if the vehicle were yawed by +b
+    env.magnetic_field_ned_gauss = Rotation.from_euler("z", -math.radians(mag_bias_deg)).apply(
+        env.magnetic_field_ned_gauss)
+    suite = SensorSuite(load_vehicle(vehicle, env).sensors, env, seed)
+    n = len(exact.t)
+    gyro, accel, mag, dvl = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+    prs, dvl_var, bg = np.zeros(n), np.zeros(n), np.zeros((n, 3))
+    mag_mask, prs_mask = np.zeros(n, bool), np.zeros(n, bool)
+    dvl_mask, dvl_lock, gps_mask = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool)
+    gps_ne = np.zeros((n, 2))
+    vb = exact.rot.inv().apply(exact.v) * (1.0 + dvl_scale_bias)
+    down_b = exact.rot.inv().apply(np.array([0.0, 0.0, 1.0]))
+    # sitl's accelerometer reads nu_dot + omega x v - g down_b; hand it the body acceleration that
+    # makes this the truth's specific force, so the strapdown-exact truth stays exact.
+    nu_dot = exact.accel - np.cross(exact.rate_true, vb) + env.gravity_m_s2 * down_b
+    x = np.concatenate((exact.p, exact.q, vb, exact.rate_true), axis=1).tolist()
+    nu_dot = np.concatenate((nu_dot, np.zeros((n, 3))), axis=1).tolist()
+    for k, t_s in enumerate(exact.t.tolist()):
+        f = suite.sample(t_s, x[k], lambda k=k: nu_dot[k])
+        if f.gyro_rad_s is None or f.accel_m_s2 is None:
+            raise RuntimeError(f"sitl's IMU gave no sample at frame {k}: the IMU rate must be 1/dt")
+        gyro[k], accel[k], bg[k] = f.gyro_rad_s, f.accel_m_s2, suite.gyro.bias
+        if f.mag_gauss is not None:
+            mag[k], mag_mask[k] = f.mag_gauss, True
+        if f.abs_pressure_hpa is not None:
+            prs[k], prs_mask[k] = 100.0 * f.abs_pressure_hpa, True
+        if f.dvl_new:
+            dvl[k], dvl_var[k], dvl_lock[k], dvl_mask[k] = f.dvl_velocity_m_s, f.dvl_variance_m2_s2, \
+                f.dvl_bottom_lock, True
+        if f.gps_new and f.gps_fix:
+            gps_ne[k], gps_mask[k] = exact.p[k, :2] + f.gps_error_ned_m[:2], True
+    origin = exact.origin
+    r_m, r_n = origin.radii_m
+    lat = origin.lat_deg + np.degrees(gps_ne[:, 0] / r_m)
+    lon = origin.lon_deg + np.degrees(gps_ne[:, 1] / (r_n * math.cos(math.radians(origin.lat_deg))))
+    return dataclasses.replace(
+        exact, bg=bg, ba=np.array(suite.accel.bias), gyro=gyro, accel=accel, mag=mag, pressure_pa=prs,
+        dvl_mask=dvl_mask, dvl=dvl, dvl_var=dvl_var, dvl_lock=dvl_lock, gps_mask=gps_mask, lat=lat, lon=lon,
+        gps_std=suite.gps_h_std_m, mag_mask=mag_mask, pressure_mask=prs_mask)
+
+
+def dead_reckon(truth: Truth, declination_rad: float = 0.0) -> np.ndarray:
+    """(N, 2) north, east of the dead-reckoning baseline on the truth's sensor samples, no EKF.
+
+    Start: the mean of the surface GPS fixes. At every bottom-locked DVL sample the
+    velocity is rotated to NED by roll and pitch from the mean accelerometer and the
+    tilt-compensated heading of the mean compass reading since the previous DVL
+    sample (as a tilt-compensated compass does it), and held until the next one.
+    """
+    n = len(truth.t)
+    g = truth.origin
+    r_m, r_n = g.radii_m
+    fixes = np.flatnonzero(truth.gps_mask)
+    start = np.zeros(2)
+    if len(fixes):
+        start = np.array([np.mean(np.radians(truth.lat[fixes] - g.lat_deg)) * r_m,
+                          np.mean(np.radians(truth.lon[fixes] - g.lon_deg)) * r_n * math.cos(math.radians(g.lat_deg))])
+    acc_sum = np.concatenate((np.zeros((1, 3)), np.cumsum(truth.accel, axis=0)))
+    mag_m = np.where(truth.mag_mask[:, None], truth.mag, 0.0)
+    mag_sum = np.concatenate((np.zeros((1, 3)), np.cumsum(mag_m, axis=0)))
+    mag_cnt = np.concatenate(([0], np.cumsum(truth.mag_mask)))
+    v_ne = np.zeros((n, 2))
+    held = np.zeros(2)
+    prev = 0
+    pings = np.flatnonzero(truth.dvl_mask)
+    for j, k in enumerate(pings):
+        if truth.dvl_lock[k] and mag_cnt[k + 1] > mag_cnt[prev]:
+            f = (acc_sum[k + 1] - acc_sum[prev]) / (k + 1 - prev)
+            m = (mag_sum[k + 1] - mag_sum[prev]) / (mag_cnt[k + 1] - mag_cnt[prev])
+            roll = math.atan2(-f[1], -f[2])
+            pitch = math.atan2(f[0], math.hypot(f[1], f[2]))
+            yaw = tilt_compensated_heading(roll, pitch, *m)[0] + declination_rad
+            held = Rotation.from_euler("ZYX", (yaw, pitch, roll)).apply(truth.dvl[k])[:2]
+        end = pings[j + 1] if j + 1 < len(pings) else n
+        v_ne[k:end] = held
+        prev = k + 1
+    dt = np.diff(truth.t)
+    return start + np.concatenate((np.zeros((1, 2)), np.cumsum(v_ne[:-1] * dt[:, None], axis=0)))
+
+
+def deployed_nav_config() -> NavConfig:
+    """The autopilot's navigation as deployed: NAV_* from params/autopilot.yaml over the defaults."""
+    import yaml
+
+    from autopilot.files import PARAMS_DIR
+    values = yaml.safe_load((PARAMS_DIR / "autopilot.yaml").read_text(encoding="utf-8")) or {}
+    return NavConfig.from_params({k: float(v) for k, v in values.items() if k.startswith("NAV_")})
+
+
 def run(seed: int = 1, distance_m: float = 1000.0, depth_m: float = 10.0, config: NavConfig | None = None,
-        noise: SensorNoise | None = None) -> dict:
+        dvl_scale_bias: float = 0.0, mag_bias_deg: float = 0.0) -> dict:
     """The benchmark: figures as a dict (SI units; degrees where named).
 
+    The EKF (``config``, default the deployed NAV_* parameters) and the dead-reckoning
+    baseline run on the same sitl sensor samples (sensor seed ``seed``).
     predict_us / update_us: cost of one Navigator call as the scheduler pays it
     (preprocessing, models, EKF, bookkeeping), averaged over the run; ekf_*_us:
     the EKF's predict and fuse alone (a second, instrumented run).
+    gyro_noise_sd_rad_s: the white noise of the gyro samples flown (reading less
+    true rate and bias), the check that the sensors are sitl's.
     """
-    truth = survey_truth(seed, distance_m, depth_m, noise=noise)
+    config = config or deployed_nav_config()
+    errors = {"dvl_scale_bias": dvl_scale_bias, "mag_bias_deg": mag_bias_deg}
+    truth = sitl_sensor_truth(seed, distance_m, depth_m, **errors)
     t0 = time.perf_counter()
     res = run_navigator(truth, config)
     wall = time.perf_counter() - t0
+    dr = dead_reckon(truth, math.radians(config.mag_declination_deg))
     core = {}
-    short = survey_truth(seed, min(distance_m, 100.0), depth_m, noise=noise)
+    short = sitl_sensor_truth(seed, min(distance_m, 100.0), depth_m, **errors)
     run_navigator(short, config, hooks=lambda k, nav: core.update(_timed_core(nav)) if k == 0 else None)
     seg = np.linalg.norm(np.diff(truth.p[:, :2], axis=0), axis=1)
     travelled = float(seg.sum())
     drift = float(np.linalg.norm(res.p[-1, :2] - truth.p[-1, :2]))
+    dr_drift = float(np.linalg.norm(dr[-1] - truth.p[-1, :2]))
     start = int(round(5.0 / (truth.t[1] - truth.t[0])))  # after initialisation
     yaw_err = np.array([wrap_pi(a) for a in (res.yaw[start:] - truth.yaw[start:])])
     depth_err = res.p[start:, 2] - truth.p[start:, 2]
@@ -358,10 +484,14 @@ def run(seed: int = 1, distance_m: float = 1000.0, depth_m: float = 10.0, config
         "duration_s": float(truth.t[-1]),
         "drift_m": drift,
         "drift_pct_of_distance": 100.0 * drift / travelled,
+        "dr_drift_m": dr_drift,
+        "dr_drift_pct_of_distance": 100.0 * dr_drift / travelled,
         "max_horiz_error_m": float(np.max(np.linalg.norm(res.p[:, :2] - truth.p[:, :2], axis=1))),
+        "dr_max_horiz_error_m": float(np.max(np.linalg.norm(dr - truth.p[:, :2], axis=1))),
         "heading_rms_deg": float(np.degrees(np.sqrt(np.mean(yaw_err ** 2)))),
         "depth_rms_m": float(np.sqrt(np.mean(depth_err ** 2))),
         "gyro_bias_error_deg_s": float(np.degrees(np.linalg.norm(res.bg[-1] - truth.bg[-1]))),
+        "gyro_noise_sd_rad_s": float(np.std(truth.gyro - truth.rate_true - truth.bg)),
         "predict_us": 1e6 * res.predict_s / max(res.n_predict, 1),
         "update_us": 1e6 * res.update_s / max(res.n_update, 1),
         "ekf_predict_us": 1e6 * (core["predict"][0] / max(core["predict"][1], 1) - core["overhead"]),
@@ -381,18 +511,22 @@ def run(seed: int = 1, distance_m: float = 1000.0, depth_m: float = 10.0, config
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m tools.bench.nav", description=__doc__.split("\n\n")[0])
     ap.add_argument("--json", action="store_true", help="last stdout line: one JSON object")
-    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--seed", type=int, default=1, help="sitl's sensor seed")
     ap.add_argument("--distance-m", type=float, default=1000.0)
     ap.add_argument("--depth-m", type=float, default=10.0)
-    ap.add_argument("--dvl-scale-bias", type=float, default=0.0, help="systematic DVL scale error (fraction)")
-    ap.add_argument("--mag-bias-deg", type=float, default=0.0, help="systematic compass heading error")
+    ap.add_argument("--dvl-scale-bias", type=float, default=0.0, help="added systematic DVL scale error (fraction)")
+    ap.add_argument("--mag-bias-deg", type=float, default=0.0, help="added systematic compass heading error")
     args = ap.parse_args(argv)
-    noise = SensorNoise(dvl_scale_bias=args.dvl_scale_bias, mag_bias_deg=args.mag_bias_deg)
-    r = run(args.seed, args.distance_m, args.depth_m, noise=noise)
-    print(f"lawnmower {r['distance_m']:.0f} m at {KNOT_M_S} m/s, {r['duration_s']:.0f} s, {r['steps']} steps")
-    print(f"  drift            {r['drift_m']:.2f} m = {r['drift_pct_of_distance']:.3f} % of distance (target <= 0.5)")
+    r = run(args.seed, args.distance_m, args.depth_m, dvl_scale_bias=args.dvl_scale_bias,
+            mag_bias_deg=args.mag_bias_deg)
+    print(f"lawnmower {r['distance_m']:.0f} m at {KNOT_M_S} m/s, {r['duration_s']:.0f} s, {r['steps']} steps, "
+          f"sitl's sensors (seed {args.seed})")
+    print(f"  drift            EKF {r['drift_m']:.2f} m = {r['drift_pct_of_distance']:.3f} % of distance (target <= 0.5)"
+          f" | dead reckoning {r['dr_drift_m']:.2f} m = {r['dr_drift_pct_of_distance']:.3f} %")
+    print(f"  max horiz. error EKF {r['max_horiz_error_m']:.2f} m | dead reckoning {r['dr_max_horiz_error_m']:.2f} m")
     print(f"  heading RMS      {r['heading_rms_deg']:.3f} deg (target <= 1)")
     print(f"  depth RMS        {r['depth_rms_m']:.4f} m (target <= 0.05)")
+    print(f"  gyro noise flown {math.degrees(r['gyro_noise_sd_rad_s']):.3f} deg/s per sample")
     print(f"  predict          {r['predict_us']:.1f} us/call (target <= 60)")
     print(f"  update           {r['update_us']:.1f} us/call (target <= 40)")
     print(f"  EKF alone        predict {r['ekf_predict_us']:.1f} us, update {r['ekf_update_us']:.1f} us")
