@@ -55,10 +55,11 @@ def _run(tmp_path, scenario: str, duration_s: float, vehicle: str) -> dict:
 HEADING = [
     ("dead-time-2s", _dead_time(2.0), 4),
     ("yaw-inertia+30", _yaw_inertia(1.3), 6),
-    # Damping +30 % (tau and K / 1.3). At -30 % (K x 1.43 under the paper's PD, gain margin 1.85 at
-    # the nominal K) the identification failed once (d = 9, the scan's edge): docs/EXPERIMENTS.md.
     ("yaw-damping+30", lambda d: (_scale("linear_damping", "N_r", 1.3)(d),
                                   _scale("quadratic_damping", "N_rr", 1.3)(d)), 6),
+    # -30 %: K x 1.43 under the paper's PD; identifies (d = 6) on this code (docs/EXPERIMENTS.md)
+    ("yaw-damping-30", lambda d: (_scale("linear_damping", "N_r", 0.7)(d),
+                                  _scale("quadratic_damping", "N_rr", 0.7)(d)), 6),
 ]
 
 

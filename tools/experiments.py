@@ -145,7 +145,8 @@ def plant_reference(sc, tlog: str | None, sample_s: float = 0.5) -> dict:
 
     Heading: rate / u = K / (tau s + 1) e^(-d T s) with tau = (I_z - N_rdot) / -N_r, K = CU_MOMENT_NM
     g / -N_r in deg/s per unit, d = dead time / T; depth (cm): tau = (m - Z_wdot) / -Z_w + the
-    thrusters' lag (the loop sees both poles; the lag is the closer one's stand-in), K = CU_FORCE_N
+    thrusters' lag (the first-order model with the lag-plus-pole plant's DC gain and low-frequency
+    group delay, sampled at T: docs/EXPERIMENTS.md), K = CU_FORCE_N
     g / -Z_w x 100. g: the mean thrust gain of the thrusters on that axis (1 without --perturb). The
     coefficients are sitl's: the plant drawn by --perturb (its NAMED_VALUE_FLOAT in the tlog), else
     the scenario's vehicle file. The judge may read the plant; the autopilot never does.
