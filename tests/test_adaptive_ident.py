@@ -293,3 +293,19 @@ def test_rate_model_reports_the_papers_equivalent_coefficients():
     assert est.a2 == pytest.approx(0.8615, abs=0.005) and est.a1 == pytest.approx(-1.8615, abs=0.005)
     assert est.b1 == pytest.approx(0.0020, abs=0.0001)
     assert tau_from_a2(est.a2, T) == pytest.approx(est.tau_s) and gain_from_b1(est.b1, est.a2, T) == pytest.approx(est.K)
+
+
+def test_adaptive_layer_skips_the_sample_before_the_first_control():
+    # The cycle that arms runs the adaptive task before the control loop has output anything:
+    # that sample is skipped (it raised "no control given" and the autopilot reported a task failure).
+    from types import SimpleNamespace
+
+    from autopilot.adaptive.layer import PARAMS as LAYER_PARAMS
+    from autopilot.adaptive.layer import AdaptiveLayer
+    layer = AdaptiveLayer(ParamRegistry([*ID_PARAMS, *LAYER_PARAMS]))
+    nav = SimpleNamespace(yaw_rad=0.1, body_rate_rad_s=(0.0, 0.0, 0.01), depth_m=5.0, depth_rate_m_s=0.0)
+    layer.update(0.0, nav, 0.0, 5.0)                    # nothing observed yet: no error, no sample
+    assert layer.heading.n_samples == 0
+    layer.observe(1.0, 0.0, 0.5)
+    layer.update(0.5, nav, 0.0, 5.0)
+    assert layer.heading.n_samples == 1

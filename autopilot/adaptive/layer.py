@@ -48,7 +48,10 @@ class AdaptiveLayer:
         self.depth.observe_control(u_depth + (g if g is not None else 0.0), dt_s)
 
     def update(self, time_s: float, nav, u_depth: float, depth_ref_m: float | None) -> None:
-        """One adaptive-layer sample (every ID_SAMPLE_S)."""
+        """One adaptive-layer sample (every ID_SAMPLE_S); skipped while no control has been observed
+        since the last one (the cycle that arms runs this before the control loop's first output)."""
+        if not self.heading.control_observed:
+            return
         est = self.heading.update(time_s, nav.yaw_rad, nav.body_rate_rad_s[2])
         if est is not None:
             self.heading_estimate = est

@@ -220,6 +220,11 @@ class OnlineIdentifier:
 
     # -- inputs ---------------------------------------------------------------------------------
 
+    @property
+    def control_observed(self) -> bool:
+        """Some control was observed since the last sample (update may then omit ``u``)."""
+        return self._u_time > 0.0
+
     def observe_control(self, u: float, dt_s: float) -> None:
         """Accumulate the control applied for dt_s (called by the control loop at its own rate)."""
         if math.isfinite(u) and dt_s > 0.0:
