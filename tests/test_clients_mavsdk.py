@@ -201,7 +201,8 @@ def test_flight_mode_and_landed_state_through_mavsdk():
         rig.arm_when_ready()
         assert rig.gcs.set_mode(2) == mavlink.MAV_RESULT_ACCEPTED                      # ALT_HOLD, ArduSub's number
         await wait_for(telemetry.flight_mode, FlightMode.ALTCTL, 10, "ALT_HOLD")
-        assert rig.gcs.get("HEARTBEAT").custom_mode == 2                               # the plain output: ArduSub
+        # The plain output keeps ArduSub's number (its next heartbeat may land after MAVSDK's).
+        await until(lambda: rig.gcs.get("HEARTBEAT").custom_mode == 2, 5, "ArduSub's ALT_HOLD on the plain output")
         await until(lambda: depth and depth[-1] > 1.5, 120, "the dive")
         await wait_for(telemetry.landed_state, LandedState.IN_AIR, 10, "submerged")
         assert rig.gcs.set_mode(9) == mavlink.MAV_RESULT_ACCEPTED                      # SURFACE
