@@ -6,7 +6,7 @@ truth) scale north and east by the WGS-84 meridian and prime-vertical radii
 of curvature at the origin's latitude: the model the autopilot's navigation
 and guidance use (autopilot/navigation/geodesy.py; sitl may not import it),
 so a metre in sitl's NED is a metre in the autopilot's and the judges'.
-tests/test_geodesy.py checks the two against each other to a millimetre over
+tests/sitl/test_geodesy.py checks the two against each other to a millimetre over
 10 km.
 """
 

@@ -186,7 +186,7 @@ class ArmaxEstimator:
                 if self.nc:
                     # eq. 28: the residual stands in for the unknown noise. "prior" is eq. 28 as
                     # printed (theta_k-1); "posterior" uses theta_k, which converges much faster
-                    # (c1 0.81 vs 0.68 of 0.8 after 6000 samples in tests/test_adaptive_rls.py).
+                    # (c1 0.81 vs 0.68 of 0.8 after 6000 samples in tests/autopilot/adaptive/test_adaptive_rls.py).
                     e_hat = err if self.noise_residual == "prior" or not learn else yi - self.rls.predict(phi)
                     self._e[i].append(e_hat)
                 if first_err is None:

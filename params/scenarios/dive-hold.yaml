@@ -1,4 +1,4 @@
-# The walking skeleton's acceptance dive (tests/test_hil_dive.py), as a file:
+# The walking skeleton's acceptance dive (tests/hil/test_hil_dive.py), as a file:
 # arm, ALT_HOLD, hold 5 m and 90 deg; judged from sitl's ground truth.
 name: dive-hold
 description: depth hold at 5 m and heading hold at 90 deg in ALT_HOLD, Arctic AUV, calm sea

@@ -74,7 +74,7 @@ class NumpyPlant:
     Constants hoisted into arrays once (mass and inertia per axis, added mass, damping, the
     masked inverse mass), cross products written out component-wise instead of ``np.cross``,
     the rotation built in place, no concatenation: one output array filled by slices. The same
-    equations as ``Plant.reference_derivative``; tests/test_bench_plant.py holds them equal.
+    equations as ``Plant.reference_derivative``; tests/tools/bench/test_bench_plant.py holds them equal.
     """
 
     def __init__(self, plant: Plant):

@@ -15,7 +15,7 @@ import pytest
 from autopilot.coordination import faults
 from autopilot.coordination.modes import Setpoints
 
-from test_faults import closed_loop
+from test_coordination_faults import closed_loop
 
 REFS_M = [0.0, 0.3, -0.3, 0.0, 0.3, 0.0]
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 HIL_BARO = 1 << 9
 HIL_GYRO = 0x7 << 3
 

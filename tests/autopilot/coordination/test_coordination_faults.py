@@ -6,6 +6,8 @@ import random
 from pathlib import Path
 
 import pytest
+
+from tools.harness import REPO
 import yaml
 
 from autopilot.control.allocation import Allocator, load_frame
@@ -15,7 +17,7 @@ from autopilot.coordination.faults import (
 from autopilot.navigation.navigator import NavHealth, SensorHealth
 from autopilot.params import ParamRegistry
 
-VEHICLE = Path(__file__).resolve().parent.parent / "params" / "vehicles" / "arctic.yaml"
+VEHICLE = REPO / "params" / "vehicles" / "arctic.yaml"
 DT = 0.02   # the 50 Hz loop
 
 

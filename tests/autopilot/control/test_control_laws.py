@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from test_adaptive_plants import HEADING, pd_control, simulate_loop, square_reference
+from loop_plants import HEADING, pd_control, simulate_loop, square_reference
 
 from autopilot.adaptive.models import HEADING_SCALE, LoopModel
 from autopilot.control.base import LoopState

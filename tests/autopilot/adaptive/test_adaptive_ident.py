@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from test_adaptive_plants import DEPTH, HEADING, depth_record, heading_record, simulate_loop
+from loop_plants import DEPTH, HEADING, depth_record, heading_record, simulate_loop
 
 from autopilot.adaptive.batch import (fit_angle_arx, fit_angle_arx2b, fit_output_error, fit_rate_arx,
                                       scan_delays)
@@ -151,7 +151,7 @@ def test_online_validity_needs_bounds_and_residuals():
 def test_online_learning_stops_without_excitation_and_validity_holds():
     # steps for 240 s, then a 200 s hold on the set-point: with the gate the estimate must not drift
     ref = lambda t: (20.0 if (t // 40) % 2 == 0 else -20.0) if t < 240 else 20.0
-    from test_adaptive_plants import pd_control
+    from loop_plants import pd_control
     rec = simulate_loop(pd_control(10.0, 20.0), ref, 440.0, y_noise=0.3, rate_noise=0.05, seed=6, **HEADING)
     ident = OnlineIdentifier("rate", IdentConfig())
     ests = run_online(ident, rec)

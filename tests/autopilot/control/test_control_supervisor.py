@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_adaptive_plants import HEADING, simulate_loop
+from loop_plants import HEADING, simulate_loop
 
 from autopilot.adaptive.models import LoopModel
 from autopilot.adaptive.online import IdentConfig, OnlineIdentifier
@@ -140,7 +140,7 @@ def test_bumpless_in_closed_loop_with_the_real_laws():
 
 
 def test_apply_estimate_routes_the_model_and_selects():
-    from test_adaptive_plants import heading_record
+    from loop_plants import heading_record
     rec = heading_record(400.0, seed=8)
     ident = OnlineIdentifier("rate", IdentConfig())
     st = SelfTuningPid(LoopModel(0.05, 2.0, 0.0))

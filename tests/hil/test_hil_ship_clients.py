@@ -2,7 +2,7 @@
 table; a NAV_WAYPOINT mission at the surface loaded with `wp load`, armed and flown in AUTO."""
 
 import pytest
-from test_clients_mavproxy import MAVPROXY, MavProxy
+from test_hil_clients_mavproxy import MAVPROXY, MavProxy
 
 from autopilot.guidance.geo import LocalFrame
 from tools.harness import Rig, RigOptions, free_udp_port

@@ -16,7 +16,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from tools.bench.flood import start_sender
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 SITL_COMPONENT = 200
 
 

@@ -7,13 +7,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tools.harness import REPO
+
 from autopilot.control.allocation import Allocator, load_frame
 from autopilot.coordination.faults import load_nominal_model, sent_wrench
 from autopilot.guidance.executor import CurrentChanged, ItemReached, MissionExecutor, NavInput
 from autopilot.guidance.predictor import HorizontalState, ManoeuvringPredictor
 from autopilot.mission.items import MissionItem
 
-VEHICLE = Path(__file__).resolve().parent.parent / "params" / "vehicles" / "arctic.yaml"
+VEHICLE = REPO / "params" / "vehicles" / "arctic.yaml"
 DT = 0.02
 
 

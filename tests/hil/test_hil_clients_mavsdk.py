@@ -21,7 +21,7 @@ from tools.mavclient import RigLink, VehicleClient  # noqa: E402
 
 AUTO, POSHOLD = 3, 16
 
-# The same survey as tests/test_clients_mavproxy.py: home on seq 0, then two waypoints at 3 m.
+# The same survey as tests/hil/test_hil_clients_mavproxy.py: home on seq 0, then two waypoints at 3 m.
 WPL = """QGC WPL 110
 0\t1\t0\t16\t0\t0\t0\t0\t63.44\t10.4\t0\t1
 1\t0\t3\t16\t0\t2\t0\t0\t63.4401\t10.4\t-3\t1

@@ -9,7 +9,7 @@ import struct
 import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
-from test_adaptive_plants import DEPTH, HEADING, heading_record, pd_control, simulate_loop
+from loop_plants import DEPTH, HEADING, heading_record, pd_control, simulate_loop
 
 from autopilot.adaptive.telemetry import U_DEP, U_HDG
 from tools import ident
