@@ -10,6 +10,7 @@ import signal
 import sys
 from pathlib import Path
 
+from . import shell
 from .app import Autopilot, all_param_defs
 from .control.allocation import load_frame
 from .files import PARAMS_DIR
@@ -135,14 +136,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.stats_json:   # the figures so far, on demand (benches read cycle counts over a window)
         signal.signal(signal.SIGUSR1, lambda *_: print(json.dumps(app.statistics()), flush=True))
     try:
-        app.run(stop=lambda: bool(stopping))
+        shell.run(app, stop=lambda: bool(stopping))
     except KeyboardInterrupt:
         pass
     if args.stats_json:
         stats = app.statistics()
         stats["gcs_signing"] = gcs.signing_stats()
         print(json.dumps(stats), flush=True)
-    if app.reboot_requested:
+    if app.dispatcher.reboot_requested:
         # MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: start again from the saved state, as a board would.
         sim.sock.close()
         gcs.sock.close()

@@ -178,6 +178,10 @@ class ControlLayer:
         self.u_heading = self.u_depth = 0.0
         self.limited = False
 
+    def apply_failsafe(self, decision) -> None:
+        """Coordination's FailsafeDecision (coordination/failsafe.py): fly the fixed PID laws or not."""
+        self.heading.fallback = self.depth.fallback = decision.fixed_pid
+
     def update(self, setpoints, nav, dt_s: float) -> list[float]:
         """Thruster commands in [-1, 1] for this cycle."""
         p = self.params

@@ -3,8 +3,13 @@
 One class per mode (ArduSub's custom-mode numbers, so MAVProxy and QGC show
 the right names). A mode states what it needs from navigation, may refuse
 to start, and each cycle turns the navigation state into set-points for the
-control layer. The manager owns the current mode and the armed state and
-records why every change happened.
+control layer. A mode is entered, run and exited (ArduPilot's Mode::init, run
+and exit); each returns the guidance events it caused (item reached...), and
+the manager queues them in one outbox that the shell drains whatever the mode
+is by then. The manager owns the current mode and the armed state and records
+why every change happened.
+
+Modes see the rest of the vehicle only through ``ModeContext``.
 """
 
 from __future__ import annotations
@@ -12,11 +17,14 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, replace
+from typing import Protocol
 
 from ..guidance.executor import CurrentChanged, ItemReached, MissionExecutor, MissionFinished, NavInput
-from ..guidance.predictor import HorizontalState
+from ..guidance.predictor import HorizontalState, ManoeuvringPredictor
 from ..mission.items import NAV_LOITER_UNLIM, MissionItem
+from ..mission.store import MissionStore
 from ..params import ParamDef
+from .faults import Action
 
 # ArduSub custom modes (ArduSub/mode.h).
 STABILIZE = 0
@@ -33,7 +41,9 @@ PARAMS = [
              "heading held in depth-hold and stabilize; -1 holds the heading at mode entry"),
     ParamDef("DH_SPEED_M_S", 0.0, 0.0, 5.0, "m/s",
              "surge speed held in depth-hold (0 = none; seed 001 7.2 runs its heading tests at 1 knot)"),
-    ParamDef("SURF_DEPTH_M", 0.45, 0.0, 5.0, "m", "depth at which SURFACE mode counts the vehicle as surfaced (floating, the Arctic AUV's CG is 0.35 m down)"),
+    ParamDef("SURF_DEPTH_M", 0.45, 0.0, 5.0, "m",
+             "depth at which SURFACE mode counts the vehicle as surfaced "
+             "(floating, the Arctic AUV's CG is 0.35 m down)"),
     ParamDef("WPNAV_CRAB_TC", 20.0, 0.0, 600.0, "s",
              "course control: time constant of the current estimate the crab angle comes from "
              "(0 = steer heading, no crab compensation)"),
@@ -56,38 +66,62 @@ class Setpoints:
     heading_ahead: tuple[float, float] | None = None  # (yaw_rad, yaw_rate_rad_s) predicted one thrust delay ahead
 
 
+class ModeContext(Protocol):
+    """What modes may know of the vehicle beyond the navigation state they are given."""
+
+    @property
+    def mission_store(self) -> MissionStore: ...
+
+    @property
+    def predictor(self) -> ManoeuvringPredictor | None: ...   # guidance's view one thrust delay ahead
+
+    def to_ned(self, lat_deg: float, lon_deg: float) -> tuple[float, float]: ...
+
+    def to_geo(self, north_m: float, east_m: float) -> tuple[float, float]: ...
+
+    def position_ok(self) -> bool: ...
+
+
 class Mode(ABC):
     number = -1
     name = "?"
     needs_attitude = True
     needs_depth = False
     needs_position = False
+    executor: MissionExecutor | None = None     # the modes that fly items have one
 
-    def __init__(self, params, context):
+    def __init__(self, params, context: ModeContext | None):
         self.params = params
         self.context = context
-        self.events: list = []          # guidance events (item reached...), drained by the shell
 
-    def enter(self, nav) -> bool:
-        """Start the mode from this navigation state; False refuses it."""
-        return True
+    def enter(self, nav) -> list | None:
+        """Start the mode from this navigation state: the events it caused, or None to refuse it."""
+        return []
 
     @abstractmethod
-    def run(self, nav) -> Setpoints:
-        """Set-points for this cycle."""
+    def run(self, nav) -> tuple[Setpoints, list]:
+        """Set-points for this cycle, and the events it caused."""
+
+    def exit(self) -> list:
+        """Leave the mode (another one has started): the events that causes."""
+        return []
+
+    def target_ne_m(self) -> tuple[float, float] | None:
+        """Where the mode is taking the vehicle, if anywhere (NAV_CONTROLLER_OUTPUT)."""
+        return self.executor.target_ne_m() if self.executor is not None else None
 
 
 class ManualMode(Mode):
     number, name, needs_attitude = MANUAL, "MANUAL", False
 
-    def run(self, nav) -> Setpoints:
-        return Setpoints()
+    def run(self, nav) -> tuple[Setpoints, list]:
+        return Setpoints(), []
 
 
 class _HeadingHoldMode(Mode):
-    def enter(self, nav) -> bool:
+    def enter(self, nav) -> list | None:
         self._entry_heading_rad = nav.yaw_rad
-        return True
+        return []
 
     def heading_rad(self) -> float:
         h = self.params["DH_HEADING_DEG"]
@@ -97,17 +131,17 @@ class _HeadingHoldMode(Mode):
 class StabilizeMode(_HeadingHoldMode):
     number, name = STABILIZE, "STABILIZE"
 
-    def run(self, nav) -> Setpoints:
-        return Setpoints(heading_rad=self.heading_rad())
+    def run(self, nav) -> tuple[Setpoints, list]:
+        return Setpoints(heading_rad=self.heading_rad()), []
 
 
 class DepthHoldMode(_HeadingHoldMode):
     number, name, needs_depth = ALT_HOLD, "ALT_HOLD", True
 
-    def run(self, nav) -> Setpoints:
+    def run(self, nav) -> tuple[Setpoints, list]:
         speed = self.params["DH_SPEED_M_S"]
         return Setpoints(depth_m=self.params["DH_DEPTH_M"], heading_rad=self.heading_rad(),
-                         surge_speed_m_s=speed if speed > 0 else None)
+                         surge_speed_m_s=speed if speed > 0 else None), []
 
 
 class SurfaceMode(_HeadingHoldMode):
@@ -115,14 +149,10 @@ class SurfaceMode(_HeadingHoldMode):
 
     number, name, needs_depth = SURFACE, "SURFACE", True
 
-    def enter(self, nav) -> bool:
-        self._entry_heading_rad = nav.yaw_rad
-        return True
-
-    def run(self, nav) -> Setpoints:
+    def run(self, nav) -> tuple[Setpoints, list]:
         if nav.depth_m <= self.params["SURF_DEPTH_M"]:
-            return Setpoints(heading_rad=self._entry_heading_rad)
-        return Setpoints(depth_m=0.0, heading_rad=self._entry_heading_rad)
+            return Setpoints(heading_rad=self._entry_heading_rad), []
+        return Setpoints(depth_m=0.0, heading_rad=self._entry_heading_rad), []
 
 
 _COURSE_MIN_SPEED_M_S = 0.15     # below this the course over the ground is noise
@@ -160,15 +190,15 @@ class PosHoldMode(_HeadingHoldMode):
 
     number, name, needs_depth, needs_position = POSHOLD, "POSHOLD", True, True
 
-    def enter(self, nav) -> bool:
+    def enter(self, nav) -> list | None:
         self._entry_heading_rad = nav.yaw_rad
         self._at = nav.position_ned_m[:2] if self.context is None or self.context.position_ok() else None
         self._depth_m = nav.depth_m
-        return True
+        return []
 
-    def run(self, nav) -> Setpoints:
+    def run(self, nav) -> tuple[Setpoints, list]:
         # Without a position (a failsafe hold before any origin) it holds depth and heading only.
-        return Setpoints(depth_m=self._depth_m, heading_rad=self._entry_heading_rad, hold_ne_m=self._at)
+        return Setpoints(depth_m=self._depth_m, heading_rad=self._entry_heading_rad, hold_ne_m=self._at), []
 
 
 class CrabCompensation:
@@ -234,32 +264,31 @@ class CrabCompensation:
 
 
 class AutoMode(Mode):
-    """Fly the stored mission (guidance/executor.py); events go to the shell."""
+    """Fly the stored mission (guidance/executor.py); its events go to the shell."""
 
     number, name, needs_depth, needs_position = AUTO, "AUTO", True, True
 
-    def __init__(self, params, context):
+    def __init__(self, params, context: ModeContext):
         super().__init__(params, context)
         self.executor = MissionExecutor(context.to_ned, params)
         self.crab = CrabCompensation(params)
         self._loaded_version = -1
 
-    def enter(self, nav) -> bool:
+    def enter(self, nav) -> list | None:
         self.crab.reset()
         store = self.context.mission_store
         if store.count <= store.first_seq:
-            return False                                 # nothing to fly
+            return None                                  # nothing to fly
         if store.version != self._loaded_version:
             self.executor.load(store.items)
             self._loaded_version = store.version
-        self.events.extend(self.executor.start(nav_input(nav), store.current_seq))
-        return True
+        return self.executor.start(nav_input(nav), store.current_seq)
 
-    def set_current(self, seq: int, nav, reset: bool) -> None:
-        self.events.extend(self.executor.set_current(seq, nav_input(nav), reset))
+    def set_current(self, seq: int, nav, reset: bool) -> list:
+        return self.executor.set_current(seq, nav_input(nav), reset)
 
-    def run(self, nav) -> Setpoints:
-        predictor = getattr(self.context, "predictor", None)
+    def run(self, nav) -> tuple[Setpoints, list]:
+        predictor = self.context.predictor
         ahead = None
         if predictor is not None and self.params["WPNAV_PRED"]:
             self.crab.observe(nav, predictor.water_velocity(nav.time_s, nav.body_rate_rad_s[2])[0])
@@ -267,12 +296,11 @@ class AutoMode(Mode):
         else:
             self.crab.observe(nav)
         sp, events = self.executor.update(nav_input(nav, ahead, predictor.delay_s if ahead else 0.0))
-        self.events.extend(events)
         out = from_guidance(sp)
         if out.hold_ne_m is None:
             out = replace(out, heading_rad=self.crab.heading(out.heading_rad, nav),
                           heading_ahead=None if ahead is None else (ahead.yaw_rad, ahead.r_rad_s))
-        return out
+        return out, events
 
 
 class GuidedMode(Mode):
@@ -280,15 +308,15 @@ class GuidedMode(Mode):
 
     number, name, needs_depth, needs_position = GUIDED, "GUIDED", True, True
 
-    def __init__(self, params, context):
+    def __init__(self, params, context: ModeContext):
         super().__init__(params, context)
         self.executor = MissionExecutor(context.to_ned, params)
         self.target = None                    # (lat_deg, lon_deg, depth_m)
 
-    def enter(self, nav) -> bool:
+    def enter(self, nav) -> list | None:
         lat, lon = self.context.to_geo(*nav.position_ned_m[:2])
         self._go(nav, (lat, lon, nav.depth_m))
-        return True
+        return []
 
     def set_target(self, nav, lat_deg: float, lon_deg: float, depth_m: float) -> None:
         self._go(nav, (lat_deg, lon_deg, depth_m))
@@ -297,11 +325,11 @@ class GuidedMode(Mode):
         self.target = target
         lat, lon, depth = target
         self.executor.load([MissionItem(seq=0, frame=3, command=NAV_LOITER_UNLIM, x=lat, y=lon, z=-depth)])
-        self.executor.start(nav_input(nav))
+        self.executor.start(nav_input(nav))          # a GUIDED target is not a mission item: no events
 
-    def run(self, nav) -> Setpoints:
+    def run(self, nav) -> tuple[Setpoints, list]:
         sp, _ = self.executor.update(nav_input(nav))
-        return from_guidance(sp)
+        return from_guidance(sp), []
 
 
 MODE_CLASSES = (ManualMode, StabilizeMode, DepthHoldMode, SurfaceMode, PosHoldMode, AutoMode, GuidedMode)
@@ -309,27 +337,64 @@ GUIDANCE_EVENTS = (ItemReached, CurrentChanged, MissionFinished)
 
 
 class ModeManager:
-    """Owns the mode and the armed state. ``context`` gives modes what they
-    need beyond navigation: ``mission_store``, ``to_ned(lat, lon)``, ``to_geo(n, e)``."""
+    """Owns the mode and the armed state, and the outbox of what the modes caused.
 
-    def __init__(self, params, context=None, mode_classes=MODE_CLASSES, initial: int = MANUAL):
+    Two queues, drained by the shell each cycle whatever the mode is then: the modes' guidance
+    events (``take_guidance_events``) and human-readable changes for STATUSTEXT (``take_texts``).
+    """
+
+    def __init__(self, params, context: ModeContext | None = None, mode_classes=MODE_CLASSES,
+                 initial: int = MANUAL):
         self.modes = {cls.number: cls(params, context) for cls in mode_classes}
         self.mode = self.modes[initial]
         self.armed = False
-        self.events: list[str] = []          # human-readable changes, drained by the shell (STATUSTEXT)
+        self._guidance_events: list = []
+        self._texts: list[str] = []
 
     def names(self) -> dict[int, str]:
         return {n: m.name for n, m in self.modes.items()}
 
+    def take_guidance_events(self) -> list:
+        out, self._guidance_events = self._guidance_events, []
+        return out
+
+    def take_texts(self) -> list[str]:
+        out, self._texts = self._texts, []
+        return out
+
+    def _switch(self, mode: Mode, events: list, text: str) -> None:
+        """``mode`` has accepted entry with ``events``: it replaces the current one."""
+        if mode is not self.mode:
+            self._guidance_events.extend(self.mode.exit())
+            self._texts.append(text)
+        self._guidance_events.extend(events)
+        self.mode = mode
+
     def failsafe_hold(self, nav) -> bool:
         """Hold here (position if known, else depth and heading): a failsafe's HOLD action."""
         mode = self.modes[POSHOLD]
-        if nav is None or not mode.enter(nav):
+        events = None if nav is None else mode.enter(nav)
+        if events is None:
             return False
-        if mode is not self.mode:
-            self.events.append("Mode POSHOLD (failsafe)")
-        self.mode = mode
+        self._switch(mode, events, "Mode POSHOLD (failsafe)")
         return True
+
+    def failsafe(self, response: Action, nav, position_ok: bool) -> bool:
+        """Apply a failsafe response to an armed vehicle: HOLD, else SURFACE, else cut thrust (disarm,
+        float up on the positive buoyancy). True when thrust was cut."""
+        if not self.armed:
+            return False
+        if response == Action.HOLD and self.failsafe_hold(nav):
+            return False
+        if response in (Action.HOLD, Action.SURFACE):
+            ok, _ = self.set_mode(SURFACE, nav, nav is not None, position_ok)
+            if ok:
+                return False
+            response = Action.CUT_THRUST              # cannot hold or surface under control: float up
+        if response == Action.CUT_THRUST:
+            self.disarm()
+            return True
+        return False
 
     def set_mode(self, number: int, nav, nav_ok: bool, position_ok: bool = True) -> tuple[bool, str]:
         mode = self.modes.get(number)
@@ -339,12 +404,22 @@ class ModeManager:
             return False, f"{mode.name} needs a navigation solution"
         if mode.needs_position and not position_ok:
             return False, f"{mode.name} needs a position (no origin yet)"
-        if not mode.enter(nav):
+        events = mode.enter(nav)
+        if events is None:
             return False, f"{mode.name} refused to start"
-        if mode is not self.mode:
-            self.events.append(f"Mode {mode.name}")
-        self.mode = mode
+        self._switch(mode, events, f"Mode {mode.name}")
         return True, ""
+
+    def set_current(self, seq: int, nav, reset: bool) -> None:
+        """A new current mission item (DO_SET_MISSION_CURRENT): AUTO, if flying, goes there now."""
+        if self.mode.number == AUTO and nav is not None:
+            self._guidance_events.extend(self.mode.set_current(seq, nav, reset))
+
+    def set_mission_speed(self, speed_m_s: float) -> None:
+        """DO_CHANGE_SPEED outside a mission item: every executor's surge speed from now on."""
+        for mode in self.modes.values():
+            if mode.executor is not None:
+                mode.executor.set_speed(speed_m_s)
 
     def arm(self, nav_ok: bool) -> tuple[bool, str]:
         if self.armed:
@@ -352,13 +427,15 @@ class ModeManager:
         if not nav_ok:
             return False, "PreArm: navigation not ready"
         self.armed = True
-        self.events.append("Armed")
+        self._texts.append("Armed")
         return True, ""
 
     def disarm(self) -> None:
         if self.armed:
             self.armed = False
-            self.events.append("Disarmed")
+            self._texts.append("Disarmed")
 
     def run(self, nav) -> Setpoints:
-        return self.mode.run(nav)
+        setpoints, events = self.mode.run(nav)
+        self._guidance_events.extend(events)
+        return setpoints

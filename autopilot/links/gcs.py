@@ -2,7 +2,10 @@
 incoming messages to the microservices (parameters, missions, commands,
 GUIDED set-points, MAVFTP refusal).
 
-Thin: it decodes, dispatches and encodes. Stream intervals are in the
+Thin: it decodes, dispatches and sends. What it knows of the vehicle comes
+through a narrow interface: a snapshot (telemetry.py encodes the streams from
+it), the command dispatcher (commands.py) and the microservices. Stream
+intervals are in the
 autopilot's own time (simulated time in lockstep), as a flight controller's
 are, and can be changed by SET_MESSAGE_INTERVAL and REQUEST_DATA_STREAM.
 The link speaks the ardupilotmega dialect (a superset of common) so that
@@ -12,16 +15,19 @@ EKF_STATUS_REPORT reaches MAVProxy and MAVExplorer.
 from __future__ import annotations
 
 import math
+import sys
 import time
+import traceback
+from collections.abc import Callable
+from typing import Protocol
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from . import telemetry
 from .intake import ReplyBudget
+from .param_protocol import ftp_nak_reply
+from .telemetry import VehicleSnapshot
 from .udp import MavlinkUdp
-from .px4 import landed_state, px4_custom_mode
-
-# MAV_MODE_FLAG bits ArduSub sets.
-_BASE_MODE = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink.MAV_MODE_FLAG_STABILIZE_ENABLED
 
 DEFAULT_STREAMS_HZ = {
     "HEARTBEAT": 1.0,
@@ -56,18 +62,35 @@ DATA_STREAM_GROUPS = {
 _ALWAYS = ("HEARTBEAT",)
 
 
+class Commands(Protocol):
+    """What the link hands the command dispatcher (commands.py)."""
+
+    def command(self, command: int, p: tuple, frame: int | None) -> int: ...
+
+    def guided_target_local(self, north_m: float, east_m: float, down_m: float) -> bool: ...
+
+    def guided_target_global(self, lat_deg: float, lon_deg: float, depth_m: float) -> bool: ...
+
+
 class GroundStationLink:
-    def __init__(self, link: MavlinkUdp, vehicle):
+    """``snapshot()`` is the vehicle's state for telemetry; ``commands`` and ``services`` are set by
+    the wiring (they send through this link); ``mission_current(mission_state)`` is the mission
+    protocol's MISSION_CURRENT."""
+
+    def __init__(self, link: MavlinkUdp, params, snapshot: Callable[[], VehicleSnapshot]):
         self.link = link
-        self.vehicle = vehicle
+        self.snapshot = snapshot
+        self.commands: Commands | None = None
+        self.mission_current: Callable[[int], object] | None = None
         self.intervals_s = {name: 1.0 / hz for name, hz in DEFAULT_STREAMS_HZ.items()}
         self._next_due = {name: 0.0 for name in self.intervals_s}
         self.unhandled = 0
+        self.handler_errors = 0
         self.px4_mode_peers: set = set()                  # --gcs-px4: these get PX4's custom_mode numbering
         self.refused = 0                                  # hostile or malformed values, dropped
         self.last_heartbeat_s: float | None = None        # last GCS heartbeat, autopilot time
         self.services = []                                # objects with handle(msg, now) -> bool
-        params = vehicle.params
+        self.drop_rate = telemetry.DropRate()
         # Replies a flood would multiply (commands, missions) and STATUSTEXT about refusals are rate-bounded.
         self.replies = ReplyBudget(lambda: params["GCS_REPLY_RATE"])
         self.texts = ReplyBudget(lambda: params["GCS_TEXT_RATE"], burst_s=0.0)
@@ -103,33 +126,25 @@ class GroundStationLink:
     def allow_reply(self, now_s: float, msg) -> bool:
         return self.replies.allow(now_s, (msg.get_srcSystem(), msg.get_srcComponent()))
 
-    def send_heartbeat(self) -> None:
-        v = self.vehicle
-        base = _BASE_MODE | (mavlink.MAV_MODE_FLAG_SAFETY_ARMED if v.modes.armed else 0)
-        state = mavlink.MAV_STATE_ACTIVE if v.modes.armed else mavlink.MAV_STATE_STANDBY
-        if v.failsafe_active():
-            state = mavlink.MAV_STATE_CRITICAL
-        ship = getattr(v, "ship", None)
-        kind, number = mavlink.MAV_TYPE_SUBMARINE, v.modes.mode.number
-        px4_number = px4_custom_mode(number)
-        if ship is not None:                          # a surface vessel: Rover's types and mode numbers
-            kind, number = mavlink.MAV_TYPE_SURFACE_BOAT, ship.rover_number(number)
-            px4_number = number                       # PX4 has no boat numbering of these modes
-        heartbeat = self.link.mav.heartbeat_encode(kind, mavlink.MAV_AUTOPILOT_GENERIC, base, number, state)
+    def send_heartbeat(self, snap: VehicleSnapshot | None = None) -> None:
+        snap = snap or self.snapshot()
+        heartbeat = telemetry.heartbeat(self.link.mav, snap)
         if not self.px4_mode_peers:
             self.link.send(heartbeat)
             return
-        px4 = self.link.mav.heartbeat_encode(kind, mavlink.MAV_AUTOPILOT_GENERIC, base, px4_number, state)
+        px4 = telemetry.heartbeat(self.link.mav, snap, px4=True)
         self.link.send_bytes(heartbeat.pack(self.link.mav),
                              [p for p in self.link.peers if p not in self.px4_mode_peers])
         self.link.send_bytes(px4.pack(self.link.mav), [p for p in self.link.peers if p in self.px4_mode_peers])
 
     def send_streams(self, now_s: float) -> None:
+        snap = None                                       # taken once, when the first stream is due
         for name, interval in self.intervals_s.items():
             if interval <= 0 or now_s + 1e-9 < self._next_due[name]:
                 continue
             self._next_due[name] = max(self._next_due[name] + interval, now_s)
-            self.send_message(name, now_s)
+            snap = snap or self.snapshot()
+            self.send_message(name, now_s, snap)
 
     def set_interval(self, name: str, interval_s: float) -> None:
         """interval_s <= 0 stops the stream (never the heartbeat)."""
@@ -138,74 +153,35 @@ class GroundStationLink:
         self.intervals_s[name] = interval_s
         self._next_due[name] = 0.0
 
-    def send_message(self, name: str, now_s: float) -> bool:
+    def send_message(self, name: str, now_s: float, snap: VehicleSnapshot | None = None) -> bool:
         """Send one ``name`` now; False if there is nothing to send yet."""
-        v = self.vehicle
-        mav = self.link.mav
-        nav = v.nav_state
-        boot_ms = int(now_s * 1000) & 0xFFFFFFFF
+        snap = snap or self.snapshot()
         if name == "HEARTBEAT":
-            self.send_heartbeat()
-        elif name == "SYS_STATUS":
-            present, enabled, health = v.sensor_bits()
-            self.link.send(mav.sys_status_encode(present, enabled, health, int(min(v.load(), 1.0) * 1000),
-                                                 16000, -1, -1, v.drop_rate_comm(), v.dropped_packets() & 0xFFFF,
-                                                 0, 0, 0, 0))
+            self.send_heartbeat(snap)
+            return True
+        if name == "SYS_STATUS":
+            messages = [telemetry.sys_status(self.link.mav, snap,
+                                             self.drop_rate.update(snap.dropped_packets, snap.received_packets))]
         elif name == "MISSION_CURRENT":
-            self.link.send(v.mission_current_message())
-        elif name == "AUTOPILOT_VERSION":
-            self.link.send(v.autopilot_version_message())
-        elif name == "HOME_POSITION":
-            msg = v.home_position_message()
-            if msg is None:
-                return False
-            self.link.send(msg)
-        elif name == "NAV_CONTROLLER_OUTPUT":
-            msg = v.nav_controller_message()
-            if msg is None:
-                return False
-            self.link.send(msg)
-        elif name == "EKF_STATUS_REPORT":
-            f = v.ekf_status_fields()
-            self.link.send(mav.ekf_status_report_encode(f["flags"], f["velocity_variance"], f["pos_horiz_variance"],
-                                                        f["pos_vert_variance"], f["compass_variance"],
-                                                        f["terrain_alt_variance"], 0.0))
-        elif nav is None:
-            return False
-        elif name == "EXTENDED_SYS_STATE":
-            self.link.send(mav.extended_sys_state_encode(
-                mavlink.MAV_VTOL_STATE_UNDEFINED, landed_state(nav.depth_m, v.params["SURF_DEPTH_M"], v.modes.mode.number)))
-        elif name == "ATTITUDE":
-            p, q, r = nav.body_rate_rad_s
-            self.link.send(mav.attitude_encode(boot_ms, nav.roll_rad, nav.pitch_rad, nav.yaw_rad, p, q, r))
-        elif name == "GLOBAL_POSITION_INT":
-            lat, lon = v.lat_lon_deg()
-            vn, ve, vd = nav.velocity_ned_m_s
-            hdg = int(round(math.degrees(nav.yaw_rad) % 360.0 * 100)) % 36000
-            # ArduSub: depth is negative altitude, relative to the surface.
-            self.link.send(mav.global_position_int_encode(
-                boot_ms, int(lat * 1e7), int(lon * 1e7), int(-nav.depth_m * 1000), int(-nav.depth_m * 1000),
-                _i16(vn * 100), _i16(ve * 100), _i16(vd * 100), hdg))
-        elif name == "LOCAL_POSITION_NED":
-            n, e, d = nav.position_ned_m
-            vn, ve, vd = nav.velocity_ned_m_s
-            self.link.send(mav.local_position_ned_encode(boot_ms, n, e, d, vn, ve, vd))
-        elif name == "VFR_HUD":
-            u = nav.velocity_body_m_s[0]
-            hdg = int(round(math.degrees(nav.yaw_rad))) % 360
-            self.link.send(mav.vfr_hud_encode(u, math.hypot(*nav.velocity_ned_m_s[:2]), hdg,
-                                              int(round(v.throttle_pct())), -nav.depth_m, -nav.velocity_ned_m_s[2]))
-        elif name == "SERVO_OUTPUT_RAW":
-            pwm = [int(1500 + 400 * c) for c in v.commands()] + [0] * 16
-            self.link.send(mav.servo_output_raw_encode(int(now_s * 1e6) & 0xFFFFFFFF, 0, *pwm[:16]))
-        elif name == "NAMED_VALUE_FLOAT":
-            for key, value in v.named_values().items():
-                self.link.send(mav.named_value_float_encode(boot_ms, key.encode()[:10], float(value)))
+            messages = [self.mission_current(snap.mission_state)]
         else:
-            return False
-        return True
+            messages = telemetry.encode(name, self.link.mav, snap, now_s)
+        for msg in messages:
+            self.link.send(msg)
+        return bool(messages)
 
     # -- incoming ---------------------------------------------------------
+    def receive(self, msg) -> None:
+        """Handle one message from a ground station; a handler bug must not take the vehicle down:
+        it is counted and reported once."""
+        try:
+            self.handle(msg, time.monotonic())
+        except Exception as exc:
+            self.handler_errors += 1
+            if self.handler_errors == 1:
+                traceback.print_exception(exc, file=sys.stderr)
+                self.statustext(mavlink.MAV_SEVERITY_CRITICAL, f"GCS {msg.get_type()} failed: {type(exc).__name__}")
+
     def handle(self, msg, now_s: float) -> None:
         handler = self._handlers.get(msg.get_type())
         if handler is not None:
@@ -215,7 +191,7 @@ class GroundStationLink:
             if service.handle(msg, now_s):
                 return
         if msg.get_type() == "FILE_TRANSFER_PROTOCOL":
-            reply = self.vehicle.ftp_reply(msg)
+            reply = ftp_nak_reply(msg)
             if reply is not None:
                 self.link.send(reply)
             return
@@ -237,19 +213,19 @@ class GroundStationLink:
         if not self._for_us(msg) or not self.allow_reply(now_s, msg):
             return                        # over GCS_REPLY_RATE: dropped unanswered (counted), the GCS retries
         params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
-        self.ack(msg.command, self.vehicle.command(msg.command, params, None), msg)
+        self.ack(msg.command, self.commands.command(msg.command, params, None), msg)
 
     def _command_int(self, msg, now_s: float) -> None:
         if not self._for_us(msg) or not self.allow_reply(now_s, msg):
             return
         # x, y are degrees * 1e7 in global frames (MAV_CMD_DO_REPOSITION and friends).
         params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x * 1e-7, msg.y * 1e-7, msg.z)
-        self.ack(msg.command, self.vehicle.command(msg.command, params, msg.frame), msg)
+        self.ack(msg.command, self.commands.command(msg.command, params, msg.frame), msg)
 
     def _set_mode_msg(self, msg, now_s: float) -> None:
         # The legacy SET_MODE message (MAVProxy sends it for "mode NAME" on some versions).
         if msg.target_system in (0, self.link.mav.srcSystem):
-            self.vehicle.command(mavlink.MAV_CMD_DO_SET_MODE, (msg.base_mode, msg.custom_mode, 0, 0, 0, 0, 0), None)
+            self.commands.command(mavlink.MAV_CMD_DO_SET_MODE, (msg.base_mode, msg.custom_mode, 0, 0, 0, 0, 0), None)
 
     def _request_data_stream(self, msg, now_s: float) -> None:
         if not self._for_us(msg):
@@ -268,7 +244,7 @@ class GroundStationLink:
                 not all(map(math.isfinite, (msg.x, msg.y, msg.z))) or msg.type_mask & 0b111:
             self.refused += 1          # only a full NED position target is understood
             return
-        self.vehicle.guided_target_local(msg.x, msg.y, msg.z)
+        self.commands.guided_target_local(msg.x, msg.y, msg.z)
 
     def _target_global(self, msg, now_s: float) -> None:
         if not self._for_us(msg):
@@ -278,8 +254,5 @@ class GroundStationLink:
                 not math.isfinite(msg.alt) or msg.type_mask & 0b111:
             self.refused += 1
             return
-        self.vehicle.guided_target_global(msg.lat_int * 1e-7, msg.lon_int * 1e-7, -msg.alt)
+        self.commands.guided_target_global(msg.lat_int * 1e-7, msg.lon_int * 1e-7, -msg.alt)
 
-
-def _i16(v: float) -> int:
-    return int(max(-32767, min(32767, round(v))))

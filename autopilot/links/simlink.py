@@ -4,12 +4,23 @@
 with a "new since last cycle" flag, converted to SI units. It is the only
 place that knows the wire units (docs/ARCHITECTURE.md lists them). Ground
 truth (HIL_STATE_QUATERNION) is ignored here by construction.
+
+``SimEndpoint`` is the lockstep protocol: which frames start a cycle, the
+HIL_ACTUATOR_CONTROLS reply, and whether the link counts as lost.
 """
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass, field
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+N_CONTROLS = 16
+# Lockstep frames are one period apart (a re-sent frame repeats its time). A frame stamped
+# before the last answered one, or this far after it, is not from the plant's clock: refused.
+MAX_FRAME_STEP_S = 5.0
 
 HIL_SENSOR_ACC = 0x7
 HIL_SENSOR_GYRO = 0x7 << 3
@@ -80,3 +91,73 @@ class SensorInbox:
 
     def clear_new(self) -> None:
         self.new_imu = self.new_mag = self.new_pressure = self.new_dvl = self.new_gps = False
+
+
+class Frame(enum.Enum):
+    NEW = "new"                  # run a cycle and answer it
+    REPEAT = "repeat"            # sitl re-sent the frame last answered: the same reply again, no cycle
+    REFUSED = "refused"          # a stamp not on the plant's clock: no cycle, no reply
+
+
+class SimEndpoint:
+    """The autopilot's end of the sim link. ``link`` has ``mav`` (the encoder), ``send(msg) -> bytes``
+    and ``send_bytes(data)``: a MavlinkUdp, or anything that records what it is given."""
+
+    def __init__(self, link, now_wall_s: float):
+        self.link = link
+        self.last_reply: bytes | None = None
+        self.last_answered_usec = -1
+        self.duplicate_frames = 0
+        self.refused_frames = 0
+        self.timeouts = 0                        # times the link was declared lost
+        self.lost = False
+        self._last_frame_wall_s = now_wall_s
+
+    def arrived(self, now_wall_s: float) -> bool:
+        """A complete frame arrived; True when it ends a loss (say "restored")."""
+        self._last_frame_wall_s = now_wall_s
+        restored, self.lost = self.lost, False
+        return restored
+
+    def silent_s(self, now_wall_s: float) -> float:
+        return now_wall_s - self._last_frame_wall_s
+
+    def check_lost(self, now_wall_s: float, timeout_s: float, frames_seen: bool) -> bool:
+        """True once, when frames have flowed and then none came for ``timeout_s`` of wall time."""
+        if frames_seen and self.silent_s(now_wall_s) > timeout_s and not self.lost:
+            self.lost = True
+            self.timeouts += 1
+            return True
+        return False
+
+    def classify(self, inbox: SensorInbox) -> Frame:
+        """Lockstep: what to do with the frame just taken into ``inbox``. A repeated frame's samples
+        are forgotten (they were used once already); a refused one's stamp is put back to the last
+        answered frame's, so one forged far-future stamp cannot stop the clock for good."""
+        if inbox.frame_time_usec == self.last_answered_usec and self.last_reply is not None:
+            self.duplicate_frames += 1
+            inbox.clear_new()
+            return Frame.REPEAT
+        if self.last_answered_usec >= 0 and not (
+                0 < inbox.frame_time_usec - self.last_answered_usec <= MAX_FRAME_STEP_S * 1e6):
+            self.refused_frames += 1
+            inbox.time_s = self.last_answered_usec * 1e-6
+            inbox.frame_time_usec = self.last_answered_usec
+            return Frame.REFUSED
+        return Frame.NEW
+
+    def resend(self) -> None:
+        self.link.send_bytes(self.last_reply)
+
+    def reply(self, time_usec: int, commands, armed: bool) -> None:
+        """HIL_ACTUATOR_CONTROLS answering frame ``time_usec``: one command a thruster, then zeros."""
+        controls = [0.0] * N_CONTROLS
+        controls[: len(commands)] = [float(c) for c in commands]
+        mode_flags = mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0
+        self.last_reply = self.link.send(self.link.mav.hil_actuator_controls_encode(time_usec, controls, mode_flags, 0))
+        self.last_answered_usec = time_usec
+
+    def hello(self) -> None:
+        """The sim link's heartbeat: it tells sitl where we are."""
+        self.link.send(self.link.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC,
+                                                      0, 0, mavlink.MAV_STATE_ACTIVE))
