@@ -316,11 +316,11 @@ class Autopilot:
         self.gcs.send(self._mission_current())
 
     # -- what the outside reads ---------------------------------------------------
-    def snapshot(self) -> VehicleSnapshot:
-        """The vehicle as telemetry sees it now (links/telemetry.py)."""
+    def snapshot(self, health: bool = True) -> VehicleSnapshot:
+        """The vehicle as telemetry sees it now (links/telemetry.py); the navigation health if ``health``."""
         v, nav, c = self.vehicle, self.vehicle.state, self.control
         origin = v.position_ok()
-        health = self.nav_health()
+        nav_health = self.nav_health() if health else None
         named = {"U_DEP": c.u_depth, "U_HDG": c.u_heading, "LOAD": self.scheduler.load,
                  "LAW_H": float(supervisor.LAW_INDEX[c.heading.switch.active]),
                  "LAW_D": float(supervisor.LAW_INDEX[c.depth.switch.active])}
@@ -338,7 +338,8 @@ class Autopilot:
             failsafe=bool(self.faults.active), nav=nav,
             lat_lon_deg=v.to_geo(*nav.position_ned_m[:2]) if origin and nav is not None else (0.0, 0.0),
             home_lat_lon_deg=v.to_geo(0.0, 0.0) if origin else None,
-            sensor_bits=sys_status_sensor_bits(health), ekf=ekf_status_report_fields(health, self.nav.config),
+            sensor_bits=sys_status_sensor_bits(nav_health) if health else None,
+            ekf=ekf_status_report_fields(nav_health, self.nav.config) if health else None,
             load=self.scheduler.load, dropped_packets=self._dropped_packets(),
             received_packets=self.sim.received + self.gcs.link.received,
             commands=tuple(float(x) for x in self._commands), named_values=tuple(named.items()),

@@ -73,11 +73,12 @@ class Commands(Protocol):
 
 
 class GroundStationLink:
-    """``snapshot()`` is the vehicle's state for telemetry; ``commands`` and ``services`` are set by
+    """``snapshot(health)`` is the vehicle's state for telemetry (with the navigation health when
+    ``health``: only SYS_STATUS and EKF_STATUS_REPORT read it); ``commands`` and ``services`` are set by
     the wiring (they send through this link); ``mission_current(mission_state)`` is the mission
     protocol's MISSION_CURRENT."""
 
-    def __init__(self, link: MavlinkUdp, params, snapshot: Callable[[], VehicleSnapshot]):
+    def __init__(self, link: MavlinkUdp, params, snapshot: Callable[[bool], VehicleSnapshot]):
         self.link = link
         self.snapshot = snapshot
         self.commands: Commands | None = None
@@ -127,7 +128,7 @@ class GroundStationLink:
         return self.replies.allow(now_s, (msg.get_srcSystem(), msg.get_srcComponent()))
 
     def send_heartbeat(self, snap: VehicleSnapshot | None = None) -> None:
-        snap = snap or self.snapshot()
+        snap = snap or self.snapshot(False)
         heartbeat = telemetry.heartbeat(self.link.mav, snap)
         if not self.px4_mode_peers:
             self.link.send(heartbeat)
@@ -138,13 +139,16 @@ class GroundStationLink:
         self.link.send_bytes(px4.pack(self.link.mav), [p for p in self.link.peers if p in self.px4_mode_peers])
 
     def send_streams(self, now_s: float) -> None:
-        snap = None                                       # taken once, when the first stream is due
+        due = []
         for name, interval in self.intervals_s.items():
             if interval <= 0 or now_s + 1e-9 < self._next_due[name]:
                 continue
             self._next_due[name] = max(self._next_due[name] + interval, now_s)
-            snap = snap or self.snapshot()
-            self.send_message(name, now_s, snap)
+            due.append(name)
+        if due:
+            snap = self.snapshot(not telemetry.HEALTH_STREAMS.isdisjoint(due))     # one snapshot for them all
+            for name in due:
+                self.send_message(name, now_s, snap)
 
     def set_interval(self, name: str, interval_s: float) -> None:
         """interval_s <= 0 stops the stream (never the heartbeat)."""
@@ -155,7 +159,7 @@ class GroundStationLink:
 
     def send_message(self, name: str, now_s: float, snap: VehicleSnapshot | None = None) -> bool:
         """Send one ``name`` now; False if there is nothing to send yet."""
-        snap = snap or self.snapshot()
+        snap = snap or self.snapshot(name in telemetry.HEALTH_STREAMS)
         if name == "HEARTBEAT":
             self.send_heartbeat(snap)
             return True

@@ -27,6 +27,9 @@ _BASE_MODE = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink.MAV_MODE_FLAG_S
 _ALWAYS_HEALTHY = mavlink.MAV_SYS_STATUS_GEOFENCE | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
 
 
+HEALTH_STREAMS = frozenset(("SYS_STATUS", "EKF_STATUS_REPORT"))
+
+
 @dataclass(frozen=True)
 class VehicleSnapshot:
     armed: bool
@@ -36,8 +39,9 @@ class VehicleSnapshot:
     nav: object | None                     # NavState, None until navigation is initialised
     lat_lon_deg: tuple[float, float]       # of the nav position; (0, 0) without an origin
     home_lat_lon_deg: tuple[float, float] | None   # the navigation origin
-    sensor_bits: tuple[int, int, int]      # SYS_STATUS present, enabled, health (navigation's)
-    ekf: dict                              # EKF_STATUS_REPORT fields (navigation/health.py)
+    # From the navigation health (costly: taken only for the streams that need it, HEALTH_STREAMS)
+    sensor_bits: tuple[int, int, int] | None     # SYS_STATUS present, enabled, health (navigation's)
+    ekf: dict | None                             # EKF_STATUS_REPORT fields (navigation/health.py)
     load: float                            # scheduler load, fraction of the period
     dropped_packets: int                   # since start: malformed, refused or lost to the kernel
     received_packets: int

@@ -185,15 +185,11 @@ def test_mission_requests_beyond_the_reply_budget_are_dropped_unanswered(tmp_pat
     assert proto.stats["unanswered"] == 2000 - len(sent)
 
 
-class _Vehicle:
-    params = ParamRegistry(all_param_defs())
-
-
 def test_statustext_about_refusals_is_rate_limited_and_summarised():
     link = MavlinkUdp(("127.0.0.1", 0))
     sent = []
     link.send = sent.append
-    gcs = GroundStationLink(link, _Vehicle())
+    gcs = GroundStationLink(link, ParamRegistry(all_param_defs()), snapshot=None)   # no telemetry sent here
     for _ in range(200):
         gcs.refusal_text(mavlink.MAV_SEVERITY_WARNING, "param X unknown")
     assert len(sent) == 5 and gcs.texts.refused == 195
