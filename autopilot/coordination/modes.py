@@ -19,7 +19,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, replace
 from typing import Protocol
 
-from ..guidance.executor import CurrentChanged, ItemReached, MissionExecutor, MissionFinished, NavInput
+from ..guidance.executor import MissionExecutor, NavInput
 from ..guidance.predictor import HorizontalState, ManoeuvringPredictor
 from ..mission.items import NAV_LOITER_UNLIM, MissionItem
 from ..mission.store import MissionStore
@@ -333,7 +333,6 @@ class GuidedMode(Mode):
 
 
 MODE_CLASSES = (ManualMode, StabilizeMode, DepthHoldMode, SurfaceMode, PosHoldMode, AutoMode, GuidedMode)
-GUIDANCE_EVENTS = (ItemReached, CurrentChanged, MissionFinished)
 
 
 class ModeManager:

@@ -5,9 +5,9 @@ GUIDED set-points, MAVFTP refusal).
 Thin: it decodes, dispatches and sends. What it knows of the vehicle comes
 through a narrow interface: a snapshot (telemetry.py encodes the streams from
 it), the command dispatcher (commands.py) and the microservices. Stream
-intervals are in the
-autopilot's own time (simulated time in lockstep), as a flight controller's
-are, and can be changed by SET_MESSAGE_INTERVAL and REQUEST_DATA_STREAM.
+intervals are in the autopilot's own time (simulated time in lockstep), as a
+flight controller's are, and can be changed by SET_MESSAGE_INTERVAL and
+REQUEST_DATA_STREAM.
 The link speaks the ardupilotmega dialect (a superset of common) so that
 EKF_STATUS_REPORT reaches MAVProxy and MAVExplorer.
 """
