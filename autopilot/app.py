@@ -1,11 +1,12 @@
 """The autopilot program: the layers of seed 001 Fig. 5 on a fixed-rate task table.
 
-One cycle, data flowing one way (seed 001 Fig. 6):
+One cycle, data flowing one way (seed 001 Fig. 6; the picture in docs/ARCHITECTURE.md):
 
-    sim link inbox -> navigation (preprocessing + EKF)
-                   -> coordination (modes, arming, guidance events)
-                   -> control layer (laws + allocation) -> sim link reply
-    ground-station services and telemetry
+    sim link inbox -> navigation (preprocessing + EKF) -> NavState
+                   -> coordination (the modes' events, fault diagnosis -> FailsafeDecision)
+                   -> adaptive layer (identification, the law switch)
+                   -> control (mode set-points -> laws + allocation) -> sim link reply
+    ground-station services; telemetry from a VehicleSnapshot
 
 In lockstep each sensor frame from sitl is one tick, stamped with the
 frame's simulated time; in real time the tick comes from the wall clock and
@@ -107,7 +108,6 @@ class Autopilot:
         # Guidance's view one thrust delay ahead (guidance/predictor.py); needs the vehicle's model.
         predictor = ManoeuvringPredictor.from_nominal(model) if model is not None and model.sway else None
         self.vehicle = VehicleContext(self.nav, self.mission_store, predictor)
-        self.predictor = predictor
         self.modes = ModeManager(params, context=self.vehicle)
         self.control = control_layer.ControlLayer(params, Allocator(frame))
         self.adaptive = AdaptiveLayer(params)
@@ -125,7 +125,7 @@ class Autopilot:
             statustext=self.gcs.refusal_text, on_mission_changed=self._mission_changed,
             on_set_current=self._mission_set_current, allow_reply=self.gcs.allow_reply)
         self.dispatcher = CommandDispatcher(params, self.modes, self.vehicle, self.mission_service, self.gcs,
-                                             self.clock.now, self.param_store, self.ship, self.load_mission)
+                                            self.clock.now, self.param_store, self.ship, self.load_mission)
         self.gcs.services = [self.param_service, self.mission_service]
         self.gcs.commands = self.dispatcher
         self.gcs.mission_current = self.mission_service.mission_current
@@ -243,12 +243,13 @@ class Autopilot:
         # What the thrusters were told, once a cycle: the thruster check (next cycle's diagnosis)
         # and the predictor's commands in flight, armed or not.
         self._sent_wrench = sent_wrench(self.control.allocator, self._commands)
-        if self.predictor is not None:
+        predictor = self.vehicle.predictor
+        if predictor is not None:
             if nav is None:
-                self.predictor.reset()
+                predictor.reset()
             else:   # on the navigation's clock, which the predictions run on (sim time, also in real time)
                 X, Y, _, _, _, N = self._sent_wrench
-                self.predictor.record(nav.time_s, X, Y, N)
+                predictor.record(nav.time_s, X, Y, N)
 
     def _adapt(self, now_s: float) -> None:
         """Adaptive layer: identify, judge validity, retune and let the supervisors choose (seed 001 Fig. 6)."""
