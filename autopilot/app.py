@@ -142,6 +142,7 @@ class Autopilot:
         ], timer_us=lambda: time.perf_counter() * 1e6)
         self.scheduler.on_error = self._task_error
 
+    # For whoever steps the autopilot in process (tools/bench/inprocess.py): the vehicle context's.
     @property
     def nav_state(self):
         return self.vehicle.state

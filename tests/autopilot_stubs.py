@@ -3,6 +3,8 @@ a navigation solution, a navigator that is ready (or not), the vehicle context a
 
 from __future__ import annotations
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
 from autopilot.app import all_param_defs
 from autopilot.coordination.context import VehicleContext
 from autopilot.mission.store import MissionStore
@@ -44,3 +46,19 @@ def registry(**values) -> ParamRegistry:
     for name, value in values.items():
         reg.set(name, value)
     return reg
+
+
+class FakeSimLink:
+    """A sim-link MavlinkUdp without a socket: records what goes out."""
+
+    def __init__(self):
+        self.mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+        self.sent, self.resent = [], []
+
+    def send(self, msg) -> bytes:
+        data = msg.pack(self.mav)
+        self.sent.append(msg)
+        return data
+
+    def send_bytes(self, data: bytes) -> None:
+        self.resent.append(data)

@@ -2,23 +2,10 @@
 
 from __future__ import annotations
 
+from autopilot_stubs import FakeSimLink
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.links.simlink import MAX_FRAME_STEP_S, Frame, SensorInbox, SimEndpoint
-
-
-class FakeSimLink:
-    def __init__(self):
-        self.mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
-        self.sent, self.resent = [], []
-
-    def send(self, msg) -> bytes:
-        data = msg.pack(self.mav)
-        self.sent.append(msg)
-        return data
-
-    def send_bytes(self, data: bytes) -> None:
-        self.resent.append(data)
 
 
 def _frame(inbox: SensorInbox, time_usec: int) -> None:
