@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from tools.tlog import tlog_messages
+
 # seed 001 section 7.1: the paper's identified models and buoyancy
 PAPER = {
     "heading": {"tau_s": 3.3531, "K": 0.0286, "d": 6},
@@ -50,23 +52,12 @@ class Series:
 
 def read_named(path: str, names=None) -> dict[str, Series]:
     """NAMED_VALUE_FLOAT series of a tlog on the autopilot's boot time (s)."""
-    from pymavlink import mavutil
-    if not mavutil.mavlink20():
-        os.environ["MAVLINK20"] = "1"
-        mavutil.set_dialect(mavutil.current_dialect)
-    mlog = mavutil.mavlink_connection(path, dialect="common")
     rows: dict[str, list] = {}
-    try:
-        while True:
-            m = mlog.recv_match(type=["NAMED_VALUE_FLOAT"])
-            if m is None:
-                break
-            name = m.name.decode() if isinstance(m.name, bytes) else m.name
-            name = name.rstrip("\x00")
-            if names is None or name in names:
-                rows.setdefault(name, []).append((m.time_boot_ms / 1000.0, m.value))
-    finally:
-        mlog.close()
+    for m in tlog_messages(path, "NAMED_VALUE_FLOAT"):
+        name = m.name.decode() if isinstance(m.name, bytes) else m.name
+        name = name.rstrip("\x00")
+        if names is None or name in names:
+            rows.setdefault(name, []).append((m.time_boot_ms / 1000.0, m.value))
     out = {}
     for name, r in rows.items():
         a = np.array(r, dtype=float)
@@ -75,28 +66,11 @@ def read_named(path: str, names=None) -> dict[str, Series]:
     return out
 
 
-def _tlog_messages(path: str, msg_type: str):
-    """Every ``msg_type`` in a .tlog, in order (MAVLink 2, common dialect)."""
-    from pymavlink import mavutil
-    if not mavutil.mavlink20():
-        os.environ["MAVLINK20"] = "1"
-        mavutil.set_dialect(mavutil.current_dialect)
-    mlog = mavutil.mavlink_connection(path, dialect="common")
-    try:
-        while True:
-            m = mlog.recv_match(type=[msg_type])
-            if m is None:
-                return
-            yield m
-    finally:
-        mlog.close()
-
-
 def truth_from_tlog(path: str) -> list[tuple[float, float, float]]:
     """sitl's ground truth (HIL_STATE_QUATERNION on the monitor link) as the rig records it."""
     from tools.harness import quat_yaw_rad
     return [(m.time_usec * 1e-6, -m.alt / 1000.0, quat_yaw_rad(m.attitude_quaternion))
-            for m in _tlog_messages(path, "HIL_STATE_QUATERNION")]
+            for m in tlog_messages(path, "HIL_STATE_QUATERNION")]
 
 
 def truth_arrays(truth) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -305,7 +279,7 @@ def _wrap(a):
 def read_servo(path: str) -> tuple[np.ndarray, np.ndarray]:
     """(t_s, commands in [-1, 1], one column per output) from SERVO_OUTPUT_RAW (1500 + 400 c)."""
     rows = []
-    for m in _tlog_messages(path, "SERVO_OUTPUT_RAW"):
+    for m in tlog_messages(path, "SERVO_OUTPUT_RAW"):
         raw = [getattr(m, f"servo{i}_raw") for i in range(1, 9)]
         # 0 = an output with no thruster behind it
         rows.append([m.time_usec * 1e-6] + [(r - 1500) / 400.0 if r else 0.0 for r in raw])

@@ -6,6 +6,9 @@ id, keeps the latest message of each type per component, answers nothing on
 its own except a 1 Hz GCS heartbeat, and writes every packet it sees to a
 .tlog (8-byte big-endian microsecond timestamp + the raw MAVLink packet, the
 format mavlogdump.py and MAVExplorer read).
+
+It speaks no protocol of its own: commands, modes, parameters and missions
+are tools.mavclient.VehicleClient's, over this socket (``client()``).
 """
 
 from __future__ import annotations
@@ -18,16 +21,17 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from .mavclient import NoVehicle, RigLink, VehicleClient
+
 AUTOPILOT_COMPONENT = mavlink.MAV_COMP_ID_AUTOPILOT1
 SITL_COMPONENT = mavlink.MAV_COMP_ID_IMU
 
-
-class LinkTimeout(RuntimeError):
-    """Nothing answered in time."""
+LinkTimeout = NoVehicle            # nothing answered in time: the client's exception, under the rig's older name
 
 
 class GroundStation:
-    def __init__(self, bind=("127.0.0.1", 0), tlog: str | Path | None = None, system_id: int = 255):
+    def __init__(self, bind=("127.0.0.1", 0), tlog: str | Path | None = None, system_id: int = 255,
+                 heartbeat: bool = True):
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
         self.sock.bind(bind)
@@ -40,7 +44,8 @@ class GroundStation:
         self.handlers = []                                # callables(msg), e.g. to record series
         self.watchdogs = []                               # callables() run at every poll; they raise to stop a wait
         self._tlog = open(tlog, "wb") if tlog else None
-        self._last_heartbeat = 0.0
+        self.heartbeat = heartbeat                        # send the 1 Hz GCS heartbeat (False: a lost ground station)
+        self.last_heartbeat_s: float | None = None        # time.monotonic() of the last one sent
 
     @property
     def port(self) -> int:
@@ -91,8 +96,10 @@ class GroundStation:
 
     def _heartbeat(self) -> None:
         now = time.monotonic()
-        if now - self._last_heartbeat >= 1.0 and AUTOPILOT_COMPONENT in self.peers:
-            self._last_heartbeat = now
+        if not self.heartbeat or AUTOPILOT_COMPONENT not in self.peers:
+            return
+        if self.last_heartbeat_s is None or now - self.last_heartbeat_s >= 1.0:
+            self.last_heartbeat_s = now
             self.send(self.mav.heartbeat_encode(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0))
 
     def get(self, msg_type: str, component: int = AUTOPILOT_COMPONENT):
@@ -132,17 +139,15 @@ class GroundStation:
             raise LinkTimeout(f"no component {component} has been heard yet")
         self.sock.sendto(msg.pack(self.mav), addr)
 
+    def client(self, timeout_s: float = 5.0) -> VehicleClient:
+        """The ground-station client on this socket, talking to the autopilot (system 1); close it after use
+        (``with gcs.client() as c: c.param_set(...)``) so it stops queueing what the rig reads."""
+        return VehicleClient(RigLink(self), target_system=1, timeout_s=timeout_s)
+
     def command(self, command: int, *params: float, timeout_s: float = 3.0, retries: int = 3) -> int:
-        """COMMAND_LONG, retried until its COMMAND_ACK; returns the MAV_RESULT."""
-        p = list(params) + [0.0] * (7 - len(params))
-        for attempt in range(retries):
-            self.send(self.mav.command_long_encode(1, AUTOPILOT_COMPONENT, command, attempt, *p))
-            try:
-                ack = self.wait_message("COMMAND_ACK", timeout_s / retries, condition=lambda m: m.command == command)
-                return ack.result
-            except LinkTimeout:
-                continue
-        raise LinkTimeout(f"no COMMAND_ACK for command {command}")
+        """COMMAND_LONG, retried until its COMMAND_ACK; returns the MAV_RESULT (VehicleClient.command)."""
+        with self.client() as c:
+            return c.command(command, *params, timeout_s=timeout_s, retries=retries)
 
     def wait_autopilot(self, timeout_s: float = 30.0) -> None:
         self.wait(lambda: self.get("HEARTBEAT"), timeout_s, "the autopilot's heartbeat")

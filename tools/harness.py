@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT, GroundStation
+from .udpproxy import UdpProxy
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -93,6 +94,7 @@ class Rig:
         self.sitl_stats: dict = {}
         self._own_affinity: set | None = None
         self._stderr_text: dict[int, str] = {}
+        self._stdout_text: dict[int, str] = {}
         self._tmp = None
         if options.state_dir is None:
             self._tmp = tempfile.TemporaryDirectory(prefix="auv-state-")
@@ -122,7 +124,7 @@ class Rig:
         return subprocess.Popen([sys.executable, "-m", module, *args], env=env,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
-    def start(self) -> "Rig":
+    def start(self) -> Rig:
         o = self.options
         sitl_args = ["--vehicle", o.vehicle, "--sim", f"127.0.0.1:{self.sim_port}",
                      "--monitor", f"127.0.0.1:{self.gcs.port}", "--seed", str(o.seed), "--json", *o.sitl_args]
@@ -173,7 +175,7 @@ class Rig:
                 pass
         return self.autopilot
 
-    def __enter__(self) -> "Rig":
+    def __enter__(self) -> Rig:
         return self.start()
 
     def __exit__(self, *exc) -> None:
@@ -206,14 +208,24 @@ class Rig:
                 raise TimeoutError("sitl did not finish")
             self.gcs.poll(0.05)
         self.gcs.poll(0.1)
-        out = self.sitl.stdout.read()
-        for line in reversed(out.strip().splitlines()):
+        self.sitl_stats = self.child_json("sitl")
+        return self.sitl_stats
+
+    def child_json(self, name: str) -> dict:
+        """The last JSON line an exited child printed (sitl --json, autopilot --stats-json); {} if none."""
+        p = self.sitl if name == "sitl" else self.autopilot
+        if p is None or p.stdout is None or p.poll() is None:
+            return {}
+        if p.pid not in self._stdout_text:
+            self._stdout_text[p.pid] = p.stdout.read()
+        for line in reversed(self._stdout_text[p.pid].strip().splitlines()):
             try:
-                self.sitl_stats = json.loads(line)
-                break
+                out = json.loads(line)
             except ValueError:
                 continue
-        return self.sitl_stats
+            if isinstance(out, dict):
+                return out
+        return {}
 
     def stop(self) -> None:
         for p in (self.autopilot, self.sitl):
@@ -261,3 +273,43 @@ class Rig:
             if time.monotonic() > deadline:
                 raise TimeoutError("the autopilot refused to arm: " + "; ".join(self.gcs.statustexts[-3:]))
             self.gcs.poll(0.05)
+
+
+class ProxiedRig(Rig):
+    """A Rig whose autopilot reaches sitl and/or the ground station through UdpProxy impairments."""
+
+    def __init__(self, options: RigOptions, sim_link: tuple | None = None, gcs_link: tuple | None = None,
+                 proxy_seed: int = 0, max_wall_s: float = 600.0):
+        super().__init__(options)
+        self.sim_proxy = self.gcs_proxy = None
+        if sim_link is not None:
+            self.sim_proxy = UdpProxy(("127.0.0.1", 0), ("127.0.0.1", self.sim_port), sim_link[0], sim_link[1],
+                                      seed=proxy_seed, max_wall_s=max_wall_s)
+        if gcs_link is not None:
+            # up: autopilot -> ground station (telemetry, acks); down: ground station -> autopilot (commands)
+            self.gcs_proxy = UdpProxy(("127.0.0.1", 0), ("127.0.0.1", self.gcs.port), gcs_link[0], gcs_link[1],
+                                      seed=proxy_seed + 1, max_wall_s=max_wall_s)
+
+    def _python(self, module: str, args: list[str]):
+        if module == "autopilot":
+            args = list(args)
+            for flag, proxy in (("--sim", self.sim_proxy), ("--gcs", self.gcs_proxy)):
+                if proxy is not None:
+                    i = args.index(flag)
+                    args[i + 1] = f"127.0.0.1:{proxy.port}"
+        return super()._python(module, args)
+
+    def start(self) -> ProxiedRig:
+        for p in (self.sim_proxy, self.gcs_proxy):
+            if p is not None:
+                p.start()
+        return super().start()
+
+    def stop(self) -> None:
+        super().stop()
+        for p in (self.sim_proxy, self.gcs_proxy):
+            if p is not None:
+                p.close()
+
+    def link_stats(self) -> dict:
+        return {name: p.stats() for name, p in (("sim", self.sim_proxy), ("gcs", self.gcs_proxy)) if p is not None}

@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 from dataclasses import dataclass, field
 from typing import Sequence
@@ -39,6 +38,8 @@ from autopilot.adaptive.batch import (DEFAULT_DELAYS, DelayScan, ModelFit, fit_a
 from autopilot.adaptive.buoyancy import BuoyancyEstimate, residual_buoyancy
 from autopilot.adaptive.models import DEG_PER_RAD
 from autopilot.adaptive.telemetry import U_DEP, U_HDG
+
+from .tlog import tlog_messages
 
 LOOPS = ("heading", "depth")
 METHOD_TITLES = {
@@ -145,35 +146,21 @@ class LogSeries:
 
 def read_tlog(path: str) -> LogSeries:
     """The series ident needs from a .tlog (times in s)."""
-    if not os.path.exists(path):
-        raise FileNotFoundError(f"no such log: {path}")
-    from pymavlink import mavutil
-    if not mavutil.mavlink20():
-        # the autopilot logs MAVLink 2; the v1 parser would skip its frames
-        os.environ["MAVLINK20"] = "1"
-        mavutil.set_dialect(mavutil.current_dialect)
-    mlog = mavutil.mavlink_connection(path, dialect="common")
     att, gpi, uh, ud = [], [], [], []
-    try:
-        while True:
-            m = mlog.recv_match(type=["ATTITUDE", "GLOBAL_POSITION_INT", "NAMED_VALUE_FLOAT"])
-            if m is None:
-                break
-            times = (getattr(m, "time_boot_ms", 0) / 1000.0, float(getattr(m, "_timestamp", 0.0)))
-            kind = m.get_type()
-            if kind == "ATTITUDE":
-                att.append((*times, m.yaw, m.yawspeed))
-            elif kind == "GLOBAL_POSITION_INT":
-                gpi.append((*times, -m.relative_alt / 1000.0, m.vz / 100.0))
-            else:
-                name = m.name.decode() if isinstance(m.name, bytes) else m.name
-                name = name.rstrip("\x00")
-                if name == U_HDG:
-                    uh.append((*times, m.value))
-                elif name == U_DEP:
-                    ud.append((*times, m.value))
-    finally:
-        mlog.close()
+    for m in tlog_messages(path, ["ATTITUDE", "GLOBAL_POSITION_INT", "NAMED_VALUE_FLOAT"]):
+        times = (getattr(m, "time_boot_ms", 0) / 1000.0, float(getattr(m, "_timestamp", 0.0)))
+        kind = m.get_type()
+        if kind == "ATTITUDE":
+            att.append((*times, m.yaw, m.yawspeed))
+        elif kind == "GLOBAL_POSITION_INT":
+            gpi.append((*times, -m.relative_alt / 1000.0, m.vz / 100.0))
+        else:
+            name = m.name.decode() if isinstance(m.name, bytes) else m.name
+            name = name.rstrip("\x00")
+            if name == U_HDG:
+                uh.append((*times, m.value))
+            elif name == U_DEP:
+                ud.append((*times, m.value))
 
     # one time base for the whole log: the autopilot's boot time (simulated time in lockstep runs)
     # unless no message carries it, then the tlog's receive stamps

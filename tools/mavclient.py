@@ -30,6 +30,7 @@ from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")          # before mavutil: MAVLink 2 (mission_type, extensions)
 
+from autopilot.mission.store import format_wpl  # noqa: E402
 from autopilot.params import from_real32  # noqa: E402
 from pymavlink import mavutil, mavwp  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mavlink  # noqa: E402
@@ -140,6 +141,15 @@ class VehicleClient:
         self.statustexts: list[tuple[int, str]] = []      # (severity, text)
         self.heartbeat_at: float | None = None
         self._last_gcs_heartbeat = 0.0
+
+    def close(self) -> None:
+        self.link.close()
+
+    def __enter__(self) -> VehicleClient:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     # -- receiving ---------------------------------------------------------
     def _from_vehicle(self, msg) -> bool:
@@ -350,17 +360,7 @@ class VehicleClient:
     def mission_download(self, mission_type: int = mavlink.MAV_MISSION_TYPE_MISSION,
                          timeout_s: float = 1.5, retries: int = 5) -> list:
         """The vehicle's mission as MISSION_ITEM messages with float degrees (mavwp's form)."""
-        self.link.flush()
-        req_list = self.mav.mission_request_list_encode(self.target_system, self.target_component, mission_type)
-        count = None
-        for _ in range(retries + 1):
-            self.link.send(req_list)
-            msg = self.wait("MISSION_COUNT", timeout_s, lambda m: getattr(m, "mission_type", 0) == mission_type)
-            if msg is not None:
-                count = msg.count
-                break
-        if count is None:
-            raise NoVehicle("mission download: no MISSION_COUNT")
+        count = self._request_count(mission_type, timeout_s, retries, "mission download")
         items = []
         misses = 0
         while len(items) < count:
@@ -381,6 +381,26 @@ class VehicleClient:
         self.link.send(self.mav.mission_ack_encode(self.target_system, self.target_component,
                                                    mavlink.MAV_MISSION_ACCEPTED, mission_type))
         return items
+
+    def _request_count(self, mission_type: int, timeout_s: float, retries: int, what: str) -> int:
+        """MISSION_REQUEST_LIST, resent until a MISSION_COUNT: the count (the transfer is then open)."""
+        self.link.flush()
+        req_list = self.mav.mission_request_list_encode(self.target_system, self.target_component, mission_type)
+        for _ in range(retries + 1):
+            self.link.send(req_list)
+            msg = self.wait("MISSION_COUNT", timeout_s, lambda m: getattr(m, "mission_type", 0) == mission_type)
+            if msg is not None:
+                return msg.count
+        raise NoVehicle(f"{what}: no MISSION_COUNT")
+
+    def mission_count(self, mission_type: int = mavlink.MAV_MISSION_TYPE_MISSION, timeout_s: float = 1.0,
+                      retries: int = 5) -> int:
+        """How many items the vehicle holds: MISSION_REQUEST_LIST -> MISSION_COUNT, then the download
+        is cancelled (MISSION_ACK OPERATION_CANCELLED), as QGC does when it only wants the count."""
+        count = self._request_count(mission_type, timeout_s, retries, "mission count")
+        self.link.send(self.mav.mission_ack_encode(self.target_system, self.target_component,
+                                                   mavlink.MAV_MISSION_OPERATION_CANCELLED, mission_type))
+        return count
 
     def mission_clear(self, mission_type: int = mavlink.MAV_MISSION_TYPE_MISSION, timeout_s: float = 3.0) -> None:
         self.link.flush()
@@ -439,26 +459,17 @@ def load_mission_file(path: str | os.PathLike) -> list:
     return [loader.wp(i) for i in range(loader.count())]
 
 
-def _num(v: float) -> str:
-    v = float(v)
-    return str(int(v)) if v.is_integer() and abs(v) < 2**53 else repr(v)
-
-
 def save_mission_file(path: str | os.PathLike, items) -> None:
-    """A ``.plan`` path gets QGroundControl's plan (tools/qgcplan.py); any other QGC WPL 110, mavwp's
-    column layout, with every digit (mavwp.save's %f keeps 6 decimals: 0.1 m)."""
+    """A ``.plan`` path gets QGroundControl's plan (tools/qgcplan.py); any other QGC WPL 110 in mavwp's
+    column layout, renumbered from 0 as mavwp does, with every digit (mavwp.save's %f keeps 6
+    decimals: 0.1 m); the text is the one WPL writer's (autopilot/mission/store.py)."""
     if Path(path).suffix.lower() == ".plan":
         save_plan(path, items)
         return
     loader = mavwp.MAVWPLoader()
     for it in items:
         loader.add(it)
-    lines = ["QGC WPL 110"]
-    for w in loader.wpoints:
-        lines.append("\t".join([str(w.seq), str(w.current), str(w.frame), str(w.command),
-                                *(_num(v) for v in (w.param1, w.param2, w.param3, w.param4, w.x, w.y, w.z)),
-                                str(w.autocontinue)]))
-    Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
+    Path(path).write_text(format_wpl(loader.wpoints), encoding="utf-8")
 
 
 def mission_item(seq: int, command: int, lat_deg: float = 0.0, lon_deg: float = 0.0, z_m: float = 0.0,
@@ -467,3 +478,9 @@ def mission_item(seq: int, command: int, lat_deg: float = 0.0, lon_deg: float = 
     """A MISSION_ITEM (float degrees), for building missions in code."""
     return mavlink.MAVLink_mission_item_message(0, 0, seq, frame, command, current, autocontinue, *params,
                                                 lat_deg, lon_deg, z_m, 0)
+
+
+def waypoints(n: int, depth_m: float = 5.0, lat_deg: float = 63.44, lon_deg: float = 10.40) -> list:
+    """A test mission: ``n`` NAV_WAYPOINTs 10 m apart northwards at ``depth_m`` (2 m acceptance radius)."""
+    return [mission_item(seq, mavlink.MAV_CMD_NAV_WAYPOINT, lat_deg + seq * 9e-5, lon_deg, -depth_m,
+                         params=(0.0, 2.0, 0.0, math.nan), current=int(seq == 0)) for seq in range(n)]

@@ -33,11 +33,11 @@ os.environ.setdefault("MAVLINK20", "1")          # before mavutil: the autopilot
 
 from autopilot.guidance.executor import PARAMS as GUIDANCE_PARAMS  # noqa: E402
 from autopilot.guidance.geo import LocalFrame  # noqa: E402
-from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mavlink  # noqa: E402
 
 from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT  # noqa: E402
 from .harness import quat_yaw_rad  # noqa: E402
+from .tlog import tlog_messages  # noqa: E402
 
 FIGURES = ("depth", "heading", "track", "thrusters", "models")
 MODEL_ROWS = (("tau (s)", "TAU"), ("K", "K"), ("d", "D"), ("validity", "VAL"))
@@ -91,41 +91,37 @@ def read_run(path: str | os.PathLike) -> RunLog:
     run = RunLog()
     t_ap = 0.0                                    # the autopilot's latest time: for messages without one
     consumed = 0
-    log = mavutil.mavlink_connection(str(path), dialect="ardupilotmega")
-    try:
-        while (m := log.recv_match(blocking=False)) is not None:
-            consumed += 8 + len(m.get_msgbuf())
-            kind, comp = m.get_type(), m.get_srcComponent()
-            if kind == "HIL_STATE_QUATERNION" and comp == SITL_COMPONENT:
-                t = m.time_usec * 1e-6
-                run.add("truth", t, -m.alt / 1000.0, math.degrees(quat_yaw_rad(m.attitude_quaternion)) % 360.0,
-                        m.lat * 1e-7, m.lon * 1e-7)
-            elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
-                run.add_waypoint(m, 1e-7 if kind == "MISSION_ITEM_INT" else 1.0)
-            elif comp != AUTOPILOT_COMPONENT:
-                continue
-            elif kind == "GLOBAL_POSITION_INT":
-                t_ap = m.time_boot_ms / 1000.0
-                run.add("estimate", t_ap, -m.relative_alt / 1000.0, m.lat * 1e-7, m.lon * 1e-7)
-            elif kind == "ATTITUDE":
-                t_ap = m.time_boot_ms / 1000.0
-                run.add("heading_estimate", t_ap, math.degrees(m.yaw) % 360.0)
-            elif kind == "NAMED_VALUE_FLOAT":
-                t_ap = m.time_boot_ms / 1000.0
-                run.add(_text(m.name), t_ap, m.value)
-            elif kind == "SERVO_OUTPUT_RAW":
-                pwm = [getattr(m, f"servo{k}_raw") for k in range(1, 17)]
-                run.add("servo", m.time_usec * 1e-6, *pwm)
-            elif kind == "HOME_POSITION":
-                run.home = (m.latitude * 1e-7, m.longitude * 1e-7)
-            elif kind == "PARAM_VALUE" and _text(m.param_id) == "WPNAV_RADIUS":
-                run.wpnav_radius_m = float(m.param_value)
-            elif kind == "STATUSTEXT" and m.severity <= mavlink.MAV_SEVERITY_WARNING:
-                text = _text(m.text)
-                if not text.startswith("PreArm"):
-                    run.marks.append((t_ap, text))
-    finally:
-        log.close()
+    for m in tlog_messages(path, dialect="ardupilotmega"):
+        consumed += 8 + len(m.get_msgbuf())
+        kind, comp = m.get_type(), m.get_srcComponent()
+        if kind == "HIL_STATE_QUATERNION" and comp == SITL_COMPONENT:
+            t = m.time_usec * 1e-6
+            run.add("truth", t, -m.alt / 1000.0, math.degrees(quat_yaw_rad(m.attitude_quaternion)) % 360.0,
+                    m.lat * 1e-7, m.lon * 1e-7)
+        elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
+            run.add_waypoint(m, 1e-7 if kind == "MISSION_ITEM_INT" else 1.0)
+        elif comp != AUTOPILOT_COMPONENT:
+            continue
+        elif kind == "GLOBAL_POSITION_INT":
+            t_ap = m.time_boot_ms / 1000.0
+            run.add("estimate", t_ap, -m.relative_alt / 1000.0, m.lat * 1e-7, m.lon * 1e-7)
+        elif kind == "ATTITUDE":
+            t_ap = m.time_boot_ms / 1000.0
+            run.add("heading_estimate", t_ap, math.degrees(m.yaw) % 360.0)
+        elif kind == "NAMED_VALUE_FLOAT":
+            t_ap = m.time_boot_ms / 1000.0
+            run.add(_text(m.name), t_ap, m.value)
+        elif kind == "SERVO_OUTPUT_RAW":
+            pwm = [getattr(m, f"servo{k}_raw") for k in range(1, 17)]
+            run.add("servo", m.time_usec * 1e-6, *pwm)
+        elif kind == "HOME_POSITION":
+            run.home = (m.latitude * 1e-7, m.longitude * 1e-7)
+        elif kind == "PARAM_VALUE" and _text(m.param_id) == "WPNAV_RADIUS":
+            run.wpnav_radius_m = float(m.param_value)
+        elif kind == "STATUSTEXT" and m.severity <= mavlink.MAV_SEVERITY_WARNING:
+            text = _text(m.text)
+            if not text.startswith("PreArm"):
+                run.marks.append((t_ap, text))
     size = path.stat().st_size
     if consumed < size:
         last = max((rows[-1][0] for rows in run.rows.values() if rows), default=0.0)

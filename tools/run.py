@@ -155,14 +155,14 @@ def _dispatch(args) -> int:
     if args.mission or args.scenario in mission_run.builtin_scenarios():
         return mission_run.main(args)
     if args.scenario:
-        from . import scenario
+        from .scenario.cli import main as run_scenario_cli
         forwarded = [args.scenario, "--tlog", args.tlog] + (["--json"] if args.json else [])
         forwarded += ["--seed", str(args.given_seed)] if args.given_seed is not None else []
         forwarded += ["--perturb", mission_run.run_perturb_text(args)] if args.perturb is not None else []
         forwarded += ["--current", args.current] if args.current else []
         for pair in args.param or []:
             forwarded += ["--param", pair]
-        return scenario.main(forwarded)
+        return run_scenario_cli(forwarded)
     try:
         summary = run(args)
     except (RuntimeError, TimeoutError, OSError) as exc:

@@ -85,16 +85,11 @@ def execute(task: dict) -> dict:
 
 def drawn_plant(tlog) -> dict:
     """The plant sitl drew (--perturb), as it logged it: its NAMED_VALUE_FLOAT messages in the tlog."""
-    from pymavlink import mavutil
-
     from ..gcs import SITL_COMPONENT
+    from ..tlog import tlog_messages
 
-    log = mavutil.mavlink_connection(str(tlog), dialect="common")
-    out = {}
-    while (msg := log.recv_match(type="NAMED_VALUE_FLOAT")) is not None:
-        if msg.get_srcComponent() == SITL_COMPONENT:
-            out[msg.name] = msg.value
-    return out
+    return {m.name: m.value for m in tlog_messages(tlog, "NAMED_VALUE_FLOAT")
+            if m.get_srcComponent() == SITL_COMPONENT}
 
 
 def _child_main(argv: list[str]) -> int:

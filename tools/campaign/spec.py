@@ -27,7 +27,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..scenario import ScenarioError, _Reader, load_scenario, load_yaml_lines, resolve
+from ..scenario.schema import Reader, ScenarioError, load_scenario, load_yaml_lines, resolve
 
 KEYS = {"name", "scenario", "seeds", "plant", "current", "params", "time_limit_s"}
 DEFAULT_TIME_LIMIT_S = 1800.0
@@ -155,12 +155,12 @@ def load_campaign(path) -> Campaign:
     """Parse and check a campaign file; SpecError names the bad line. Nothing runs."""
     path = Path(path)
     try:
-        return _campaign(path, _Reader(path), load_yaml_lines(path))
+        return _campaign(path, Reader(path), load_yaml_lines(path))
     except ScenarioError as exc:
         raise SpecError(str(exc)) from None
 
 
-def _campaign(path: Path, r: _Reader, doc) -> Campaign:
+def _campaign(path: Path, r: Reader, doc) -> Campaign:
     r.mapping(doc, "the campaign", 1, KEYS)
     for key in ("scenario", "seeds"):
         if key not in doc:
