@@ -19,9 +19,9 @@ from autopilot.app import all_param_defs
 from autopilot.coordination.modes import ALT_HOLD, AUTO, MANUAL
 from autopilot.mission.store import read_wpl
 from autopilot.params import ParamRegistry, read_param_file
-from tools.gcs import AUTOPILOT_COMPONENT, GroundStation, LinkTimeout
+from tools.gcs import AUTOPILOT_COMPONENT, GroundStation
 from tools.harness import REPO, Rig, RigOptions, free_udp_port
-from tools.scenario import mission_count, param_get, param_set, upload_mission, waypoints
+from tools.mavclient import NoVehicle, Refused, waypoints
 
 
 def _schedule(tmp: Path, entries) -> str:
@@ -66,8 +66,9 @@ def test_autopilot_killed_and_restarted_mid_mission(tmp_path):
     with Rig(opts) as rig:
         gcs = rig.gcs
         rig.arm_when_ready(timeout_s=60)
-        assert upload_mission(gcs, waypoints(4, depth_m=2.0)) == mavlink.MAV_MISSION_ACCEPTED
-        assert param_set(gcs, "FS_DEPTH_MAX", 8.0)[0]
+        with gcs.client() as client:
+            client.mission_upload(waypoints(4, depth_m=2.0))          # Refused unless MAV_MISSION_ACCEPTED
+            assert client.param_set("FS_DEPTH_MAX", 8.0) == 8.0
         assert gcs.set_mode(AUTO) == mavlink.MAV_RESULT_ACCEPTED
         t_auto = rig.sim_time_s()                       # (the plant runs on while the commands go through)
         rig.run_until(t_auto + 25.0, wall_timeout_s=120)
@@ -84,8 +85,9 @@ def test_autopilot_killed_and_restarted_mid_mission(tmp_path):
         rig.restart_autopilot()
         hb = gcs.wait_message("HEARTBEAT", 60)          # a new one: the old process is dead
         assert not _armed(hb) and hb.custom_mode == MANUAL
-        assert param_get(gcs, "FS_DEPTH_MAX") == 8.0
-        assert mission_count(gcs) == 4
+        with gcs.client() as client:
+            assert client.param_get("FS_DEPTH_MAX") == 8.0
+            assert client.mission_count() == 4
         rig.arm_when_ready(timeout_s=60)
         # Navigation has just initialised on a moving vehicle (it was flying AUTO when it died): the
         # first seconds may still refuse a depth mode while the estimate settles. Ask as an operator would.
@@ -121,8 +123,9 @@ def _client(gcs: GroundStation, stop: threading.Event) -> None:
         gcs.send(gcs.mav.command_long_encode(1, AUTOPILOT_COMPONENT, mavlink.MAV_CMD_PREFLIGHT_STORAGE, 0,
                                              1, -1, 0, 0, 0, 0, 0))     # write the parameters, leave the mission
         try:
-            upload_mission(gcs, waypoints(MISSION_SIZES[k % 2], depth_m=3.0), timeout_s=1.0, silence_s=0.2)
-        except (OSError, LinkTimeout):
+            with gcs.client() as client:
+                client.mission_upload(waypoints(MISSION_SIZES[k % 2], depth_m=3.0), timeout_s=0.2, retries=4)
+        except (OSError, NoVehicle, Refused):
             pass
         k += 1
 
@@ -181,10 +184,11 @@ def test_sigkill_of_the_autopilot_while_it_saves_leaves_old_or_new_files(tmp_pat
                 if round_:
                     # what the last round left is what this start loaded
                     pair, n = _check_state(state)
-                    if pair is not None and pair[0] is not None:
-                        assert param_get(gcs, "DEP_KP") == pair[0]
-                    if n is not None:
-                        assert mission_count(gcs) == n
+                    with gcs.client() as c:
+                        if pair is not None and pair[0] is not None:
+                            assert c.param_get("DEP_KP", timeout_s=3.0, retries=5) == pair[0]
+                        if n is not None:
+                            assert c.mission_count() == n
                 before = {name: _inode(state / name) for name in ("params.param", "mission.waypoints")}
                 stop = threading.Event()
                 client = threading.Thread(target=_client, args=(gcs, stop), daemon=True)

@@ -1,6 +1,6 @@
 """Fuzzing both autopilot ports (bounded: a few thousand datagrams each, seconds of wall time).
 
-The campaign (tools/bench/robustness.fuzz_campaign) arms, holds 5 m in ALT_HOLD,
+The campaign (tools/bench/fuzz.fuzz_campaign) arms, holds 5 m in ALT_HOLD,
 then sends random bytes, truncated / oversized / bad-CRC frames, unknown
 message ids and well-formed messages with hostile values to the ground-station
 port and to the sim-link socket (impersonating sitl)."""
@@ -10,7 +10,7 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from tools.bench.robustness import KINDS, Fuzzer, fuzz_campaign
+from tools.bench.fuzz import KINDS, Fuzzer, fuzz_campaign
 
 
 @pytest.fixture(scope="module")
@@ -46,6 +46,11 @@ def test_what_it_dropped_is_counted(campaign):
     assert campaign["sys_status_drop_count"] > 0
     # Forged sensor frames stamped in the past or far in the future are refused, not flown.
     assert campaign["refused_frames"] > 10
+
+
+def test_the_bench_judges_it_as_this_test_does(campaign):
+    # campaign["failures"] is what `auv bench robustness` counts against ``ok``: every check above.
+    assert campaign["failures"] == []
 
 
 def test_the_fuzzer_is_seeded_and_covers_every_kind():

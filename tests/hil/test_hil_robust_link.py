@@ -10,7 +10,8 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from tools.harness import REPO, RigOptions
-from tools.scenario import ProxiedRig, mission_count, param_get, param_set, upload_mission, waypoints
+from tools.harness import ProxiedRig
+from tools.mavclient import Refused, waypoints
 from tools.udpproxy import Impairment, UdpProxy
 
 
@@ -181,19 +182,20 @@ def test_commands_params_and_missions_get_through_20_percent_loss_on_the_gcs_lin
             gcs.poll(0.05)
         mode = gcs.command(mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 2,
                            timeout_s=5, retries=10)
-        ok, text = param_set(gcs, "DH_DEPTH_M", 4.0, timeout_s=5, retries=10)
-        refused, _ = param_set(gcs, "DH_DEPTH_M", -3.0, timeout_s=5, retries=10)        # out of range
-        value = param_get(gcs, "DH_DEPTH_M", timeout_s=5, retries=10)
-        ack = upload_mission(gcs, waypoints(8), timeout_s=60)
-        count = mission_count(gcs, timeout_s=5, retries=10)
+        with gcs.client() as client:
+            stored = client.param_set("DH_DEPTH_M", 4.0, timeout_s=5, retries=10)
+            with pytest.raises(Refused, match="refused"):
+                client.param_set("DH_DEPTH_M", -3.0, timeout_s=5, retries=10)            # out of range
+            value = client.param_get("DH_DEPTH_M", timeout_s=5, retries=10)
+            client.mission_upload(waypoints(8), timeout_s=0.5, retries=40)    # Refused unless ACCEPTED
+            count = client.mission_count(timeout_s=0.5, retries=10)
         rig.run_until(30.0, wall_timeout_s=120)
         stats = rig.wait_sitl(timeout_s=120)
         hb = gcs.wait_message("HEARTBEAT", 15)                   # generous: a loaded machine is slow
     assert mode == mavlink.MAV_RESULT_ACCEPTED
     assert hb.custom_mode == 2 and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
-    assert ok, text
-    assert not refused and value == pytest.approx(4.0)
-    assert ack == mavlink.MAV_MISSION_ACCEPTED and count == 8
+    assert stored == value == pytest.approx(4.0)
+    assert count == 8
     link = rig.link_stats()["gcs"]
     assert link["up"]["dropped"] > 10 and link["down"]["dropped"] >= 1
     assert stats["lockstep_timeouts"] == 0

@@ -11,7 +11,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.links.udp import SIGNING_EPOCH_S, MavlinkUdp, load_signing_key
 from tools.gcs import GroundStation, LinkTimeout
 from tools.harness import Rig, RigOptions
-from tools.scenario import mission_count, param_get, param_set, upload_mission, waypoints
+from tools.mavclient import waypoints
 
 KEY = hashlib.sha256(b"auvpilot test key").digest()
 OTHER_KEY = hashlib.sha256(b"not the key").digest()
@@ -142,11 +142,12 @@ def test_signed_ground_station_commands_unsigned_one_cannot(tmp_path):
             gs.send(gs.mav.param_set_encode(1, 1, b"DH_DEPTH_M", 9.0, mavlink.MAV_PARAM_TYPE_REAL32))
             gs.send(gs.mav.mission_count_encode(1, 1, 3, 0))
         rig.gcs.poll(0.3)
-        assert param_get(rig.gcs, "DH_DEPTH_M") == pytest.approx(5.0)
-        assert mission_count(rig.gcs) == 0
-        assert param_set(rig.gcs, "DH_DEPTH_M", 4.0)[0]
-        assert upload_mission(rig.gcs, waypoints(3)) == mavlink.MAV_MISSION_ACCEPTED
-        assert mission_count(rig.gcs) == 3
+        with rig.gcs.client() as client:
+            assert client.param_get("DH_DEPTH_M") == pytest.approx(5.0)
+            assert client.mission_count() == 0
+            assert client.param_set("DH_DEPTH_M", 4.0) == 4.0
+            client.mission_upload(waypoints(3))                       # Refused unless MAV_MISSION_ACCEPTED
+            assert client.mission_count() == 3
         for gs in (intruder, wrong):
             assert gs.poll(0.2) == 0                                  # heard nothing: not a peer
         # An unsigned heartbeat is admitted: the watcher is learned and gets (signed) telemetry.

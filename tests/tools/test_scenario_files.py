@@ -1,4 +1,4 @@
-"""Scenario files (tools/scenario.py): the shipped dive-hold, bad files, failing criteria."""
+"""Scenario files (tools/scenario/): the shipped dive-hold, bad files, failing criteria."""
 
 import json
 import subprocess
@@ -8,7 +8,8 @@ import textwrap
 import pytest
 
 from tools.harness import REPO
-from tools.scenario import SCENARIO_DIR, ScenarioError, load_scenario, run_scenario
+from tools.files import SCENARIO_DIR
+from tools.scenario import ScenarioError, load_scenario, run_scenario
 
 
 def test_dive_hold_scenario_passes(tmp_path):

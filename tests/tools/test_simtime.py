@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import time
 
-from pymavlink import mavutil
-
-from tools import scenario
+from tools.scenario import run as scenario
 from tools.harness import Rig, RigOptions
 from tools.mavclient import VehicleClient
 from tools.scenarios_lawnmower import run_lawnmower
 from tools.simtime import START_HELD, SimClock
+from tools.tlog import tlog_messages
 
 DIVE = """\
 name: actions-dive
@@ -34,25 +33,20 @@ pass:
 
 def truth_log(tlog) -> list[bytes]:
     """sitl's ground truth in a tlog: each HIL_STATE_QUATERNION's payload, bit for bit."""
-    m = mavutil.mavlink_connection(str(tlog), dialect="common")
-    out = []
-    while (msg := m.recv_match(type="HIL_STATE_QUATERNION")) is not None:
-        if msg.get_srcComponent() == 200:
-            out.append(bytes(msg.get_payload()))
-    return out
+    return [bytes(m.get_payload()) for m in tlog_messages(tlog, "HIL_STATE_QUATERNION") if m.get_srcComponent() == 200]
 
 
 def test_a_scenario_run_twice_gives_the_same_truth_bit_for_bit(tmp_path, monkeypatch):
     path = tmp_path / "dive.yaml"
     path.write_text(DIVE)
     first = scenario.run_scenario(path, tlog=tmp_path / "a.tlog", seed=3)
-    perform = scenario._perform
+    perform = scenario.perform
 
     def slow_perform(rig, action, clock):
         time.sleep(0.4)                      # a loaded ground station: ~10-40 simulated s at lockstep speed
         return perform(rig, action, clock)
 
-    monkeypatch.setattr(scenario, "_perform", slow_perform)
+    monkeypatch.setattr(scenario, "perform", slow_perform)
     second = scenario.run_scenario(path, tlog=tmp_path / "b.tlog", seed=3)
     assert first["ok"] and second["ok"], (first["failures"], second["failures"])
     assert [a["done_at_s"] for a in first["actions"]] == [a["done_at_s"] for a in second["actions"]]

@@ -12,7 +12,7 @@ at its sim-link socket. Kinds (``KINDS``):
 - ``none``: nothing (the baseline window, measured in the same run);
 - ``heartbeats``: GCS heartbeats from 50 systems (ids 200-249);
 - ``garbage_gcs`` / ``garbage_sim``: random bytes, truncated, bad-CRC and unknown-id
-  frames (``tools.bench.robustness.Fuzzer``) at the GCS port / the sim socket.
+  frames (``tools.bench.fuzz.Fuzzer``) at the GCS port / the sim socket.
 
 Per flood (``flood_campaign``): the autopilot's cycle count over the flood from its
 ``--stats-json`` figures (snapshots on SIGUSR1), false failsafes (any "Failsafe:" /
@@ -58,7 +58,7 @@ TARGETS = {"cycle_ratio_realtime": 0.98, "cycle_ratio_lockstep": 1.0, "depth_dev
 def datagrams(kind: str, n: int = 512, seed: int = 0) -> list[bytes]:
     """``n`` datagrams of one flood kind (sequence numbers run on, as a real sender's do)."""
     if kind.startswith("garbage_"):
-        from tools.bench.robustness import Fuzzer
+        from tools.bench.fuzz import Fuzzer
 
         fz = Fuzzer(kind.split("_", 1)[1], seed)
         out = []
