@@ -28,13 +28,21 @@ import argparse
 import json
 import math
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 
-from autopilot.adaptive.batch import (DEFAULT_DELAYS, DelayScan, ModelFit, fit_angle_arx, fit_angle_arx2b,
-                                      fit_output_error, fit_rate_arx, scan_delays)
+from autopilot.adaptive.batch import (
+    DEFAULT_DELAYS,
+    DelayScan,
+    ModelFit,
+    fit_angle_arx,
+    fit_angle_arx2b,
+    fit_output_error,
+    fit_rate_arx,
+    scan_delays,
+)
 from autopilot.adaptive.buoyancy import BuoyancyEstimate, residual_buoyancy
 from autopilot.adaptive.models import DEG_PER_RAD
 from autopilot.adaptive.telemetry import U_DEP, U_HDG

@@ -31,9 +31,10 @@ import numpy as np
 
 os.environ.setdefault("MAVLINK20", "1")          # before mavutil: the autopilot logs MAVLink 2
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink  # noqa: E402
+
 from autopilot.guidance.executor import PARAMS as GUIDANCE_PARAMS  # noqa: E402
 from autopilot.guidance.geo import LocalFrame  # noqa: E402
-from pymavlink.dialects.v20 import ardupilotmega as mavlink  # noqa: E402
 
 from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT  # noqa: E402
 from .harness import quat_yaw_rad  # noqa: E402

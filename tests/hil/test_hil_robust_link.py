@@ -9,8 +9,7 @@ import time
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from tools.harness import REPO, RigOptions
-from tools.harness import ProxiedRig
+from tools.harness import REPO, ProxiedRig, RigOptions
 from tools.mavclient import Refused, waypoints
 from tools.udpproxy import Impairment, UdpProxy
 
@@ -28,7 +27,7 @@ def _collect(sock, until_quiet_s=0.3):
     while True:
         try:
             got.append(sock.recvfrom(65535)[0])
-        except socket.timeout:
+        except TimeoutError:
             return got
 
 
@@ -120,7 +119,7 @@ def test_command_line_forwards_and_prints_counts():
         try:
             got.append(server.recvfrom(100)[0])
             break
-        except socket.timeout:
+        except TimeoutError:
             continue
     out, _ = p.communicate(timeout=20)
     import json

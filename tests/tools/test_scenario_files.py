@@ -7,8 +7,8 @@ import textwrap
 
 import pytest
 
-from tools.harness import REPO
 from tools.files import SCENARIO_DIR
+from tools.harness import REPO
 from tools.scenario import ScenarioError, load_scenario, run_scenario
 
 

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import time
 
-from tools.scenario import run as scenario
 from tools.harness import Rig, RigOptions
 from tools.mavclient import VehicleClient
+from tools.scenario import run as scenario
 from tools.scenarios_lawnmower import run_lawnmower
 from tools.simtime import START_HELD, SimClock
 from tools.tlog import tlog_messages
