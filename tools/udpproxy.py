@@ -123,7 +123,7 @@ class UdpProxy:
         return self.address[1]
 
     # -- control ------------------------------------------------------------
-    def start(self) -> "UdpProxy":
+    def start(self) -> UdpProxy:
         self._thread = threading.Thread(target=self.run, name="udpproxy", daemon=True)
         self._thread.start()
         return self
@@ -139,7 +139,7 @@ class UdpProxy:
         for s in [self.sock, *self._upstream.values()]:
             s.close()
 
-    def __enter__(self) -> "UdpProxy":
+    def __enter__(self) -> UdpProxy:
         return self.start()
 
     def __exit__(self, *exc) -> None:
@@ -269,7 +269,8 @@ class UdpProxy:
 
 
 # -- command line ---------------------------------------------------------------
-def _address(text: str) -> tuple[str, int]:
+def parse_address(text: str) -> tuple[str, int]:
+    """``HOST:PORT`` (or ``:PORT``, loopback) as a socket address; the tools' one parser of it."""
     host, _, port = text.rpartition(":")
     try:
         return host or "127.0.0.1", int(port)
@@ -292,8 +293,8 @@ def _pair(text: str) -> tuple[float, float]:
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m tools.udpproxy", description=__doc__.split("\n\n")[0])
-    p.add_argument("--listen", type=_address, required=True, help="HOST:PORT clients send to")
-    p.add_argument("--target", type=_address, required=True, help="HOST:PORT datagrams are forwarded to")
+    p.add_argument("--listen", type=parse_address, required=True, help="HOST:PORT clients send to")
+    p.add_argument("--target", type=parse_address, required=True, help="HOST:PORT datagrams are forwarded to")
     for name, hint in (("loss", "drop probability"), ("delay-ms", "one-way delay (ms)"),
                        ("jitter-ms", "extra uniform delay (ms)"), ("dup", "duplication probability"),
                        ("reorder", "reordering probability")):

@@ -44,15 +44,19 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from tools.bench.faults import announces
+from tools.udpproxy import parse_address
+
 KINDS = ("none", "param_set", "param_request_list", "request_message", "mission_request_list", "heartbeats",
          "garbage_gcs", "garbage_sim")
 FLOOD_PARAM = "MIS_TIMEOUT"          # harmless to the hold: the mission upload's re-request timeout
 FLOOD_VALUES = (1.5, 2.0)
 HOLD_DEPTH_M = 5.0
 MAX_DATAGRAMS = 5_000_000            # the sender's bound besides its time
-FAILSAFE_PREFIXES = ("Failsafe", "Thrust cut", "Sim link lost")
-GCS_LOST = "Failsafe: GCS lost"      # counted apart: see flood_campaign
-TARGETS = {"cycle_ratio_realtime": 0.98, "cycle_ratio_lockstep": 1.0, "depth_dev_m": 0.1, "recovery_s": 0.5, "memory_mb": 10.0}
+FAILSAFE_PREFIXES = ("Failsafe", "Thrust cut", "Sim link lost")   # any alarm at all
+GCS_LOST = "GCS lost"                # its label, counted apart: see flood_campaign
+TARGETS = {"cycle_ratio_realtime": 0.98, "cycle_ratio_lockstep": 1.0, "depth_dev_m": 0.1, "recovery_s": 0.5,
+           "memory_mb": 10.0}
 
 
 def datagrams(kind: str, n: int = 512, seed: int = 0) -> list[bytes]:
@@ -257,7 +261,7 @@ def flood_campaign(kinds=KINDS, seconds: float = 10.0, realtime: bool = False, g
             # GCS lost is apart: the flood fills the socket, and the kernel drops the real station's
             # heartbeats with the flood's datagrams (a true loss of that station's link), and on a
             # loaded machine the bench's own heartbeat can be late by seconds (seen in "none" windows).
-            false = [t for t in alarms if not t.startswith(GCS_LOST)]
+            false = [t for t in alarms if not announces(t, GCS_LOST)]
             row = {"kind": kind, "sent": sent["sent"], "send_rate_per_s": sent["rate_per_s"], "wall_s": wall,
                    "cycles": cycles, "resent_frames": resent, "cycle_ratio": ratio,
                    "lockstep_cycles_per_s": cycles / wall if not realtime else None,
@@ -311,13 +315,16 @@ def print_campaign(result: dict, out=sys.stdout) -> None:
     clock = "real time" if result["realtime"] else "lockstep"
     print(f"floods ({clock}, {result['seconds']:g} s each, one sender on loopback):", file=out)
     for r in result["floods"]:
-        extra = "" if result["realtime"] else f", {r['lockstep_cycles_per_s']:.0f} cycles/s, {r['resent_frames']} re-sent"
+        extra = ("" if result["realtime"]
+                 else f", {r['lockstep_cycles_per_s']:.0f} cycles/s, {r['resent_frames']} re-sent")
         print(f"  {r['kind']:<21} {r['send_rate_per_s']:>8.0f}/s sent: cycles {r['cycles']} ratio "
-              f"{r['cycle_ratio']:.3f}{extra}; autopilot CPU {r['autopilot_cpu_pct']:.0f} %; failsafes {len(r['false_failsafes'])} (+{r['gcs_lost']} GCS lost); depth dev "
+              f"{r['cycle_ratio']:.3f}{extra}; autopilot CPU {r['autopilot_cpu_pct']:.0f} %; failsafes "
+              f"{len(r['false_failsafes'])} (+{r['gcs_lost']} GCS lost); depth dev "
               f"{r['depth_dev_m']:.3f} m; recovery {r['recovery_s']:.2f} s; memory +{r['memory_growth_mb']:.1f} MB",
               file=out)
     print(f"flood_cycle_ratio_min {result['flood_cycle_ratio_min']:.3f}, flood_false_failsafes "
-          f"{result['flood_false_failsafes']} (GCS lost apart: {result['flood_gcs_lost']}), flood_depth_dev_m {result['flood_depth_dev_m']:.3f}, flood_recovery_s "
+          f"{result['flood_false_failsafes']} (GCS lost apart: {result['flood_gcs_lost']}), flood_depth_dev_m "
+          f"{result['flood_depth_dev_m']:.3f}, flood_recovery_s "
           f"{result['flood_recovery_s']:.2f}, memory growth {result['flood_memory_growth_mb']:.1f} MB", file=out)
 
 
@@ -326,12 +333,11 @@ def main(argv: list[str] | None = None) -> int:
     if argv[:1] == ["send"]:
         p = argparse.ArgumentParser(prog="python -m tools.bench.flood send")
         p.add_argument("--kind", choices=KINDS, required=True)
-        p.add_argument("--to", required=True, help="HOST:PORT (loopback)")
+        p.add_argument("--to", type=parse_address, required=True, help="HOST:PORT (loopback)")
         p.add_argument("--seconds", type=float, default=10.0)
         p.add_argument("--max", type=int, default=MAX_DATAGRAMS)
         a = p.parse_args(argv[1:])
-        host, _, port = a.to.rpartition(":")
-        print(json.dumps(send_flood((host, int(port)), a.kind, min(a.seconds, 60.0), a.max)), flush=True)
+        print(json.dumps(send_flood(a.to, a.kind, min(a.seconds, 60.0), a.max)), flush=True)
         return 0
     p = argparse.ArgumentParser(prog="python -m tools.bench.flood", description=__doc__.split("\n\n")[0])
     p.add_argument("--realtime", action="store_true")
