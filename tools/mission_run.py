@@ -23,14 +23,15 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from pymavlink.dialects.v20 import common as mavlink
+
 from autopilot.guidance.geo import LocalFrame
 from autopilot.guidance.laws import track
 from autopilot.mission.items import NAV_COMMANDS
-from pymavlink.dialects.v20 import common as mavlink
 
 from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT
 from .harness import Rig, RigOptions
-from .mavclient import MODES, NoVehicle, Refused, RigLink, VehicleClient, load_mission_file
+from .mavclient import MODES, NoVehicle, Refused, load_mission_file
 from .simtime import START_HELD, SimClock
 
 REACHED_MARGIN_M = 0.5       # true distance allowed beyond the acceptance radius at MISSION_ITEM_REACHED
@@ -72,7 +73,7 @@ def nav_waypoints(items) -> list:
 
 def _path_length_m(frame: LocalFrame, wps) -> float:
     pts = [(0.0, 0.0)] + [frame.to_ned(w.x, w.y) for w in wps]
-    return sum(math.dist(a, b) for a, b in zip(pts, pts[1:]))
+    return sum(math.dist(a, b) for a, b in zip(pts, pts[1:], strict=False))
 
 
 def _rms(xs) -> float:
@@ -91,7 +92,7 @@ def tracking_figures(truth, reached, wps, frame: LocalFrame, survey_from: int = 
     by_seq = {w.seq: w for w in wps}
     times = [(t, by_seq[s]) for t, s in reached if s in by_seq]
     xte, dz, legs = [], [], []
-    for (t0, a), (t1, b) in list(zip(times, times[1:]))[survey_from:]:
+    for (t0, a), (t1, b) in list(zip(times, times[1:], strict=False))[survey_from:]:
         pa, pb = frame.to_ned(a.x, a.y), frame.to_ned(b.x, b.y)
         leg = []
         for t, lat, lon, depth in truth:
@@ -166,7 +167,7 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
     try:
         rig.start()
         # Generous: on a loaded machine the two processes take many seconds to import and start.
-        client = VehicleClient(RigLink(rig.gcs), target_system=1, timeout_s=60.0)
+        client = rig.gcs.client(timeout_s=60.0)
         client.wait_heartbeat(60.0)
         # The origin comes from the first surface GPS fix once the navigation has initialised.
         t_hold = clock.hold_at(0.0)

@@ -30,7 +30,7 @@ from autopilot.guidance.virtual_ship import VirtualShip
 
 from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT
 from .harness import Rig, RigOptions, quat_yaw_rad
-from .mavclient import MODES, Refused, RigLink, VehicleClient, mission_item
+from .mavclient import MODES, Refused, mission_item
 from .ship_table1 import ARC_RADIUS_M, PAPER, SHIP_START, SPEED_M_S, WAYPOINTS
 
 VEHICLE = "ship-seed003"
@@ -120,7 +120,7 @@ def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: 
     wall0 = time.monotonic()
     try:
         rig.start()
-        client = VehicleClient(RigLink(rig.gcs), target_system=1, timeout_s=60.0)
+        client = rig.gcs.client(timeout_s=60.0)
         client.wait_heartbeat(60.0)
         rig.gcs.wait(lambda: truth, 60.0, "sitl's ground truth")
         frame = LocalFrame(truth[0][1], truth[0][2])
@@ -140,7 +140,8 @@ def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: 
     at_auto = [s for s in local if s[0] >= t_auto]
     out = judge(local, t_auto, at_auto[0][3] if at_auto else 0.0, params)
     out["statustexts"] = texts
-    out.update({"law": law, "disturbance": disturbance, "perturb": perturb, "sim_time_s": duration_s, "wall_time_s": time.monotonic() - wall0,
+    out.update({"law": law, "disturbance": disturbance, "perturb": perturb, "sim_time_s": duration_s,
+                "wall_time_s": time.monotonic() - wall0,
                 "alt_hold_refused": alt_hold_refused,
                 "heartbeat_surface_boat": mavlink.MAV_TYPE_SURFACE_BOAT in heartbeat_types,
                 "heartbeat_types": sorted(heartbeat_types), "heartbeat_modes": sorted(heartbeat_modes),
