@@ -3,8 +3,8 @@ ground station listening to both: the HIL-style rig that `auv run`, the
 benchmarks and the integration tests share.
 
 In lockstep both processes are pinned to one core: only one of them runs at
-a time, and a same-core UDP wake-up costs a few microseconds against 50-70
-across cores (docs/REFERENCES.md).
+a time, and a UDP wake-up on the same core is an order of magnitude cheaper
+than one across cores (figures: docs/REFERENCES.md, docs/EXPERIMENTS.md).
 """
 
 from __future__ import annotations

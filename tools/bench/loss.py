@@ -19,7 +19,8 @@ REQUIRED_LOSS = 0.2            # the bar: 20 % each way on both links must be su
 def loss_survival(rates=(0.1, 0.2, 0.3), hold_s: float = 45.0, seed: int = 0) -> list[dict]:
     """Depth hold through loss on both links, both directions: commands retried through the GCS link,
     lockstep timeouts on the sim link; judged over the last 10 s of ``hold_s`` in ALT_HOLD. The
-    vehicle starts at the held depth (the calibrated plant takes ~40 s to dive there)."""
+    vehicle starts at the held depth: the dive from the surface would take most of the hold, and the
+    hold through loss is what is judged."""
     from tools.harness import ProxiedRig, RigOptions
     from tools.mavclient import NoVehicle, Refused
     from tools.udpproxy import Impairment
