@@ -17,8 +17,8 @@ set in the vehicle YAML, docs/PLANT.md):
    and ``max_reverse_n`` for n < 0 (asymmetric saturation);
 6. efficiency: the YAML's value times the run-time fault factor (0 = lost).
 
-Plain Python floats: six thrusters cost a few microseconds a step, where the
-numpy version of the walking skeleton cost ~50 us.
+Plain Python floats: for six thrusters numpy's per-call overhead costs far more
+than the arithmetic (figures: docs/EXPERIMENTS.md).
 """
 
 from __future__ import annotations
