@@ -39,23 +39,32 @@ DEPTH_LAWS = {"fixed": 0, "selftuning": 1}
 FIGURES = ("overshoot_pct", "settling_s", "iae", "effort")
 
 
+def _step_scenario(loop: str, vehicle: str, law: int, steps: list, end_s: float, judged_after_s: float,
+                   heading_deg: float, params: dict, streams: list, sitl_args: list) -> dict:
+    """A set-point step series in ALT_HOLD as a scenario document: warm-up and judged steps of
+    ``DH_HEADING_DEG`` or ``DH_DEPTH_M``, the loop's telemetry streamed (MAV_CMD_SET_MESSAGE_INTERVAL)."""
+    name = "DH_HEADING_DEG" if loop == "heading" else "DH_DEPTH_M"
+    return {
+        "name": f"bench-{loop}-law{law}", "vehicle": vehicle, "duration_s": end_s, "seed": 0,
+        "initial": {"depth_m": 5.0, "heading_deg": heading_deg}, "sitl_args": sitl_args,
+        "params": {"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": heading_deg, **params},
+        "actions": [{"at_s": 0, "command": {"id": 511, "params": [msg_id, interval_us]}}
+                    for msg_id, interval_us in streams]
+                   + [{"at_s": 0, "arm": True}, {"at_s": 0, "mode": "ALT_HOLD"}]
+                   + [{"at_s": t, "param": {name: v}} for t, v in steps],
+        "judge": "tools.experiments.judge_steps",
+        "experiment": {"loop": loop, "judged_after_s": judged_after_s},
+        "pass": [{"sim_time_s": {"min": end_s - 0.1}}],
+    }
+
+
 def heading_scenario(vehicle: str, law: int, quick: bool, params: dict | None = None) -> dict:
     warm = [(20, 243.0), (50, 223.0), (80, 203.0), (110, 223.0)]
     steps = [(150, 243.0), (210, 223.0), (270, 203.0), (330, 223.0)]
     if quick:
         steps = steps[:2]
-    end = steps[-1][0] + 60
-    return {
-        "name": f"bench-heading-law{law}", "vehicle": vehicle, "duration_s": end, "seed": 0,
-        "initial": {"depth_m": 5.0, "heading_deg": 223.0}, "sitl_args": ["--current", "0.2,0.1,0"],
-        "params": {"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 223.0, "HDG_LAW": law, **(params or {})},
-        "actions": [{"at_s": 0, "command": {"id": 511, "params": [251, 100000]}},
-                    {"at_s": 0, "arm": True}, {"at_s": 0, "mode": "ALT_HOLD"}]
-                   + [{"at_s": t, "param": {"DH_HEADING_DEG": h}} for t, h in warm + steps],
-        "judge": "tools.experiments.judge_steps",
-        "experiment": {"loop": "heading", "judged_after_s": 145},
-        "pass": [{"sim_time_s": {"min": end - 0.1}}],
-    }
+    return _step_scenario("heading", vehicle, law, warm + steps, steps[-1][0] + 60, 145, 223.0,
+                          {"HDG_LAW": law, **(params or {})}, [(251, 100000)], ["--current", "0.2,0.1,0"])
 
 
 def depth_scenario(vehicle: str, law: int, quick: bool) -> dict:
@@ -63,19 +72,8 @@ def depth_scenario(vehicle: str, law: int, quick: bool) -> dict:
     steps = [(100, 5.2), (140, 5.0), (180, 4.8), (220, 5.0)]      # 0.2 m: DEP_KP 600 x 0.2 < 160 N
     if quick:
         steps = steps[:2]
-    end = steps[-1][0] + 40
-    return {
-        "name": f"bench-depth-law{law}", "vehicle": vehicle, "duration_s": end, "seed": 0,
-        "initial": {"depth_m": 5.0, "heading_deg": 100.0},
-        "params": {"DH_DEPTH_M": 5.0, "DH_HEADING_DEG": 100.0, "DEP_LAW": law},
-        "actions": [{"at_s": 0, "command": {"id": 511, "params": [251, 100000]}},
-                    {"at_s": 0, "command": {"id": 511, "params": [33, 50000]}},
-                    {"at_s": 0, "arm": True}, {"at_s": 0, "mode": "ALT_HOLD"}]
-                   + [{"at_s": t, "param": {"DH_DEPTH_M": d}} for t, d in warm + steps],
-        "judge": "tools.experiments.judge_steps",
-        "experiment": {"loop": "depth", "judged_after_s": 95},
-        "pass": [{"sim_time_s": {"min": end - 0.1}}],
-    }
+    return _step_scenario("depth", vehicle, law, warm + steps, steps[-1][0] + 40, 95, 100.0,
+                          {"DEP_LAW": law}, [(251, 100000), (33, 50000)], [])
 
 
 def _run(doc: dict, directory: Path, draw: int) -> dict:
@@ -101,7 +99,8 @@ def _aggregate(runs: list[dict]) -> dict:
         out[k] = sum(v) / len(v) if v else None
         out[f"{k}_worst"] = (max(v) if len(v) == len(runs) else math.inf) if v else None
     share = [r["law_share"] or {} for r in runs]
-    out["law_share"] = {n: sum(s.get(n, 0.0) for s in share) / len(share) for n in ("fixed", "selftuning", "predictive")}
+    out["law_share"] = {n: sum(s.get(n, 0.0) for s in share) / len(share)
+                        for n in ("fixed", "selftuning", "predictive")}
     return out
 
 

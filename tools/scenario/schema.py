@@ -46,7 +46,7 @@ from pathlib import Path
 import yaml
 
 from ..files import SCENARIO_DIR, shipped
-from ..mavclient import MODES
+from ..mavclient import mode_number
 from ..udpproxy import Impairment
 
 # The MAV_RESULT an action may ``expect``, by name.
@@ -314,10 +314,10 @@ def load_scenario(path) -> Scenario:
                     r.fail(vline, "arm must be true or false")
             elif kind == "mode":
                 if isinstance(value, str):
-                    name = "ALT_HOLD" if value.upper() == "DEPTH_HOLD" else value.upper()
-                    if name not in MODES:
-                        r.fail(vline, f"unknown mode {value!r} (known: {', '.join(MODES)}, DEPTH_HOLD)")
-                    value = MODES[name]
+                    try:
+                        value = mode_number(value)
+                    except ValueError as exc:
+                        r.fail(vline, str(exc))
                 elif isinstance(value, bool) or not isinstance(value, int) or value < 0:
                     r.fail(vline, "mode must be a name or a non-negative number")
             elif kind == "param":
