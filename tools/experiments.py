@@ -138,8 +138,8 @@ def plant_reference(sc, tlog: str | None, sample_s: float = 0.5) -> dict:
     v = {**base, **{k: drawn[k] for k in base if k in drawn}}
     gains = [drawn.get(f"thr{i + 1}_gain", 1.0) for i in range(len(veh.thrusters))]
     col = veh.thrust_matrix()
-    yaw_gain = float(np.mean([g for g, c in zip(gains, col[5]) if abs(c) > 1e-9] or [1.0]))
-    heave_gain = float(np.mean([g for g, c in zip(gains, col[2]) if abs(c) > 1e-9] or [1.0]))
+    yaw_gain = float(np.mean([g for g, c in zip(gains, col[5], strict=False) if abs(c) > 1e-9] or [1.0]))
+    heave_gain = float(np.mean([g for g, c in zip(gains, col[2], strict=False) if abs(c) > 1e-9] or [1.0]))
     cu = {p.name: float(sc.params.get(p.name, p.default)) for p in CU if p.name in ("CU_FORCE_N", "CU_MOMENT_NM")}
     v = {k: float(x) for k, x in v.items()}
     return {
@@ -453,8 +453,8 @@ def compare_steps(sc, tlog_a: str, truth_a, tlog_b: str, truth_b, x: dict) -> di
                  if s.start_s >= judged_after]
         figs[name] = steps
     a, b = figs["predictive"], figs["pid"]
-    big = [(p, q) for p, q in zip(a, b) if abs(p.step_deg) >= large]
-    small = [(p, q) for p, q in zip(a, b) if abs(p.step_deg) < large]
+    big = [(p, q) for p, q in zip(a, b, strict=False) if abs(p.step_deg) >= large]
+    small = [(p, q) for p, q in zip(a, b, strict=False) if abs(p.step_deg) < large]
     out = {
         "overshoot_pct": max((p.overshoot_pct for p in a), default=math.nan),
         "steady_error_deg": max((p.steady_error_deg for p in a), default=math.nan),
@@ -467,7 +467,7 @@ def compare_steps(sc, tlog_a: str, truth_a, tlog_b: str, truth_b, x: dict) -> di
     }
     lines = [f"{'step':>16} {'law':>10} {'overshoot %':>11} {'settle 2% s':>11} {'steady deg':>10} "
              f"{'IAE deg s':>10} {'effort u s':>10} {'peak u':>8} sat"]
-    for p, q in zip(a, b):
+    for p, q in zip(a, b, strict=False):
         for name, s in (("predictive", p), ("pid", q)):
             lines.append(f"{s.from_deg:>6.0f} -> {s.to_deg:>5.0f} {name:>10} {s.overshoot_pct:>11.2f} "
                          f"{s.settling_s:>11.1f} {s.steady_error_deg:>10.3f} {s.iae_deg_s:>10.1f} "

@@ -220,8 +220,8 @@ def identify_log(path: str, loops: Sequence[str] = LOOPS, sample_s: float = 0.5,
             (tm, y, r), (tu, u) = series.depth, series.u_dep
             name = U_DEP
         if len(tm) < 2 or len(tu) < 1:
-            raise ValueError(f"{path}: no {loop} data (need {'ATTITUDE' if loop == 'heading' else 'GLOBAL_POSITION_INT'}"
-                             f" and NAMED_VALUE_FLOAT {name})")
+            need = "ATTITUDE" if loop == "heading" else "GLOBAL_POSITION_INT"
+            raise ValueError(f"{path}: no {loop} data (need {need} and NAMED_VALUE_FLOAT {name})")
         t, ys, rs, us = resample(tm, y, r, tu, u, sample_s, angular=(loop == "heading"))
         if loop == "heading":
             ys, rs = ys * DEG_PER_RAD, rs * DEG_PER_RAD

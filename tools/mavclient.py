@@ -30,10 +30,11 @@ from pathlib import Path
 
 os.environ.setdefault("MAVLINK20", "1")          # before mavutil: MAVLink 2 (mission_type, extensions)
 
-from autopilot.mission.store import format_wpl  # noqa: E402
-from autopilot.params import from_real32  # noqa: E402
 from pymavlink import mavutil, mavwp  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mavlink  # noqa: E402
+
+from autopilot.mission.store import format_wpl  # noqa: E402
+from autopilot.params import from_real32  # noqa: E402
 
 from .qgcplan import load_plan, save_plan  # noqa: E402
 
@@ -368,7 +369,7 @@ class VehicleClient:
             self.link.send(self.mav.mission_request_int_encode(self.target_system, self.target_component, seq,
                                                                mission_type))
             msg = self.wait(("MISSION_ITEM_INT", "MISSION_ACK"), timeout_s,
-                            lambda m: m.get_type() == "MISSION_ACK" or m.seq == seq)
+                            lambda m, seq=seq: m.get_type() == "MISSION_ACK" or m.seq == seq)
             if msg is None:
                 misses += 1
                 if misses > retries:

@@ -180,7 +180,8 @@ def figures(run: RunLog) -> dict:
     truth, est = run.series("truth"), run.series("estimate")
     hdg, sp_dep, sp_hdg = run.series("heading_estimate"), run.series("SP_DEP"), run.series("SP_HDG")
     empty = np.empty(0)
-    col = (lambda a, k: a[:, k] if len(a) else empty)
+    def col(a, k):
+        return (a[:, k] if len(a) else empty)
     out = {}
     out["depth"] = _time_figure(plt, run, "Depth", "depth (m, down)", [
         ("truth", col(truth, 0), col(truth, 1), "-"), ("estimate", col(est, 0), col(est, 1), "-"),
@@ -215,7 +216,7 @@ def _track_figure(plt, run: RunLog, truth: np.ndarray, est: np.ndarray):
         wps = [run.waypoints[s] for s in sorted(run.waypoints)]
         ne = np.array([frame.to_ned(w.lat_deg, w.lon_deg) for w in wps])
         ax.plot(ne[:, 1], ne[:, 0], "k^", label="waypoints")
-        for w, (n, e) in zip(wps, ne):
+        for w, (n, e) in zip(wps, ne, strict=False):
             ax.add_patch(plt.Circle((e, n), w.radius_m or run.wpnav_radius_m, fill=False, linestyle="--",
                                     color="0.4", linewidth=0.8))
             ax.annotate(str(w.seq), (e, n), textcoords="offset points", xytext=(4, 4), fontsize=7)
@@ -235,7 +236,7 @@ def _models_figure(plt, run: RunLog):
         return None
     fig, axes = plt.subplots(len(rows), 1, figsize=(9, 2.0 * len(rows) + 0.6), sharex=True, squeeze=False,
                              layout="constrained")
-    for ax, (title, series) in zip(axes[:, 0], rows):
+    for ax, (title, series) in zip(axes[:, 0], rows, strict=False):
         for loop, s in series:
             style = {"drawstyle": "steps-post"} if title == "law" else {}
             ax.plot(s[:, 0], s[:, 1], label=loop, linewidth=1.2, **style)

@@ -41,7 +41,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "SCALE times the documented spreads (default 1)")
     p.add_argument("--param", action="append", default=None, metavar="NAME=VALUE",
                    help="with --scenario: an autopilot parameter over the scenario's (repeatable)")
-    p.add_argument("--tlog", default=None, help="telemetry log path (default logs/run-<time>.tlog), for every kind of run")
+    p.add_argument("--tlog", default=None,
+                   help="telemetry log path (default logs/run-<time>.tlog), for every kind of run")
     p.add_argument("--scenario", default=None,
                    help="run a scenario file (a name under params/scenarios/ or a YAML path) instead of the dive; "
                         "built in: lawnmower, seed003-table1 (tools/scenarios_lawnmower.py)")

@@ -53,7 +53,7 @@ def test_all_thrusters_cut_the_vehicle_floats_up(tmp_path):
     after = [(t, d) for t, d, _ in rig.truth if t >= 3.0]
     assert after[-1][1] <= 0.37                                         # at its float depth
     assert max(d for _, d in after) <= 0.7 + 0.02                       # never pushed down
-    assert all(b <= a + 0.005 for (_, a), (_, b) in zip(after, after[1:]))   # rising all the way
+    assert all(b <= a + 0.005 for (_, a), (_, b) in zip(after, after[1:], strict=False))   # rising all the way
     assert max(d for _, d, _ in rig.truth) <= 2.0                       # the depth limit, from truth
 
 

@@ -62,7 +62,7 @@ def test_duplicate_and_reorder_are_counted_and_visible():
     assert s["up"]["dropped"] == 0
     assert len(got) == 1000 + s["up"]["duplicated"] and s["up"]["duplicated"] > 50
     assert set(got) == set(range(1000))
-    inversions = sum(1 for a, b in zip(got, got[1:]) if b < a)
+    inversions = sum(1 for a, b in zip(got, got[1:], strict=False) if b < a)
     assert s["up"]["reordered"] > 50 and inversions >= s["up"]["reordered"] // 2
 
 
@@ -91,7 +91,7 @@ def test_replies_come_back_to_their_client_with_the_down_impairment():
 def test_the_proxy_stops_by_itself():
     server, client = _sock(), _sock()
     proxy = UdpProxy(("127.0.0.1", 0), server.getsockname(), max_datagrams=5, max_wall_s=20).start()
-    for i in range(20):
+    for _i in range(20):
         client.sendto(b"x", proxy.address)
     proxy._thread.join(timeout=10)
     assert not proxy._thread.is_alive() and proxy.stop_reason == "max_datagrams"

@@ -68,7 +68,7 @@ def execute(task: dict) -> dict:
         result = run_scenario(sc.path, tlog=task.get("tlog"), seed=task["seed"], perturb=task.get("perturb"),
                               params=dict(task["params"]), current=task.get("current"))
         criteria = {}
-        for crit, verdict in zip(sc.criteria, result["criteria"]):
+        for crit, verdict in zip(sc.criteria, result["criteria"], strict=False):
             name = crit.figure if crit.figure not in criteria else f"{crit.figure}_line{crit.line}"
             observed = verdict.get("max" if crit.max is not None else "min", math.nan)
             criteria[name] = {"value": observed, "ok": verdict["ok"],
@@ -178,7 +178,8 @@ def run_task(task: dict, core: int | None = None) -> dict:
 def make_row(task: dict, out: dict, status: str, wall_time_s: float, log_tail: str) -> dict:
     row = {"campaign": task["campaign"], "run_id": task["run_id"], "cell": task["cell"],
            "scenario": task["scenario"], "seed": task["seed"], "plant": task["plant"],
-           "perturb": task.get("perturb") or "", "drawn_plant": json.dumps(out.get("plant")) if out.get("plant") else "",
+           "perturb": task.get("perturb") or "",
+           "drawn_plant": json.dumps(out.get("plant")) if out.get("plant") else "",
            "current": task.get("current") or "", "params": json.dumps(task["params"], sort_keys=True),
            **{name: float(v) for name, v in task["params"].items()},
            "status": status, "ok": status == "passed", "wall_time_s": wall_time_s,

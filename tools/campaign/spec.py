@@ -101,7 +101,8 @@ class Campaign:
         out = []
         for scenario, plant, current, *values in itertools.product(
                 self.scenarios, self.plants, self.currents, *(self.params[n] for n in names)):
-            out.append({"scenario": scenario, "plant": plant, "current": current, "params": dict(zip(names, values))})
+            out.append({"scenario": scenario, "plant": plant, "current": current,
+                        "params": dict(zip(names, values, strict=True))})
         return out
 
     def runs(self) -> list[dict]:

@@ -69,7 +69,7 @@ def test_the_shipped_campaign_schedules_each_expected_fault_once():
     sc = load_scenario(resolve("fault-campaign"))
     windows = fault_windows(sc.extra["expect"], sc.faults)
     assert len(windows) == 10 and len(sc.faults) == 20
-    for (_, end, _), (start, _, _) in zip(windows, windows[1:]):
+    for (_, end, _), (start, _, _) in zip(windows, windows[1:], strict=False):
         assert start - end >= 5.0                                       # each cleared before the next
     step = next(a for a in sc.actions if a.kind == "param")
     thruster = next(w for w in windows if w[2]["label"] == "thruster")
