@@ -104,6 +104,8 @@ class MavutilLink:
 class RigLink:
     """The harness's GroundStation (tools/gcs.py) as a transport; it keeps recording as it reads."""
 
+    sends_heartbeat = True        # the GroundStation beats for the rig (and stops when told to)
+
     def __init__(self, gcs):
         self.gcs = gcs
         self.mav = gcs.mav
@@ -173,6 +175,8 @@ class VehicleClient:
             self.named_values[msg.name] = msg.value
 
     def _keepalive(self) -> None:
+        if getattr(self.link, "sends_heartbeat", False):
+            return
         now = time.monotonic()
         if self.heartbeat_at is not None and now - self._last_gcs_heartbeat >= 1.0:
             self._last_gcs_heartbeat = now
