@@ -24,8 +24,9 @@ BENCHES = {
 
 
 def run_module(module, argv: list[str]) -> int:
-    """The common face of a benchmark module: human figures, then JSON with --json."""
-    if not hasattr(module, "print_human"):
+    """The common face of a benchmark module: human figures, then JSON with --json. Other options go
+    to the module's own command line, which knows them (or refuses them), never silently dropped."""
+    if not hasattr(module, "print_human") or (hasattr(module, "main") and set(argv) - {"--json"}):
         return module.main(argv)
     result = module.run()
     module.print_human(result, sys.stdout)
