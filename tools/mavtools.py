@@ -28,8 +28,17 @@ import math
 import sys
 import time
 
-from .mavclient import (DEFAULT_CONNECTION, MODE_NAMES, MODES, MavutilLink, NoVehicle, Refused, VehicleClient,
-                        load_mission_file, save_mission_file)
+from .mavclient import (
+    DEFAULT_CONNECTION,
+    MODE_NAMES,
+    MODES,
+    MavutilLink,
+    NoVehicle,
+    Refused,
+    VehicleClient,
+    load_mission_file,
+    save_mission_file,
+)
 
 TOOLS = ("mission", "param", "mode", "arm", "disarm", "watch")
 
@@ -141,7 +150,7 @@ def _fmt(value: float) -> str:
 
 
 def _param(client: VehicleClient, args) -> int:
-    from autopilot.params import format_param_text, from_real32, parse_param_text, ParamError
+    from autopilot.params import ParamError, format_param_text, from_real32, parse_param_text
 
     if args.action == "list":
         values = client.param_list(timeout_s=max(args.timeout, 10.0))

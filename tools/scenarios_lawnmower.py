@@ -19,8 +19,9 @@ sitl's ground truth.
 
 from __future__ import annotations
 
-from autopilot.guidance.geo import LocalFrame
 from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.guidance.geo import LocalFrame
 
 from .mavclient import mission_item
 from .mission_run import MissionRunOptions, run_mission
@@ -57,7 +58,8 @@ def lawnmower_mission(depth_m: float = 10.0, speed_m_s: float = KNOT_M_S, origin
 
 def run_lawnmower(law: int = 1, current_ned_m_s=(0.0, 0.3, 0.0), seed: int = 0, tlog=None,
                   params: dict | None = None, depth_m: float = 10.0, speed_m_s: float = KNOT_M_S,
-                  time_limit_s: float | None = None, progress=None, perturb: str | None = None, frame: str | None = None,
+                  time_limit_s: float | None = None, progress=None, perturb: str | None = None,
+                  frame: str | None = None,
                   **layout) -> dict:
     """Fly the survey with WPNAV_LAW ``law``; the summary of tools.mission_run.run_mission plus the set-up.
 

@@ -116,7 +116,7 @@ def drawn(vehicle, draw: int):
     added = vehicle.added_mass.copy()
     inertia = vehicle.inertia_kg_m2.copy()
     diag = np.diag(vehicle.M).copy()
-    for k, (dof, f) in enumerate(zip((0, 1, 5), f_mass)):
+    for dof, f in zip((0, 1, 5), f_mass):
         total = diag[dof] * f
         if dof == 5:
             inertia[2] = total - added[5]
@@ -306,7 +306,8 @@ def main(argv=None) -> int:
         records[spec.name] = simulate(spec, args.duration)
         results[spec.name] = metrics(records[spec.name])
         results[spec.name]["wall_s"] = time.perf_counter() - t0
-        print(f"{spec.name}: {results[spec.name]['sim_time_s']:.0f} s simulated in {results[spec.name]['wall_s']:.0f} s",
+        r = results[spec.name]
+        print(f"{spec.name}: {r['sim_time_s']:.0f} s simulated in {r['wall_s']:.0f} s",
               file=sys.stderr)
     verdict = criteria(results)
     if args.json:

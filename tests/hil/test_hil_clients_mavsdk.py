@@ -79,7 +79,7 @@ async def until(predicate, timeout_s: float, what: str):
 
 
 def test_params_get_all_get_set_and_refusal(session):
-    from mavsdk.asyncio.plugins.param.param import ParamAsync
+    from mavsdk.asyncio.plugins.param.param import ParamAsync, ParamError
 
     count = len(session["client"].param_list())
 
@@ -90,7 +90,7 @@ def test_params_get_all_get_set_and_refusal(session):
         assert len(everything.float_params) == count and not everything.int_params
         await param.set_param_float("WPNAV_RADIUS", 2.5)
         assert await param.get_param_float("WPNAV_RADIUS") == pytest.approx(2.5)
-        with pytest.raises(Exception):
+        with pytest.raises(ParamError):
             await param.set_param_float("WPNAV_RADIUS", 500.0)          # outside [0.1, 100]: unchanged echo
         return await param.get_param_float("WPNAV_RADIUS")
 
@@ -99,7 +99,7 @@ def test_params_get_all_get_set_and_refusal(session):
 
 
 def test_mission_file_means_the_same_through_mavsdk(session):
-    """MAVSDK's own QGC WPL import keeps the home line, so the vehicle stores and flies what MAVProxy's `wp load` gives it."""
+    """MAVSDK's own QGC WPL import keeps the home line: the vehicle stores and flies what MAVProxy's `wp load` gives."""
     from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
 
     path = session["dir"] / "survey.waypoints"

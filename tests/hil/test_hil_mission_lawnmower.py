@@ -11,8 +11,8 @@ import sys
 import pytest
 
 from tools.harness import REPO
-from tools.mission_run import tracking_figures
 from tools.mavclient import mission_item
+from tools.mission_run import tracking_figures
 from tools.scenarios_lawnmower import CRITERIA, lawnmower_mission, lawnmower_waypoints_ne
 
 SHORT = """QGC WPL 110

@@ -17,10 +17,11 @@ mavsdk_asyncio = pytest.importorskip("mavsdk.asyncio")
 
 from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
 
-from autopilot.links.param_protocol import ParamProtocol, ftp_nak_reply  # noqa: E402
-from autopilot.mission import PARAMS as MIS_PARAMS, MissionProtocol, MissionStore  # noqa: E402
-from autopilot.params import ParamRegistry  # noqa: E402
 import autopilot.guidance as guidance  # noqa: E402
+from autopilot.links.param_protocol import ParamProtocol, ftp_nak_reply  # noqa: E402
+from autopilot.mission import PARAMS as MIS_PARAMS  # noqa: E402
+from autopilot.mission import MissionProtocol, MissionStore  # noqa: E402
+from autopilot.params import ParamRegistry  # noqa: E402
 
 
 class LoopbackVehicle(threading.Thread):
@@ -62,7 +63,7 @@ class LoopbackVehicle(threading.Thread):
                 self.send(self.missions.mission_current(mission_state=mavlink.MISSION_STATE_NOT_STARTED))
             try:
                 data = self.sock.recv(4096)
-            except socket.timeout:
+            except TimeoutError:
                 data = b""
             for m in (parser.parse_buffer(data) or []) if data else []:
                 if self.params.handle(m, now) or self.missions.handle(m, now):
@@ -78,7 +79,7 @@ class LoopbackVehicle(threading.Thread):
                             caps, 1, 0, 0, 0, bytes(8), bytes(8), bytes(8), 0, 0, 1))
                     elif m.command == mavlink.MAV_CMD_DO_SET_MISSION_CURRENT:
                         result = self.missions.do_set_mission_current(m.param1, m.param2)
-                    elif m.command != mavlink.MAV_CMD_SET_MESSAGE_INTERVAL and m.command != mavlink.MAV_CMD_REQUEST_MESSAGE:
+                    elif m.command not in (mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAV_CMD_REQUEST_MESSAGE):
                         result = mavlink.MAV_RESULT_UNSUPPORTED
                     self.send(mavlink.MAVLink_command_ack_message(m.command, result, 0, 0,
                                                                   m.get_srcSystem(), m.get_srcComponent()))
@@ -94,8 +95,8 @@ def free_udp_port():
 
 def test_mavsdk_params_and_missions(tmp_path):
     from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
-    from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync
-    from mavsdk.asyncio.plugins.param.param import ParamAsync
+    from mavsdk.asyncio.plugins.mission_raw.mission_raw import MissionRawAsync, MissionRawError
+    from mavsdk.asyncio.plugins.param.param import ParamAsync, ParamError
     from mavsdk.plugins.mission_raw import MissionItem
 
     port = free_udp_port()
@@ -118,7 +119,7 @@ def test_mavsdk_params_and_missions(tmp_path):
             assert len(everything.float_params) == len(vehicle.reg) and not everything.int_params
             await param.set_param_float("WPNAV_SPEED", 1.7)
             assert vehicle.reg["WPNAV_SPEED"] == 1.7
-            with pytest.raises(Exception):
+            with pytest.raises(ParamError):
                 await param.set_param_float("WPNAV_SPEED", 99.0)       # refused: echoed unchanged
             assert vehicle.reg["WPNAV_SPEED"] == 1.7
             items = [item(i, 5.0 + i) for i in range(4)]
@@ -127,7 +128,7 @@ def test_mavsdk_params_and_missions(tmp_path):
             got = await mission.download_mission()
             assert [(g.x, g.y, g.z) for g in got] == [(i.x, i.y, i.z) for i in items]
             bad = [item(i, 5.0) for i in range(3)] + [item(3, -2.0)]          # last one above the surface
-            with pytest.raises(Exception):
+            with pytest.raises(MissionRawError):
                 await mission.upload_mission(bad)
             assert vehicle.store.count == 4 and vehicle.store.items[3].depth_m == 8.0
             await mission.set_current_mission_item(2)

@@ -9,6 +9,7 @@ from autopilot.app import all_param_defs
 from autopilot.mission.store import read_wpl
 from autopilot.params import ParamRegistry, read_param_file
 
+
 def _saver(kind: str, path) -> None:
     """The child: save as fast as it can, alternating between two contents, until killed."""
     from autopilot.mission.items import MissionItem

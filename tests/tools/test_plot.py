@@ -98,7 +98,7 @@ def test_every_figure_carries_the_logs_series(flown, drawn):
 def test_fault_onsets_are_marked(drawn):
     run, figs = drawn
     assert run.marks, "no fault marks"
-    onset = [t for t, text in run.marks if "baro" in text.lower() or "depth" in text.lower() or "pressure" in text.lower()]
+    onset = [t for t, text in run.marks if any(w in text.lower() for w in ("baro", "depth", "pressure"))]
     assert onset and 59.0 <= onset[0] <= 62.0, run.marks                  # SIM_BARO_DROP at 60 s
     fig = figs["depth"]
     xs = {round(float(ln.get_xdata()[0]), 6) for ln in fig.axes[0].get_lines() if ln.get_linestyle() == ":"}

@@ -8,8 +8,8 @@ import struct
 
 import numpy as np
 import pytest
-from pymavlink.dialects.v20 import common as mavlink2
 from loop_plants import DEPTH, HEADING, heading_record, pd_control, simulate_loop
+from pymavlink.dialects.v20 import common as mavlink2
 
 from autopilot.adaptive.telemetry import U_DEP, U_HDG
 from tools import ident
@@ -38,7 +38,9 @@ def test_identify_arrays_depth_takes_out_the_buoyancy():
         acc["i"] += 6.0 * (ref - y) * 0.5
         dither = 80.0 * math.sin(0.9 * t) if 60.0 < t < 160.0 else 0.0
         return 60.0 * (ref - y) - 40.0 * r + acc["i"] + dither
-    ref = lambda t: 2.0 if t < 60 else (3.0 if (t // 20) % 2 == 0 else 2.0) if t < 160 else 2.0
+    def ref(t):
+        return 2.0 if t < 60 else (3.0 if (t // 20) % 2 == 0 else 2.0) if t < 160 else 2.0
+
     rec = simulate_loop(pid, ref, 220.0, y_noise=0.005, rate_noise=0.002, disturbance=lambda t: -55.062, seed=3,
                         **DEPTH)
     rep = ident.identify_arrays(rec.t, rec.y, rec.rate, rec.u, loop="depth", sample_s=0.5)

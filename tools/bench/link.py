@@ -104,8 +104,10 @@ def print_human(result: dict, out=sys.stdout) -> None:
           f"(target < {result['target_params_s'] * 1e3:.0f} ms)", file=out)
     ls = result.get("lockstep")
     if ls:
-        print(f"lockstep (sitl and autopilot on one busy core): mission upload {ls['mission_upload_1000_s'] * 1e3:.0f} ms, "
-              f"download {ls['mission_download_1000_s'] * 1e3:.0f} ms, parameters {ls['param_download_s'] * 1e3:.0f} ms",
+        print(f"lockstep (sitl and autopilot on one busy core): "
+              f"mission upload {ls['mission_upload_1000_s'] * 1e3:.0f} ms, "
+              f"download {ls['mission_download_1000_s'] * 1e3:.0f} ms, "
+              f"parameters {ls['param_download_s'] * 1e3:.0f} ms",
               file=out)
     print(("PASS" if result["ok"] else "FAIL") + " (targets judged in real time)", file=out)
 

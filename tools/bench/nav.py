@@ -66,7 +66,7 @@ class SensorNoise:
     mag_bias_deg: float = 0.0                    # systematic heading error (uncompensated deviation)
 
     @classmethod
-    def perfect(cls) -> "SensorNoise":
+    def perfect(cls) -> SensorNoise:
         return cls(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
@@ -144,9 +144,10 @@ def lawnmower_profile(dt: float, speed_m_s: float, leg_m: float, spacing_m: floa
 
 def make_truth(t, roll, pitch, yaw, v_ned, noise: SensorNoise, rng: np.random.Generator,
                p0=(0.0, 0.0, 0.2), dvl_every: int = 10, gps_every: int = 50, gps_max_depth_m: float = 0.5,
-               dvl_max_alt_m: float | None = None, origin: GeoOrigin = GeoOrigin(59.9, 10.7),
+               dvl_max_alt_m: float | None = None, origin: GeoOrigin | None = None,
                earth_field=EARTH_FIELD_NED_G) -> Truth:
     """Rigid-body truth and sensor samples for a kinematic profile (see module docstring)."""
+    origin = origin or GeoOrigin(59.9, 10.7)
     n = len(t)
     dt = np.diff(t)
     rot = Rotation.from_euler("ZYX", np.stack((yaw, pitch, roll), axis=1))
@@ -521,7 +522,8 @@ def main(argv=None) -> int:
             mag_bias_deg=args.mag_bias_deg)
     print(f"lawnmower {r['distance_m']:.0f} m at {KNOT_M_S} m/s, {r['duration_s']:.0f} s, {r['steps']} steps, "
           f"sitl's sensors (seed {args.seed})")
-    print(f"  drift            EKF {r['drift_m']:.2f} m = {r['drift_pct_of_distance']:.3f} % of distance (target <= 0.5)"
+    print(f"  drift            EKF {r['drift_m']:.2f} m = {r['drift_pct_of_distance']:.3f} % of distance "
+          f"(target <= 0.5)"
           f" | dead reckoning {r['dr_drift_m']:.2f} m = {r['dr_drift_pct_of_distance']:.3f} %")
     print(f"  max horiz. error EKF {r['max_horiz_error_m']:.2f} m | dead reckoning {r['dr_max_horiz_error_m']:.2f} m")
     print(f"  heading RMS      {r['heading_rms_deg']:.3f} deg (target <= 1)")

@@ -253,8 +253,9 @@ def print_human(r: dict, out=sys.stdout) -> None:
           f"target >= {r['target_steps_per_s']:.0f})", file=out)
     print(f"  real-time factor     {r['plant_realtime_factor']:9.1f}", file=out)
     print("  where the time goes (us per physics step, each timed alone):", file=out)
-    for key, label in (("rigid_body_step_us", "rigid body (fused RK4)"), ("thrusters_step_us", "thrusters"),
-                       ("sea_step_us", "sea (Gauss-Markov current)"), ("sensors_per_step_us", "sensors (50 Hz frames)")):
+    stages = (("rigid_body_step_us", "rigid body (fused RK4)"), ("thrusters_step_us", "thrusters"),
+              ("sea_step_us", "sea (Gauss-Markov current)"), ("sensors_per_step_us", "sensors (50 Hz frames)"))
+    for key, label in stages:
         print(f"    {label:28s} {r[key]:7.1f}", file=out)
     print(f"  naive numpy (reference_derivative + numpy RK4) {r['baseline_step_us']:.1f} us/step; "
           f"fused is {r['baseline_ratio']:.1f}x faster", file=out)
