@@ -1,4 +1,4 @@
 from setuptools import find_packages, setup
 
-setup(packages=find_packages(include=["autopilot*", "sitl*", "tools*"]) + ["auvpilot_params"],
+setup(packages=find_packages(include=["autopilot*", "sitl*", "simwire*", "tools*"]) + ["auvpilot_params"],
       package_dir={"auvpilot_params": "params"})

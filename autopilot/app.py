@@ -25,6 +25,8 @@ from pathlib import Path
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+import simwire
+
 from . import guidance
 from .adaptive import all_params as adaptive_params
 from .adaptive import layer as adaptive_layer
@@ -94,6 +96,7 @@ class Autopilot:
         self.pacer = Pacer(speed)                    # --speed: a lockstep frame waits until it is due
         self.clock = LockstepClock() if lockstep else MonotonicClock()
         self.sim = sim
+        sim.wire = simwire.Codec(sim.mav, mavlink)           # the sim link's messages: pymavlink's bytes, faster
         self.inbox = SensorInbox()
         self.nav = Navigator(NavConfig.from_params(params))
         self.nav_state = None
@@ -301,7 +304,8 @@ class Autopilot:
         controls = [0.0] * N_CONTROLS
         controls[: len(self._commands)] = [float(c) for c in self._commands]
         mode_flags = mavlink.MAV_MODE_FLAG_SAFETY_ARMED if self.modes.armed else 0
-        self._last_reply = self.sim.send(self.sim.mav.hil_actuator_controls_encode(time_usec, controls, mode_flags, 0))
+        self._last_reply = self.sim.wire.encode("HIL_ACTUATOR_CONTROLS", time_usec, controls, mode_flags, 0)
+        self.sim.send_bytes(self._last_reply)
         self._last_answered_usec = time_usec
 
     def on_frame(self) -> None:

@@ -36,9 +36,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
+import simwire
+
 from .dynamics import Plant, quat_to_euler, settle
 from .geodesy import Geodesy
-from .params import SENSOR_PREFIX, AXES, FaultEvent, SimParamError, SimParams
+from .params import AXES, SENSOR_PREFIX, FaultEvent, SimParamError, SimParams
 from .sea import CurrentSettings, Sea
 from .sensors import SensorSuite
 from .thrusters import ThrusterBank
@@ -48,6 +50,7 @@ SITL_COMPONENT_ID = mavlink.MAV_COMP_ID_IMU      # 200: "the sensors"
 MONITOR_TURN_S = 0.02
 MONITOR_RX_PER_TURN = 32       # monitor datagrams handled per turn; the rest wait in the socket
 PARAM_LIST_PER_TURN = 10       # PARAM_VALUEs of a list request sent per turn
+MONITOR_WIRE_MESSAGES = ("HIL_STATE_QUATERNION",)   # ground truth, 10 Hz: through simwire's codec too
 
 
 @dataclass
@@ -71,7 +74,7 @@ class UdpPeerSocket:
     """One bound UDP socket, a MAVLink codec, and the peers it sends to."""
 
     def __init__(self, bind: tuple[str, int], peers: list[tuple[str, int]] = (), learn_peers: bool = True,
-                 max_learned: int = 16):
+                 max_learned: int = 16, wire_messages=simwire.SIM_LINK_MESSAGES, reference_codec: bool = False):
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
         self.sock.bind(bind)
@@ -81,6 +84,8 @@ class UdpPeerSocket:
         self.max_peers = len(self.peers) + max_learned      # bounded: a flood from many ports adds no sends
         self.mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=SITL_COMPONENT_ID)
         self.mav.robust_parsing = True
+        # wire_messages: encoded and decoded by simwire's codec, pymavlink's bytes at a fraction of its cost
+        self.wire = simwire.Codec(self.mav, mavlink, wire_messages, reference=reference_codec)
         self.bad_packets = 0
         self.send_errors = 0          # datagrams a peer could not take (it went away)
 
@@ -115,9 +120,7 @@ class UdpPeerSocket:
             if self.learn_peers and addr not in self.peers and len(self.peers) < self.max_peers:
                 self.peers.append(addr)
             # A frame never spans datagrams: start each afresh, so a truncated one cannot eat the next.
-            self.mav.buf, self.mav.buf_index = bytearray(), 0
-            self.mav.expected_length, self.mav.have_prefix_error = mavlink.HEADER_LEN_V1 + 2, False
-            msgs = self.mav.parse_buffer(data) or []
+            msgs = self.wire.parse(data)
             for m in msgs:
                 if m.get_type() == "BAD_DATA":
                     self.bad_packets += 1
@@ -152,10 +155,12 @@ class SimServer:
         log=None,
         settle_s: float = 60.0,
         hold_at_s: float | None = None,
+        reference_codec: bool = False,
     ):
         substeps = physics_rate_hz / frame_rate_hz
         if substeps < 1 or abs(substeps - round(substeps)) > 1e-9:
-            raise ValueError(f"physics rate {physics_rate_hz} Hz must be a whole multiple of the frame rate {frame_rate_hz} Hz")
+            raise ValueError(f"physics rate {physics_rate_hz} Hz must be a whole multiple "
+                             f"of the frame rate {frame_rate_hz} Hz")
         self.plant = plant
         self.x = plant.constrain(x0)
         self.dt_s = 1.0 / physics_rate_hz
@@ -166,8 +171,10 @@ class SimServer:
         self.sea = Sea(current, self.sensors.sea_seed)
         self.plant.set_current(self.sea.current)
         self.x = settle(plant, self.x, settle_s)       # adrift at its draft, not dropped in at rest
-        self.sim = UdpPeerSocket(sim_bind)
-        self.monitor = UdpPeerSocket(("127.0.0.1", 0), monitor_peers, learn_peers=True)
+        # reference_codec: pymavlink's encoder and parser instead of simwire's (the same bytes; for tests)
+        self.sim = UdpPeerSocket(sim_bind, reference_codec=reference_codec)
+        self.monitor = UdpPeerSocket(("127.0.0.1", 0), monitor_peers, learn_peers=True,
+                                     wire_messages=MONITOR_WIRE_MESSAGES, reference_codec=reference_codec)
         self.frame_us = int(round(1e6 / frame_rate_hz))
         self.substeps = int(round(substeps))
         self.lockstep = lockstep
@@ -206,6 +213,7 @@ class SimServer:
         self._last_datagram: bytes | None = None
         self._held = False
         self.plant_draw = None              # sitl.perturb.Draw of a --perturb plant, announced on the monitor
+        self._sim_socks, self._both_socks = [self.sim.sock], [self.sim.sock, self.monitor.sock]
 
     # -- parameters and faults -------------------------------------------
     def _init_params(self, c: CurrentSettings) -> None:
@@ -270,7 +278,8 @@ class SimServer:
 
     def _param_value(self, name: str):
         return self.monitor.mav.param_value_encode(
-            name.encode(), self.params.get(name), mavlink.MAV_PARAM_TYPE_REAL32, len(self.params), self.params.index(name))
+            name.encode(), self.params.get(name), mavlink.MAV_PARAM_TYPE_REAL32, len(self.params),
+            self.params.index(name))
 
     def _statustext(self, text: str, severity: int) -> None:
         self.monitor.send(self.monitor.mav.statustext_encode(severity, text[:50].encode()))
@@ -350,19 +359,24 @@ class SimServer:
     def _send_sensors(self) -> bytes:
         """Send this frame's sensor messages as one datagram, HIL_SENSOR last (it
         closes the frame for the autopilot); return it so a timeout can resend it."""
-        mav = self.sim.mav
-        t_s = self.time_us / 1e6
-        f = self.sensors.sample(t_s, self.x, self._nu_dot)
+        f = self.sensors.sample(self.time_us / 1e6, self.x, self._nu_dot)
+        datagram = self._encode_frame(f)
+        self.sim.send_bytes(datagram)
+        return datagram
+
+    def _encode_frame(self, f) -> bytes:
+        """The datagram of one frame's sensor samples ``f`` (sitl.sensors.SensorFrame)."""
+        enc = self.sim.wire.encode
         nan = float("nan")
         parts = []
         if f.dvl_new:
             v = f.dvl_velocity_m_s
             vel_cov = [f.dvl_variance_m2_s2] + [nan] * 20
-            parts.append(mav.odometry_encode(
-                self.time_us, mavlink.MAV_FRAME_LOCAL_FRD, mavlink.MAV_FRAME_BODY_FRD,
+            parts.append(enc(
+                "ODOMETRY", self.time_us, mavlink.MAV_FRAME_LOCAL_FRD, mavlink.MAV_FRAME_BODY_FRD,
                 nan, nan, nan, [nan] * 4, v[0], v[1], v[2], nan, nan, nan,
                 [nan] * 21, vel_cov, 0, mavlink.MAV_ESTIMATOR_TYPE_UNKNOWN,
-                100 if f.dvl_bottom_lock else 0).pack(mav))
+                100 if f.dvl_bottom_lock else 0))
             # No lock: beyond the range the altitude is unknown (UINT16_MAX, MAVLink's "unknown");
             # closer than the minimum, the vehicle is at most min_distance off the bottom.
             if f.dvl_bottom_lock:
@@ -371,34 +385,41 @@ class SimServer:
                 alt_cm = int(self.sensors.dvl_min_altitude_m * 100)
             else:
                 alt_cm = 65535
-            parts.append(mav.distance_sensor_encode(
-                self.time_us // 1000, int(self.sensors.dvl_min_altitude_m * 100),
+            parts.append(enc(
+                "DISTANCE_SENSOR", self.time_us // 1000, int(self.sensors.dvl_min_altitude_m * 100),
                 int(self.sensors.dvl_max_altitude_m * 100), alt_cm,
-                mavlink.MAV_DISTANCE_SENSOR_ULTRASOUND, 0, mavlink.MAV_SENSOR_ROTATION_PITCH_270, 255).pack(mav))
+                mavlink.MAV_DISTANCE_SENSOR_ULTRASOUND, 0, mavlink.MAV_SENSOR_ROTATION_PITCH_270, 255))
         if f.gps_new:
-            parts.append(self._gps_message(f).pack(mav))
+            parts.append(enc("HIL_GPS", *self._gps_fields(f)))
         bits = 0
         last = self._last
         if f.accel_m_s2 is not None:
-            last["accel"] = f.accel_m_s2; bits |= HIL_ACC
+            last["accel"] = f.accel_m_s2
+            bits |= HIL_ACC
         if f.gyro_rad_s is not None:
-            last["gyro"] = f.gyro_rad_s; bits |= HIL_GYRO
+            last["gyro"] = f.gyro_rad_s
+            bits |= HIL_GYRO
         if f.mag_gauss is not None:
-            last["mag"] = f.mag_gauss; bits |= HIL_MAG
+            last["mag"] = f.mag_gauss
+            bits |= HIL_MAG
         if f.abs_pressure_hpa is not None:
-            last["pressure"] = f.abs_pressure_hpa; bits |= HIL_ABS_PRESSURE | HIL_TEMPERATURE
+            last["pressure"] = f.abs_pressure_hpa
+            bits |= HIL_ABS_PRESSURE | HIL_TEMPERATURE
         a, g, m = last["accel"], last["gyro"], last["mag"]
-        parts.append(mav.hil_sensor_encode(
-            self.time_us, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2],
-            last["pressure"], 0.0, nan, f.temperature_c, bits, 0).pack(mav))
-        datagram = b"".join(parts)
-        self.sim.send_bytes(datagram)
-        return datagram
+        parts.append(enc(
+            "HIL_SENSOR", self.time_us, a[0], a[1], a[2], g[0], g[1], g[2], m[0], m[1], m[2],
+            last["pressure"], 0.0, nan, f.temperature_c, bits, 0))
+        return b"".join(parts)
 
     def _lat_lon_deg(self, dn_m: float = 0.0, de_m: float = 0.0) -> tuple[float, float]:
         return self.geodesy.lat_lon_deg(self.x[0] + dn_m, self.x[1] + de_m)
 
     def _gps_message(self, f):
+        """HIL_GPS of the frame's GPS sample, as a pymavlink message."""
+        return self.sim.mav.hil_gps_encode(*self._gps_fields(f))
+
+    def _gps_fields(self, f) -> tuple:
+        """The HIL_GPS fields (hil_gps_encode's arguments) of the frame's GPS sample."""
         err = f.gps_error_ned_m
         if self.sensors.gps.stuck and self._last_gps is not None:
             lat, lon, alt_m, v_ned = self._last_gps              # a stuck receiver repeats its last fix
@@ -407,7 +428,7 @@ class SimServer:
             alt_m, v_ned = -(self.x[2] + err[2]), self._velocity_ned()
             self._last_gps = (lat, lon, alt_m, v_ned)
         fix = f.gps_fix
-        return self.sim.mav.hil_gps_encode(
+        return (
             self.time_us, 3 if fix else 0, int(lat * 1e7), int(lon * 1e7), int(alt_m * 1000),
             int(min(f.gps_h_std_m * 100, 65534)) if fix else 65535,
             int(min(f.gps_v_std_m * 100, 65534)) if fix else 65535, 65535,
@@ -427,8 +448,8 @@ class SimServer:
         def i16(v):
             return int(max(-32767, min(32767, round(v))))
 
-        self.monitor.send(self.monitor.mav.hil_state_quaternion_encode(
-            self.time_us, [float(c) for c in q], w[0], w[1], w[2],
+        self.monitor.send_bytes(self.monitor.wire.encode(
+            "HIL_STATE_QUATERNION", self.time_us, [float(c) for c in q], w[0], w[1], w[2],
             int(lat * 1e7), int(lon * 1e7), int(-self.x[2] * 1000),
             i16(v_ned[0] * 100), i16(v_ned[1] * 100), i16(v_ned[2] * 100), 0, 0, 0, 0, 0))
 
@@ -450,10 +471,12 @@ class SimServer:
             self.monitor.send(self.monitor.mav.named_value_float_encode(ms, name.encode(), float(value)))
 
     # -- the loop ---------------------------------------------------------
-    def _take_reply(self, expect_us: int | None) -> bool:
-        """Read the sim socket; True when the reply for ``expect_us`` arrived."""
+    def _take_reply(self, expect_us: int | None, ready=None) -> bool:
+        """Read the sim socket; True when the reply for ``expect_us`` arrived. ``ready``: the sockets
+        select found readable (the others are not read: nothing waits there); None reads both."""
         answered = False
-        for m in self.sim.receive(max_datagrams=64):
+        sim_ready = ready is None or self.sim.sock in ready
+        for m in self.sim.receive(max_datagrams=64) if sim_ready else ():
             if m.get_type() != "HIL_ACTUATOR_CONTROLS":
                 continue
             if expect_us is None or m.time_usec == expect_us:
@@ -465,7 +488,8 @@ class SimServer:
                 answered = True
             else:
                 self.stats.stale_replies += 1
-        self._serve_monitor()
+        if ready is None or self.monitor.sock in ready:
+            self._serve_monitor()
         return answered
 
     def _serve_monitor(self) -> None:
@@ -491,11 +515,12 @@ class SimServer:
             return math.inf
         return max(0.0, self._monitor_turn_wall + MONITOR_TURN_S - now_wall)
 
-    def _wait(self, timeout_s: float) -> None:
-        """Sleep until a datagram or ``timeout_s``; the monitor socket only while its budget lasts."""
+    def _wait(self, timeout_s: float) -> list:
+        """Sleep until a datagram or ``timeout_s``; the monitor socket only while its budget lasts.
+        Returns the sockets with a datagram waiting."""
         timeout_s = min(timeout_s, self._monitor_turn(time.monotonic()))
-        socks = [self.sim.sock, self.monitor.sock] if self._monitor_left > 0 else [self.sim.sock]
-        select.select(socks, [], [], timeout_s)
+        socks = self._both_socks if self._monitor_left > 0 else self._sim_socks
+        return select.select(socks, [], [], timeout_s)[0]
 
     def _wait_for_autopilot(self) -> None:
         while not self.sim.peers:
@@ -513,7 +538,7 @@ class SimServer:
                 self.tau = list(self.tau)
                 self.tau[5] += self.external_yaw_nm
             if self.disturbance is not None:
-                self.tau = [a + b for a, b in zip(self.tau, self.disturbance(t + k * dt))]
+                self.tau = [a + b for a, b in zip(self.tau, self.disturbance(t + k * dt), strict=True)]
             self.x = plant.step(self.x, self.tau, dt)
         self.time_us += self.frame_us
 
@@ -550,8 +575,9 @@ class SimServer:
             if frame % self.truth_every == 0:
                 self._send_truth()
             if self.lockstep:
+                # The reply cannot be there before we wait: sleep first, then read what select found.
                 deadline = time.monotonic() + self.timeout_s
-                while not self._take_reply(self.time_us):
+                while True:
                     remaining = deadline - time.monotonic()
                     if remaining <= 0:
                         self.stats.lockstep_timeouts += 1
@@ -559,7 +585,8 @@ class SimServer:
                         self.sim.send_bytes(datagram)      # the same frame again; the autopilot answers duplicates
                         deadline = time.monotonic() + self.timeout_s
                         remaining = self.timeout_s
-                    self._wait(remaining)
+                    if self._take_reply(self.time_us, self._wait(remaining)):
+                        break
             else:
                 next_wall += self.frame_us / 1e6
                 while True:

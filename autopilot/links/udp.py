@@ -100,6 +100,7 @@ class MavlinkUdp:
         self.peers = list(outputs)
         self.mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
         self.mav.robust_parsing = True
+        self.wire = None              # a simwire.Codec: its messages parsed without pymavlink's byte-wise parser
         self.bad_packets = 0
         self.send_errors = 0          # datagrams a peer could not take (ICMP unreachable: nobody listening)
         self.received = 0
@@ -201,7 +202,7 @@ class MavlinkUdp:
             self._learn(addr, now_s)
         out = []
         try:
-            msgs = mav.parse_buffer(data) or []
+            msgs = (mav.parse_buffer(data) if self.wire is None else self.wire.parse(data)) or []
         except Exception:                      # pymavlink can raise on hostile bytes
             self.bad_packets += 1
             return out
