@@ -10,8 +10,9 @@ task for telemetry and for the benchmark.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
+from itertools import pairwise
 
 
 @dataclass
@@ -43,6 +44,7 @@ class Scheduler:
         self.slips = 0
         self.load = 0.0                 # smoothed fraction of the period spent in tasks
         self.cycle_us: list[float] = []  # per-tick cost, kept for the benchmark when enabled
+        self.cycle_start_us: list[float] = []   # per-tick start on the timer, kept with cycle_us
         self.keep_cycle_times = False
         self._last_tick_s: float | None = None
         self.on_error: Callable[[str, BaseException], None] | None = None
@@ -54,7 +56,8 @@ class Scheduler:
             t.every = int(round(ratio))
             budget_total += t.budget_us
         if budget_total > self.period_s * 1e6:
-            raise ValueError(f"task budgets ({budget_total:.0f} us) exceed the loop period ({self.period_s * 1e6:.0f} us)")
+            raise ValueError(f"task budgets ({budget_total:.0f} us) exceed the loop period "
+                             f"({self.period_s * 1e6:.0f} us)")
 
     def tick(self, now_s: float) -> None:
         if self._last_tick_s is not None and now_s - self._last_tick_s > 2.0 * self.period_s + 1e-9:
@@ -83,13 +86,26 @@ class Scheduler:
         self.load += 0.02 * (spent / (self.period_s * 1e6) - self.load)
         if self.keep_cycle_times:
             self.cycle_us.append(spent)
+            self.cycle_start_us.append(start)
         self.ticks += 1
+
+    def timing(self) -> dict:
+        """Cycle start jitter (std of the start-to-start interval, us) and cycles longer than the
+        period, over the kept cycle times; what a real-time run is judged on."""
+        starts, n = self.cycle_start_us, len(self.cycle_us)
+        intervals = [b - a for a, b in pairwise(starts)]
+        mean = sum(intervals) / len(intervals) if intervals else 0.0
+        var = sum((d - mean) ** 2 for d in intervals) / len(intervals) if intervals else 0.0
+        over = sum(1 for c in self.cycle_us if c > self.period_s * 1e6)
+        return {"cycles": n, "cycle_interval_mean_us": mean, "cycle_start_jitter_us": var ** 0.5,
+                "cycles_over_period": over, "cycles_over_period_share": over / n if n else 0.0}
 
     def report(self) -> dict:
         return {
             "ticks": self.ticks,
             "slips": self.slips,
             "load": self.load,
+            "timing": self.timing(),
             "tasks": {t.name: {"runs": t.runs, "overruns": t.overruns, "errors": t.errors,
                                "mean_us": t.mean_us, "max_us": t.max_us}
                       for t in self.tasks},
