@@ -557,10 +557,10 @@ class SimServer:
             self._serve_monitor()
 
     def run(self) -> ServerStats:
-        wall0 = time.monotonic()
+        wall0, cpu0 = time.monotonic(), time.process_time()
         if self.lockstep:
             self._wait_for_autopilot()
-            wall0 = time.monotonic()
+            wall0, cpu0 = time.monotonic(), time.process_time()
         self._announce_draw()
         frame = 0
         next_wall = time.monotonic()
@@ -604,6 +604,7 @@ class SimServer:
         self._announce_draw()
         self.stats.sim_time_s = self.time_us / 1e6
         self.stats.wall_time_s = time.monotonic() - wall0
+        self.stats.extra["cpu_s"] = time.process_time() - cpu0        # this process, user + system
         self.stats.bad_packets += self.sim.bad_packets + self.monitor.bad_packets
         self.stats.send_errors = self.sim.send_errors + self.monitor.send_errors
         roll, pitch, yaw = quat_to_euler(np.asarray(self.x[3:7]))

@@ -25,7 +25,7 @@ BENCHES = {
 
 def run_module(module, argv: list[str]) -> int:
     """The common face of a benchmark module: human figures, then JSON with --json."""
-    if not hasattr(module, "print_human"):
+    if hasattr(module, "main") or not hasattr(module, "print_human"):      # a module with its own options
         return module.main(argv)
     result = module.run()
     module.print_human(result, sys.stdout)
