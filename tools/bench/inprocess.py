@@ -48,12 +48,16 @@ class InProcessLoop:
                                    MavlinkUdp(("127.0.0.1", 0), []), lockstep=True, vehicle_file=vehicle_file)
         self.frames = 0
 
-    def _deliver(self) -> None:
+    def sample(self):
+        """This frame's sensor samples (sitl.sensors.SensorFrame)."""
+        srv = self.sim
+        return srv.sensors.sample(srv.time_us / 1e6, srv.x, srv._nu_dot)
+
+    def _deliver(self, f=None) -> None:
         """This frame's sensor samples into the autopilot's inbox, as SensorInbox.take would store them."""
         srv, ib = self.sim, self.autopilot.inbox
-        t_s = srv.time_us / 1e6
-        f = srv.sensors.sample(t_s, srv.x, srv._nu_dot)
-        ib.frame_time_usec, ib.time_s = srv.time_us, t_s
+        f = self.sample() if f is None else f
+        ib.frame_time_usec, ib.time_s = srv.time_us, srv.time_us / 1e6
         if f.accel_m_s2 is not None or f.gyro_rad_s is not None:
             ib.accel_m_s2 = tuple(f.accel_m_s2 if f.accel_m_s2 is not None else ib.accel_m_s2)
             ib.gyro_rad_s = tuple(f.gyro_rad_s if f.gyro_rad_s is not None else ib.gyro_rad_s)
@@ -113,3 +117,90 @@ def run(duration_s: float) -> dict:
     wall = time.perf_counter() - t0
     return {"frames_per_s": frames / wall, "realtime_factor": duration_s / wall, "final_depth_m": loop.depth_m,
             "task_errors": sum(t["errors"] for t in loop.autopilot.scheduler.report()["tasks"].values())}
+
+
+class _Timer:
+    """Seconds spent in named stages; ``wrap`` times an object's method in place (bench only)."""
+
+    def __init__(self):
+        self.s: dict[str, float] = {}
+
+    def add(self, stage: str, seconds: float) -> None:
+        self.s[stage] = self.s.get(stage, 0.0) + seconds
+
+    def wrap(self, obj, method: str, stage: str) -> None:
+        inner = getattr(obj, method)
+
+        def timed(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return inner(*args, **kwargs)
+            finally:
+                self.add(stage, time.perf_counter() - t0)
+
+        setattr(obj, method, timed)
+
+
+def _both_codecs(timer: _Timer, codec, stage: str, call) -> object:
+    """Time ``call()`` through simwire's codec and through pymavlink's path (the reference), same input,
+    in alternating order (whichever goes second finds the caches warm)."""
+    out = None
+    timer.turn = not getattr(timer, "turn", False)
+    order = ((False, ""), (True, " [pymavlink]"))
+    for reference, label in order if timer.turn else order[::-1]:
+        codec.reference = reference
+        t0 = time.perf_counter()
+        out = call()
+        timer.add(stage + label, time.perf_counter() - t0)
+    codec.reference = False
+    return out
+
+
+def stages(frames: int = 1500) -> dict:
+    """Where a frame's time goes, us per frame (mean over ``frames`` of ALT_HOLD after arming), in one
+    process: sitl's sensors and plant, both sides' sim-link encode and decode (simwire and pymavlink on
+    the same messages), the EKF, the fault monitor, the adaptive layer, control, the scheduler's own cost."""
+    loop = InProcessLoop()
+    if not loop.hold(5.0, 90.0):
+        raise RuntimeError("in-process loop: navigation never allowed arming")
+    ap, srv = loop.autopilot, loop.sim
+    timer = _Timer()
+    timer.wrap(ap.nav.ekf, "predict", "autopilot: EKF predict")
+    timer.wrap(ap.nav.ekf, "fuse_scalar", "autopilot: EKF updates")
+    timer.wrap(ap.nav.ekf, "fuse", "autopilot: EKF updates")
+    timer.wrap(ap.faults, "update", "autopilot: fault monitor")
+    sitl_codec, ap_codec = srv.sim.wire, ap.sim.wire
+    for t in ap.scheduler.tasks:
+        t.runs, t.total_us = 0, 0.0
+    tick_s = 0.0
+    for _ in range(frames):
+        t0 = time.perf_counter()
+        f = loop.sample()
+        timer.add("sitl: sensors", time.perf_counter() - t0)
+        datagram = _both_codecs(timer, sitl_codec, "sitl: encode frame", lambda f=f: srv._encode_frame(f))
+        _both_codecs(timer, ap_codec, "autopilot: decode frame",
+                     lambda d=datagram: [ap.inbox.take(m) for m in ap.sim.parse(d, srv.sim.address)])
+        loop._deliver(f)                                  # the same samples, as the inbox holds them
+        ap.clock.advance_to(ap.inbox.time_s)
+        t0 = time.perf_counter()
+        ap.scheduler.tick(ap.clock.now())
+        tick_s += time.perf_counter() - t0
+        srv.commands = ap.commands()
+        controls = ([float(c) for c in srv.commands] + [0.0] * 16)[:16]
+        reply = _both_codecs(timer, ap_codec, "autopilot: encode reply",
+                             lambda c=controls: ap_codec.encode("HIL_ACTUATOR_CONTROLS", srv.time_us, c, 128, 0))
+        _both_codecs(timer, sitl_codec, "sitl: decode reply", lambda r=reply: sitl_codec.parse(r))
+        t0 = time.perf_counter()
+        srv.advance()
+        timer.add("sitl: plant (sea, thrusters, RK4 x2)", time.perf_counter() - t0)
+    us = {k: 1e6 * v / frames for k, v in timer.s.items()}
+    tasks = {t.name: t.total_us / frames for t in ap.scheduler.tasks}
+    us["autopilot: navigation task, besides the EKF"] = (tasks["navigation"] - us["autopilot: EKF predict"]
+                                                         - us.get("autopilot: EKF updates", 0.0))
+    us["autopilot: coordination task, besides the fault monitor"] = (tasks["coordination"]
+                                                                     - us["autopilot: fault monitor"])
+    for name in ("adaptive", "control", "services", "telemetry"):
+        us[f"autopilot: {name} task"] = tasks[name]
+    us["autopilot: scheduler (tick less its tasks)"] = 1e6 * tick_s / frames - sum(tasks.values())
+    adaptive = next(t for t in ap.scheduler.tasks if t.name == "adaptive")
+    return {"frames": frames, "us_per_frame": us, "adaptive_run_us": adaptive.total_us / max(1, adaptive.runs)}
