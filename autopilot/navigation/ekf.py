@@ -49,6 +49,14 @@ STATE_NAMES = (
     "bgx", "bgy", "bgz", "bax", "bay", "baz",
 )
 GRAVITY_M_S2 = 9.80665
+# Flat indices (row * 15 + column) of the entries of F that change every step, in the order
+# ``predict`` writes them: dv/dtheta, dv/dba, dp/dtheta, dp/dba (rows 3-5, then 0-2), dtheta/dtheta.
+_F_CHANGING = np.array(
+    [r * N_STATES + c for r in (3, 4, 5) for c in (6, 7, 8)]
+    + [r * N_STATES + c for r in (3, 4, 5) for c in (12, 13, 14)]
+    + [r * N_STATES + c for r in (0, 1, 2) for c in (6, 7, 8)]
+    + [r * N_STATES + c for r in (0, 1, 2) for c in (12, 13, 14)]
+    + [r * N_STATES + c for r, c in ((6, 7), (6, 8), (7, 6), (7, 8), (8, 6), (8, 7))])
 # states a compass heading may correct: the yaw error (body z) and the z gyro
 # bias only. Not roll/pitch, x/y gyro bias or accel bias (see compass_model);
 # not position/velocity either: letting it correct them through their
@@ -197,7 +205,53 @@ class ErrorStateEKF:
 
     # ----------------------------------------------------------------- predict
     def predict(self, dt: float, gx: float, gy: float, gz: float, ax: float, ay: float, az: float) -> None:
-        """Strapdown integration over dt with body rate (rad/s) and specific force (m/s^2), FRD."""
+        """Strapdown integration over dt with body rate (rad/s) and specific force (m/s^2), FRD.
+
+        The same arithmetic as ``predict_reference``; the 42 entries of F that change every step
+        are written with one ``ndarray.put`` (a numpy item write costs ~0.2 us, the arithmetic less)."""
+        if abs(dt - self._q_dt) > 1e-9:
+            self._make_q(dt)
+        bg, ba = self.bg, self.ba
+        wx, wy, wz = gx - bg[0], gy - bg[1], gz - bg[2]
+        fx, fy, fz = ax - ba[0], ay - ba[1], az - ba[2]
+        self.omega = (wx, wy, wz)
+        r0, r1, r2, r3, r4, r5, r6, r7, r8 = self.R
+        # specific force to NED plus gravity (down positive)
+        an = r0 * fx + r1 * fy + r2 * fz
+        ae = r3 * fx + r4 * fy + r5 * fz
+        ad = r6 * fx + r7 * fy + r8 * fz + self.g
+        p, v = self.p, self.v
+        h = 0.5 * dt * dt
+        p[0] += v[0] * dt + an * h
+        p[1] += v[1] * dt + ae * h
+        p[2] += v[2] * dt + ad * h
+        v[0] += an * dt
+        v[1] += ae * dt
+        v[2] += ad * dt
+        self.q = quat_mul_rotvec(self.q, wx * dt, wy * dt, wz * dt)
+        self.R = quat_to_dcm(*self.q)
+        # error-state transition with the prior R (entry order: _F_CHANGING)
+        vth = ((r2 * fy - r1 * fz) * dt, (r0 * fz - r2 * fx) * dt, (r1 * fx - r0 * fy) * dt,
+               (r5 * fy - r4 * fz) * dt, (r3 * fz - r5 * fx) * dt, (r4 * fx - r3 * fy) * dt,
+               (r8 * fy - r7 * fz) * dt, (r6 * fz - r8 * fx) * dt, (r7 * fx - r6 * fy) * dt)
+        vba = (-r0 * dt, -r1 * dt, -r2 * dt, -r3 * dt, -r4 * dt, -r5 * dt, -r6 * dt, -r7 * dt, -r8 * dt)
+        hdt = 0.5 * dt
+        F = self._F
+        F.put(_F_CHANGING, [*vth, *vba, *[hdt * e for e in vth], *[hdt * e for e in vba],
+                            wz * dt, -wy * dt, -wz * dt, wx * dt, wy * dt, -wx * dt])
+        P = F.dot(self.P).dot(F.T)
+        P += self._Q
+        self._n_pred += 1
+        if self._n_pred & 63 == 0:
+            # BLAS sums (i, j) and (j, i) in different orders; keep P exactly symmetric
+            P += P.T
+            P *= 0.5
+        self.P = P
+
+    def predict_reference(self, dt: float, gx: float, gy: float, gz: float, ax: float, ay: float,
+                          az: float) -> None:
+        """``predict`` as first written, one numpy item write per entry of F: the reference the
+        hot path is tested against (tests/autopilot/navigation/)."""
         if abs(dt - self._q_dt) > 1e-9:
             self._make_q(dt)
         bg, ba = self.bg, self.ba
