@@ -119,8 +119,14 @@ def run(duration_s: float) -> dict:
             "task_errors": sum(t["errors"] for t in loop.autopilot.scheduler.report()["tasks"].values())}
 
 
+def cpu_s() -> float:
+    """This process's CPU seconds: unlike the wall clock, not inflated by the time other
+    programs hold the CPU (the stage table is measured on a shared machine)."""
+    return time.process_time()
+
+
 class _Timer:
-    """Seconds spent in named stages; ``wrap`` times an object's method in place (bench only)."""
+    """CPU seconds spent in named stages; ``wrap`` times an object's method in place (bench only)."""
 
     def __init__(self):
         self.s: dict[str, float] = {}
@@ -132,11 +138,11 @@ class _Timer:
         inner = getattr(obj, method)
 
         def timed(*args, **kwargs):
-            t0 = time.perf_counter()
+            t0 = cpu_s()
             try:
                 return inner(*args, **kwargs)
             finally:
-                self.add(stage, time.perf_counter() - t0)
+                self.add(stage, cpu_s() - t0)
 
         setattr(obj, method, timed)
 
@@ -149,15 +155,15 @@ def _both_codecs(timer: _Timer, codec, stage: str, call) -> object:
     order = ((False, ""), (True, " [pymavlink]"))
     for reference, label in order if timer.turn else order[::-1]:
         codec.reference = reference
-        t0 = time.perf_counter()
+        t0 = cpu_s()
         out = call()
-        timer.add(stage + label, time.perf_counter() - t0)
+        timer.add(stage + label, cpu_s() - t0)
     codec.reference = False
     return out
 
 
 def stages(frames: int = 1500) -> dict:
-    """Where a frame's time goes, us per frame (mean over ``frames`` of ALT_HOLD after arming), in one
+    """Where a frame's time goes, CPU us per frame (mean over ``frames`` of ALT_HOLD after arming), in one
     process: sitl's sensors and plant, both sides' sim-link encode and decode (simwire and pymavlink on
     the same messages), the EKF, the fault monitor, the adaptive layer, control, the scheduler's own cost."""
     loop = InProcessLoop()
@@ -165,37 +171,53 @@ def stages(frames: int = 1500) -> dict:
         raise RuntimeError("in-process loop: navigation never allowed arming")
     ap, srv = loop.autopilot, loop.sim
     timer = _Timer()
-    timer.wrap(ap.nav.ekf, "predict", "autopilot: EKF predict")
+    ekf = ap.nav.ekf
+    fast, reference = ekf.predict, ekf.predict_reference
+    calls = {"": 0, " [reference]": 0}
+
+    def alternating_predict(*args):
+        """Every other prediction through the untouched reference (bit-equal: the flight is unchanged)."""
+        label = "" if calls[""] <= calls[" [reference]"] else " [reference]"
+        calls[label] += 1
+        t0 = cpu_s()
+        (fast if label == "" else reference)(*args)
+        timer.add("autopilot: EKF predict" + label, cpu_s() - t0)
+
+    ekf.predict = alternating_predict
     timer.wrap(ap.nav.ekf, "fuse_scalar", "autopilot: EKF updates")
     timer.wrap(ap.nav.ekf, "fuse", "autopilot: EKF updates")
     timer.wrap(ap.faults, "update", "autopilot: fault monitor")
     sitl_codec, ap_codec = srv.sim.wire, ap.sim.wire
     for t in ap.scheduler.tasks:
         t.runs, t.total_us = 0, 0.0
+        timer.wrap(t, "run", f"task {t.name}")
     tick_s = 0.0
     for _ in range(frames):
-        t0 = time.perf_counter()
+        t0 = cpu_s()
         f = loop.sample()
-        timer.add("sitl: sensors", time.perf_counter() - t0)
+        timer.add("sitl: sensors", cpu_s() - t0)
         datagram = _both_codecs(timer, sitl_codec, "sitl: encode frame", lambda f=f: srv._encode_frame(f))
         _both_codecs(timer, ap_codec, "autopilot: decode frame",
                      lambda d=datagram: [ap.inbox.take(m) for m in ap.sim.parse(d, srv.sim.address)])
         loop._deliver(f)                                  # the same samples, as the inbox holds them
         ap.clock.advance_to(ap.inbox.time_s)
-        t0 = time.perf_counter()
+        t0 = cpu_s()
         ap.scheduler.tick(ap.clock.now())
-        tick_s += time.perf_counter() - t0
+        tick_s += cpu_s() - t0
         srv.commands = ap.commands()
         controls = ([float(c) for c in srv.commands] + [0.0] * 16)[:16]
         reply = _both_codecs(timer, ap_codec, "autopilot: encode reply",
                              lambda c=controls: ap_codec.encode("HIL_ACTUATOR_CONTROLS", srv.time_us, c, 128, 0))
         _both_codecs(timer, sitl_codec, "sitl: decode reply", lambda r=reply: sitl_codec.parse(r))
-        t0 = time.perf_counter()
+        t0 = cpu_s()
         srv.advance()
-        timer.add("sitl: plant (sea, thrusters, RK4 x2)", time.perf_counter() - t0)
+        timer.add("sitl: plant (sea, thrusters, RK4 x2)", cpu_s() - t0)
     us = {k: 1e6 * v / frames for k, v in timer.s.items()}
-    tasks = {t.name: t.total_us / frames for t in ap.scheduler.tasks}
-    us["autopilot: navigation task, besides the EKF"] = (tasks["navigation"] - us["autopilot: EKF predict"]
+    for label, n in calls.items():          # each path's cost per call, times the calls of a frame
+        us["autopilot: EKF predict" + label] *= sum(calls.values()) / max(1, n)
+    tasks = {t.name: us.pop(f"task {t.name}") for t in ap.scheduler.tasks}
+    predict_as_run = 1e6 * (timer.s["autopilot: EKF predict"] + timer.s["autopilot: EKF predict [reference]"]) / frames
+    us["autopilot: navigation task, besides the EKF"] = (tasks["navigation"] - predict_as_run
                                                          - us.get("autopilot: EKF updates", 0.0))
     us["autopilot: coordination task, besides the fault monitor"] = (tasks["coordination"]
                                                                      - us["autopilot: fault monitor"])
@@ -203,4 +225,5 @@ def stages(frames: int = 1500) -> dict:
         us[f"autopilot: {name} task"] = tasks[name]
     us["autopilot: scheduler (tick less its tasks)"] = 1e6 * tick_s / frames - sum(tasks.values())
     adaptive = next(t for t in ap.scheduler.tasks if t.name == "adaptive")
-    return {"frames": frames, "us_per_frame": us, "adaptive_run_us": adaptive.total_us / max(1, adaptive.runs)}
+    return {"frames": frames, "us_per_frame": us, "clock": "process CPU time",
+            "adaptive_run_us": tasks["adaptive"] * frames / max(1, adaptive.runs)}

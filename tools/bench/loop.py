@@ -21,7 +21,11 @@ beside the wall-clock figures: on a shared machine it is the steadier one.
 ``--realtime``: both programs on the wall clock (10 simulated minutes by
 default): cycle start jitter and cycles longer than the period.
 
-    auv bench loop [--json] [--duration S] [--repeats N] [--baseline REV|none] [--realtime]
+``--stages``: where a frame's time goes, stage by stage, in one process
+(tools/bench/inprocess.py ``stages``), each optimised stage beside its
+reference (pymavlink's codec, the EKF's first predict) on the same frames.
+
+    auv bench loop [--json] [--duration S] [--repeats N] [--baseline REV|none] [--realtime] [--stages]
 """
 
 from __future__ import annotations
@@ -199,7 +203,24 @@ def realtime(duration_s: float = 600.0) -> dict:
     return r
 
 
+def print_stages(r: dict, out=sys.stdout) -> None:
+    us = r["us_per_frame"]
+    print(f"where a frame's time goes, one process, mean of {r['frames']} ALT_HOLD frames (us per frame):",
+          file=out)
+    print(f"  {'stage':58s} {'reference':>10s} {'now':>8s}", file=out)
+    for name in sorted(k for k in us if "[" not in k):
+        ref = next((us[k] for k in us if k.startswith(name + " [")), None)
+        print(f"  {name:58s} {'' if ref is None else f'{ref:10.1f}':>10s} {us[name]:8.1f}", file=out)
+    total = sum(v for k, v in us.items() if "[" not in k)
+    print(f"  {'sum':58s} {'':10s} {total:8.1f}", file=out)
+    print(f"  one adaptive-layer run (2 Hz, in one cycle): {r['adaptive_run_us']:.0f} us", file=out)
+
+
 def print_human(r: dict, out=sys.stdout) -> None:
+    if "us_per_frame" in r:
+        print_stages(r, out)
+        return
+
     def mark(key: str) -> str:
         met = r.get("targets_met", {}).get(key)
         return "" if met is None else ("   met" if met else "   MISSED")
@@ -247,22 +268,32 @@ def parse_args(argv: list[str]) -> dict:
     p.add_argument("--baseline", default=BASELINE_COMMIT, metavar="REV",
                    help=f"the commit to compare with (default {BASELINE_COMMIT}); none: skip it")
     p.add_argument("--realtime", action="store_true", help="on the wall clock: jitter and long cycles")
+    p.add_argument("--stages", action="store_true", help="the per-stage table, in one process")
     a = p.parse_args(argv)
     if a.duration is not None and a.duration <= 0:
         p.error("--duration must be positive")
     if a.repeats < 1:
         p.error("--repeats must be at least 1")
+    if a.realtime and a.stages:
+        p.error("--realtime and --stages are different benchmarks (choose one)")
+    if (a.realtime or a.stages) and ("--repeats" in argv or "--baseline" in argv):
+        p.error("--repeats and --baseline apply to the lockstep comparison only")
     if a.realtime:
-        if "--repeats" in argv or "--baseline" in argv:
-            p.error("--repeats and --baseline do not apply to --realtime")
         return {"realtime": True, "duration_s": a.duration or 600.0}
+    if a.stages:
+        return {"stages": True, "duration_s": a.duration or 60.0}
     return {"duration_s": a.duration or 60.0, "repeats": a.repeats,
             "baseline": None if a.baseline.lower() == "none" else a.baseline}
 
 
 def main(argv: list[str]) -> int:
     options = parse_args(argv)
-    result = realtime(options["duration_s"]) if options.pop("realtime", False) else run(**options)
+    if options.pop("realtime", False):
+        result = realtime(options["duration_s"])
+    elif options.pop("stages", False):
+        result = inprocess.stages(int(round(options["duration_s"] * 50.0)))
+    else:
+        result = run(**options)
     print_human(result, sys.stdout)
     if "--json" in argv:
         print(json.dumps(result))
