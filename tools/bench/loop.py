@@ -14,9 +14,13 @@ same invocation:
   of the real-time factors.
 
 Both runs fly ALT_HOLD (5 m, heading 90 deg) with the EKF, the fault monitor
-and the adaptive layer on. Each figure is the best of ``--repeats`` runs. The
-CPU time each process spends per frame (/proc, user + system) is printed
-beside the wall-clock figures: on a shared machine it is the steadier one.
+and the adaptive layer on; each two-process run is a child process running
+that tree's own ``lockstep``. Each wall-clock figure is the best of
+``--repeats`` runs. On a shared machine the wall clock mostly measures the
+other programs, so the CPU time of all the loop's processes is measured too
+(getrusage of the children): the least over the long runs less that of a
+10 s run, per frame in between (``cpu_us_per_frame``; start-up, settling and
+arming cancel out), for ours and the baseline's alike.
 
 ``--realtime``: both programs on the wall clock (10 simulated minutes by
 default): cycle start jitter and cycles longer than the period.
@@ -34,6 +38,7 @@ import argparse
 import json
 import math
 import os
+import resource
 import signal
 import subprocess
 import sys
@@ -92,13 +97,18 @@ def lockstep(duration_s: float) -> dict:
             "final_depth_m": stats["final_depth_m"]}
 
 
-def baseline_lockstep(tree: Path, duration_s: float) -> dict:
-    """An earlier commit's two-process loop (its own tools.bench.loop.lockstep), from its source ``tree``."""
+def tree_lockstep(tree: Path, duration_s: float) -> dict:
+    """A source tree's two-process loop (its own tools.bench.loop.lockstep) in a child process, with the
+    CPU seconds the child and its processes (sitl, autopilot, the rig's ground station) used: ``cpu_s``."""
     code = f"import json; from tools.bench.loop import lockstep; print(json.dumps(lockstep({duration_s!r})))"
     env = dict(os.environ, PYTHONPATH=str(tree))
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     out = subprocess.run([sys.executable, "-c", code], cwd=tree, env=env, capture_output=True, text=True,
-                         timeout=duration_s * 4 + 180, check=True).stdout
-    return json.loads(out.strip().splitlines()[-1])
+                         timeout=duration_s * 10 + 300, check=True).stdout
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    r = json.loads(out.strip().splitlines()[-1])
+    r["cpu_s"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return r
 
 
 def export_commit(rev: str, into: Path) -> Path:
@@ -132,14 +142,26 @@ def _best(runs: list[dict]) -> dict:
     return max(runs, key=lambda r: r["realtime_factor"])
 
 
+SHORT_RUN_S = 10.0      # the run whose CPU time, subtracted, leaves out start-up, settling and arming
+
+
+def cpu_us_per_frame(long_runs: list[dict], short_run: dict, duration_s: float) -> float:
+    """CPU us a frame of all the loop's processes: (least CPU of the long runs - the short run's) / frames."""
+    return 1e6 * (min(r["cpu_s"] for r in long_runs) - short_run["cpu_s"]) / ((duration_s - SHORT_RUN_S) * 50.0)
+
+
 def run(duration_s: float = 60.0, repeats: int = 2, baseline: str | None = BASELINE_COMMIT) -> dict:
+    if duration_s <= SHORT_RUN_S:
+        raise ValueError(f"a run must be longer than the {SHORT_RUN_S:g} s short run")
     ours, base, single = [], [], []
     with tempfile.TemporaryDirectory(prefix="auv-bench-loop-") as tmp:
         tree = export_commit(baseline, Path(tmp)) if baseline else None
+        trees = [("ours", REPO)] + ([("base", tree)] if tree is not None else [])
+        short = {name: tree_lockstep(t, SHORT_RUN_S) for name, t in trees}
         for _ in range(repeats):                 # alternated: both see the same load
             if tree is not None:
-                base.append(baseline_lockstep(tree, duration_s))
-            ours.append(lockstep(duration_s))
+                base.append(tree_lockstep(tree, duration_s))
+            ours.append(tree_lockstep(REPO, duration_s))
             single.append(inprocess.run(duration_s))
     loop, one = _best(ours), _best(single)
     pred_us = predictor_cost_us()
@@ -151,6 +173,8 @@ def run(duration_s: float = 60.0, repeats: int = 2, baseline: str | None = BASEL
         "realtime_factors": [x["realtime_factor"] for x in ours],
         "cycle_median_us": loop["cycle_median_us"],
         "cycle_p99_us": loop["cycle_p99_us"],
+        "cpu_us_per_frame": cpu_us_per_frame(ours, short["ours"], duration_s),
+        "cpu_s_runs": [x["cpu_s"] for x in ours], "cpu_s_short_run": short["ours"]["cpu_s"],
         "sitl_cpu_us_per_frame": loop["sitl_cpu_us_per_frame"],
         "autopilot_cpu_us_per_frame": loop["autopilot_cpu_us_per_frame"],
         "lockstep_timeouts": loop["lockstep_timeouts"],
@@ -168,7 +192,11 @@ def run(duration_s: float = 60.0, repeats: int = 2, baseline: str | None = BASEL
         r.update({"baseline": baseline, "baseline_realtime_factor": b["realtime_factor"],
                   "baseline_realtime_factors": [x["realtime_factor"] for x in base],
                   "baseline_cycle_median_us": b["cycle_median_us"], "baseline_cycle_p99_us": b["cycle_p99_us"],
-                  "speedup_vs_baseline": loop["realtime_factor"] / b["realtime_factor"]})
+                  "speedup_vs_baseline": loop["realtime_factor"] / b["realtime_factor"],
+                  "baseline_cpu_us_per_frame": cpu_us_per_frame(base, short["base"], duration_s),
+                  "baseline_cpu_s_runs": [x["cpu_s"] for x in base],
+                  "baseline_cpu_s_short_run": short["base"]["cpu_s"]})
+        r["cpu_speedup_vs_baseline"] = r["baseline_cpu_us_per_frame"] / r["cpu_us_per_frame"]
         targets["speedup_vs_baseline"] = r["speedup_vs_baseline"] >= TARGET_SPEEDUP
     r["targets_met"] = targets
     errors = sum(x["task_errors"] for x in ours + single)
@@ -246,11 +274,13 @@ def print_human(r: dict, out=sys.stdout) -> None:
               f"{r['baseline_cycle_median_us']:.0f} us median, {r['baseline_cycle_p99_us']:.0f} us p99)", file=out)
         print(f"  speed-up            {r['speedup_vs_baseline']:8.2f}x  (target >= {TARGET_SPEEDUP:g}x)"
               f"{mark('speedup_vs_baseline')}", file=out)
+        print(f"  CPU a frame, all processes  {r['cpu_us_per_frame']:.0f} us, baseline "
+              f"{r['baseline_cpu_us_per_frame']:.0f} us: {r['cpu_speedup_vs_baseline']:.2f}x less", file=out)
     print(f"  autopilot cycle     {r['cycle_median_us']:8.0f} us median (target <= {TARGET_CYCLE_MEDIAN_US:g})"
           f"{mark('cycle_median_us')}, {r['cycle_p99_us']:.0f} us p99 (target <= {TARGET_CYCLE_P99_US:g})"
           f"{mark('cycle_p99_us')}", file=out)
     print(f"  CPU per frame       sitl {r['sitl_cpu_us_per_frame']:.0f} us, autopilot "
-          f"{r['autopilot_cpu_us_per_frame']:.0f} us", file=out)
+          f"{r['autopilot_cpu_us_per_frame']:.0f} us (all processes {r['cpu_us_per_frame']:.0f} us)", file=out)
     print(f"  lockstep timeouts   {r['lockstep_timeouts']:8d}", file=out)
     print(f"  same code, one process  {r['single_process_frames_per_s']:8.0f} frames/s "
           f"({r['single_process_realtime_factor']:.1f}x real time); wire ratio two / one process = "
