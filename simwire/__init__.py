@@ -59,7 +59,7 @@ class MessageSpec:
             w = cls.orders[i]
             count = cls.lengths[w]
             self._slots.append((starts[w], count if count > 1 else 0))
-        # wire position -> constructor position, and whether it is a numeric array (expanded)
+        # per wire position: the constructor position, and the item count of a numeric array (else 0)
         self._wire = [(self.fieldnames.index(name), cls.lengths[w] if cls.lengths[w] > 1 else 0)
                       for w, name in enumerate(wire)]
         self.has_arrays = any(n for _, n in self._slots)
@@ -135,14 +135,14 @@ class Codec:
         while i < end:
             if end - i < HEADER_LEN_V2 + 2 or data[i] != MAGIC_V2:
                 return None
-            mlen, incompat, compat, seq, sysid, compid = data[i + 1], data[i + 2], data[i + 3], data[i + 4], \
-                data[i + 5], data[i + 6]
-            msgid = data[i + 7] | (data[i + 8] << 8) | (data[i + 9] << 16)
+            mlen, incompat, compat, seq, sysid, compid, id_low, id_high = _HEADER_AFTER_MAGIC.unpack_from(data, i + 1)
+            msgid = id_low | (id_high << 16)
             spec = by_id.get(msgid)
             stop = i + HEADER_LEN_V2 + mlen
             if incompat or spec is None or stop + 2 > end:
                 return None
-            if crc_x25(data[i + 1:stop] + spec.crc_extra_byte) != data[stop] | (data[stop + 1] << 8):
+            crc = _CRC.unpack_from(data, stop)[0]
+            if crc_x25(data[i + 1:stop] + spec.crc_extra_byte) != crc:
                 return None
             payload = data[i + HEADER_LEN_V2:stop]
             if mlen < spec.size:
@@ -152,7 +152,7 @@ class Codec:
             m = spec.cls(*spec.constructor_args(spec.struct.unpack(payload)))
             m._msgbuf = bytearray(data[i:stop + 2])
             m._payload = m._msgbuf[6:-2]
-            m._crc = data[stop] | (data[stop + 1] << 8)
+            m._crc = crc
             m._header = header_cls(msgid, incompat, compat, mlen, seq, sysid, compid)
             out.append(m)
             i = stop + 2

@@ -59,13 +59,15 @@ def _same(a, b) -> bool:
 
 
 def _messages_equal(ours, theirs) -> None:
-    assert ours.get_type() == theirs.get_type()
-    for name in theirs.get_fieldnames():
-        assert _same(getattr(ours, name), getattr(theirs, name)), name
-    for attr in ("msgId", "mlen", "seq", "srcSystem", "srcComponent", "incompat_flags", "compat_flags"):
-        assert getattr(ours._header, attr) == getattr(theirs._header, attr), attr
-    assert ours.get_msgbuf() == theirs.get_msgbuf()
-    assert ours.get_crc() == theirs.get_crc()
+    """The same class and every attribute equal: fields, header, buffers, CRC, pymavlink's own state."""
+    assert type(ours) is type(theirs) and ours.get_type() == theirs.get_type()
+    mine, reference = vars(ours), vars(theirs)
+    assert mine.keys() == reference.keys()
+    for name, value in reference.items():
+        if name == "_header":
+            assert vars(mine[name]) == vars(value)
+        else:
+            assert _same(mine[name], value) and type(mine[name]) is type(value), name
 
 
 def _pymavlink_parse(mav, data: bytes) -> list:
