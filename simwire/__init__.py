@@ -24,6 +24,7 @@ import struct
 # What the sim link carries each frame: sitl's sensor messages and the autopilot's reply.
 SIM_LINK_MESSAGES = ("HIL_SENSOR", "ODOMETRY", "DISTANCE_SENSOR", "HIL_GPS", "HIL_ACTUATOR_CONTROLS")
 MAGIC_V2 = 0xFD
+_MAGIC_V2_BYTE = bytes([MAGIC_V2])
 HEADER_LEN_V2 = 10
 _HEADER_AFTER_MAGIC = struct.Struct("<BBBBBBHB")
 _CRC = struct.Struct("<H")
@@ -45,8 +46,6 @@ class MessageSpec:
     def __init__(self, cls):
         self.cls = cls
         self.id = cls.id
-        self.name = cls.msgname
-        self.crc_extra = cls.crc_extra
         self.crc_extra_byte = bytes([cls.crc_extra])
         self.struct = cls.unpacker                   # struct.Struct of the wire order, arrays expanded
         self.size = cls.unpacker.size
@@ -123,7 +122,7 @@ class Codec:
         msgid = spec.id
         body = _HEADER_AFTER_MAGIC.pack(len(payload), 0, 0, mav.seq, mav.srcSystem, mav.srcComponent,
                                         msgid & 0xFFFF, msgid >> 16) + payload
-        return b"\xfd" + body + _CRC.pack(crc_x25(body + spec.crc_extra_byte))
+        return _MAGIC_V2_BYTE + body + _CRC.pack(crc_x25(body + spec.crc_extra_byte))
 
     # ---------------------------------------------------------------- decode
     def decode(self, data: bytes) -> list | None:
