@@ -80,9 +80,9 @@ def lockstep(duration_s: float) -> dict:
         rig.arm_when_ready()
         rig.gcs.set_mode(2)
         ticks0 = _autopilot_stats(rig)["ticks"]
-        cpu0 = {"sitl": _cpu_s(rig.sitl.pid), "autopilot": _cpu_s(rig.autopilot.pid)}
+        ap_cpu0_s = _cpu_s(rig.autopilot.pid)
         stats = rig.wait_sitl(timeout_s=duration_s * 2 + 60)
-        ap_cpu_s = _cpu_s(rig.autopilot.pid) - cpu0["autopilot"]
+        ap_cpu_s = _cpu_s(rig.autopilot.pid) - ap_cpu0_s
         rig.autopilot.terminate()
         out, _ = rig.autopilot.communicate(timeout=10)
     ap = json.loads(out.strip().splitlines()[-1])
