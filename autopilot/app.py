@@ -25,6 +25,8 @@ from pathlib import Path
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+import simwire
+
 from . import guidance
 from .adaptive import all_params as adaptive_params
 from .adaptive import layer as adaptive_layer
@@ -94,6 +96,7 @@ class Autopilot:
         self.pacer = Pacer(speed)                    # --speed: a lockstep frame waits until it is due
         self.clock = LockstepClock() if lockstep else MonotonicClock()
         self.sim = sim
+        sim.wire = simwire.Codec(sim.mav, mavlink)           # the sim link's messages: pymavlink's bytes, faster
         self.sim_link = SimEndpoint(sim, time.monotonic())
         self.inbox = SensorInbox()
         self.nav = Navigator(NavConfig.from_params(params))

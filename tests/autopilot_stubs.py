@@ -54,6 +54,7 @@ class FakeSimLink:
     def __init__(self):
         self.mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
         self.sent, self.resent = [], []
+        self.wire = None              # no generated codec: replies go through pymavlink (send)
 
     def send(self, msg) -> bytes:
         data = msg.pack(self.mav)

@@ -154,7 +154,12 @@ class SimEndpoint:
         controls = [0.0] * N_CONTROLS
         controls[: len(commands)] = [float(c) for c in commands]
         mode_flags = mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0
-        self.last_reply = self.link.send(self.link.mav.hil_actuator_controls_encode(time_usec, controls, mode_flags, 0))
+        if self.link.wire is not None:              # the generated codec (simwire): pymavlink's bytes, faster
+            self.last_reply = self.link.wire.encode("HIL_ACTUATOR_CONTROLS", time_usec, controls, mode_flags, 0)
+            self.link.send_bytes(self.last_reply)
+        else:
+            self.last_reply = self.link.send(self.link.mav.hil_actuator_controls_encode(time_usec, controls, mode_flags,
+                                                                                        0))
         self.last_answered_usec = time_usec
 
     def hello(self) -> None:
