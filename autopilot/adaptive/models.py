@@ -47,16 +47,6 @@ NOMINAL_HEADING = LoopModel(K=0.0286, tau_s=3.3531, delay_s=3.0)
 NOMINAL_DEPTH = LoopModel(K=0.0042, tau_s=0.4965, delay_s=0.0)
 
 
-def wrap_pi(angle_rad: float) -> float:
-    """Angle wrapped to (-pi, pi]: a heading error taken the short way."""
-    a = math.fmod(angle_rad, 2.0 * math.pi)
-    if a <= -math.pi:
-        a += 2.0 * math.pi
-    elif a > math.pi:
-        a -= 2.0 * math.pi
-    return a
-
-
 def tau_from_a2(a2: float, sample_s: float) -> float:
     """seed 001 eq. 46: tau = T / -ln(a2); NaN unless 0 < a2 < 1."""
     if not (0.0 < a2 < 1.0):

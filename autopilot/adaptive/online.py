@@ -39,6 +39,7 @@ from typing import Mapping
 
 import numpy as np
 
+from autopilot.mathutil import wrap_pi
 from autopilot.params import ParamDef
 
 from .models import gain_from_b1, rate_model_params, tau_from_a2
@@ -234,7 +235,7 @@ class OnlineIdentifier:
     def _unwrap(self, y: float, last: float | None) -> float:
         if self._period is None or last is None:
             return y
-        return last + (y - last + self._period / 2.0) % self._period - self._period / 2.0
+        return last + wrap_pi(y - last, self._period)
 
     def update(self, time_s: float, y: float, rate: float, u: float | None = None,
                y_aux: float | None = None) -> IdentEstimate | None:

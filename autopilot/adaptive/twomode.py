@@ -51,7 +51,6 @@ import numpy as np
 
 from .rls import RecursiveLeastSquares
 
-
 NB = 3       # b terms of the sample-mean form
 
 
@@ -249,3 +248,41 @@ class TwoModeRateIdentifier:
             if not self._verdict[d]:
                 return None
         return th
+
+
+class TwoModeLearner:
+    """The two-mode model's online identification as a predictor runs it: one sample of the mean
+    rate and the mean input every ``sample_s`` on its own grid (a gap restarts the grid), and the
+    model the predictor may use after each sample (``model``: theta, or None for the first-order one).
+
+    The predictor that holds it keeps the records (the inputs it sent, the rates it measured),
+    which its prediction needs anyway, and hands each sample over.
+    """
+
+    def __init__(self, sample_s: float, forgetting: float, excitation_min: float, u_saturation: float,
+                 min_samples: int):
+        # the same excitation and saturation gates as the first-order identifier (ID_EXC_MIN, ID_H_USAT)
+        self.identifier = TwoModeRateIdentifier(sample_s, forgetting, window=40, excitation_min=excitation_min,
+                                                u_saturation=u_saturation, min_samples=min_samples)
+        self.sample_s = float(sample_s)
+        self.model: np.ndarray | None = None
+        self._next_sample: float | None = None
+
+    def due(self, time_s: float, dt_s: float) -> bool:
+        tol = 0.5 * dt_s if dt_s > 0 else 1e-9
+        return self._next_sample is None or time_s >= self._next_sample - tol
+
+    def sample(self, time_s: float, rate_means: tuple[float, float] | None, u_mean: float, u_peak: float,
+               delay_steps: int | None, first_order: tuple[float, float]) -> None:
+        """One sample (call when ``due``): the mean rates over the last two samples, the mean and
+        peak |input| over the last one, the first-order model's delay in samples (None: not whole)."""
+        ident, nxt = self.identifier, self._next_sample
+        if nxt is not None and time_s > nxt + 0.5 * self.sample_s:
+            ident.restart()                                # a gap: the grid starts again
+        elif nxt is not None:
+            if rate_means is None:
+                ident.restart()
+            else:
+                ident.sample(rate_means[0], u_mean, u_peak)
+            self.model = None if delay_steps is None else ident.model(delay_steps, first_order)
+        self._next_sample = time_s + self.sample_s

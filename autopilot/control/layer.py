@@ -135,24 +135,25 @@ class ControlLayer:
 
     def _depth_gains(self) -> PidGains:
         p = self.params
-        return PidGains(p["DEP_KP"], p["DEP_KI"], p["DEP_KD"], p["DEP_IMAX"], i_band=p["DEP_IBAND_M"])
+        return PidGains(kp=p["DEP_KP"], ki=p["DEP_KI"], kd=p["DEP_KD"], i_max=p["DEP_IMAX"], i_band=p["DEP_IBAND_M"])
 
     def _heading_gains(self) -> PidGains:
         p = self.params
-        return PidGains(p["HDG_KP"], p["HDG_KI"], p["HDG_KD"], p["HDG_IMAX"], i_band=math.radians(p["HDG_IBAND_DEG"]))
+        return PidGains(kp=p["HDG_KP"], ki=p["HDG_KI"], kd=p["HDG_KD"], i_max=p["HDG_IMAX"],
+                        i_band=math.radians(p["HDG_IBAND_DEG"]))
 
     def _path_heading_gains(self) -> PidGains:
         p = self.params
-        return PidGains(p["WPNAV_HKP"], p["HDG_KI"], p["WPNAV_HKD"], p["HDG_IMAX"],
+        return PidGains(kp=p["WPNAV_HKP"], ki=p["HDG_KI"], kd=p["WPNAV_HKD"], i_max=p["HDG_IMAX"],
                         i_band=math.radians(p["HDG_IBAND_DEG"]))
 
     def _speed_gains(self) -> PidGains:
         p = self.params
-        return PidGains(p["SPD_KP"], p["SPD_KI"], 0.0, p["SPD_IMAX"])
+        return PidGains(kp=p["SPD_KP"], ki=p["SPD_KI"], i_max=p["SPD_IMAX"])
 
     def _position_gains(self) -> PidGains:
         p = self.params
-        return PidGains(p["POS_KP"], p["POS_KI"], p["POS_KD"], p["POS_IMAX"])
+        return PidGains(kp=p["POS_KP"], ki=p["POS_KI"], kd=p["POS_KD"], i_max=p["POS_IMAX"])
 
     def _on_param(self, name: str, value: float) -> None:
         if name.startswith("DEP_"):

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .pid import wrap_pi
+from ..mathutil import wrap_pi
 
 
 @dataclass(frozen=True)

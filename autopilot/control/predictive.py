@@ -45,13 +45,16 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from dataclasses import dataclass
 
 import numpy as np
 
 from autopilot.adaptive.models import LoopModel, zoh_step
-from autopilot.adaptive.twomode import NB, TwoModeRateIdentifier, arx2_run
+from autopilot.adaptive.twomode import NB, TwoModeLearner, arx2_run
 from autopilot.control.base import LoopState
-from autopilot.control.selftuning import PidGains, SeparatedPid, design_gains, loop_error
+from autopilot.control.pid import PidGains
+from autopilot.control.selftuning import design_gains, loop_error, separated_pid
+from autopilot.mathutil import wrap_pi
 from autopilot.params import ParamDef
 
 PARAMS = [
@@ -82,73 +85,95 @@ _MERGE_S = 0.1          # s, the input record's block length (see _advance)
 _HISTORY_MAX_S = 30.0   # longest delay the predictor can bridge
 
 
-class PredictivePid:
-    """Controller: PID on the state predicted one delay ahead by the identified model."""
+@dataclass(frozen=True)
+class PredictiveConfig:
+    """Everything the predictive PID is built from (the PP_* parameters, ``from_params``)."""
 
-    def __init__(self, model: LoopModel, *, gains: PidGains | None = None, wn: float = 0.5, zeta: float = 0.9,
-                 eta: float = 2.0, epsilon: float = 0.0, i_limit: float = 300.0, output_limit: float = 1000.0,
-                 bump_tc_s: float = 2.0, scale: float = 1.0, angular: bool = False, err_max: float = 2.0,
-                 valid_window_s: float = 10.0, check_s: float = 3.0, name: str = "predictive",
-                 two_mode: bool = False, sample_s: float = 0.5, forgetting: float = 0.998, min_samples: int = 80,
-                 excitation_min: float = 10.0, u_saturation: float | None = None, bias_tc_s: float = 0.0,
-                 smith_integral: bool = False, correction: float = 0.0, correction_tc_s: float = 0.0,
-                 coast_s: float = 0.0):
-        if not (0.0 <= model.delay_s <= _HISTORY_MAX_S):
-            raise ValueError(f"delay {model.delay_s} s outside 0..{_HISTORY_MAX_S} s")
-        if err_max < 0 or valid_window_s <= 0 or check_s <= 0:
+    gains: PidGains | None = None      # fixed kp, ki, kd (e.g. the paper's Kp 10, Kd 20); None: eqs. 41, 42, 50
+    wn: float = 0.5                    # design natural frequency, rad/s
+    zeta: float = 0.9                  # design damping ratio
+    eta: float = 2.0                   # integral separation band, model units (eq. 49)
+    epsilon: float = 0.0               # robust term scale (eq. 53)
+    i_limit: float = 300.0             # |integral term|, control units
+    output_limit: float = 1000.0       # |output|, control units
+    bump_tc_s: float = 2.0             # fade of the bumpless-transfer offset
+    scale: float = 1.0                 # model units per SI unit
+    angular: bool = False              # the value is an angle (errors wrapped the short way)
+    err_max: float = 2.0               # predictor valid while its RMS error is within this (model units)
+    valid_window_s: float = 10.0       # window of that RMS
+    check_s: float = 3.0               # horizon of the model check behind it
+    name: str = "predictive"
+    # the two-mode model (PP_MODES 2) and its companions (docs/ADAPTIVE.md)
+    two_mode: bool = False
+    sample_s: float = 0.5              # the two-mode model's sample period
+    forgetting: float = 0.998
+    min_samples: int = 80
+    excitation_min: float = 10.0       # learning gates, as the first-order identifier's
+    u_saturation: float | None = None  # None: just inside the output limit (as ID_H_USAT)
+    bias_tc_s: float = 0.0             # rate-offset estimate's time constant; 0 = off
+    smith_integral: bool = False       # integral on the predicted error corrected by the prediction's error now
+    correction: float = 0.0            # weight of the prediction's error now in P's error (classic Smith)
+    correction_tc_s: float = 0.0       # low-pass of that correction; 0 = none
+    coast_s: float = 0.0               # two-mode: P on the value coasted this long past the delay; 0 = off
+
+    def __post_init__(self):
+        if self.err_max < 0 or self.valid_window_s <= 0 or self.check_s <= 0:
             raise ValueError("err_max must be >= 0, valid_window_s and check_s > 0")
-        self.check_s = check_s
-        self.name = name
-        self.scale = scale
-        self.angular = angular
-        self.wn, self.zeta = wn, zeta
-        self.fixed_gains = gains
-        self.model = model
-        self.err_max = err_max
-        self.valid_window_s = valid_window_s
-        self.core = SeparatedPid(gains or design_gains(model.K, model.tau_s, wn, zeta), eta=eta, epsilon=epsilon,
-                                 i_limit=i_limit, output_limit=output_limit, bump_tc_s=bump_tc_s)
-        self._period = 2.0 * math.pi * scale if angular else None
-        self.n_nonfinite = 0
-        if bias_tc_s < 0:
+        if self.bias_tc_s < 0:
             raise ValueError("bias_tc_s must be >= 0")
-        self.bias_tc_s = float(bias_tc_s)
-        self.smith_integral = bool(smith_integral)
-        self.correction = float(correction)
-        self.correction_tc_s = float(correction_tc_s)
-        self.coast_s = float(coast_s)
-        self._miss_f = 0.0
-        self.sample_s = float(sample_s)
-        if two_mode and not self.sample_s > 0:
+        if self.two_mode and not self.sample_s > 0:
             raise ValueError("sample_s must be > 0")
-        # the two-mode identifier sees what the first-order one sees: the same excitation gate and
-        # the same saturation gate (just inside the output limit by default, as ID_H_USAT)
-        usat = 0.99 * output_limit if u_saturation is None else u_saturation
-        self.two_mode = (TwoModeRateIdentifier(sample_s, forgetting, window=40, excitation_min=excitation_min,
-                                               u_saturation=usat, min_samples=min_samples)
-                         if two_mode else None)
-        self._clear_history()
 
     @classmethod
-    def from_params(cls, params, model: LoopModel, *, loop: str = "heading", scale: float = 1.0,
-                    angular: bool = False, gains: PidGains | None = None, i_limit: float = 300.0,
-                    output_limit: float = 1000.0, name: str = "predictive") -> "PredictivePid":
-        """Build from the PP_* parameters; ``loop`` picks PP_HERR_MAX or PP_DERR_MAX."""
-        err = params["PP_HERR_MAX"] if loop == "heading" else params["PP_DERR_MAX"]
+    def from_params(cls, params, *, loop: str = "heading", scale: float = 1.0, angular: bool = False,
+                    gains: PidGains | None = None, i_limit: float = 300.0, output_limit: float = 1000.0,
+                    name: str = "predictive") -> PredictiveConfig:
+        """From the PP_* parameters; ``loop`` picks PP_HERR_MAX or PP_DERR_MAX and the ID_* gates."""
+        heading = loop == "heading"
 
-        def get(name, default):
-            return params[name] if name in params else default
-        usat = get("ID_H_USAT" if loop == "heading" else "ID_D_USAT", 0.0)
-        return cls(model, gains=gains, wn=params["PP_WN"], zeta=params["PP_ZETA"], eta=params["PP_ETA"],
+        def get(key, default):
+            return params[key] if key in params else default
+        usat = get("ID_H_USAT" if heading else "ID_D_USAT", 0.0)
+        return cls(gains=gains, wn=params["PP_WN"], zeta=params["PP_ZETA"], eta=params["PP_ETA"],
                    epsilon=params["PP_EPS"], i_limit=i_limit, output_limit=output_limit, scale=scale,
-                   angular=angular, err_max=err, valid_window_s=params["PP_VALID_S"],
-                   check_s=params["PP_CHECK_S"], name=name, two_mode=int(params["PP_MODES"]) == 2,
-                   sample_s=get("ID_SAMPLE_S", 0.5), forgetting=params["PP_LAMBDA"],
-                   min_samples=int(params["PP_MIN_N"]),
-                   excitation_min=get("ID_EXC_MIN" if loop == "heading" else "ID_D_EXC_MIN", 10.0),
+                   angular=angular, err_max=params["PP_HERR_MAX"] if heading else params["PP_DERR_MAX"],
+                   valid_window_s=params["PP_VALID_S"], check_s=params["PP_CHECK_S"], name=name,
+                   two_mode=int(params["PP_MODES"]) == 2, sample_s=get("ID_SAMPLE_S", 0.5),
+                   forgetting=params["PP_LAMBDA"], min_samples=int(params["PP_MIN_N"]),
+                   excitation_min=get("ID_EXC_MIN" if heading else "ID_D_EXC_MIN", 10.0),
                    u_saturation=usat if usat > 0 else None, bias_tc_s=params["PP_BIAS_S"],
                    smith_integral=int(params["PP_IMODE"]) == 1, correction=params["PP_CORR"],
                    correction_tc_s=params["PP_CORR_S"], coast_s=params["PP_COAST_S"])
+
+
+class PredictivePid:
+    """Controller: PID on the state predicted one delay ahead by the identified model."""
+
+    def __init__(self, model: LoopModel, config: PredictiveConfig = PredictiveConfig()):
+        if not (0.0 <= model.delay_s <= _HISTORY_MAX_S):
+            raise ValueError(f"delay {model.delay_s} s outside 0..{_HISTORY_MAX_S} s")
+        c = self.config = config
+        self.name = c.name
+        self.scale = c.scale
+        self.angular = c.angular
+        self.wn, self.zeta = c.wn, c.zeta
+        self.model = model
+        self.core = separated_pid(c.gains or design_gains(model.K, model.tau_s, c.wn, c.zeta), eta=c.eta,
+                                  epsilon=c.epsilon, i_limit=c.i_limit, output_limit=c.output_limit,
+                                  bump_tc_s=c.bump_tc_s)
+        self._period = 2.0 * math.pi * c.scale if c.angular else None
+        self.n_nonfinite = 0
+        self.sample_s = float(c.sample_s)
+        self._miss_f = 0.0
+        usat = 0.99 * c.output_limit if c.u_saturation is None else c.u_saturation
+        self.learner = (TwoModeLearner(c.sample_s, c.forgetting, c.excitation_min, usat, c.min_samples)
+                        if c.two_mode else None)
+        self._clear_history()
+
+    @classmethod
+    def from_params(cls, params, model: LoopModel, **kw) -> PredictivePid:
+        """Build from the PP_* parameters (``PredictiveConfig.from_params``'s keywords)."""
+        return cls(model, PredictiveConfig.from_params(params, **kw))
 
     def _clear_history(self) -> None:
         self._inputs: deque[tuple[float, float, float]] = deque()  # (start time_s, duration_s, u), oldest first
@@ -158,8 +183,6 @@ class PredictivePid:
         self._first_check: float | None = None
         self.last_prediction = (math.nan, math.nan)
         self._rates: deque[tuple[float, float]] = deque()           # (time_s, rate) measured, last 2 samples
-        self._next_sample: float | None = None                       # the two-mode identifier's next sample time
-        self._arx: np.ndarray | None = None                          # the two-mode model in use, or None
         self._cum: tuple[np.ndarray, np.ndarray] | None = None       # the input record's integral (per cycle)
         self._rate_cum: tuple[np.ndarray, np.ndarray] | None = None  # the rate record's integral (per cycle)
         self._bias = 0.0                                              # the rate's offset (model units)
@@ -173,19 +196,52 @@ class PredictivePid:
         if not (K > 0 and tau_s > 0 and 0.0 <= delay_s <= _HISTORY_MAX_S):
             raise ValueError(f"bad model K={K} tau={tau_s} delay={delay_s}")
         self.model = LoopModel(K, tau_s, delay_s)
-        if self.fixed_gains is None:
-            self.core.set_gains(design_gains(K, tau_s, self.wn, self.zeta))
+        if self.config.gains is None:
+            self.core.retune(design_gains(K, tau_s, self.wn, self.zeta))
 
     def set_design(self, wn: float, zeta: float) -> None:
         """A new design (wn, zeta) on the current model (bumpless); fixed gains stay fixed."""
         self.wn, self.zeta = wn, zeta
-        if self.fixed_gains is None:
-            self.core.set_gains(design_gains(self.model.K, self.model.tau_s, wn, zeta))
+        if self.config.gains is None:
+            self.core.retune(design_gains(self.model.K, self.model.tau_s, wn, zeta))
 
     def _propagate(self, y: float, rate: float, t_from: float, t_to: float) -> tuple[float, float]:
         """Model state at plant time t_to from (y, rate) at t_from; the plant sees u(s - delay).
 
-        Inputs not in the record (before it started) are taken as 0.
+        Inputs not in the record (before it started) are taken as 0. The hold propagation of
+        ``_propagate_reference`` in closed form: over the input interval [a, b] that drives
+        [t_from, t_to], tau r' = -r + K u gives
+            r(b) = e^(-(b - a)/tau) r + K sum_blocks u (e^(-(b - hi)/tau) - e^(-(b - lo)/tau))
+            y(b) = y + tau (r - r(b)) + K integral(u)      (y' = r: integrate tau r' = -r + K u)
+        one exp per block instead of a zero-order-hold step per block.
+        """
+        m = self.model
+        tau = m.tau_s
+        a, b = t_from - m.delay_s, t_to - m.delay_s
+        acc = integral = 0.0
+        cursor, e_cursor = b, 1.0                          # e_cursor = e^((cursor - b)/tau)
+        for ts, dur, u in reversed(self._inputs):          # newest first
+            te = ts + dur
+            if te <= a:
+                break
+            if ts >= cursor:
+                continue
+            hi = min(te, cursor)
+            lo = max(ts, a)
+            e_lo = math.exp((lo - b) / tau)
+            if hi > lo:
+                e_hi = e_cursor if hi == cursor else math.exp((hi - b) / tau)
+                acc += u * (e_hi - e_lo)
+                integral += u * (hi - lo)
+            cursor, e_cursor = lo, e_lo
+        r_end = math.exp((a - b) / tau) * rate + m.K * acc
+        return y + tau * (rate - r_end) + m.K * integral, r_end
+
+    def _propagate_reference(self, y: float, rate: float, t_from: float, t_to: float) -> tuple[float, float]:
+        """Model state at plant time t_to from (y, rate) at t_from; the plant sees u(s - delay).
+
+        Inputs not in the record (before it started) are taken as 0. The reference of
+        ``_propagate`` (one exact hold step per block; tests/autopilot/control/ holds them equal).
         """
         m = self.model
         a, b = t_from - m.delay_s, t_to - m.delay_s        # the input interval that drives [t_from, t_to]
@@ -225,6 +281,11 @@ class PredictivePid:
         """The model's delay in whole samples, or None when it is not one (then no two-mode model)."""
         d = round(self.model.delay_s / self.sample_s)
         return d if abs(d * self.sample_s - self.model.delay_s) < 1e-6 else None
+
+    @property
+    def _arx(self) -> np.ndarray | None:
+        """The two-mode model in use, or None (the first-order one)."""
+        return self.learner.model if self.learner is not None else None
 
     @property
     def using_two_mode(self) -> bool:
@@ -310,44 +371,30 @@ class PredictivePid:
         h = t - last[0]
         dy = y - last[1]
         if self._period is not None:
-            dy = (dy + self._period / 2.0) % self._period - self._period / 2.0
+            dy = wrap_pi(dy, self._period)
         if h > 2.0:                                       # a gap: no comparison across it
             return self._bias
         offset = (0.5 * (r + last[2]) * h - dy) / h
-        self._bias += (offset - self._bias) * min(1.0, h / self.bias_tc_s)
+        self._bias += (offset - self._bias) * min(1.0, h / self.config.bias_tc_s)
         return self._bias
 
-    def _sample_two_mode(self, t: float, r: float, dt_s: float) -> None:
-        """Every sample_s: one sample to the two-mode identifier, and the choice of model."""
-        tm = self.two_mode
-        if tm is None:
+    def _sample_two_mode(self, t: float, dt_s: float) -> None:
+        """Every sample_s: one sample to the two-mode identification (adaptive/twomode.py)."""
+        lr = self.learner
+        if lr is None or not lr.due(t, dt_s):
             return
         T = self.sample_s
-        tol = 0.5 * dt_s if dt_s > 0 else 1e-9
-        if self._next_sample is not None and t < self._next_sample - tol:
-            return
-        if self._next_sample is not None and t > self._next_sample + 0.5 * T:
-            tm.restart()                                   # a gap: the grid starts again
-        elif self._next_sample is not None:
-            means = self._recent_means(t)
-            if means is None:
-                tm.restart()
-            else:
-                u = float(self._input_means(np.array([t - T]))[0])
-                peak = max((abs(x[2]) for x in self._inputs if x[0] + x[1] > t - T + 1e-9), default=0.0)
-                tm.sample(means[0], u, peak)
-            d = self._arx_delay()
-            self._arx = (None if d is None else
-                         tm.model(d, (self.model.K, self.model.tau_s)))
-        self._next_sample = t + T
+        u = float(self._input_means(np.array([t - T]))[0])
+        peak = max((abs(x[2]) for x in self._inputs if x[0] + x[1] > t - T + 1e-9), default=0.0)
+        lr.sample(t, self._recent_means(t), u, peak, self._arx_delay(), (self.model.K, self.model.tau_s))
 
     @property
     def predictor_valid(self) -> bool:
         if not self._errors or self._first_check is None:
             return False
-        if self._errors[-1][0] - self._first_check < self.valid_window_s:
+        if self._errors[-1][0] - self._first_check < self.config.valid_window_s:
             return False                            # not yet a full window of checked predictions
-        return self.prediction_rms() <= self.err_max
+        return self.prediction_rms() <= self.config.err_max
 
     def prediction_rms(self) -> float:
         if not self._errors:
@@ -373,26 +420,26 @@ class PredictivePid:
                 self._inputs.append((t0, dur, u0))
         self._pending = None
         self._cum = None
-        keep = self.model.delay_s + self.check_s + 2.0 * max(dt_s, 0.0) + 1.0 + self.sample_s
+        keep = self.model.delay_s + self.config.check_s + 2.0 * max(dt_s, 0.0) + 1.0 + self.sample_s
         while self._inputs and self._inputs[0][0] + self._inputs[0][1] < t - min(keep, _HISTORY_MAX_S):
             self._inputs.popleft()
         y = self.scale * state.value
         r = self.scale * state.rate
-        if self.bias_tc_s > 0.0:
+        if self.config.bias_tc_s > 0.0:
             r -= self._rate_bias(t, y, r)
         means = None
-        if self.two_mode is not None:
+        if self.learner is not None:
             self._rates.append((t, r))
             self._rate_cum = None
             while len(self._rates) > 2 and self._rates[1][0] < t - 2.0 * self.sample_s - 1e-9:
                 self._rates.popleft()
-            self._sample_two_mode(t, r, dt_s)
+            self._sample_two_mode(t, dt_s)
             means = self._recent_means(t)
         # the check: from the state measured check_s ago, with the inputs since, to the measurement now
         # (a fixed horizon, so a wrong delay shows even when the model's delay is short)
         tol = 0.5 * dt_s if dt_s > 0 else 1e-9
-        n_chk = max(1, round(self.check_s / self.sample_s))
-        horizon = n_chk * self.sample_s if self._arx is not None else self.check_s
+        n_chk = max(1, round(self.config.check_s / self.sample_s))
+        horizon = n_chk * self.sample_s if self._arx is not None else self.config.check_s
         while self._snapshots and self._snapshots[0][0] <= t - horizon + tol:
             ts, ys, rs, ms = self._snapshots.popleft()
             if self._arx is not None and ms is not None:
@@ -403,20 +450,20 @@ class PredictivePid:
                 y_chk, _ = self._propagate(ys, rs, ts, t)
             err = y - y_chk
             if self._period is not None:
-                err = (err + self._period / 2.0) % self._period - self._period / 2.0
+                err = wrap_pi(err, self._period)
             if self._first_check is None:
                 self._first_check = t
             self._errors.append((t, err * err))
-        while self._errors and self._errors[0][0] < t - self.valid_window_s:
+        while self._errors and self._errors[0][0] < t - self.config.valid_window_s:
             self._errors.popleft()
         self._snapshots.append((t, y, r, means))
         y_p, r_p = self.predict(y, r, t)
         self.last_prediction = (y_p, r_p)
-        if self.smith_integral or self.correction > 0.0:      # the only readers (update's miss)
+        if self.config.smith_integral or self.config.correction > 0.0:      # the only readers (update's miss)
             self._predictions.append((t + self.model.delay_s, y_p))
             while len(self._predictions) > 1 and self._predictions[0][0] < t - 2.0 * max(dt_s, 0.0) - 1e-9:
                 self._predictions.popleft()
-        m = round(self.coast_s / self.sample_s)
+        m = round(self.config.coast_s / self.sample_s)
         if m > 0 and self._arx is not None and means is not None and self._arx_delay() is not None:
             # P on where the heading would coast to coast_s after the delay with no further input:
             # the slow mode's share of the motion, which the delay-free PD on (y, r) does not see
@@ -451,25 +498,25 @@ class PredictivePid:
         e_meas, _ = loop_error(reference, state, self.scale, self.angular)
         e_int = e_meas
         miss = None
-        if self.smith_integral or self.correction > 0.0:
+        if self.config.smith_integral or self.config.correction > 0.0:
             then = self._prediction_for(state.time_s)
             if then is not None:
                 miss = self.scale * state.value - then
                 if self._period is not None:
-                    miss = (miss + self._period / 2.0) % self._period - self._period / 2.0
-                if self.smith_integral:
+                    miss = wrap_pi(miss, self._period)
+                if self.config.smith_integral:
                     # on the prediction at the delay, not the coasted one (a coast with no input
                     # would leave the integral the phantom coast of a held input to end on)
                     e_int = self._error(reference, *self.last_prediction)[0] - miss
-        if miss is not None and self.correction > 0.0:
+        if miss is not None and self.config.correction > 0.0:
             # the classic Smith correction: the prediction's error now, added to the prediction
             # (a mismatch that lasts, e.g. the navigation's heading settling after a turn, is then
             # seen one delay late rather than never); low-passed over correction_tc_s (noise)
-            if self.correction_tc_s > 0.0 and dt_s > 0.0:
-                self._miss_f += (miss - self._miss_f) * min(1.0, dt_s / self.correction_tc_s)
+            if self.config.correction_tc_s > 0.0 and dt_s > 0.0:
+                self._miss_f += (miss - self._miss_f) * min(1.0, dt_s / self.config.correction_tc_s)
             else:
                 self._miss_f = miss
-            e = e - self.correction * self._miss_f
+            e = e - self.config.correction * self._miss_f
         u = self.core.step(e, r, dt_s, limited, i_error=e_int)
         self._pending = (state.time_s, u)
         return u
@@ -486,7 +533,7 @@ class PredictivePid:
         self.core.reset(output)
 
     def report(self) -> dict[str, float]:
-        g = self.core._pending_gains or self.core.gains
+        g = self.core.gains
         return {"kp": g.kp, "kd": g.kd, "ki": g.ki, "K": self.model.K, "tau": self.model.tau_s,
                 "delay": self.model.delay_s, "y_pred": self.last_prediction[0], "r_pred": self.last_prediction[1],
                 "pred_rms": self.prediction_rms(), "pred_ok": 1.0 if self.predictor_valid else 0.0,

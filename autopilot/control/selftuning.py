@@ -37,10 +37,12 @@ integrator shrink but not grow.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import replace
 
-from autopilot.adaptive.models import LoopModel, wrap_pi
+from autopilot.adaptive.models import LoopModel
 from autopilot.control.base import LoopState
+from autopilot.control.pid import PidCore, PidGains
+from autopilot.mathutil import wrap_pi
 from autopilot.params import ParamDef
 
 PARAMS = [
@@ -61,13 +63,6 @@ PARAMS = [
 ]
 
 
-@dataclass(frozen=True)
-class PidGains:
-    kp: float      # control units per model unit (per deg)
-    kd: float      # control units per model unit/s (rate feedback)
-    ki: float      # control units per model unit s
-
-
 def design_gains(K: float, tau_s: float, wn: float, zeta: float) -> PidGains:
     """seed 001 eqs. 41, 42 and 50 for the model rate/u = K / (tau s + 1)."""
     if not (K > 0.0 and tau_s > 0.0 and wn > 0.0 and zeta > 0.0):
@@ -75,75 +70,16 @@ def design_gains(K: float, tau_s: float, wn: float, zeta: float) -> PidGains:
     kp = wn * wn * tau_s / K                              # eq. 41
     kd = max((2.0 * zeta * wn * tau_s - 1.0) / K, 0.0)    # eq. 42
     ki = wn / 10.0 * kp                                   # eq. 50
-    return PidGains(kp, kd, ki)
+    return PidGains(kp=kp, ki=ki, kd=kd)
 
 
-class SeparatedPid:
-    """The PID core of eqs. 48-53 on an error and a rate already in model units."""
-
-    def __init__(self, gains: PidGains, *, eta: float = 10.0, epsilon: float = 0.1, i_limit: float = 300.0,
-                 output_limit: float = 1000.0, bump_tc_s: float = 2.0):
-        if eta < 0 or epsilon < 0 or i_limit < 0 or output_limit <= 0 or bump_tc_s <= 0:
-            raise ValueError("eta, epsilon, i_limit must be >= 0; output_limit and bump_tc_s > 0")
-        self.gains = gains
-        self.eta = eta
-        self.epsilon = epsilon
-        self.i_limit = i_limit
-        self.output_limit = output_limit
-        self.bump_tc_s = bump_tc_s
-        self._pending_gains: PidGains | None = None
-        self.reset(0.0)
-        self._preset = None       # a fresh law starts from its own output, not from a transfer
-
-    def reset(self, output: float = 0.0) -> None:
-        """Clear the integral; the next output will be ``output`` (then the offset fades)."""
-        self.integral = 0.0
-        self.offset = 0.0
-        self._preset = float(output) if math.isfinite(output) else 0.0
-        self.last_output = self._preset
-        self.terms = {"p": 0.0, "d": 0.0, "i": 0.0, "t": 0.0, "offset": 0.0}
-
-    def set_gains(self, gains: PidGains) -> None:
-        """Take new gains at the next step, bumplessly."""
-        if not all(math.isfinite(g) and g >= 0.0 for g in (gains.kp, gains.kd, gains.ki)):
-            raise ValueError(f"gains must be finite and >= 0, got {gains}")
-        self._pending_gains = gains
-
-    def _pd_t(self, g: PidGains, e: float, rate: float) -> tuple[float, float, float]:
-        p = g.kp * e
-        d = -g.kd * rate
-        e_dot = -rate
-        t = self.epsilon * abs(p + d) * math.copysign(1.0, e) if e * e_dot > 0.0 else 0.0   # eqs. 52-53
-        return p, d, t
-
-    def step(self, error: float, rate: float, dt_s: float, limited: bool = False,
-             i_error: float | None = None) -> float:
-        """One step; ``i_error`` (default ``error``) is what the integral (and its band) acts on."""
-        ie = error if i_error is None else i_error
-        g_old = self.gains
-        if self._pending_gains is not None:
-            self.gains, self._pending_gains = self._pending_gains, None
-        g = self.gains
-        # the offset fades first, so a transfer made on this step lands exactly
-        self.offset *= math.exp(-dt_s / self.bump_tc_s) if dt_s > 0.0 else 1.0
-        p, d, t = self._pd_t(g, error, rate)
-        if g is not g_old and self._preset is None:
-            p0, d0, t0 = self._pd_t(g_old, error, rate)
-            self.offset += (p0 + d0 + t0) - (p + d + t)
-        # eq. 49: integrate only inside the band, and never further into saturation
-        if dt_s > 0.0 and abs(ie) <= self.eta and abs(error) <= self.eta and g.ki > 0.0:
-            new_i = min(max(self.integral + g.ki * ie * dt_s, -self.i_limit), self.i_limit)
-            if not ((limited or abs(self.last_output) >= self.output_limit) and abs(new_i) > abs(self.integral)):
-                self.integral = new_i
-        raw = p + d + self.integral + t
-        if self._preset is not None:
-            self.offset = self._preset - raw
-            self._preset = None
-        u = raw + self.offset
-        u_out = min(max(u, -self.output_limit), self.output_limit)
-        self.terms = {"p": p, "d": d, "i": self.integral, "t": t, "offset": self.offset}
-        self.last_output = u_out
-        return u_out
+def separated_pid(gains: PidGains, *, eta: float, epsilon: float, i_limit: float, output_limit: float,
+                  bump_tc_s: float) -> PidCore:
+    """The adaptive laws' core: ``gains`` (kp, ki, kd) with eq. 49's band ``eta``, eq. 53's ``epsilon``."""
+    if eta < 0 or epsilon < 0 or i_limit < 0 or output_limit <= 0:
+        raise ValueError("eta, epsilon, i_limit must be >= 0; output_limit > 0")
+    return PidCore(replace(gains, i_max=i_limit, out_max=output_limit, i_band=eta, robust=epsilon),
+                   bump_tc_s=bump_tc_s)
 
 
 def loop_error(reference: float, state: LoopState, scale: float, angular: bool) -> tuple[float, float]:
@@ -169,8 +105,8 @@ class SelfTuningPid:
         self.angular = angular
         self.wn, self.zeta = wn, zeta
         self.model = model
-        self.core = SeparatedPid(design_gains(model.K, model.tau_s, wn, zeta), eta=eta, epsilon=epsilon,
-                                 i_limit=i_limit, output_limit=output_limit, bump_tc_s=bump_tc_s)
+        self.core = separated_pid(design_gains(model.K, model.tau_s, wn, zeta), eta=eta, epsilon=epsilon,
+                                  i_limit=i_limit, output_limit=output_limit, bump_tc_s=bump_tc_s)
         self.n_retunes = 0
         self.n_nonfinite = 0
 
@@ -181,7 +117,7 @@ class SelfTuningPid:
 
     @classmethod
     def from_params(cls, params, model: LoopModel, *, scale: float = 1.0, angular: bool = False,
-                    name: str = "selftuning", loop: str = "heading") -> "SelfTuningPid":
+                    name: str = "selftuning", loop: str = "heading") -> SelfTuningPid:
         """Build from the ST_* parameters (a ParamRegistry or a dict); ``loop`` picks the design."""
         wn, zeta, umax = cls.design_params(loop)
         return cls(model, wn=params[wn], zeta=params[zeta], eta=params["ST_ETA"],
@@ -190,18 +126,18 @@ class SelfTuningPid:
 
     @property
     def gains(self) -> PidGains:
-        return self.core._pending_gains or self.core.gains
+        return self.core.gains
 
     def set_model(self, K: float, tau_s: float, delay_s: float | None = None) -> None:
         """Retune from a newly identified model (bumpless); delay is ignored by this law."""
         gains = design_gains(K, tau_s, self.wn, self.zeta)
         self.model = LoopModel(K, tau_s, self.model.delay_s if delay_s is None else delay_s)
-        self.core.set_gains(gains)
+        self.core.retune(gains)
         self.n_retunes += 1
 
     def set_design(self, wn: float, zeta: float) -> None:
         self.wn, self.zeta = wn, zeta
-        self.core.set_gains(design_gains(self.model.K, self.model.tau_s, wn, zeta))
+        self.core.retune(design_gains(self.model.K, self.model.tau_s, wn, zeta))
 
     def reset(self, output: float = 0.0) -> None:
         self.core.reset(output)

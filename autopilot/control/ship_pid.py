@@ -48,8 +48,10 @@ class ShipPid:
         self.tau_u_max, self.tau_r_max = tau_u_max_n, tau_r_max_nm
         self.tau_u_min = -tau_u_max_n if tau_u_min_n is None else tau_u_min_n
         self.step1 = KinematicStep(kinematics, u_max_m_s)
-        self.surge = FixedPid("ship surge", PidGains(gains.surge_kp, gains.surge_ki, 0.0, gains.surge_imax, tau_u_max_n))
-        self.yaw = FixedPid("ship yaw rate", PidGains(gains.yaw_kp, gains.yaw_ki, 0.0, gains.yaw_imax, tau_r_max_nm))
+        self.surge = FixedPid("ship surge", PidGains(kp=gains.surge_kp, ki=gains.surge_ki, i_max=gains.surge_imax,
+                                                         out_max=tau_u_max_n))
+        self.yaw = FixedPid("ship yaw rate", PidGains(kp=gains.yaw_kp, ki=gains.yaw_ki, i_max=gains.yaw_imax,
+                                                           out_max=tau_r_max_nm))
 
     def reset(self) -> None:
         self.step1.reset()

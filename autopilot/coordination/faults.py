@@ -10,7 +10,8 @@ action parameter per fault). The shell applies the actions (docs/FAULTS.md).
 
 The thruster check is model based: a nominal 1-DOF model per axis,
 (m - X_udot) v' = tau - (linear + quadratic damping) v + coupling + restoring
-(seed 001 eq. 1-5, 10; Fossen's notation, numbers from the autopilot's own vehicle description, params/frames/),
+(seed 001 eq. 1-5, 10; Fossen's notation, numbers from the autopilot's own vehicle description,
+params/frames/, parsed by autopilot/vehicle.py: moment actuators count on the moment axes),
 predicts the force that explains the measured velocity change; the
 unexplained part, normalised by the commanded force, is the residual.
 
@@ -23,11 +24,11 @@ import math
 from collections import deque
 from dataclasses import dataclass
 from enum import IntEnum
-from pathlib import Path
-
-import yaml
 
 from ..params import ParamDef
+from ..vehicle import NominalModel, load_nominal_model
+
+__all__ = ["Action", "FaultEvent", "FaultInputs", "FaultMonitor", "load_nominal_model", "sent_wrench"]
 
 
 class Action(IntEnum):
@@ -104,77 +105,48 @@ _VEL_SD_MAX_M_S = 0.02  # without the DVL, trust the velocity only this tight (D
 _NAV_SIGMAS = 2.0
 
 
-# --------------------------------------------------------------------------- nominal model
-
-@dataclass(frozen=True)
-class AxisModel:
-    """One axis of (m - X_udot) v' = tau + linear v + quadratic |v| v + restoring (Fossen's signs)."""
-
-    name: str
-    index: int             # position in the wrench (X Y Z K M N) and in nu (u v w p q r)
-    inertia: float         # rigid + added, kg or kg m^2
-    linear: float          # X_u, Z_w, N_r (negative)
-    quadratic: float       # X_uu, Z_ww, N_rr (negative)
-    restoring: float       # constant force in body axes when level (heave: W - B, FRD), N
-    capability: float      # force the frame can give on this axis alone (min of forward/reverse), N or N m
-
-
-@dataclass(frozen=True)
-class NominalModel:
-    mass_kg: float
-    added: tuple           # (-X_udot, -Y_vdot, -Z_wdot, -K_pdot, -M_qdot, -N_rdot), positive
-    inertia_kg_m2: tuple   # (I_x, I_y, I_z)
-    thruster_tau_s: float  # mean rotor lag
-    axes: tuple            # AxisModel for surge, heave, yaw
-    delays_s: tuple = (0.0, 0.0, 0.0)   # transport delay of the thrust on each of those axes
-    sway: AxisModel | None = None       # not checked (seed 001 does not identify it); the manoeuvring predictor's
-    sway_delay_s: float = 0.0
-    added_mass_coriolis: bool = True    # False: the predictor leaves C_A out (hydrodynamics.added_mass_coriolis)
-
-
-def load_nominal_model(path: str | Path) -> NominalModel:
-    """The thruster check's model from the vehicle description's (params/frames/) rigid_body, hydrodynamics and thrusters.
-
-    Data only (the autopilot never imports sitl). Raises ValueError naming what is missing.
-    """
-    try:
-        doc = yaml.safe_load(Path(path).read_text())
-        rb, hy, th = doc["rigid_body"], doc["hydrodynamics"], doc["thrusters"]
-        m = float(rb["mass_kg"])
-        inertia = tuple(float(x) for x in rb["inertia_kg_m2"])
-        am = hy["added_mass"]
-        added = tuple(-float(am[k]) for k in ("X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot"))
-        lin, quad = hy["linear_damping"], hy["quadratic_damping"]
-        buoy = float(rb.get("residual_buoyancy_n", 0.0))
-        tau = sum(float(t.get("time_constant_s", 0.0)) for t in th) / len(th)
-        # Axis capability: every thruster pushing its best way on this axis (its lower limit).
-        cap = [0.0] * 6
-        delay = [0.0] * 6
-        for t in th:
-            d, r = [float(x) for x in t["direction"]], [float(x) for x in t["position_m"]]
-            col = d + [r[1] * d[2] - r[2] * d[1], r[2] * d[0] - r[0] * d[2], r[0] * d[1] - r[1] * d[0]]
-            f = min(float(t["max_forward_n"]), float(t["max_reverse_n"]))
-            cap = [c + abs(b) * f for c, b in zip(cap, col)]
-            # An axis's thrust arrives as late as its slowest contributor (seed 001's 3 s heading dead time).
-            delay = [max(dl, float(t.get("delay_s", 0.0))) if abs(b) > 1e-9 else dl for dl, b in zip(delay, col)]
-        axes = (
-            AxisModel("surge", 0, m + added[0], float(lin["X_u"]), float(quad["X_uu"]), 0.0, cap[0]),
-            AxisModel("heave", 2, m + added[2], float(lin["Z_w"]), float(quad["Z_ww"]), -buoy, cap[2]),
-            AxisModel("yaw", 5, inertia[2] + added[5], float(lin["N_r"]), float(quad["N_rr"]), 0.0, cap[5]),
-        )
-        sway = AxisModel("sway", 1, m + added[1], float(lin["Y_v"]), float(quad["Y_vv"]), 0.0, cap[1])
-        coriolis = hy.get("added_mass_coriolis", True)
-        if not isinstance(coriolis, bool):
-            raise ValueError(f"hydrodynamics.added_mass_coriolis must be true or false, not {coriolis!r}")
-    except (yaml.YAMLError, KeyError, TypeError, ValueError, ZeroDivisionError) as exc:
-        raise ValueError(f"{path}: vehicle description lacks what the thruster check needs: {exc!r}") from None
-    return NominalModel(m, added, inertia, tau, axes, (delay[0], delay[2], delay[5]), sway, delay[1], coriolis)
-
-
 def sent_wrench(allocator, commands) -> tuple:
-    """The body wrench (X Y Z K M N) that normalised ``commands`` stand for (after allocation's scaling)."""
-    forces = [c * (fwd if c >= 0.0 else rev) for c, fwd, rev in zip(commands, allocator._fwd, allocator._rev)]
-    return tuple(float(sum(b * f for b, f in zip(row, forces))) for row in allocator.B)
+    """The body wrench (X Y Z K M N) that normalised ``commands`` stand for: what ``FaultInputs.wrench`` holds."""
+    return allocator.wrench(commands)
+
+
+class _DelayLine:
+    """Each axis's command as the thrusters deliver it now: the one sent ``delays_s[j]`` ago.
+
+    The newest entry sent at or before t - delay, found by one cursor per axis that only moves
+    forward (time does): O(1) per cycle instead of a scan of the history.
+    """
+
+    def __init__(self, delays_s: tuple):
+        self.delays = tuple(delays_s)
+        self._longest = max(self.delays, default=0.0)
+        self._hist: deque = deque()           # (time_s, command tuple), oldest first
+        self._base = 0                        # absolute index of _hist[0]
+        self._cursor = [-1] * len(self.delays)   # absolute index of each axis's answer (-1: none yet)
+        self._last_t = -math.inf
+
+    def __call__(self, t: float, cmd: tuple) -> tuple:
+        hist = self._hist
+        if not hist or t > hist[-1][0]:
+            hist.append((t, cmd))
+        while len(hist) > 1 and hist[1][0] <= t - self._longest - 1e-9:
+            hist.popleft()
+            self._base += 1
+        if t < self._last_t:                  # time went back: look again from the oldest
+            self._cursor = [-1] * len(self.delays)
+        self._last_t = t
+        end = self._base + len(hist)
+        out = []
+        for j, delay in enumerate(self.delays):
+            k = max(self._cursor[j], self._base - 1)
+            limit = t - delay + 1e-9
+            while k + 1 < end and hist[k + 1 - self._base][0] <= limit:
+                k += 1
+            if k >= self._base and hist[k - self._base][0] > limit:
+                k = self._base - 1            # only after a step back in time
+            self._cursor[j] = k
+            out.append(hist[k - self._base][1][j] if k >= self._base else math.nan)
+        return tuple(out)
 
 
 # --------------------------------------------------------------------------- inputs and events
@@ -275,7 +247,7 @@ class FaultMonitor:
         self._ekf_was_good = False
         self._dvl_was_healthy = False
         self._prev: tuple | None = None               # (time_s, nu (6), rotor-lagged X, Z, N)
-        self._cmd_hist: deque = deque()               # (time_s, (X, Z, N) sent): the transport delay
+        self._delayed = _DelayLine(model.delays_s) if model else None   # (X, Z, N) as the thrusters deliver it
         self._filters = [_LowPass2() for _ in range(9)]   # per axis: residual, commanded force, error bound
         self.ratio: dict[str, float] = {}             # normalised residual per axis, last judged (telemetry)
         self._axis = {ax.name: _Debounce() for ax in model.axes} if model else {}   # per-axis verdicts
@@ -317,31 +289,13 @@ class FaultMonitor:
             self._axis = {name: _Debounce() for name in self._axis}   # start afresh when re-enabled
         return c
 
-    def _delayed_command(self, t: float, cmd: tuple) -> tuple:
-        """Each axis's command as the thrusters deliver it now: sent delays_s ago (NaN if not yet known)."""
-        hist = self._cmd_hist
-        if not hist or t > hist[-1][0]:
-            hist.append((t, cmd))
-        delays = self.model.delays_s
-        while len(hist) > 1 and hist[1][0] <= t - max(delays) - 1e-9:
-            hist.popleft()
-        out = []
-        for j, delay in enumerate(delays):
-            value = math.nan
-            for ts, c in reversed(hist):
-                if ts <= t - delay + 1e-9:
-                    value = c[j]
-                    break
-            out.append(value)
-        return tuple(out)
-
     def _thruster_condition(self, x: FaultInputs) -> bool | None:
         m = self.model
         if m is None or x.velocity_body_m_s is None or x.body_rate_rad_s is None:
             return None
         t, wr, prev, h = x.time_s, x.wrench, self._prev, x.nav
         nu = (*x.velocity_body_m_s[:3], *x.body_rate_rad_s[:3])
-        cmd = self._delayed_command(t, (wr[0], wr[2], wr[5]))   # surge, heave, yaw: the axes of m.axes
+        cmd = self._delayed(t, (wr[0], wr[2], wr[5]))   # surge, heave, yaw: the axes of m.axes
         if prev is not None and t == prev[0]:
             return None                                   # no new cycle (idle call in lockstep)
         # The velocities must be trustworthy and continuous: navigation good to control, velocity

@@ -33,11 +33,12 @@ import math
 from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
-from autopilot.guidance.laws import L1Guidance, LosGuidance, depth_profile, track, wrap_pi
+from autopilot.guidance.laws import L1Guidance, LosGuidance, depth_profile, track
 from autopilot.guidance.laws import PARAMS as LAW_PARAMS
 from autopilot.mission.items import (CONDITION_DELAY, DO_CHANGE_SPEED, DO_JUMP, NAV_DELAY, NAV_LAND,
                                      NAV_LOITER_TIME, NAV_LOITER_UNLIM, NAV_RETURN_TO_LAUNCH,
                                      NAV_WAYPOINT, MissionItem, is_home_item)
+from autopilot.mathutil import wrap_pi
 from autopilot.params import ParamDef
 
 PARAMS = [

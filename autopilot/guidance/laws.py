@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from autopilot.mathutil import wrap_pi
 from autopilot.params import ParamDef
 
 PARAMS = [
@@ -38,11 +39,6 @@ PARAMS = [
 ]
 
 Vec2 = tuple[float, float]
-
-
-def wrap_pi(angle_rad: float) -> float:
-    """Angle wrapped to [-pi, pi)."""
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,8 @@ import bisect
 import math
 from dataclasses import dataclass
 
-from .laws import Vec2, wrap_pi
+from ..mathutil import wrap_pi
+from .laws import Vec2
 
 # Seed 003's W1-W10 with R = 1000 m fit exactly; a mission's 1e-7 degree coordinates move each
 # waypoint by up to ~1 cm, so arcs may overlap by this much (the path then steps by as much).

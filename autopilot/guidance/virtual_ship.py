@@ -29,7 +29,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .laws import Vec2, wrap_pi
+from ..mathutil import wrap_pi
+from .laws import Vec2
 from .ship_path import ShipPath
 
 

@@ -42,6 +42,8 @@ import math
 import numpy as np
 from filterpy.common import Q_discrete_white_noise
 
+from ..mathutil import wrap_pi
+
 N_STATES = 15
 IP, IV, ITH, IBG, IBA = 0, 3, 6, 9, 12
 STATE_NAMES = (
@@ -54,14 +56,6 @@ GRAVITY_M_S2 = 9.80665
 # not position/velocity either: letting it correct them through their
 # correlation with yaw made the 1 km survey drift 0.16 % instead of 0.04 %.
 COMPASS_GAIN_MASK = np.array([0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 1, 0, 0, 0], dtype=float)
-
-
-def wrap_pi(a: float) -> float:
-    """Angle wrapped into (-pi, pi]."""
-    a = math.fmod(a + math.pi, 2.0 * math.pi)
-    if a <= 0.0:
-        a += 2.0 * math.pi
-    return a - math.pi
 
 
 def quat_to_dcm(w: float, x: float, y: float, z: float) -> tuple:

@@ -16,7 +16,7 @@ import pytest
 from autopilot.adaptive.models import LoopModel
 from autopilot.adaptive.twomode import TwoModeRateIdentifier, arx2_from_first_order, arx2_run, arx2_usable
 from autopilot.control.base import LoopState
-from autopilot.control.predictive import PARAMS, PredictivePid
+from autopilot.control.predictive import PARAMS, PredictiveConfig, PredictivePid
 
 DT = 0.02
 DELAY_S = 3.0
@@ -74,8 +74,8 @@ def test_two_mode_predictor_recovers_the_future_where_the_first_order_cannot():
     t, y, r, u = two_mode_plant(400.0)
     K, tau = best_first_order(t, r, u)
     travel = np.ptp(y[t > 250.0])
-    two = PredictivePid(LoopModel(K, tau, DELAY_S), wn=0.5, zeta=1.0, two_mode=True, excitation_min=1.0)
-    one = PredictivePid(LoopModel(K, tau, DELAY_S), wn=0.5, zeta=1.0)
+    two = PredictivePid(LoopModel(K, tau, DELAY_S), PredictiveConfig(wn=0.5, zeta=1.0, two_mode=True, excitation_min=1.0))
+    one = PredictivePid(LoopModel(K, tau, DELAY_S), PredictiveConfig(wn=0.5, zeta=1.0))
     e2 = prediction_errors(two, t, y, r, u, 250.0)
     e1 = prediction_errors(one, t, y, r, u, 250.0)
     assert two.using_two_mode and not one.using_two_mode
@@ -95,8 +95,8 @@ def test_rate_offset_is_taken_out_against_the_values_own_motion():
     t, y, r, u = two_mode_plant(400.0, rate_bias=0.1)
     K, tau = best_first_order(t, r - 0.1, u)
     kw = dict(wn=0.5, zeta=1.0, two_mode=True, excitation_min=1.0)
-    fixed = PredictivePid(LoopModel(K, tau, DELAY_S), bias_tc_s=20.0, **kw)
-    plain = PredictivePid(LoopModel(K, tau, DELAY_S), **kw)
+    fixed = PredictivePid(LoopModel(K, tau, DELAY_S), PredictiveConfig(bias_tc_s=20.0, **kw))
+    plain = PredictivePid(LoopModel(K, tau, DELAY_S), PredictiveConfig(**kw))
     e_fixed = prediction_errors(fixed, t, y, r, u, 250.0)
     e_plain = prediction_errors(plain, t, y, r, u, 250.0)
     assert fixed.report()["r_bias"] == pytest.approx(0.1, abs=0.01)
@@ -167,9 +167,9 @@ def test_full_law_ends_on_target_against_a_steady_disturbance_and_beats_first_or
     t, y, r, u = two_mode_plant(400.0)
     K, tau = best_first_order(t, r, u)
     kw = dict(wn=0.5, zeta=1.3, eta=2.0, excitation_min=1.0)
-    full = PredictivePid(LoopModel(K, tau, DELAY_S), two_mode=True, bias_tc_s=20.0, smith_integral=True,
-                         correction=1.0, coast_s=1.5, **kw)
-    plain = PredictivePid(LoopModel(K, tau, DELAY_S), **kw)
+    full = PredictivePid(LoopModel(K, tau, DELAY_S), PredictiveConfig(two_mode=True, bias_tc_s=20.0, smith_integral=True,
+                         correction=1.0, coast_s=1.5, **kw))
+    plain = PredictivePid(LoopModel(K, tau, DELAY_S), PredictiveConfig(**kw))
     y_full, u_full = closed_loop(full, 400.0, disturbance_units=-10.0)
     y_plain, _ = closed_loop(plain, 400.0, disturbance_units=-10.0)
     t = np.arange(len(y_full)) * DT

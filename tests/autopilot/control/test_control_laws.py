@@ -11,9 +11,10 @@ from loop_plants import HEADING, pd_control, simulate_loop, square_reference
 from autopilot.adaptive.models import HEADING_SCALE, LoopModel
 from autopilot.control.base import LoopState
 from autopilot.control.predictive import PARAMS as PP_PARAMS
-from autopilot.control.predictive import PredictivePid
+from autopilot.control.predictive import PredictiveConfig, PredictivePid
 from autopilot.control.selftuning import PARAMS as ST_PARAMS
-from autopilot.control.selftuning import PidGains, SelfTuningPid, design_gains
+from autopilot.control.pid import PidGains
+from autopilot.control.selftuning import SelfTuningPid, design_gains
 from autopilot.params import ParamRegistry
 
 MODEL = LoopModel(K=0.0286, tau_s=3.35, delay_s=3.0)
@@ -177,7 +178,7 @@ class PlainPD:
 
 def test_predictive_pid_beats_plain_pd_with_the_same_gains():
     iae_pd, os_pd, _ = step_response(PlainPD(10.0, 20.0))
-    pp = PredictivePid(MODEL, gains=PidGains(10.0, 20.0, 0.0), eta=0.0)
+    pp = PredictivePid(MODEL, PredictiveConfig(gains=PidGains(kp=10.0, kd=20.0), eta=0.0))
     iae_pp, os_pp, rec = step_response(pp)
     assert iae_pp / iae_pd < 0.85                          # measured 0.763 (notes: 0.77)
     assert os_pd > 0.3 and os_pp < 0.05                    # 38 % vs 1.9 %
@@ -186,7 +187,7 @@ def test_predictive_pid_beats_plain_pd_with_the_same_gains():
 
 def test_self_tuned_predictive_pid_is_faster_still():
     iae_pd, _, _ = step_response(PlainPD(10.0, 20.0), duration_s=200.0)
-    pp = PredictivePid(MODEL, wn=0.5, zeta=0.9, eta=0.0)
+    pp = PredictivePid(MODEL, PredictiveConfig(wn=0.5, zeta=0.9, eta=0.0))
     iae, overshoot, _ = step_response(pp, duration_s=200.0)
     assert iae / iae_pd < 0.65 and overshoot < 0.01         # measured 0.57, 0.1 % (notes: 0.58, < 1 %)
 
@@ -198,7 +199,7 @@ def test_self_tuning_pid_default_design_is_stable_on_the_delayed_plant():
 
 
 def test_predictor_is_exact_on_the_true_model():
-    pp = PredictivePid(MODEL, gains=PidGains(10.0, 20.0, 0.0), eta=0.0)
+    pp = PredictivePid(MODEL, PredictiveConfig(gains=PidGains(kp=10.0, kd=20.0), eta=0.0))
     preds = {}
 
     def control(k, t, ref, y, r):
@@ -211,7 +212,7 @@ def test_predictor_is_exact_on_the_true_model():
 
 
 def predictor_check(model, seed=0):
-    pp = PredictivePid(model, gains=PidGains(10.0, 20.0, 0.0), eta=0.0)
+    pp = PredictivePid(model, PredictiveConfig(gains=PidGains(kp=10.0, kd=20.0), eta=0.0))
     pd = pd_control(10.0, 20.0)
     rms, valid = [], []
 
@@ -235,8 +236,8 @@ def test_predictor_validity_tells_a_right_model_from_wrong_ones():
 
 def test_predictive_heading_wraps_the_short_way():
     model = LoopModel(0.0286, 3.35, 0.0)                                # no delay: the law is the PID
-    pp = PredictivePid(model, gains=PidGains(10.0, 20.0, 0.0), eta=0.0, scale=HEADING_SCALE, angular=True,
-                       output_limit=1e4)
+    pp = PredictivePid(model, PredictiveConfig(gains=PidGains(kp=10.0, kd=20.0), eta=0.0, scale=HEADING_SCALE, angular=True,
+                       output_limit=1e4))
     u = pp.update(math.radians(313.0), LoopState(math.radians(123.0), 0.0, 0.0), 0.5)
     assert u == pytest.approx(10.0 * -170.0)
 
@@ -245,7 +246,7 @@ def test_predictive_integral_removes_a_constant_disturbance_offset():
     # a steady input disturbance (a current's yaw moment, 20 units): the held input makes the model
     # predict motion that never comes (0.58 deg over the 3 s delay here); the integral acts on the
     # measured error, so the heading ends on the target, not that phantom motion off it
-    pp = PredictivePid(MODEL, wn=0.5, zeta=0.9, eta=2.0)
+    pp = PredictivePid(MODEL, PredictiveConfig(wn=0.5, zeta=0.9, eta=2.0))
 
     def control(k, t, ref, y, r):
         return pp.update(ref, LoopState(y, r, t), 0.5)

@@ -7,7 +7,8 @@ import pytest
 
 from autopilot.control.allocation import Allocator, load_frame
 from autopilot.control.base import LoopState
-from autopilot.control.pid import FixedPid, PidGains, wrap_pi
+from autopilot.control.pid import FixedPid, PidGains
+from autopilot.mathutil import wrap_pi
 from autopilot.scheduler import Scheduler, Task
 from sitl.vehicle import resolve_vehicle_path
 

@@ -10,8 +10,9 @@ from loop_plants import HEADING, simulate_loop
 from autopilot.adaptive.models import LoopModel
 from autopilot.adaptive.online import IdentConfig, OnlineIdentifier
 from autopilot.control.base import LoopState
-from autopilot.control.predictive import PredictivePid
-from autopilot.control.selftuning import PidGains, SelfTuningPid
+from autopilot.control.predictive import PredictiveConfig, PredictivePid
+from autopilot.control.pid import PidGains
+from autopilot.control.selftuning import SelfTuningPid
 from autopilot.control.supervisor import FIXED, PREDICTIVE, SELFTUNING, SupervisorySwitch
 
 MODEL = LoopModel(0.0286, 3.35, 3.0)
@@ -113,7 +114,7 @@ def test_bumpless_in_closed_loop_with_the_real_laws():
     # a fixed PID (Kp 15, as the paper's fallback; here a delay-free PredictivePid, which is a plain
     # PID that honours reset) drives the delayed heading plant; at 40 s the self-tuning law takes over,
     # at 80 s the predictive law, at 120 s the fixed law again: the demand must not jump at any switch
-    fixed = PredictivePid(LoopModel(0.0286, 3.35, 0.0), gains=PidGains(15.0, 0.0, 0.0), eta=0.0, name="fixed")
+    fixed = PredictivePid(LoopModel(0.0286, 3.35, 0.0), PredictiveConfig(gains=PidGains(kp=15.0), eta=0.0, name="fixed"))
     sup = SupervisorySwitch(fixed, SelfTuningPid(MODEL, epsilon=0.0), PredictivePid(MODEL), dwell_s=0.0)
     plan = {80: (True, False), 160: (True, True), 240: (False, False)}
     switch_k = []
@@ -122,8 +123,8 @@ def test_bumpless_in_closed_loop_with_the_real_laws():
     def control(k, t, ref, y, r):
         if k in plan:
             # what the incoming law would say without the transfer
-            incoming = {80: SelfTuningPid(MODEL, epsilon=0.0), 160: PredictivePid(MODEL, output_limit=1e4),
-                        240: PredictivePid(LoopModel(0.0286, 3.35, 0.0), gains=PidGains(15.0, 0.0, 0.0))}[k]
+            incoming = {80: SelfTuningPid(MODEL, epsilon=0.0), 160: PredictivePid(MODEL, PredictiveConfig(output_limit=1e4)),
+                        240: PredictivePid(LoopModel(0.0286, 3.35, 0.0), PredictiveConfig(gains=PidGains(kp=15.0)))}[k]
             fresh[k] = incoming.update(ref, LoopState(y, r, t), 0.5)
             if sup.select(*plan[k], t) is not None:
                 switch_k.append(k)

@@ -1,0 +1,159 @@
+"""The autopilot's own vehicle description (params/frames/NAME.yaml), parsed once into a typed model.
+
+What the autopilot may know of its vehicle (docs/NOMINAL_MODEL.md): the thrusters' geometry and
+limits (the frame, as ArduSub's motor matrix) and a nominal model (rigid body, hydrodynamic
+coefficients in Fossen's notation and signs). Allocation, the fault monitor's thruster check and
+guidance's manoeuvring predictor all read this one model, so a thruster means the same to each:
+``kind: force`` pushes along ``direction`` at ``position_m`` (wrench column [d, r x d]), ``kind:
+moment`` is a pure moment about ``direction`` (column [0, d]; seed 002's tau_q, tau_r), its limits
+in N m. Data only: the autopilot never reads the simulator's plant files.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+
+@dataclass(frozen=True)
+class Thruster:
+    name: str
+    position_m: tuple[float, float, float]
+    direction: tuple[float, float, float]     # unit vector (normalised on load)
+    max_forward_n: float                      # N, or N m for a moment
+    max_reverse_n: float
+    kind: str = "force"                       # "force" or "moment"
+    time_constant_s: float = 0.0              # rotor lag
+    delay_s: float = 0.0                      # transport delay of the thrust (seed 001's 3 s on the heading)
+
+    @property
+    def column(self) -> tuple[float, ...]:
+        """The body wrench (X Y Z K M N) of one newton (or newton-metre) of this thruster."""
+        d = self.direction
+        if self.kind == "moment":
+            return (0.0, 0.0, 0.0, *d)
+        r = self.position_m
+        return (*d, r[1] * d[2] - r[2] * d[1], r[2] * d[0] - r[0] * d[2], r[0] * d[1] - r[1] * d[0])
+
+
+@dataclass(frozen=True)
+class AxisModel:
+    """One axis of (m - X_udot) v' = tau + linear v + quadratic |v| v + restoring (Fossen's signs)."""
+
+    name: str
+    index: int             # position in the wrench (X Y Z K M N) and in nu (u v w p q r)
+    inertia: float         # rigid + added, kg or kg m^2
+    linear: float          # X_u, Z_w, N_r (negative)
+    quadratic: float       # X_uu, Z_ww, N_rr (negative)
+    restoring: float       # constant force in body axes when level (heave: W - B, FRD), N
+    capability: float      # force the frame can give on this axis alone (min of forward/reverse), N or N m
+
+
+@dataclass(frozen=True)
+class NominalModel:
+    mass_kg: float
+    added: tuple           # (-X_udot, -Y_vdot, -Z_wdot, -K_pdot, -M_qdot, -N_rdot), positive
+    inertia_kg_m2: tuple   # (I_x, I_y, I_z)
+    thruster_tau_s: float  # mean rotor lag
+    axes: tuple            # AxisModel for surge, heave, yaw (the thruster check's axes)
+    delays_s: tuple = (0.0, 0.0, 0.0)   # transport delay of the thrust on each of those axes
+    sway: AxisModel | None = None       # not checked (seed 001 does not identify it); the manoeuvring predictor's
+    sway_delay_s: float = 0.0
+    added_mass_coriolis: bool = True    # False: the predictor leaves C_A out (hydrodynamics.added_mass_coriolis)
+
+
+@dataclass(frozen=True)
+class VehicleDescription:
+    name: str
+    thrusters: tuple[Thruster, ...]
+    model: NominalModel | None          # None when the file has no (complete) nominal model
+    model_error: str = ""               # why there is none
+
+
+def _thruster(t: dict) -> Thruster:
+    kind = str(t.get("kind", "force"))
+    if kind not in ("force", "moment"):
+        raise ValueError(f"kind {kind!r} is neither force nor moment")
+    d = tuple(map(float, t["direction"]))
+    n = math.sqrt(sum(x * x for x in d))
+    if len(d) != 3 or not n > 0:
+        raise ValueError(f"direction {t['direction']!r} is not a non-zero 3-vector")
+    pos = tuple(map(float, t.get("position_m", (0.0, 0.0, 0.0))))
+    if len(pos) != 3:
+        raise ValueError(f"position_m {t['position_m']!r} is not a 3-vector")
+    fwd, rev = float(t["max_forward_n"]), float(t["max_reverse_n"])
+    lag, delay = float(t.get("time_constant_s", 0.0)), float(t.get("delay_s", 0.0))
+    if not (fwd > 0 and rev > 0 and lag >= 0 and delay >= 0):
+        raise ValueError("limits must be > 0, time_constant_s and delay_s >= 0")
+    return Thruster(str(t["name"]), pos, tuple(x / n for x in d), fwd, rev, kind, lag, delay)
+
+
+def _nominal_model(doc: dict, thrusters: tuple[Thruster, ...]) -> NominalModel:
+    rb, hy = doc["rigid_body"], doc["hydrodynamics"]
+    m = float(rb["mass_kg"])
+    inertia = tuple(float(x) for x in rb["inertia_kg_m2"])
+    am = hy["added_mass"]
+    added = tuple(-float(am[k]) for k in ("X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot"))
+    lin, quad = hy["linear_damping"], hy["quadratic_damping"]
+    buoy = float(rb.get("residual_buoyancy_n", 0.0))
+    tau = sum(t.time_constant_s for t in thrusters) / len(thrusters)
+    # Axis capability: every thruster pushing its best way on this axis (its lower limit).
+    cap = [0.0] * 6
+    delay = [0.0] * 6
+    for t in thrusters:
+        col = t.column
+        f = min(t.max_forward_n, t.max_reverse_n)
+        cap = [c + abs(b) * f for c, b in zip(cap, col, strict=False)]
+        # An axis's thrust arrives as late as its slowest contributor (seed 001's 3 s heading dead time).
+        delay = [max(dl, t.delay_s) if abs(b) > 1e-9 else dl for dl, b in zip(delay, col, strict=False)]
+    axes = (
+        AxisModel("surge", 0, m + added[0], float(lin["X_u"]), float(quad["X_uu"]), 0.0, cap[0]),
+        AxisModel("heave", 2, m + added[2], float(lin["Z_w"]), float(quad["Z_ww"]), -buoy, cap[2]),
+        AxisModel("yaw", 5, inertia[2] + added[5], float(lin["N_r"]), float(quad["N_rr"]), 0.0, cap[5]),
+    )
+    sway = AxisModel("sway", 1, m + added[1], float(lin["Y_v"]), float(quad["Y_vv"]), 0.0, cap[1])
+    coriolis = hy.get("added_mass_coriolis", True)
+    if not isinstance(coriolis, bool):
+        raise ValueError(f"hydrodynamics.added_mass_coriolis must be true or false, not {coriolis!r}")
+    return NominalModel(m, added, inertia, tau, axes, (delay[0], delay[2], delay[5]), sway, delay[1], coriolis)
+
+
+def load_vehicle(path: str | Path) -> VehicleDescription:
+    """Parse a vehicle description. A bad or missing thruster raises ValueError naming the file and
+    the thruster; a missing nominal model leaves ``model`` None with the reason in ``model_error``."""
+    try:
+        doc = yaml.safe_load(Path(path).read_text())
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{path}: not YAML: {exc}") from None
+    if not isinstance(doc, dict):
+        raise ValueError(f"{path}: not a vehicle description")
+    thrusters = []
+    for i, t in enumerate(doc.get("thrusters") or []):
+        try:
+            thrusters.append(_thruster(t))
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise ValueError(f"{path}: thruster {i}: {exc}") from None
+    if not thrusters:
+        raise ValueError(f"{path}: no thrusters")
+    thrusters = tuple(thrusters)
+    try:
+        model, error = _nominal_model(doc, thrusters), ""
+    except (KeyError, TypeError, ValueError, IndexError) as exc:
+        model, error = None, f"{path}: vehicle description lacks the nominal model: {exc!r}"
+    return VehicleDescription(str(doc.get("name", Path(path).stem)), thrusters, model, error)
+
+
+def load_frame(path: str | Path) -> list[Thruster]:
+    """The thrusters of a vehicle description (what allocation needs)."""
+    return list(load_vehicle(path).thrusters)
+
+
+def load_nominal_model(path: str | Path) -> NominalModel:
+    """The nominal model of a vehicle description; ValueError naming what is missing."""
+    vehicle = load_vehicle(path)
+    if vehicle.model is None:
+        raise ValueError(vehicle.model_error)
+    return vehicle.model
