@@ -43,9 +43,11 @@ plain self-tuning law's.
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections import deque
 from dataclasses import dataclass
+from operator import itemgetter
 
 import numpy as np
 
@@ -80,6 +82,10 @@ PARAMS = [
              "with no further input; 0 = on the predicted value"),
     ParamDef("PP_MIN_N", 80, 4, 10000, "samples", "Two-mode model used after this many learned samples", is_int=True),
 ]
+
+def _block_end(block: tuple[float, float, float]) -> float:
+    return block[0] + block[1]
+
 
 _MERGE_S = 0.1          # s, the input record's block length (see _advance)
 _HISTORY_MAX_S = 30.0   # longest delay the predictor can bridge
@@ -177,6 +183,7 @@ class PredictivePid:
 
     def _clear_history(self) -> None:
         self._inputs: deque[tuple[float, float, float]] = deque()  # (start time_s, duration_s, u), oldest first
+        self._rebuild_sums(0.0)
         self._pending: tuple[float, float] | None = None            # (time_s, u) sent, duration not yet known
         self._snapshots: deque = deque()   # (time_s, y, rate, the two mean rates or None) to check
         self._errors: deque[tuple[float, float]] = deque()           # (time_s, error^2)
@@ -213,29 +220,66 @@ class PredictivePid:
         [t_from, t_to], tau r' = -r + K u gives
             r(b) = e^(-(b - a)/tau) r + K sum_blocks u (e^(-(b - hi)/tau) - e^(-(b - lo)/tau))
             y(b) = y + tau (r - r(b)) + K integral(u)      (y' = r: integrate tau r' = -r + K u)
-        one exp per block instead of a zero-order-hold step per block.
+        and the sum and the integral are differences of running sums kept as the record grows
+        (``_sums``), cut at a and b inside the two end blocks: a few exps instead of a
+        zero-order-hold step per block.
         """
         m = self.model
         tau = m.tau_s
+        if tau != self._sum_tau:
+            self._rebuild_sums(self._sum_ref)
         a, b = t_from - m.delay_s, t_to - m.delay_s
+        record = self._inputs
+        hi_k = bisect.bisect_left(record, b, key=itemgetter(0)) - 1      # the newest block starting before b
+        lo_k = bisect.bisect_right(record, a, key=_block_end)            # the oldest block ending after a
         acc = integral = 0.0
-        cursor, e_cursor = b, 1.0                          # e_cursor = e^((cursor - b)/tau)
-        for ts, dur, u in reversed(self._inputs):          # newest first
-            te = ts + dur
-            if te <= a:
-                break
-            if ts >= cursor:
-                continue
-            hi = min(te, cursor)
-            lo = max(ts, a)
-            e_lo = math.exp((lo - b) / tau)
-            if hi > lo:
-                e_hi = e_cursor if hi == cursor else math.exp((hi - b) / tau)
-                acc += u * (e_hi - e_lo)
-                integral += u * (hi - lo)
-            cursor, e_cursor = lo, e_lo
+        if lo_k <= hi_k:
+            ref = self._sum_ref
+            ws, cs = self._w_sum, self._c_sum
+            acc = ws[hi_k] - (ws[lo_k - 1] if lo_k else self._w_base)
+            integral = cs[hi_k] - (cs[lo_k - 1] if lo_k else self._c_base)
+            ts, dur, u = record[hi_k]
+            if ts + dur > b:                                              # cut the newest block at b
+                acc -= u * (math.exp((ts + dur - ref) / tau) - math.exp((b - ref) / tau))
+                integral -= u * (ts + dur - b)
+            ts, dur, u = record[lo_k]
+            if ts < a:                                                    # and the oldest at a
+                acc -= u * (math.exp((a - ref) / tau) - math.exp((ts - ref) / tau))
+                integral -= u * (a - ts)
+            acc *= math.exp((ref - b) / tau)
         r_end = math.exp((a - b) / tau) * rate + m.K * acc
         return y + tau * (rate - r_end) + m.K * integral, r_end
+
+    # the running sums behind _propagate: per block, to its end, of u (e^((end - ref)/tau) -
+    # e^((start - ref)/tau)) and of u dt; the reference time moves forward (a rebuild) before the
+    # exponentials grow large, and a new tau rebuilds them
+    def _rebuild_sums(self, time_s: float) -> None:
+        self._sum_ref, self._sum_tau = time_s, self.model.tau_s
+        self._w_base = self._c_base = 0.0
+        self._w_sum, self._c_sum = deque(), deque()
+        for block in self._inputs:
+            self._push_sum(block)
+
+    def _push_sum(self, block: tuple[float, float, float]) -> None:
+        ts, dur, u = block
+        tau, ref = self._sum_tau, self._sum_ref
+        self._w_sum.append((self._w_sum[-1] if self._w_sum else self._w_base)
+                           + u * (math.exp((ts + dur - ref) / tau) - math.exp((ts - ref) / tau)))
+        self._c_sum.append((self._c_sum[-1] if self._c_sum else self._c_base) + u * dur)
+
+    def _book_input(self, block: tuple[float, float, float], merge: bool) -> None:
+        """Append a block to the input record (or replace the last one by its merge)."""
+        if merge:
+            self._inputs[-1] = block
+            self._w_sum.pop()
+            self._c_sum.pop()
+        else:
+            self._inputs.append(block)
+        self._push_sum(block)
+
+    def _drop_oldest_input(self) -> None:
+        self._inputs.popleft()
+        self._w_base, self._c_base = self._w_sum.popleft(), self._c_sum.popleft()
 
     def _propagate_reference(self, y: float, rate: float, t_from: float, t_to: float) -> tuple[float, float]:
         """Model state at plant time t_to from (y, rate) at t_from; the plant sees u(s - delay).
@@ -415,14 +459,16 @@ class PredictivePid:
                 # the model's tau is seconds, so this costs nothing in accuracy and keeps each
                 # prediction to a few dozen exact steps instead of one per control cycle.
                 total = last[1] + dur
-                self._inputs[-1] = (last[0], total, (last[2] * last[1] + u0 * dur) / total)
+                self._book_input((last[0], total, (last[2] * last[1] + u0 * dur) / total), merge=True)
             else:
-                self._inputs.append((t0, dur, u0))
+                self._book_input((t0, dur, u0), merge=False)
         self._pending = None
         self._cum = None
         keep = self.model.delay_s + self.config.check_s + 2.0 * max(dt_s, 0.0) + 1.0 + self.sample_s
         while self._inputs and self._inputs[0][0] + self._inputs[0][1] < t - min(keep, _HISTORY_MAX_S):
-            self._inputs.popleft()
+            self._drop_oldest_input()
+        if t - self._sum_ref > 20.0 * self._sum_tau:
+            self._rebuild_sums(t)
         y = self.scale * state.value
         r = self.scale * state.rate
         if self.config.bias_tc_s > 0.0:

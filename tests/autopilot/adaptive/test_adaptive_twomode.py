@@ -84,7 +84,7 @@ def test_two_mode_predictor_recovers_the_future_where_the_first_order_cannot():
     assert np.max(np.abs(e2)) < 0.02, np.max(np.abs(e2))
     assert np.max(np.abs(e1)) > 20 * np.max(np.abs(e2)) and np.max(np.abs(e1)) > 0.3
     assert travel > 10.0                                          # the errors are against real motion
-    a1, a2 = two.two_mode.theta(6)[:2]
+    a1, a2 = two.learner.identifier.theta(6)[:2]
     poles = sorted(np.abs(np.roots([1.0, a1, a2])))
     assert poles == pytest.approx([math.exp(-0.5 / TAU_FAST), math.exp(-0.5 / TAU_SLOW)], abs=2e-3)
 
@@ -175,7 +175,7 @@ def test_full_law_ends_on_target_against_a_steady_disturbance_and_beats_first_or
     t = np.arange(len(y_full)) * DT
     late = t > 380.0
     assert full.using_two_mode
-    assert full.two_mode.theta(6)[-1] == pytest.approx(-10.0 * sum(full.two_mode.theta(6)[2:5]), rel=0.2)
+    assert full.learner.identifier.theta(6)[-1] == pytest.approx(-10.0 * sum(full.learner.identifier.theta(6)[2:5]), rel=0.2)
     assert abs(np.mean(y_full[late]) - 20.0) < 0.05
     assert abs(np.mean(u_full[late]) - 10.0) < 1.0                  # the integral carries it
     after = t >= 200.0

@@ -254,3 +254,25 @@ def test_predictive_integral_removes_a_constant_disturbance_offset():
                         disturbance=lambda t: -20.0, **HEADING)
     assert abs(rec.y_true[-1] - 10.0) < 0.05
     assert abs(np.mean(rec.u[-40:]) - 20.0) < 1.0       # the integral carries the disturbance
+
+
+def test_predictor_closed_form_equals_the_hold_step_reference():
+    """_propagate (closed form, one exp per input block) against _propagate_reference (one exact
+    zero-order-hold step per block) on a record with merged blocks, holes and a changing model."""
+    rng = np.random.default_rng(7)
+    pp = PredictivePid(MODEL, PredictiveConfig(wn=0.5, zeta=0.9, eta=0.0))
+    t, worst = 0.0, 0.0
+    for k in range(3000):
+        dt = float(rng.choice([0.02, 0.02, 0.02, 0.05, 0.3]))
+        t += dt
+        pp.update(float(rng.uniform(-1, 1)), LoopState(float(rng.normal()), float(rng.normal()), t), dt)
+        if k % 500 == 499:
+            pp.set_model(float(rng.uniform(0.02, 0.06)), float(rng.uniform(1.0, 8.0)), float(rng.uniform(0, 6)))
+        if k % 7 == 0:
+            y0, r0 = float(rng.normal() * 50), float(rng.normal() * 5)
+            t0 = t - float(rng.uniform(0.0, 6.0))
+            for t1 in (t0, t0 + 0.01, t, t + pp.model.delay_s):
+                fast = pp._propagate(y0, r0, t0, t1)
+                ref = pp._propagate_reference(y0, r0, t0, t1)
+                worst = max(worst, abs(fast[0] - ref[0]), abs(fast[1] - ref[1]))
+    assert worst < 1e-9, worst

@@ -162,3 +162,20 @@ def test_scheduler_counts_task_errors_and_keeps_running():
         sched.tick(k * 0.1)
     assert sched.tasks[0].errors == 3 and errors == ["bad"]
     assert len(seen) == 3
+
+
+def test_pid_integrator_unwinds_towards_zero_but_not_past_it_while_limited():
+    """Anti-windup lets |I| shrink, never grow: a large reversed step while limited stops at zero. (The
+    fixed PID took it whole, to -2 from +1, so |I| grew; the self-tuning core refused it, so I stuck.)"""
+    pid = FixedPid("t", PidGains(kp=0.0, ki=1.0, i_max=100.0))
+    pid.update(1.0, LoopState(0.0, 0.0, 0.0), 1.0)
+    assert pid.report()["i"] == pytest.approx(1.0)
+    pid.update(-3.0, LoopState(0.0, 0.0, 0.0), 1.0, limited=True)
+    assert pid.report()["i"] == 0.0
+    pid.update(-3.0, LoopState(0.0, 0.0, 0.0), 1.0, limited=True)  # from zero nothing is taken while limited
+    assert pid.report()["i"] == 0.0
+
+
+def test_pid_gains_are_keyword_only():
+    with pytest.raises(TypeError):
+        PidGains(1.0, 2.0, 3.0)   # kp, ki, kd or kp, kd, ki? No longer a question

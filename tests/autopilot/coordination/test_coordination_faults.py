@@ -245,6 +245,55 @@ def test_sent_wrench_is_what_the_thrusters_were_told():
     assert limited and sent_wrench(alloc, cmds)[2] == pytest.approx(160.0)
 
 
+FRAMES = REPO / "params" / "frames"
+
+
+def test_moment_actuators_give_moment_capability_not_force():
+    """The torpedo's tau_q, tau_r and the ship's tau_r are pure moments (kind: moment): the thruster
+    check's yaw axis has their capability and heave none (read as forces, yaw had 0 and heave 500 N)."""
+    surge, heave, yaw = load_nominal_model(FRAMES / "torpedo.yaml").axes
+    assert surge.capability == pytest.approx(300.0)          # min(500 forward, 300 reverse)
+    assert yaw.capability == pytest.approx(500.0)            # tau_r: min(700, 500) N m
+    assert heave.capability == 0.0
+    ship = load_nominal_model(FRAMES / "ship.yaml")
+    assert ship.axes[2].capability == pytest.approx(1.0e6) and ship.axes[1].capability == 0.0
+    # the same meaning as allocation's: each axis's capability is what the allocator's columns give
+    alloc = Allocator(load_frame(FRAMES / "torpedo.yaml"))
+    assert alloc.wrench([0.0, 0.0, 1.0]) == pytest.approx((0, 0, 0, 0, 0, 700.0))
+
+
+def _old_delayed_command(hist, delays, t, cmd):
+    """The fault monitor's delay line as it was (a scan of the history): the reference of _DelayLine."""
+    if not hist or t > hist[-1][0]:
+        hist.append((t, cmd))
+    while len(hist) > 1 and hist[1][0] <= t - max(delays) - 1e-9:
+        hist.popleft()
+    out = []
+    for j, delay in enumerate(delays):
+        value = math.nan
+        for ts, c in reversed(hist):
+            if ts <= t - delay + 1e-9:
+                value = c[j]
+                break
+        out.append(value)
+    return tuple(out)
+
+
+def test_delay_line_gives_what_the_history_scan_gave():
+    from collections import deque
+
+    from autopilot.coordination.faults import _DelayLine
+    rng = random.Random(3)
+    for delays in ((3.0, 0.0, 3.0), (0.0, 0.0, 0.0), (0.5, 1.7, 0.02)):
+        line, hist, t = _DelayLine(delays), deque(), 0.0
+        for k in range(3000):
+            # 50 Hz with jitter, repeated stamps (idle lockstep calls), gaps, and once a step back
+            t += rng.choice((0.02, 0.02, 0.021, 0.0, 0.5)) if k != 1500 else -0.7
+            cmd = (rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1))
+            new, old = line(t, cmd), _old_delayed_command(hist, delays, t, cmd)
+            assert new == pytest.approx(old, nan_ok=True), (k, t)
+
+
 def _plant_constants(axis):
     """The plant's 1-DOF constants straight from the YAML (not through the module's loader)."""
     doc = yaml.safe_load(VEHICLE.read_text())
