@@ -13,7 +13,7 @@ from pathlib import Path
 from .app import Autopilot, all_param_defs
 from .control.allocation import load_frame
 from .files import PARAMS_DIR
-from .links.udp import MavlinkUdp, load_signing_key
+from .links.udp import MavlinkUdp, load_signing_key, parse_address
 from .params import ParamError, ParamRegistry, load_yaml_defaults
 
 # The autopilot's own vehicle descriptions (geometry, limits, nominal model): never the simulator's plant files.
@@ -23,14 +23,6 @@ FRAME_DIR = PARAMS_DIR / "frames"
 def default_state_dir() -> Path:
     base = os.environ.get("XDG_STATE_HOME") or os.path.join(os.path.expanduser("~"), ".local", "state")
     return Path(base) / "auvpilot"
-
-
-def parse_address(text: str) -> tuple[str, int]:
-    host, _, port = text.rpartition(":")
-    try:
-        return host or "127.0.0.1", int(port)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not HOST:PORT") from None
 
 
 def parse_param(text: str) -> tuple[str, str]:

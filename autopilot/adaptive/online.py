@@ -34,8 +34,8 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping
 
 import numpy as np
 
@@ -51,33 +51,41 @@ _STRUCTURE = {"rate": (1, 1), "angle": (2, 1), "angle2b": (2, 2)}   # (na, nb)
 PARAMS = [
     ParamDef("ID_SAMPLE_S", 0.5, 0.05, 5.0, "s", "Adaptive-layer sampling period (seed 001: 0.5 s)"),
     ParamDef("ID_LAMBDA", 0.995, 0.9, 1.0, "", "RLS forgetting factor (seed 001 eq. 31-32); 0.995 ~ 100 s memory"),
-    ParamDef("ID_DEADZONE", 0.0, 0.0, 100.0, "model units", "Dead zone Delta on the a-priori error (seed 001 eq. 45); 0 = off"),
+    ParamDef("ID_DEADZONE", 0.0, 0.0, 100.0, "model units",
+             "Dead zone Delta on the a-priori error (seed 001 eq. 45); 0 = off"),
     ParamDef("ID_P0", 1000.0, 1e-3, 1e8, "", "Covariance after start and after a reset: P = ID_P0 * I"),
     ParamDef("ID_TRACE_MAX", 1e6, 1.0, 1e12, "", "Covariance reset when trace(P) exceeds this (wind-up)"),
     ParamDef("ID_TRACE_MIN", 0.0, 0.0, 1e6, "", "Covariance reset when trace(P) falls below this (collapse); 0 = off"),
     ParamDef("ID_RESET_N", 0, 0, 100000, "samples", "Periodic covariance reset every N updates; 0 = off", is_int=True),
-    ParamDef("ID_NC", 0, 0, 3, "", "Order of the noise model C (extended LS, seed 001 eq. 24-29); 0 = plain RLS", is_int=True),
-    ParamDef("ID_DELAY_MAX", 9, 0, 20, "samples", "Largest delay d in the scan (seed 001 Tables 2, 4: 0..9)", is_int=True),
+    ParamDef("ID_NC", 0, 0, 3, "",
+             "Order of the noise model C (extended LS, seed 001 eq. 24-29); 0 = plain RLS", is_int=True),
+    ParamDef("ID_DELAY_MAX", 9, 0, 20, "samples",
+             "Largest delay d in the scan (seed 001 Tables 2, 4: 0..9)", is_int=True),
     ParamDef("ID_WINDOW", 40, 4, 1000, "samples", "Window for convergence and excitation judgement", is_int=True),
     ParamDef("ID_RES_WINDOW", 60, 4, 1000, "samples", "Window of the residual variance that selects d", is_int=True),
-    ParamDef("ID_DELAY_HYST", 0.9, 0.1, 1.0, "", "A new delay d is taken when its residual variance is below this x the current d's"),
-    ParamDef("ID_CONV_TOL", 0.15, 0.001, 10.0, "", "Converged when (max-min)/|mean| of K and tau over the window is below this"),
-    ParamDef("ID_EXC_MIN", 10.0, 0.0, 1e4, "control units", "Heading: exciting when std of u over the window is at least this"),
+    ParamDef("ID_DELAY_HYST", 0.9, 0.1, 1.0, "",
+             "A new delay d is taken when its residual variance is below this x the current d's"),
+    ParamDef("ID_CONV_TOL", 0.15, 0.001, 10.0, "",
+             "Converged when (max-min)/|mean| of K and tau over the window is below this"),
+    ParamDef("ID_EXC_MIN", 10.0, 0.0, 1e4, "control units",
+             "Heading: exciting when std of u over the window is at least this"),
     # Depth: the loop's gains are ten times the heading's per model unit, so the control's noise in
-    # a quiet hold (depth noise x Kp) is 25-70 units std against 300-1200 in a 0.2 m step; at 10 the
-    # hold counted as excitation and the delay scan drifted to d = 1 on noise alone.
-    ParamDef("ID_D_EXC_MIN", 100.0, 0.0, 1e5, "control units", "Depth: exciting when std of u over the window is at least this"),
+    # a quiet hold (depth noise x Kp) is far above the heading's; at the heading's threshold the
+    # hold counted as excitation and the delay scan drifted on noise alone (docs/EXPERIMENTS.md).
+    ParamDef("ID_D_EXC_MIN", 100.0, 0.0, 1e5, "control units",
+             "Depth: exciting when std of u over the window is at least this"),
     ParamDef("ID_EXC_GATE", 1, 0, 1, "", "1: stop learning while not exciting (holds drift otherwise)", is_int=True),
     # Validity bounds: about x0.5 .. x3 of the offline models (seed 001 eqs. 54, 59). The biased
-    # angle ARX finds tau 0.6-1.1 s at compass noise; a bound below it is what rejects it.
-    ParamDef("ID_H_MODEL", 0, 0, 2, "", "Heading model: 0 rate ARX, 1 paper's angle ARX (eq. 43), 2 two-b", is_int=True),
+    # angle ARX finds a far too short tau at compass noise; the lower bound is what rejects it.
+    ParamDef("ID_H_MODEL", 0, 0, 2, "",
+             "Heading model: 0 rate ARX, 1 paper's angle ARX (eq. 43), 2 two-b", is_int=True),
     ParamDef("ID_H_K_MIN", 0.01, 0.0, 10.0, "deg/s/unit", "Heading K lower bound for validity"),
     ParamDef("ID_H_K_MAX", 0.1, 0.0, 10.0, "deg/s/unit", "Heading K upper bound for validity"),
     ParamDef("ID_H_TAU_MIN", 1.5, 0.0, 100.0, "s", "Heading tau lower bound for validity"),
     ParamDef("ID_H_TAU_MAX", 15.0, 0.0, 1000.0, "s", "Heading tau upper bound for validity"),
     ParamDef("ID_H_RES_MAX", 0.05, 0.0, 1e6, "(deg/s)^2", "Heading residual variance bound (rate model units)"),
-    # Saturation: a law at its output limit turns at the rate where the quadratic drag matters (a
-    # 100 deg turn at 1000 units: 25 deg/s, 20 % of the linear yaw damping) and its input carries no
+    # Saturation: a law at its output limit turns at the rate where the quadratic drag matters
+    # (docs/EXPERIMENTS.md, predictive-heading) and its input carries no
     # information beyond the limit; such samples (and the delay scan's reach after them) are neither
     # learned nor judged, so a long turn neither drags the linear model nor invalidates it.
     ParamDef("ID_H_USAT", 990.0, 0.0, 1e6, "control units", "Heading: |u| at or above this is saturated (0 = off)"),
@@ -116,7 +124,7 @@ class IdentConfig:
     delay_hysteresis: float = 0.9
 
     @classmethod
-    def from_params(cls, params: Mapping[str, float], loop: str) -> "IdentConfig":
+    def from_params(cls, params: Mapping[str, float], loop: str) -> IdentConfig:
         """Read the ID_* parameters (a ParamRegistry or a dict) for ``loop`` 'heading' or 'depth'."""
         if loop not in ("heading", "depth"):
             raise ValueError(f"loop must be 'heading' or 'depth', got {loop!r}")
@@ -126,7 +134,8 @@ class IdentConfig:
                    reset_period=int(params["ID_RESET_N"]), nc=int(params["ID_NC"]),
                    delay_max=int(params["ID_DELAY_MAX"]), window=int(params["ID_WINDOW"]),
                    res_window=int(params["ID_RES_WINDOW"]), conv_tol=params["ID_CONV_TOL"],
-                   excitation_min=params["ID_EXC_MIN" if loop == "heading" else "ID_D_EXC_MIN"], gate_learning=bool(params["ID_EXC_GATE"]),
+                   excitation_min=params["ID_EXC_MIN" if loop == "heading" else "ID_D_EXC_MIN"],
+                   gate_learning=bool(params["ID_EXC_GATE"]),
                    k_bounds=(params[p + "K_MIN"], params[p + "K_MAX"]),
                    tau_bounds_s=(params[p + "TAU_MIN"], params[p + "TAU_MAX"]),
                    residual_max=params[p + "RES_MAX"], u_saturation=params[p + "USAT"],
@@ -161,7 +170,8 @@ class IdentEstimate:
     n_resets: int
 
 
-def params_from_theta(model: str, theta: np.ndarray, sample_s: float) -> tuple[float, float, float, float, float, float]:
+def params_from_theta(model: str, theta: np.ndarray,
+                      sample_s: float) -> tuple[float, float, float, float, float, float]:
     """(a1, a2, b1, b2, K, tau) of an estimator's theta for ``model``, in the paper's eq. 43 form.
 
     For the rate model r_k = a r_k-1 + b u_k-1-d the equivalent angle-model

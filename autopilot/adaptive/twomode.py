@@ -9,8 +9,8 @@ heading runs past the target.
 
 The signal is the sample mean of the gyro rate, rbar_k over [(k-1)T, kT]
 (the angle change over the sample / T): averaging 25 gyro samples takes the
-noise that biases an equation-error fit on instantaneous rates (measured: a
-spurious pole at -0.3 and the slow mode lost) down five-fold, and the angle
+noise that biases an equation-error fit on instantaneous rates (a spurious
+pole, and the slow mode lost: docs/EXPERIMENTS.md) down five-fold, and the angle
 over the delay is then the plain sum of the predicted means. For a two-pole
 rate model with the input held over each sample (u_k-1 its mean over the
 sample before k) and a delay of d samples the relation is exact:
@@ -20,8 +20,7 @@ sample before k) and a delay of d samples the relation is exact:
 (one b more than the point-sampled form: the mean sees the input within its
 own sample), plus a constant c: a steady input disturbance (a current's yaw
 moment) that the held input cancels would otherwise drag the fit towards a
-zero gain or a pole at 1 (measured: a pole at 1.009 in closed loop against a
-10-unit disturbance), and with c the model predicts the rest that comes, not
+zero gain or a pole at 1 (docs/EXPERIMENTS.md), and with c the model predicts the rest that comes, not
 the phantom motion of the held input. It is identified by RLS with forgetting
 (rls.RecursiveLeastSquares, seed 001 eqs. 30-32), one estimator per delay asked
 for (the delay itself comes from the first-order identification's scan, which
@@ -37,9 +36,9 @@ gain, and a recent open-loop prediction error over the delay (the angle
 change over d samples, integrated from the predicted rates, against the
 integral of the measured ones) not clearly worse (``worse_ratio`` in mean
 square, unless within ``floor_rms``) than the first-order model's on the same samples: a guard against a
-wrong fit, not a contest (on the noisy flight data the two are close on this
-measure while the two-mode model takes the 20 deg steps' overshoot from
-4.7 to 2.6 % on the noise-free plant).
+wrong fit, not a contest (on noisy flight data the two are close on this
+measure while the two-mode model still takes the overshoot of the steps down:
+docs/EXPERIMENTS.md).
 """
 
 from __future__ import annotations

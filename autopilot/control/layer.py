@@ -37,7 +37,8 @@ PARAMS = [
     ParamDef("SPD_KP", 30.0, 0.0, 5000.0, "N/(m/s)", "surge speed loop proportional gain"),
     ParamDef("SPD_KI", 3.0, 0.0, 2000.0, "N/m", "surge speed loop integral gain"),
     ParamDef("SPD_IMAX", 60.0, 0.0, 1000.0, "N", "surge speed loop integrator limit"),
-    ParamDef("SPD_FF_LIN", 60.7, 0.0, 1e4, "N/(m/s)", "surge feed-forward, linear drag (-X_u of params/frames/arctic.yaml)"),
+    ParamDef("SPD_FF_LIN", 60.7, 0.0, 1e4, "N/(m/s)",
+             "surge feed-forward, linear drag (-X_u of params/frames/arctic.yaml)"),
     ParamDef("SPD_FF_QUAD", 215.0, 0.0, 1e5, "N/(m/s)^2", "surge feed-forward, quadratic drag (-X_uu)"),
     ParamDef("POS_KP", 20.0, 0.0, 1000.0, "N/m", "station-keeping proportional gain (surge and sway)"),
     ParamDef("POS_KI", 0.5, 0.0, 100.0, "N/(m s)", "station-keeping integral gain (holds against a current)"),
@@ -47,7 +48,8 @@ PARAMS = [
     # place its poles near wn 1.2 rad/s, zeta 1.0 (137 kg m^2, 41 N m s); 500 / 600 still flies the survey.
     ParamDef("WPNAV_HKP", 200.0, 0.0, 2000.0, "N m/rad",
              "path-following heading gain on the predicted state (no dead time left: stiffer than HDG_KP)"),
-    ParamDef("WPNAV_HKD", 300.0, 0.0, 5000.0, "N m/(rad/s)", "path-following heading damping on the predicted yaw rate"),
+    ParamDef("WPNAV_HKD", 300.0, 0.0, 5000.0, "N m/(rad/s)",
+             "path-following heading damping on the predicted yaw rate"),
     ParamDef("HDG_LAW", 2, 0, 2, "", "heading law: 0 fixed PID only, 1 up to self-tuning, 2 up to predictive PID",
              is_int=True),
     ParamDef("DEP_LAW", 1, 0, 1, "", "depth law: 0 fixed PID only, 1 up to self-tuning (no delay: no predictor)",
@@ -73,12 +75,46 @@ class InControlUnits:
         return self.law.report()
 
 
+class HeadingFixedLaw:
+    """The heading switch's fixed law: the fixed PID on the measured heading, or, while guidance gives
+    the state one thrust delay ahead (AUTO's path following, guidance/predictor.py, on the vehicle's
+    nominal model), the path PID on that predicted state: a fixed-gain PID either way, and in AUTO
+    already delay-compensated, so seed 001's switch has one compensated law to fall back to."""
+
+    name = "fixed"
+
+    def __init__(self, heading_pid: FixedPid, path_pid: FixedPid, unit):
+        self.heading_pid, self.path_pid, self.unit = heading_pid, path_pid, unit
+        self.ahead: tuple[float, float] | None = None   # (yaw_rad, yaw_rate_rad_s) one delay ahead, this cycle
+        self.on_path = False
+        self._last = 0.0                                 # control units
+
+    def reset(self, output: float = 0.0) -> None:
+        self._last = output
+        (self.path_pid if self.on_path else self.heading_pid).reset(output * self.unit())
+
+    def update(self, reference, state, dt_s, limited=False) -> float:
+        on_path = self.ahead is not None
+        if on_path != self.on_path:                      # bumpless either way
+            self.on_path = on_path
+            self.reset(self._last)
+        if on_path:
+            state = LoopState(self.ahead[0], self.ahead[1], state.time_s)
+        pid = self.path_pid if on_path else self.heading_pid
+        self._last = pid.update(reference, state, dt_s, limited) / self.unit()
+        return self._last
+
+    def report(self) -> dict[str, float]:
+        return {**(self.path_pid if self.on_path else self.heading_pid).report(), "path": float(self.on_path)}
+
+
 class LoopLaws:
     """One loop's supervisory switch with its cap (HDG_LAW / DEP_LAW) and the fixed-PID fallback flag."""
 
     def __init__(self, name: str, switch: SupervisorySwitch, cap_param: str, params):
         self.name, self.switch, self.cap_param, self.params = name, switch, cap_param, params
         self.fallback = False                  # a failsafe asked for the fixed PID
+        self.compensated_fixed = False         # the fixed law is delay-compensated (AUTO's path following)
         self.events: list = []
         switch.on_switch = self.events.append
 
@@ -99,6 +135,10 @@ class LoopLaws:
         cap = self.cap()
         ident_ok = estimate.valid and cap >= 1
         predictor_ok = ident_ok and cap >= 2 and bool(pp is not None and pp.predictor_valid)
+        if self.compensated_fixed:
+            # the self-tuning law has no delay compensation: from a compensated fixed law it would be
+            # a step down, so the switch goes from the fixed law straight to the predictive one
+            ident_ok = predictor_ok
         self.switch.select(ident_ok, predictor_ok, time_s)
 
 
@@ -109,12 +149,12 @@ class ControlLayer:
         self.depth_pid = FixedPid("depth_pid", self._depth_gains())
         self.heading_pid = FixedPid("heading_pid", self._heading_gains(), angle=True)
         # Path following closes the heading loop on the state one thrust delay ahead (guidance/predictor.py):
-        # a Smith predictor, so a delay-free design. Seed 001's switch runs every other heading loop.
+        # a Smith predictor, so a delay-free design; it is the heading switch's fixed law in AUTO.
         self.path_heading_pid = FixedPid("path_heading_pid", self._path_heading_gains(), angle=True)
-        self._path_heading = False
+        self.heading_fixed = HeadingFixedLaw(self.heading_pid, self.path_heading_pid, lambda: params["CU_MOMENT_NM"])
         sv_dwell = params["SV_DWELL_S"]
         self.heading = LoopLaws("heading", SupervisorySwitch(
-            InControlUnits(self.heading_pid, lambda: params["CU_MOMENT_NM"]),
+            self.heading_fixed,
             SelfTuningPid.from_params(params, NOMINAL_HEADING, scale=HEADING_SCALE, angular=True),
             PredictivePid.from_params(params, NOMINAL_HEADING, loop="heading", scale=HEADING_SCALE, angular=True),
             dwell_s=sv_dwell), "HDG_LAW", params)
@@ -173,9 +213,8 @@ class ControlLayer:
             self.heading.switch.laws[PREDICTIVE].set_design(p["PP_WN"], p["PP_ZETA"])
 
     def reset(self) -> None:
-        for law in (self.depth.switch, self.heading.switch, self.path_heading_pid, self.speed, self.north, self.east):
+        for law in (self.depth.switch, self.heading.switch, self.speed, self.north, self.east):
             law.reset()
-        self._path_heading = False
         self.u_heading = self.u_depth = 0.0
         self.limited = False
 
@@ -212,25 +251,15 @@ class ControlLayer:
         return self.commands
 
     def _heading(self, setpoints, nav, dt_s: float) -> float:
-        """Yaw moment (N m): seed 001's switch on the measured state, or path following on the predicted one."""
+        """Yaw moment (N m) from seed 001's switch; in AUTO its fixed law flies the predicted state."""
         ff = setpoints.yaw_rate_ff_rad_s
         # Velocity feedback on (rate - feed-forward rate): a commanded turn is not damped away.
         measured = LoopState(nav.yaw_rad, nav.body_rate_rad_s[2] - ff, nav.time_s)
-        switch, unit = self.heading.switch, self.params["CU_MOMENT_NM"]
-        path = setpoints.heading_ahead is not None and not self.heading.fallback
-        if path != self._path_heading:             # bumpless either way: the switch holds the last demand
-            if path:
-                self.path_heading_pid.reset(switch.last_output * unit)
-            else:
-                switch.reset(switch.last_output)
-            self._path_heading = path
-        if not path:
-            return switch.update(setpoints.heading_rad, measured, dt_s, self.limited) * unit
-        yaw, rate = setpoints.heading_ahead
-        moment = self.path_heading_pid.update(setpoints.heading_rad, LoopState(yaw, rate - ff, nav.time_s),
-                                              dt_s, self.limited)
-        switch.track(moment / unit, setpoints.heading_rad, measured, dt_s)
-        return moment
+        ahead = setpoints.heading_ahead if not self.heading.fallback else None
+        self.heading_fixed.ahead = None if ahead is None else (ahead[0], ahead[1] - ff)
+        self.heading.compensated_fixed = ahead is not None
+        u = self.heading.switch.update(setpoints.heading_rad, measured, dt_s, self.limited)
+        return u * self.params["CU_MOMENT_NM"]
 
     def _station_keep(self, target_ne_m, nav, dt_s: float) -> tuple[float, float]:
         """North/east PID on position with velocity damping, rotated into body surge/sway."""

@@ -12,7 +12,7 @@ This is the predictor form of the Smith scheme: for this integrating plant
 the classic Smith structure (model output minus its delayed copy added to
 the measurement) cannot reject a constant input disturbance, whereas
 predicting from the measured state can, and it uses the gyro, which the
-identification notes show is the well-measured signal.
+identification study shows is the well-measured signal.
 
 Prediction validity (the supervisor's "predictor valid", seed 001 Fig. 8):
 the model is run from the state measured ``check_s`` ago, with the inputs
@@ -60,7 +60,8 @@ from autopilot.mathutil import wrap_pi
 from autopilot.params import ParamDef
 
 PARAMS = [
-    ParamDef("PP_WN", 0.5, 0.01, 5.0, "rad/s", "Predictive PID design natural frequency (eqs. 41-42 on the delay-free model)"),
+    ParamDef("PP_WN", 0.5, 0.01, 5.0, "rad/s",
+             "Predictive PID design natural frequency (eqs. 41-42 on the delay-free model)"),
     ParamDef("PP_ZETA", 0.9, 0.1, 3.0, "", "Predictive PID design damping ratio"),
     ParamDef("PP_ETA", 2.0, 0.0, 1000.0, "deg or m", "Integral separation band of the predictive PID (eq. 49)"),
     ParamDef("PP_EPS", 0.0, 0.0, 2.0, "", "Robust term scale of the predictive PID (eq. 53)"),
@@ -401,12 +402,11 @@ class PredictivePid:
         """Low-passed (rate - d value / dt): the measured rate's offset from the measured value's motion.
 
         The navigation's yaw rate is the gyro less the EKF's bias estimate, and that estimate
-        wanders (measured in predictive-heading: -0.07 .. +0.10 deg/s over 100 s), while its heading
-        is held by the compass. The predictor integrates the rate over the delay, so an offset of
-        0.1 deg/s put the predicted heading 0.3 deg off the heading that came, on the same side
-        after every turn: the heading went past the target by that. The value's own motion is the
-        reference here (it is what the law controls); over ``bias_tc_s`` the value's noise averages
-        out (0.1 deg over 20 s: 0.005 deg/s).
+        wanders while its heading is held by the compass. The predictor integrates the rate over
+        the delay, so an offset puts the predicted heading off the heading that comes, on the same
+        side after every turn, and the heading goes past the target by that (docs/EXPERIMENTS.md,
+        predictive-heading). The value's own motion is the reference here (it is what the law
+        controls); over ``bias_tc_s`` the value's noise averages out.
         """
         last = self._bias_last
         self._bias_last = (t, y, r)
@@ -540,7 +540,7 @@ class PredictivePid:
         # ago): at rest the two model terms cancel as above (the phantom motion is in both), and
         # in a turn it is the delay-free error, so the integral does not wind up over the last
         # degrees of the approach, where the measured error still lags the predicted one by the
-        # delay (measured: 0.2 deg of the 20 deg steps' overshoot).
+        # delay.
         e_meas, _ = loop_error(reference, state, self.scale, self.angular)
         e_int = e_meas
         miss = None

@@ -97,11 +97,11 @@ _NAV_STALL_S = 0.3
 
 _SURFACE_BAND_M = 1.0   # the hull is 0.7 m tall: above this depth the hydrostatics are not the model's
 _MAX_GAP_S = 0.25       # a longer gap between cycles restarts the residual filters
-_VEL_SD_MAX_M_S = 0.02  # without the DVL, trust the velocity only this tight (DVL-aided: 0.005-0.015)
+_VEL_SD_MAX_M_S = 0.02  # without the DVL, trust the velocity only this tight (DVL-aided is tighter)
 # Navigation velocity error in the residual bound, in standard deviations of the EKF's per-axis
-# velocity (vel_sd / sqrt 3, which matches the true error measured in closed loop). It enters
-# through the damping slope: on heave, 1167 N s/m (seed 001's depth model), 4 mm/s of error is
-# 5 N, 20 % of the smallest judged demand - the false heave faults under hard depth steps.
+# velocity (vel_sd / sqrt 3, which matches the true error in closed loop). It enters through the
+# damping slope, which on heave is steep (seed 001's depth model): without it, hard depth steps
+# raised false heave faults (docs/EXPERIMENTS.md, thruster check).
 _NAV_SIGMAS = 2.0
 
 

@@ -30,25 +30,39 @@ after the mission, the vehicle holds the last target. Everything is pure:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Callable, Mapping, Sequence
 
-from autopilot.guidance.laws import L1Guidance, LosGuidance, depth_profile, track
 from autopilot.guidance.laws import PARAMS as LAW_PARAMS
-from autopilot.mission.items import (CONDITION_DELAY, DO_CHANGE_SPEED, DO_JUMP, NAV_DELAY, NAV_LAND,
-                                     NAV_LOITER_TIME, NAV_LOITER_UNLIM, NAV_RETURN_TO_LAUNCH,
-                                     NAV_WAYPOINT, MissionItem, is_home_item)
+from autopilot.guidance.laws import L1Guidance, LosGuidance, depth_profile, track
 from autopilot.mathutil import wrap_pi
+from autopilot.mission.items import (
+    CONDITION_DELAY,
+    DO_CHANGE_SPEED,
+    DO_JUMP,
+    NAV_DELAY,
+    NAV_LAND,
+    NAV_LOITER_TIME,
+    NAV_LOITER_UNLIM,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_WAYPOINT,
+    MissionItem,
+    is_home_item,
+)
 from autopilot.params import ParamDef
 
 PARAMS = [
     ParamDef("WPNAV_LAW", 0, 0, 1, "", "Path law: 0 L1 on a virtual vehicle (seed 003), 1 lookahead LOS", is_int=True),
-    ParamDef("WPNAV_SPEED", 0.5, 0.0, 10.0, "m/s", "Mission surge speed until a DO_CHANGE_SPEED (Arctic AUV: ~1 knot; top ~0.7)"),
+    ParamDef("WPNAV_SPEED", 0.5, 0.0, 10.0, "m/s",
+             "Mission surge speed until a DO_CHANGE_SPEED (Arctic AUV: ~1 knot; top ~0.7)"),
     ParamDef("WPNAV_RADIUS", 3.0, 0.1, 100.0, "m", "Acceptance radius when an item gives none"),
     ParamDef("WPNAV_DEPTH_TOL", 0.5, 0.05, 20.0, "m", "Depth error within which a target depth counts as reached"),
-    ParamDef("WPNAV_DPROF", 1, 0, 1, "", "Depth between waypoints: 0 step to the next depth, 1 linear along track", is_int=True),
-    ParamDef("WPNAV_SURF_DEPTH", 0.45, 0.0, 5.0, "m", "Depth at which RTL/LAND counts as surfaced (floating CG depth + margin)"),
-    ParamDef("WPNAV_RTL_DEPTH", -1.0, -1.0, 1000.0, "m", "Depth of the way home in RTL (-1: stay at the current depth)"),
+    ParamDef("WPNAV_DPROF", 1, 0, 1, "",
+             "Depth between waypoints: 0 step to the next depth, 1 linear along track", is_int=True),
+    ParamDef("WPNAV_SURF_DEPTH", 0.45, 0.0, 5.0, "m",
+             "Depth at which RTL/LAND counts as surfaced (floating CG depth + margin)"),
+    ParamDef("WPNAV_RTL_DEPTH", -1.0, -1.0, 1000.0, "m",
+             "Depth of the way home in RTL (-1: stay at the current depth)"),
     ParamDef("WPNAV_RATE_MAX", 20.0, 1.0, 180.0, "deg/s", "Largest yaw rate guidance asks for"),
 ]
 

@@ -16,6 +16,7 @@ peer and gets telemetry) but never command. Refused packets are counted
 
 from __future__ import annotations
 
+import argparse
 import hashlib
 import math
 import os
@@ -78,6 +79,22 @@ def _proc_udp_drops(inode: str, default: int) -> int:
     except OSError:
         pass
     return default                      # not Linux: unknown, keep the last figure
+
+
+class AddressError(argparse.ArgumentTypeError, ValueError):
+    """Not HOST:PORT (a ValueError; argparse shows its text for a ``type=parse_address`` option)."""
+
+
+def parse_address(text: str) -> tuple[str, int]:
+    """HOST:PORT (or :PORT, host 127.0.0.1) -> (host, port): the autopilot's one address parser."""
+    host, _, port = text.rpartition(":")
+    try:
+        number = int(port)
+    except ValueError:
+        raise AddressError(f"{text!r} is not HOST:PORT") from None
+    if not 0 <= number <= 65535:
+        raise AddressError(f"{text!r}: port {number} is not 0..65535")
+    return host or "127.0.0.1", number
 
 
 def check_loopback(host: str) -> None:

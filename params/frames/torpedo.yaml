@@ -60,8 +60,8 @@ hydrodynamics:
 # 500, tau_Hq = tau_Hr = 700 (N m), i.e. -300 <= tau_u <= 500 and
 # -500 <= tau_q, tau_r <= 700. curve: linear, so the command maps to tau
 # linearly; no lag or delay (the paper models none).
-# NOTE for autopilot/control/allocation.py: it reads every entry as a force
-# (B column [d, p x d]); a kind: moment entry's column is [0, d].
+# autopilot/vehicle.py reads a kind: force entry as the wrench column [d, p x d] and a
+# kind: moment entry as [0, d], for allocation and the thruster check alike.
 thrusters:
   - {name: propeller, position_m: [0.0, 0.0, 0.0], direction: [1, 0, 0], max_forward_n: 500.0, max_reverse_n: 300.0,
      time_constant_s: 0.0, curve: linear}

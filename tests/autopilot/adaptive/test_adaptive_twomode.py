@@ -74,7 +74,8 @@ def test_two_mode_predictor_recovers_the_future_where_the_first_order_cannot():
     t, y, r, u = two_mode_plant(400.0)
     K, tau = best_first_order(t, r, u)
     travel = np.ptp(y[t > 250.0])
-    two = PredictivePid(LoopModel(K, tau, DELAY_S), PredictiveConfig(wn=0.5, zeta=1.0, two_mode=True, excitation_min=1.0))
+    two = PredictivePid(LoopModel(K, tau, DELAY_S),
+                        PredictiveConfig(wn=0.5, zeta=1.0, two_mode=True, excitation_min=1.0))
     one = PredictivePid(LoopModel(K, tau, DELAY_S), PredictiveConfig(wn=0.5, zeta=1.0))
     e2 = prediction_errors(two, t, y, r, u, 250.0)
     e1 = prediction_errors(one, t, y, r, u, 250.0)
@@ -167,15 +168,17 @@ def test_full_law_ends_on_target_against_a_steady_disturbance_and_beats_first_or
     t, y, r, u = two_mode_plant(400.0)
     K, tau = best_first_order(t, r, u)
     kw = dict(wn=0.5, zeta=1.3, eta=2.0, excitation_min=1.0)
-    full = PredictivePid(LoopModel(K, tau, DELAY_S), PredictiveConfig(two_mode=True, bias_tc_s=20.0, smith_integral=True,
-                         correction=1.0, coast_s=1.5, **kw))
+    full = PredictivePid(LoopModel(K, tau, DELAY_S),
+                         PredictiveConfig(two_mode=True, bias_tc_s=20.0, smith_integral=True, correction=1.0,
+                                          coast_s=1.5, **kw))
     plain = PredictivePid(LoopModel(K, tau, DELAY_S), PredictiveConfig(**kw))
     y_full, u_full = closed_loop(full, 400.0, disturbance_units=-10.0)
     y_plain, _ = closed_loop(plain, 400.0, disturbance_units=-10.0)
     t = np.arange(len(y_full)) * DT
     late = t > 380.0
     assert full.using_two_mode
-    assert full.learner.identifier.theta(6)[-1] == pytest.approx(-10.0 * sum(full.learner.identifier.theta(6)[2:5]), rel=0.2)
+    theta = full.learner.identifier.theta(6)
+    assert theta[-1] == pytest.approx(-10.0 * sum(theta[2:5]), rel=0.2)
     assert abs(np.mean(y_full[late]) - 20.0) < 0.05
     assert abs(np.mean(u_full[late]) - 10.0) < 1.0                  # the integral carries it
     after = t >= 200.0

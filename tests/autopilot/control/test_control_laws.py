@@ -10,10 +10,10 @@ from loop_plants import HEADING, pd_control, simulate_loop, square_reference
 
 from autopilot.adaptive.models import HEADING_SCALE, LoopModel
 from autopilot.control.base import LoopState
+from autopilot.control.pid import PidGains
 from autopilot.control.predictive import PARAMS as PP_PARAMS
 from autopilot.control.predictive import PredictiveConfig, PredictivePid
 from autopilot.control.selftuning import PARAMS as ST_PARAMS
-from autopilot.control.pid import PidGains
 from autopilot.control.selftuning import SelfTuningPid, design_gains
 from autopilot.params import ParamRegistry
 
@@ -207,7 +207,8 @@ def test_predictor_is_exact_on_the_true_model():
         preds[round(t + 3.0, 6)] = pp.last_prediction[0]
         return u
     rec = simulate_loop(control, square_reference(20.0, 60.0), 120.0, **HEADING)
-    errs = [abs(preds[round(t, 6)] - y) for t, y in zip(rec.t, rec.y_true) if round(t, 6) in preds and t > 10]
+    errs = [abs(preds[round(t, 6)] - y)
+            for t, y in zip(rec.t, rec.y_true, strict=True) if round(t, 6) in preds and t > 10]
     assert len(errs) > 100 and max(errs) < 1e-9
 
 
@@ -236,8 +237,8 @@ def test_predictor_validity_tells_a_right_model_from_wrong_ones():
 
 def test_predictive_heading_wraps_the_short_way():
     model = LoopModel(0.0286, 3.35, 0.0)                                # no delay: the law is the PID
-    pp = PredictivePid(model, PredictiveConfig(gains=PidGains(kp=10.0, kd=20.0), eta=0.0, scale=HEADING_SCALE, angular=True,
-                       output_limit=1e4))
+    pp = PredictivePid(model, PredictiveConfig(gains=PidGains(kp=10.0, kd=20.0), eta=0.0, scale=HEADING_SCALE,
+                                               angular=True, output_limit=1e4))
     u = pp.update(math.radians(313.0), LoopState(math.radians(123.0), 0.0, 0.0), 0.5)
     assert u == pytest.approx(10.0 * -170.0)
 

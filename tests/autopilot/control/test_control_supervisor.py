@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 from loop_plants import HEADING, simulate_loop
@@ -10,8 +9,8 @@ from loop_plants import HEADING, simulate_loop
 from autopilot.adaptive.models import LoopModel
 from autopilot.adaptive.online import IdentConfig, OnlineIdentifier
 from autopilot.control.base import LoopState
-from autopilot.control.predictive import PredictiveConfig, PredictivePid
 from autopilot.control.pid import PidGains
+from autopilot.control.predictive import PredictiveConfig, PredictivePid
 from autopilot.control.selftuning import SelfTuningPid
 from autopilot.control.supervisor import FIXED, PREDICTIVE, SELFTUNING, SupervisorySwitch
 
@@ -114,7 +113,8 @@ def test_bumpless_in_closed_loop_with_the_real_laws():
     # a fixed PID (Kp 15, as the paper's fallback; here a delay-free PredictivePid, which is a plain
     # PID that honours reset) drives the delayed heading plant; at 40 s the self-tuning law takes over,
     # at 80 s the predictive law, at 120 s the fixed law again: the demand must not jump at any switch
-    fixed = PredictivePid(LoopModel(0.0286, 3.35, 0.0), PredictiveConfig(gains=PidGains(kp=15.0), eta=0.0, name="fixed"))
+    fixed = PredictivePid(LoopModel(0.0286, 3.35, 0.0),
+                          PredictiveConfig(gains=PidGains(kp=15.0), eta=0.0, name="fixed"))
     sup = SupervisorySwitch(fixed, SelfTuningPid(MODEL, epsilon=0.0), PredictivePid(MODEL), dwell_s=0.0)
     plan = {80: (True, False), 160: (True, True), 240: (False, False)}
     switch_k = []
@@ -123,13 +123,15 @@ def test_bumpless_in_closed_loop_with_the_real_laws():
     def control(k, t, ref, y, r):
         if k in plan:
             # what the incoming law would say without the transfer
-            incoming = {80: SelfTuningPid(MODEL, epsilon=0.0), 160: PredictivePid(MODEL, PredictiveConfig(output_limit=1e4)),
+            incoming = {80: SelfTuningPid(MODEL, epsilon=0.0),
+                        160: PredictivePid(MODEL, PredictiveConfig(output_limit=1e4)),
                         240: PredictivePid(LoopModel(0.0286, 3.35, 0.0), PredictiveConfig(gains=PidGains(kp=15.0)))}[k]
             fresh[k] = incoming.update(ref, LoopState(y, r, t), 0.5)
             if sup.select(*plan[k], t) is not None:
                 switch_k.append(k)
         return sup.update(ref, LoopState(y, r, t), 0.5)
-    ref = lambda t: 0.0 if t < 5 else (30.0 if t < 78 else (-10.0 if t < 118 else 20.0))
+    def ref(t):
+        return 0.0 if t < 5 else (30.0 if t < 78 else (-10.0 if t < 118 else 20.0))
     rec = simulate_loop(control, ref, 160.0, **HEADING)
     assert switch_k == [80, 160, 240] and sup.switch_count == 3
     for k in switch_k:

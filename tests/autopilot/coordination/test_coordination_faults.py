@@ -6,16 +6,22 @@ import random
 from pathlib import Path
 
 import pytest
-
-from tools.harness import REPO
 import yaml
 
 from autopilot.control.allocation import Allocator, load_frame
 from autopilot.coordination.faults import (
-    _TIMED, FAULTS, PARAMS, Action, FaultInputs, FaultMonitor, load_nominal_model, sent_wrench,
+    _TIMED,
+    FAULTS,
+    PARAMS,
+    Action,
+    FaultInputs,
+    FaultMonitor,
+    load_nominal_model,
+    sent_wrench,
 )
 from autopilot.navigation.navigator import NavHealth, SensorHealth
 from autopilot.params import ParamRegistry
+from tools.harness import REPO
 
 VEHICLE = REPO / "params" / "vehicles" / "arctic.yaml"
 DT = 0.02   # the 50 Hz loop
