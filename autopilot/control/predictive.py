@@ -78,7 +78,6 @@ PARAMS = [
              "error now (Smith)", is_int=True),
     ParamDef("PP_CORR", 0.0, 0.0, 1.0, "", "Weight of the prediction's error now added to the predicted "
              "error of P (classic Smith correction); 0 = off"),
-    ParamDef("PP_CORR_S", 0.0, 0.0, 60.0, "s", "Low-pass time constant of that correction; 0 = none"),
     ParamDef("PP_COAST_S", 0.0, 0.0, 30.0, "s", "Two-mode: P on the value coasted this long past the delay "
              "with no further input; 0 = on the predicted value"),
     ParamDef("PP_MIN_N", 80, 4, 10000, "samples", "Two-mode model used after this many learned samples", is_int=True),
@@ -120,7 +119,6 @@ class PredictiveConfig:
     bias_tc_s: float = 0.0             # rate-offset estimate's time constant; 0 = off
     smith_integral: bool = False       # integral on the predicted error corrected by the prediction's error now
     correction: float = 0.0            # weight of the prediction's error now in P's error (classic Smith)
-    correction_tc_s: float = 0.0       # low-pass of that correction; 0 = none
     coast_s: float = 0.0               # two-mode: P on the value coasted this long past the delay; 0 = off
 
     def __post_init__(self):
@@ -150,7 +148,7 @@ class PredictiveConfig:
                    excitation_min=get("ID_EXC_MIN" if heading else "ID_D_EXC_MIN", 10.0),
                    u_saturation=usat if usat > 0 else None, bias_tc_s=params["PP_BIAS_S"],
                    smith_integral=int(params["PP_IMODE"]) == 1, correction=params["PP_CORR"],
-                   correction_tc_s=params["PP_CORR_S"], coast_s=params["PP_COAST_S"])
+                   coast_s=params["PP_COAST_S"])
 
 
 class PredictivePid:
@@ -171,7 +169,6 @@ class PredictivePid:
         self._period = 2.0 * math.pi * c.scale if c.angular else None
         self.n_nonfinite = 0
         self.sample_s = float(c.sample_s)
-        self._miss_f = 0.0
         usat = 0.99 * c.output_limit if c.u_saturation is None else c.u_saturation
         self.learner = (TwoModeLearner(c.sample_s, c.forgetting, c.excitation_min, usat, c.min_samples)
                         if c.two_mode else None)
@@ -557,12 +554,8 @@ class PredictivePid:
         if miss is not None and self.config.correction > 0.0:
             # the classic Smith correction: the prediction's error now, added to the prediction
             # (a mismatch that lasts, e.g. the navigation's heading settling after a turn, is then
-            # seen one delay late rather than never); low-passed over correction_tc_s (noise)
-            if self.config.correction_tc_s > 0.0 and dt_s > 0.0:
-                self._miss_f += (miss - self._miss_f) * min(1.0, dt_s / self.config.correction_tc_s)
-            else:
-                self._miss_f = miss
-            e = e - self.config.correction * self._miss_f
+            # seen one delay late rather than never). Not low-passed: that did not help (docs/EXPERIMENTS.md)
+            e = e - self.config.correction * miss
         u = self.core.step(e, r, dt_s, limited, i_error=e_int)
         self._pending = (state.time_s, u)
         return u

@@ -134,7 +134,7 @@ def test_unusable_models_are_refused():
 
 def test_params_declared():
     names = {p.name for p in PARAMS}
-    assert {"PP_MODES", "PP_LAMBDA", "PP_BIAS_S", "PP_IMODE", "PP_CORR", "PP_CORR_S", "PP_MIN_N"} <= names
+    assert {"PP_MODES", "PP_LAMBDA", "PP_BIAS_S", "PP_IMODE", "PP_CORR", "PP_MIN_N"} <= names
     assert all(len(p.name) <= 16 for p in PARAMS)
 
 
