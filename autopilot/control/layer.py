@@ -114,17 +114,21 @@ class LoopLaws:
     def __init__(self, name: str, switch: SupervisorySwitch, cap_param: str, params):
         self.name, self.switch, self.cap_param, self.params = name, switch, cap_param, params
         self.fallback = False                  # a failsafe asked for the fixed PID
-        self.compensated_fixed = False         # the fixed law is delay-compensated (AUTO's path following)
+        self.path_following = False            # AUTO: the fixed law flies guidance's predicted state
         self.events: list = []
         switch.on_switch = self.events.append
 
     def cap(self) -> int:
-        return 0 if self.fallback else int(self.params[self.cap_param])
+        """The best law allowed: HDG_LAW / DEP_LAW; the fixed law under a failsafe and in path following."""
+        return 0 if self.fallback or self.path_following else int(self.params[self.cap_param])
+
+    def enforce_cap(self, time_s: float) -> None:
+        if LAW_INDEX[self.switch.active] > self.cap():
+            self.switch.force(_CAP[self.cap()], time_s, "path following" if self.path_following else "capped")
 
     def apply(self, estimate, time_s: float) -> None:
         """Route an identified model to the laws and let the switch choose under the cap."""
-        if LAW_INDEX[self.switch.active] > self.cap():
-            self.switch.force(_CAP[self.cap()], time_s, "capped")
+        self.enforce_cap(time_s)
         if estimate is None:
             return
         if estimate.valid:
@@ -135,10 +139,6 @@ class LoopLaws:
         cap = self.cap()
         ident_ok = estimate.valid and cap >= 1
         predictor_ok = ident_ok and cap >= 2 and bool(pp is not None and pp.predictor_valid)
-        if self.compensated_fixed:
-            # the self-tuning law has no delay compensation: from a compensated fixed law it would be
-            # a step down, so the switch goes from the fixed law straight to the predictive one
-            ident_ok = predictor_ok
         self.switch.select(ident_ok, predictor_ok, time_s)
 
 
@@ -251,13 +251,17 @@ class ControlLayer:
         return self.commands
 
     def _heading(self, setpoints, nav, dt_s: float) -> float:
-        """Yaw moment (N m) from seed 001's switch; in AUTO its fixed law flies the predicted state."""
+        """Yaw moment (N m) from seed 001's switch; in AUTO its fixed law, on the predicted state."""
         ff = setpoints.yaw_rate_ff_rad_s
         # Velocity feedback on (rate - feed-forward rate): a commanded turn is not damped away.
         measured = LoopState(nav.yaw_rad, nav.body_rate_rad_s[2] - ff, nav.time_s)
         ahead = setpoints.heading_ahead if not self.heading.fallback else None
         self.heading_fixed.ahead = None if ahead is None else (ahead[0], ahead[1] - ff)
-        self.heading.compensated_fixed = ahead is not None
+        # In path following the fixed law is the compensated one (docs/ADAPTIVE.md: the predictive
+        # PID, when the switch chose it there, flew the survey worse), so the switch is held on it;
+        # the other laws keep tracking and judging themselves.
+        self.heading.path_following = ahead is not None
+        self.heading.enforce_cap(nav.time_s)
         u = self.heading.switch.update(setpoints.heading_rad, measured, dt_s, self.limited)
         return u * self.params["CU_MOMENT_NM"]
 

@@ -78,8 +78,6 @@ PARAMS = [
              "error now (Smith)", is_int=True),
     ParamDef("PP_CORR", 0.0, 0.0, 1.0, "", "Weight of the prediction's error now added to the predicted "
              "error of P (classic Smith correction); 0 = off"),
-    ParamDef("PP_COAST_S", 0.0, 0.0, 30.0, "s", "Two-mode: P on the value coasted this long past the delay "
-             "with no further input; 0 = on the predicted value"),
     ParamDef("PP_MIN_N", 80, 4, 10000, "samples", "Two-mode model used after this many learned samples", is_int=True),
 ]
 
@@ -119,7 +117,6 @@ class PredictiveConfig:
     bias_tc_s: float = 0.0             # rate-offset estimate's time constant; 0 = off
     smith_integral: bool = False       # integral on the predicted error corrected by the prediction's error now
     correction: float = 0.0            # weight of the prediction's error now in P's error (classic Smith)
-    coast_s: float = 0.0               # two-mode: P on the value coasted this long past the delay; 0 = off
 
     def __post_init__(self):
         if self.err_max < 0 or self.valid_window_s <= 0 or self.check_s <= 0:
@@ -147,8 +144,7 @@ class PredictiveConfig:
                    forgetting=params["PP_LAMBDA"], min_samples=int(params["PP_MIN_N"]),
                    excitation_min=get("ID_EXC_MIN" if heading else "ID_D_EXC_MIN", 10.0),
                    u_saturation=usat if usat > 0 else None, bias_tc_s=params["PP_BIAS_S"],
-                   smith_integral=int(params["PP_IMODE"]) == 1, correction=params["PP_CORR"],
-                   coast_s=params["PP_COAST_S"])
+                   smith_integral=int(params["PP_IMODE"]) == 1, correction=params["PP_CORR"])
 
 
 class PredictivePid:
@@ -506,12 +502,6 @@ class PredictivePid:
             self._predictions.append((t + self.model.delay_s, y_p))
             while len(self._predictions) > 1 and self._predictions[0][0] < t - 2.0 * max(dt_s, 0.0) - 1e-9:
                 self._predictions.popleft()
-        m = round(self.config.coast_s / self.sample_s)
-        if m > 0 and self._arx is not None and means is not None and self._arx_delay() is not None:
-            # P on where the heading would coast to coast_s after the delay with no further input:
-            # the slow mode's share of the motion, which the delay-free PD on (y, r) does not see
-            y_c, _ = self._propagate_arx(y, means[0], means[1], t, self._arx_delay() + m)
-            return y_c, r_p
         return y_p, r_p
 
     def _error(self, reference: float, y_p: float, r_p: float) -> tuple[float, float]:
@@ -548,9 +538,7 @@ class PredictivePid:
                 if self._period is not None:
                     miss = wrap_pi(miss, self._period)
                 if self.config.smith_integral:
-                    # on the prediction at the delay, not the coasted one (a coast with no input
-                    # would leave the integral the phantom coast of a held input to end on)
-                    e_int = self._error(reference, *self.last_prediction)[0] - miss
+                    e_int = e - miss
         if miss is not None and self.config.correction > 0.0:
             # the classic Smith correction: the prediction's error now, added to the prediction
             # (a mismatch that lasts, e.g. the navigation's heading settling after a turn, is then

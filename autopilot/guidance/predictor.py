@@ -80,8 +80,8 @@ class ManoeuvringPredictor:
         self._water: tuple[float, float, float] | None = None             # (time_s, u, v) through the water
 
     @classmethod
-    def from_nominal(cls, model, **kw) -> "ManoeuvringPredictor":
-        """From ``coordination.faults.NominalModel`` (params/frames/); the delay includes the rotor lag."""
+    def from_nominal(cls, model, **kw) -> ManoeuvringPredictor:
+        """From the vehicle description's ``NominalModel`` (autopilot/vehicle.py); the delay includes the rotor lag."""
         surge = next(a for a in model.axes if a.name == "surge")
         yaw = next(a for a in model.axes if a.name == "yaw")
         delay = max(model.delays_s[0], model.delays_s[2], model.sway_delay_s) + model.thruster_tau_s
@@ -126,7 +126,8 @@ class ManoeuvringPredictor:
         h = min(max(time_s - t0, 0.0), 1.0)
         if h > 0.0:
             X, Y, _ = self._step_means(time_s - self.delay_s - h, h, 1)[0]
-            # Surge and sway through the water, the yaw rate measured (Fossen 2021 eq. 6.119 without the current's terms)
+            # Surge and sway through the water, the yaw rate measured
+            # (Fossen 2021 eq. 6.119 without the current's terms)
             du = (X + self.m_v * v * r_rad_s + (self.surge[0] + self.surge[1] * abs(u)) * u) / self.m_u
             dv = (Y - self.m_u * u * r_rad_s + (self.sway[0] + self.sway[1] * abs(v)) * v) / self.m_v
             u, v = u + h * du, v + h * dv
