@@ -20,15 +20,18 @@ sent since (delayed by the model's delay), and compared with the
 measurement now; the predictor is valid when the RMS of these errors over
 the last ``valid_window_s`` is within ``err_max`` (model units: deg for the
 heading). The horizon is fixed rather than the model's delay, so that a
-model delay that is too short still shows. ``track`` keeps the predictor running on the applied output while
-another law is active, so validity is known before the switch.
+model delay that is too short still shows. ``track`` keeps the predictor running on the applied
+output while another law is active, so validity is known before the switch.
+
+Everything the law is built from is one ``PredictiveConfig`` (the PP_* parameters: ``from_params``).
 
 Two modes (``two_mode``, PP_MODES 2): at 1 knot the yaw channel has a slow
 sway-yaw mode beside the fast one, and the first-order model predicts only
-one (docs/EXPERIMENTS.md, predictive-heading). The law then also identifies
-the two-mode rate model r_k = -a1 r_k-1 - a2 r_k-2 + b1 u_k-1-d + b2 u_k-2-d
-(autopilot/adaptive/twomode.py: RLS at ``sample_s`` on the measured rate and the
-inputs it sent, the delay d taken from the first-order model) and, once that
+one (docs/EXPERIMENTS.md, predictive-heading). The two-mode rate model
+r_k = -a1 r_k-1 - a2 r_k-2 + b1 u_k-1-d + b2 u_k-2-d is then identified by the
+adaptive layer's ``TwoModeLearner`` (autopilot/adaptive/twomode.py: RLS at
+``sample_s`` on the measured rate and the inputs this law sent, which it hands
+over from its records, the delay d taken from the first-order model) and, once that
 model is usable and predicts the angle change over the delay no worse than
 the first-order one, propagates it over the delay instead: from the rate now
 and one sample ago, with the inputs in flight, the angle by the trapezoid of
@@ -69,21 +72,20 @@ PARAMS = [
     ParamDef("PP_DERR_MAX", 0.1, 0.0, 100.0, "m", "Depth predictor valid while its RMS error is within this"),
     ParamDef("PP_VALID_S", 10.0, 0.5, 600.0, "s", "Window of the prediction-error RMS"),
     ParamDef("PP_CHECK_S", 3.0, 0.1, 30.0, "s", "Horizon of the model check behind the predictor's validity"),
-    ParamDef("PP_MODES", 1, 1, 2, "", "Predictor model: 1 the identified first-order K, tau; 2 also a two-mode "
-             "rate model identified by the law, used once usable and not clearly worse", is_int=True),
+    ParamDef("PP_MODES", 1, 1, 2, "", "Predictor model: 1 the identified first-order K, tau (hover); 2 also a "
+             "two-mode rate model (1 knot: sway-yaw coupling), used once usable and not clearly worse, with "
+             "its companions (rate offset, Smith-corrected integral and P error)", is_int=True),
     ParamDef("PP_LAMBDA", 0.998, 0.9, 1.0, "", "Forgetting factor of the two-mode model's RLS (0.998 ~ 250 s)"),
-    ParamDef("PP_BIAS_S", 0.0, 0.0, 600.0, "s", "Time constant of the predictor's rate-offset estimate "
-             "(rate against the value's own motion); 0 = off"),
-    ParamDef("PP_IMODE", 0, 0, 1, "", "Integral's error: 0 measured; 1 predicted, corrected by the prediction's "
-             "error now (Smith)", is_int=True),
-    ParamDef("PP_CORR", 0.0, 0.0, 1.0, "", "Weight of the prediction's error now added to the predicted "
-             "error of P (classic Smith correction); 0 = off"),
     ParamDef("PP_MIN_N", 80, 4, 10000, "samples", "Two-mode model used after this many learned samples", is_int=True),
 ]
 
 def _block_end(block: tuple[float, float, float]) -> float:
     return block[0] + block[1]
 
+
+# What PP_MODES 2 turns on beside the two-mode model: the rate-offset estimate (20 s), the integral
+# on the Smith-corrected predicted error, and the classic Smith correction of P's error.
+TWO_MODE_COMPANIONS = {"bias_tc_s": 20.0, "smith_integral": True, "correction": 1.0}
 
 _MERGE_S = 0.1          # s, the input record's block length (see _advance)
 _HISTORY_MAX_S = 30.0   # longest delay the predictor can bridge
@@ -107,7 +109,8 @@ class PredictiveConfig:
     valid_window_s: float = 10.0       # window of that RMS
     check_s: float = 3.0               # horizon of the model check behind it
     name: str = "predictive"
-    # the two-mode model (PP_MODES 2) and its companions (docs/ADAPTIVE.md)
+    # the two-mode model (PP_MODES 2) and its companions (docs/ADAPTIVE.md), which PP_MODES 2 turns on
+    # together (the TWO_MODE_* values; measured together, docs/EXPERIMENTS.md issue 15)
     two_mode: bool = False
     sample_s: float = 0.5              # the two-mode model's sample period
     forgetting: float = 0.998
@@ -143,8 +146,8 @@ class PredictiveConfig:
                    two_mode=int(params["PP_MODES"]) == 2, sample_s=get("ID_SAMPLE_S", 0.5),
                    forgetting=params["PP_LAMBDA"], min_samples=int(params["PP_MIN_N"]),
                    excitation_min=get("ID_EXC_MIN" if heading else "ID_D_EXC_MIN", 10.0),
-                   u_saturation=usat if usat > 0 else None, bias_tc_s=params["PP_BIAS_S"],
-                   smith_integral=int(params["PP_IMODE"]) == 1, correction=params["PP_CORR"])
+                   u_saturation=usat if usat > 0 else None,
+                   **(TWO_MODE_COMPANIONS if int(params["PP_MODES"]) == 2 else {}))
 
 
 class PredictivePid:

@@ -38,15 +38,11 @@ params:
   ID_LAMBDA: 0.998
   ID_DELAY_HYST: 0.7
   PP_ZETA: 1.3
-  # The two-mode predictor and its companions (docs/EXPERIMENTS.md, each measured): the law's own
-  # two-mode rate model over the delay (PP_MODES 2), the gyro's offset against the heading's own motion (20 s),
-  # the integral on the Smith-corrected predicted error, the P error corrected by the prediction's
-  # error now (classic Smith), and a 0.25 deg integral band (the integral winds up on the approach
-  # otherwise; the current's moment here is small, steady error 0.06-0.25 deg).
+  # The two-mode predictor (PP_MODES 2, docs/ADAPTIVE.md), which brings its companions with it: the
+  # gyro's offset against the heading's own motion, the integral on the Smith-corrected predicted
+  # error and the P error corrected by the prediction's error now; and a 0.25 deg integral band (the
+  # integral winds up on the approach otherwise; the current's moment here is small).
   PP_MODES: 2
-  PP_BIAS_S: 20.0
-  PP_IMODE: 1
-  PP_CORR: 1.0
   PP_ETA: 0.25
 actions:
   - {at_s: 0, command: {id: 511, params: [251, 100000]}}

@@ -134,8 +134,20 @@ def test_unusable_models_are_refused():
 
 def test_params_declared():
     names = {p.name for p in PARAMS}
-    assert {"PP_MODES", "PP_LAMBDA", "PP_BIAS_S", "PP_IMODE", "PP_CORR", "PP_MIN_N"} <= names
+    assert {"PP_MODES", "PP_LAMBDA", "PP_MIN_N"} <= names
     assert all(len(p.name) <= 16 for p in PARAMS)
+
+
+def test_pp_modes_2_brings_the_two_mode_companions():
+    from autopilot.control.predictive import TWO_MODE_COMPANIONS
+    from autopilot.params import ParamRegistry
+    reg = ParamRegistry(PARAMS)
+    one = PredictiveConfig.from_params(reg)
+    assert not one.two_mode and one.bias_tc_s == 0.0 and not one.smith_integral and one.correction == 0.0
+    reg.set("PP_MODES", 2)
+    two = PredictiveConfig.from_params(reg)
+    assert two.two_mode and (two.bias_tc_s, two.smith_integral, two.correction) == (20.0, True, 1.0)
+    assert set(TWO_MODE_COMPANIONS) == {"bias_tc_s", "smith_integral", "correction"}
 
 
 def closed_loop(law, duration_s, disturbance_units=0.0, step_at_s=200.0, step_deg=20.0):
