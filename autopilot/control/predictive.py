@@ -5,7 +5,7 @@ section 7.2). The plant over [t, t + Td] is driven by the inputs already sent
 over [t - Td, t], so the state at t + Td follows exactly from the measured
 state now (angle and gyro rate) and those inputs, through the identified
 model rate/u = K / (tau s + 1), output = integral of rate (exact hold
-propagation, any control period). The PID of eqs. 48-53 (``SeparatedPid``)
+propagation, any control period). The PID of eqs. 48-53 (control/pid.py's core)
 then acts on that predicted angle and rate, so it sees the delay-free plant.
 
 This is the predictor form of the Smith scheme: for this integrating plant

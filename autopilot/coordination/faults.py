@@ -320,7 +320,7 @@ class FaultMonitor:
         k = 1.0 - math.exp(-dt / m.thruster_tau_s) if m.thruster_tau_s > 0.0 else 1.0
         end = (lag[0] + k * (cmd[0] - lag[0]), lag[1] + k * (cmd[1] - lag[1]), lag[2] + k * (cmd[2] - lag[2]))
         self._prev = (t, nu, end)
-        u, v, w, pr, q, r = [0.5 * (a + b) for a, b in zip(nu0, nu)]
+        u, v, w, pr, q, r = [0.5 * (a + b) for a, b in zip(nu0, nu, strict=True)]
         mass, ad, (ix, iy, _) = m.mass_kg, m.added, m.inertia_kg_m2
         # Coriolis and centripetal terms, rigid + added mass, diagonal, origin at the CG
         # (Fossen 2021 eq. 6.43 and 6.46, the right-hand side of seed 001 eq. 1).

@@ -196,5 +196,5 @@ def test_full_law_ends_on_target_against_a_steady_disturbance_and_beats_first_or
     after = t >= 200.0
     os_full = max(0.0, y_full[after].max() - 20.0) / 20.0
     os_plain = max(0.0, y_plain[after].max() - 20.0) / 20.0
-    # 0.91 vs 2.91 deg (0.56 with PP_COAST_S 1.5, deleted in issue 15: in the loop it gained nothing)
+    # 0.91 vs 2.91 deg (0.56 with PP_COAST_S 1.5, deleted in issue 15: in the loop it traded IAE for little)
     assert os_full < 0.35 * os_plain, (os_full, os_plain)

@@ -209,7 +209,8 @@ def test_imu_spike_is_reported_once_and_clears():
                 "accel": {"accepted": 100, "range": 0, "frozen": 0, "spike": 0, "step": 0}}
     assert drive(mon, 0.0, 2.0, lambda t: inputs(t, health(t, preprocess=counts(0)))) == []
     ev = drive(mon, 2.0, 5.0, lambda t: inputs(t, health(t, preprocess=counts(2))))   # two samples refused at 2 s
-    assert [(t, e.fault, e.onset) for t, e in ev] == [(2.0, "imu_spike", True), (pytest.approx(4.03, abs=0.02), "imu_spike", False)]
+    assert [(t, e.fault, e.onset) for t, e in ev] == [(2.0, "imu_spike", True),
+                                                     (pytest.approx(4.03, abs=0.02), "imu_spike", False)]
     assert ev[0][1].action == Action.WARN and ev[0][1].text == "Failsafe: IMU spike (warn)"
     assert "imu" not in mon.active                  # the samples were refused: the IMU itself is fine
 
@@ -448,7 +449,7 @@ def closed_loop(duration_s, current=(0.0, 0.0, 0.0), fail=None, fail_at_s=math.i
         t = frame * DT
         if fail is not None and t >= fail_at_s:
             bank.set_fault_efficiency(fail, 0.0)
-        fs = sensors.sample(t, x, lambda: plant.derivative(x, tau)[7:13])
+        fs = sensors.sample(t, x, lambda x=x, tau=tau: plant.derivative(x, tau)[7:13])
         if fs.gyro_rad_s is not None:
             nav.predict(t, fs.gyro_rad_s, fs.accel_m_s2)
         if fs.mag_gauss is not None:
