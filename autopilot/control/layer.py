@@ -79,7 +79,7 @@ class HeadingFixedLaw:
     """The heading switch's fixed law: the fixed PID on the measured heading, or, while guidance gives
     the state one thrust delay ahead (AUTO's path following, guidance/predictor.py, on the vehicle's
     nominal model), the path PID on that predicted state: a fixed-gain PID either way, and in AUTO
-    already delay-compensated, so seed 001's switch has one compensated law to fall back to."""
+    already delay-compensated. In path following the switch is held on it (``LoopLaws.cap``)."""
 
     name = "fixed"
 

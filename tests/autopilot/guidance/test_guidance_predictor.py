@@ -2,18 +2,16 @@
 one thrust delay ahead, MISSION_ITEM_REACHED when the vehicle is there, the path-following heading loop."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
-
-from tools.harness import REPO
 
 from autopilot.control.allocation import Allocator, load_frame
 from autopilot.coordination.faults import load_nominal_model, sent_wrench
 from autopilot.guidance.executor import CurrentChanged, ItemReached, MissionExecutor, NavInput
 from autopilot.guidance.predictor import HorizontalState, ManoeuvringPredictor
 from autopilot.mission.items import MissionItem
+from tools.harness import REPO
 
 VEHICLE = REPO / "params" / "vehicles" / "arctic.yaml"
 DT = 0.02
@@ -155,11 +153,12 @@ def test_a_waypoint_waiting_for_its_depth_counts_once_the_depth_comes_wherever_t
 
 
 def test_path_following_closes_the_heading_loop_on_the_predicted_state_bumplessly():
+    from types import SimpleNamespace
+
     from autopilot.app import all_param_defs
     from autopilot.control.layer import ControlLayer
     from autopilot.coordination.modes import Setpoints
     from autopilot.params import ParamRegistry
-    from types import SimpleNamespace
 
     reg = ParamRegistry(all_param_defs())
     ctl = ControlLayer(reg, Allocator(load_frame(VEHICLE)))
@@ -184,3 +183,37 @@ def test_path_following_closes_the_heading_loop_on_the_predicted_state_bumplessl
     nav.time_s += DT
     ctl.update(hold, nav, DT)                                # back to seed 001's switch: bumpless again
     assert ctl.wrench[5] == pytest.approx(settled + reg["WPNAV_HKP"] * math.radians(5.0), rel=0.1)
+
+
+def test_in_path_following_the_heading_switch_is_held_on_its_compensated_fixed_law():
+    """One delay compensator in AUTO, chosen by seed 001's switch: a predictive law active before
+    is switched out (bumplessly), and a valid identification does not bring it back while the path
+    PID flies the predicted state (docs/ADAPTIVE.md: it flew the survey worse)."""
+    from types import SimpleNamespace
+
+    from autopilot.app import all_param_defs
+    from autopilot.control.layer import ControlLayer
+    from autopilot.control.supervisor import FIXED, PREDICTIVE
+    from autopilot.coordination.modes import Setpoints
+    from autopilot.params import ParamRegistry
+
+    reg = ParamRegistry(all_param_defs())
+    ctl = ControlLayer(reg, Allocator(load_frame(VEHICLE)))
+    nav = SimpleNamespace(time_s=0.0, yaw_rad=0.0, body_rate_rad_s=(0.0, 0.0, 0.0), depth_m=10.0,
+                          depth_rate_m_s=0.0, velocity_body_m_s=(0.5, 0.0, 0.0), position_ned_m=(0, 0, 10),
+                          velocity_ned_m_s=(0.5, 0.0, 0.0))
+    ctl.heading.switch.force(PREDICTIVE, 0.0)
+    hold = Setpoints(heading_rad=math.radians(10.0))
+    for k in range(50):
+        nav.time_s = k * DT
+        ctl.update(hold, nav, DT)
+    before = ctl.wrench[5]
+    nav.time_s += DT
+    ctl.update(Setpoints(heading_rad=math.radians(10.0), heading_ahead=(math.radians(10.0), 0.0)), nav, DT)
+    sw = ctl.heading.switch
+    assert sw.active == FIXED and sw.last_event.reason == "path following"
+    assert ctl.heading_fixed.on_path and ctl.wrench[5] == pytest.approx(before, rel=0.05)
+    est = SimpleNamespace(valid=True, K=0.0286, tau_s=3.35, delay_s=3.0)
+    for k in range(10):
+        ctl.heading.apply(est, nav.time_s + k)           # 10 s of a valid identification
+    assert sw.active == FIXED
