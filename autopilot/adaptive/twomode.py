@@ -9,8 +9,8 @@ heading runs past the target.
 
 The signal is the sample mean of the gyro rate, rbar_k over [(k-1)T, kT]
 (the angle change over the sample / T): averaging 25 gyro samples takes the
-noise that biases an equation-error fit on instantaneous rates (measured: a
-spurious pole at -0.3 and the slow mode lost) down five-fold, and the angle
+noise that biases an equation-error fit on instantaneous rates (a spurious
+pole, and the slow mode lost: docs/EXPERIMENTS.md) down five-fold, and the angle
 over the delay is then the plain sum of the predicted means. For a two-pole
 rate model with the input held over each sample (u_k-1 its mean over the
 sample before k) and a delay of d samples the relation is exact:
@@ -20,8 +20,7 @@ sample before k) and a delay of d samples the relation is exact:
 (one b more than the point-sampled form: the mean sees the input within its
 own sample), plus a constant c: a steady input disturbance (a current's yaw
 moment) that the held input cancels would otherwise drag the fit towards a
-zero gain or a pole at 1 (measured: a pole at 1.009 in closed loop against a
-10-unit disturbance), and with c the model predicts the rest that comes, not
+zero gain or a pole at 1 (docs/EXPERIMENTS.md), and with c the model predicts the rest that comes, not
 the phantom motion of the held input. It is identified by RLS with forgetting
 (rls.RecursiveLeastSquares, seed 001 eqs. 30-32), one estimator per delay asked
 for (the delay itself comes from the first-order identification's scan, which
@@ -37,9 +36,9 @@ gain, and a recent open-loop prediction error over the delay (the angle
 change over d samples, integrated from the predicted rates, against the
 integral of the measured ones) not clearly worse (``worse_ratio`` in mean
 square, unless within ``floor_rms``) than the first-order model's on the same samples: a guard against a
-wrong fit, not a contest (on the noisy flight data the two are close on this
-measure while the two-mode model takes the 20 deg steps' overshoot from
-4.7 to 2.6 % on the noise-free plant).
+wrong fit, not a contest (on noisy flight data the two are close on this
+measure while the two-mode model still takes the overshoot of the steps down:
+docs/EXPERIMENTS.md).
 """
 
 from __future__ import annotations
@@ -50,7 +49,6 @@ from collections import deque
 import numpy as np
 
 from .rls import RecursiveLeastSquares
-
 
 NB = 3       # b terms of the sample-mean form
 
@@ -249,3 +247,41 @@ class TwoModeRateIdentifier:
             if not self._verdict[d]:
                 return None
         return th
+
+
+class TwoModeLearner:
+    """The two-mode model's online identification as a predictor runs it: one sample of the mean
+    rate and the mean input every ``sample_s`` on its own grid (a gap restarts the grid), and the
+    model the predictor may use after each sample (``model``: theta, or None for the first-order one).
+
+    The predictor that holds it keeps the records (the inputs it sent, the rates it measured),
+    which its prediction needs anyway, and hands each sample over.
+    """
+
+    def __init__(self, sample_s: float, forgetting: float, excitation_min: float, u_saturation: float,
+                 min_samples: int):
+        # the same excitation and saturation gates as the first-order identifier (ID_EXC_MIN, ID_H_USAT)
+        self.identifier = TwoModeRateIdentifier(sample_s, forgetting, window=40, excitation_min=excitation_min,
+                                                u_saturation=u_saturation, min_samples=min_samples)
+        self.sample_s = float(sample_s)
+        self.model: np.ndarray | None = None
+        self._next_sample: float | None = None
+
+    def due(self, time_s: float, dt_s: float) -> bool:
+        tol = 0.5 * dt_s if dt_s > 0 else 1e-9
+        return self._next_sample is None or time_s >= self._next_sample - tol
+
+    def sample(self, time_s: float, rate_means: tuple[float, float] | None, u_mean: float, u_peak: float,
+               delay_steps: int | None, first_order: tuple[float, float]) -> None:
+        """One sample (call when ``due``): the mean rates over the last two samples, the mean and
+        peak |input| over the last one, the first-order model's delay in samples (None: not whole)."""
+        ident, nxt = self.identifier, self._next_sample
+        if nxt is not None and time_s > nxt + 0.5 * self.sample_s:
+            ident.restart()                                # a gap: the grid starts again
+        elif nxt is not None:
+            if rate_means is None:
+                ident.restart()
+            else:
+                ident.sample(rate_means[0], u_mean, u_peak)
+            self.model = None if delay_steps is None else ident.model(delay_steps, first_order)
+        self._next_sample = time_s + self.sample_s

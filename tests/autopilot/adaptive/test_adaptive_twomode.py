@@ -16,7 +16,7 @@ import pytest
 from autopilot.adaptive.models import LoopModel
 from autopilot.adaptive.twomode import TwoModeRateIdentifier, arx2_from_first_order, arx2_run, arx2_usable
 from autopilot.control.base import LoopState
-from autopilot.control.predictive import PARAMS, PredictivePid
+from autopilot.control.predictive import PARAMS, PredictiveConfig, PredictivePid
 
 DT = 0.02
 DELAY_S = 3.0
@@ -74,8 +74,9 @@ def test_two_mode_predictor_recovers_the_future_where_the_first_order_cannot():
     t, y, r, u = two_mode_plant(400.0)
     K, tau = best_first_order(t, r, u)
     travel = np.ptp(y[t > 250.0])
-    two = PredictivePid(LoopModel(K, tau, DELAY_S), wn=0.5, zeta=1.0, two_mode=True, excitation_min=1.0)
-    one = PredictivePid(LoopModel(K, tau, DELAY_S), wn=0.5, zeta=1.0)
+    two = PredictivePid(LoopModel(K, tau, DELAY_S),
+                        PredictiveConfig(wn=0.5, zeta=1.0, two_mode=True, excitation_min=1.0))
+    one = PredictivePid(LoopModel(K, tau, DELAY_S), PredictiveConfig(wn=0.5, zeta=1.0))
     e2 = prediction_errors(two, t, y, r, u, 250.0)
     e1 = prediction_errors(one, t, y, r, u, 250.0)
     assert two.using_two_mode and not one.using_two_mode
@@ -84,7 +85,7 @@ def test_two_mode_predictor_recovers_the_future_where_the_first_order_cannot():
     assert np.max(np.abs(e2)) < 0.02, np.max(np.abs(e2))
     assert np.max(np.abs(e1)) > 20 * np.max(np.abs(e2)) and np.max(np.abs(e1)) > 0.3
     assert travel > 10.0                                          # the errors are against real motion
-    a1, a2 = two.two_mode.theta(6)[:2]
+    a1, a2 = two.learner.identifier.theta(6)[:2]
     poles = sorted(np.abs(np.roots([1.0, a1, a2])))
     assert poles == pytest.approx([math.exp(-0.5 / TAU_FAST), math.exp(-0.5 / TAU_SLOW)], abs=2e-3)
 
@@ -95,8 +96,8 @@ def test_rate_offset_is_taken_out_against_the_values_own_motion():
     t, y, r, u = two_mode_plant(400.0, rate_bias=0.1)
     K, tau = best_first_order(t, r - 0.1, u)
     kw = dict(wn=0.5, zeta=1.0, two_mode=True, excitation_min=1.0)
-    fixed = PredictivePid(LoopModel(K, tau, DELAY_S), bias_tc_s=20.0, **kw)
-    plain = PredictivePid(LoopModel(K, tau, DELAY_S), **kw)
+    fixed = PredictivePid(LoopModel(K, tau, DELAY_S), PredictiveConfig(bias_tc_s=20.0, **kw))
+    plain = PredictivePid(LoopModel(K, tau, DELAY_S), PredictiveConfig(**kw))
     e_fixed = prediction_errors(fixed, t, y, r, u, 250.0)
     e_plain = prediction_errors(plain, t, y, r, u, 250.0)
     assert fixed.report()["r_bias"] == pytest.approx(0.1, abs=0.01)
@@ -133,8 +134,20 @@ def test_unusable_models_are_refused():
 
 def test_params_declared():
     names = {p.name for p in PARAMS}
-    assert {"PP_MODES", "PP_LAMBDA", "PP_BIAS_S", "PP_IMODE", "PP_CORR", "PP_CORR_S", "PP_MIN_N"} <= names
+    assert {"PP_MODES", "PP_LAMBDA", "PP_MIN_N"} <= names
     assert all(len(p.name) <= 16 for p in PARAMS)
+
+
+def test_pp_modes_2_brings_the_two_mode_companions():
+    from autopilot.control.predictive import TWO_MODE_COMPANIONS
+    from autopilot.params import ParamRegistry
+    reg = ParamRegistry(PARAMS)
+    one = PredictiveConfig.from_params(reg)
+    assert not one.two_mode and one.bias_tc_s == 0.0 and not one.smith_integral and one.correction == 0.0
+    reg.set("PP_MODES", 2)
+    two = PredictiveConfig.from_params(reg)
+    assert two.two_mode and (two.bias_tc_s, two.smith_integral, two.correction) == (20.0, True, 1.0)
+    assert set(TWO_MODE_COMPANIONS) == {"bias_tc_s", "smith_integral", "correction"}
 
 
 def closed_loop(law, duration_s, disturbance_units=0.0, step_at_s=200.0, step_deg=20.0):
@@ -167,18 +180,21 @@ def test_full_law_ends_on_target_against_a_steady_disturbance_and_beats_first_or
     t, y, r, u = two_mode_plant(400.0)
     K, tau = best_first_order(t, r, u)
     kw = dict(wn=0.5, zeta=1.3, eta=2.0, excitation_min=1.0)
-    full = PredictivePid(LoopModel(K, tau, DELAY_S), two_mode=True, bias_tc_s=20.0, smith_integral=True,
-                         correction=1.0, coast_s=1.5, **kw)
-    plain = PredictivePid(LoopModel(K, tau, DELAY_S), **kw)
+    full = PredictivePid(LoopModel(K, tau, DELAY_S),
+                         PredictiveConfig(two_mode=True, bias_tc_s=20.0, smith_integral=True, correction=1.0,
+                                          **kw))
+    plain = PredictivePid(LoopModel(K, tau, DELAY_S), PredictiveConfig(**kw))
     y_full, u_full = closed_loop(full, 400.0, disturbance_units=-10.0)
     y_plain, _ = closed_loop(plain, 400.0, disturbance_units=-10.0)
     t = np.arange(len(y_full)) * DT
     late = t > 380.0
     assert full.using_two_mode
-    assert full.two_mode.theta(6)[-1] == pytest.approx(-10.0 * sum(full.two_mode.theta(6)[2:5]), rel=0.2)
+    theta = full.learner.identifier.theta(6)
+    assert theta[-1] == pytest.approx(-10.0 * sum(theta[2:5]), rel=0.2)
     assert abs(np.mean(y_full[late]) - 20.0) < 0.05
     assert abs(np.mean(u_full[late]) - 10.0) < 1.0                  # the integral carries it
     after = t >= 200.0
     os_full = max(0.0, y_full[after].max() - 20.0) / 20.0
     os_plain = max(0.0, y_plain[after].max() - 20.0) / 20.0
-    assert os_full < 0.3 * os_plain, (os_full, os_plain)          # measured 0.56 vs 2.91 deg
+    # 0.91 vs 2.91 deg (0.56 with PP_COAST_S 1.5, deleted in issue 15: in the loop it traded IAE for little)
+    assert os_full < 0.35 * os_plain, (os_full, os_plain)

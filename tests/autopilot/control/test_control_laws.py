@@ -10,10 +10,11 @@ from loop_plants import HEADING, pd_control, simulate_loop, square_reference
 
 from autopilot.adaptive.models import HEADING_SCALE, LoopModel
 from autopilot.control.base import LoopState
+from autopilot.control.pid import PidGains
 from autopilot.control.predictive import PARAMS as PP_PARAMS
-from autopilot.control.predictive import PredictivePid
+from autopilot.control.predictive import PredictiveConfig, PredictivePid
 from autopilot.control.selftuning import PARAMS as ST_PARAMS
-from autopilot.control.selftuning import PidGains, SelfTuningPid, design_gains
+from autopilot.control.selftuning import SelfTuningPid, design_gains
 from autopilot.params import ParamRegistry
 
 MODEL = LoopModel(K=0.0286, tau_s=3.35, delay_s=3.0)
@@ -177,7 +178,7 @@ class PlainPD:
 
 def test_predictive_pid_beats_plain_pd_with_the_same_gains():
     iae_pd, os_pd, _ = step_response(PlainPD(10.0, 20.0))
-    pp = PredictivePid(MODEL, gains=PidGains(10.0, 20.0, 0.0), eta=0.0)
+    pp = PredictivePid(MODEL, PredictiveConfig(gains=PidGains(kp=10.0, kd=20.0), eta=0.0))
     iae_pp, os_pp, rec = step_response(pp)
     assert iae_pp / iae_pd < 0.85                          # measured 0.763 (notes: 0.77)
     assert os_pd > 0.3 and os_pp < 0.05                    # 38 % vs 1.9 %
@@ -186,7 +187,7 @@ def test_predictive_pid_beats_plain_pd_with_the_same_gains():
 
 def test_self_tuned_predictive_pid_is_faster_still():
     iae_pd, _, _ = step_response(PlainPD(10.0, 20.0), duration_s=200.0)
-    pp = PredictivePid(MODEL, wn=0.5, zeta=0.9, eta=0.0)
+    pp = PredictivePid(MODEL, PredictiveConfig(wn=0.5, zeta=0.9, eta=0.0))
     iae, overshoot, _ = step_response(pp, duration_s=200.0)
     assert iae / iae_pd < 0.65 and overshoot < 0.01         # measured 0.57, 0.1 % (notes: 0.58, < 1 %)
 
@@ -198,7 +199,7 @@ def test_self_tuning_pid_default_design_is_stable_on_the_delayed_plant():
 
 
 def test_predictor_is_exact_on_the_true_model():
-    pp = PredictivePid(MODEL, gains=PidGains(10.0, 20.0, 0.0), eta=0.0)
+    pp = PredictivePid(MODEL, PredictiveConfig(gains=PidGains(kp=10.0, kd=20.0), eta=0.0))
     preds = {}
 
     def control(k, t, ref, y, r):
@@ -206,12 +207,13 @@ def test_predictor_is_exact_on_the_true_model():
         preds[round(t + 3.0, 6)] = pp.last_prediction[0]
         return u
     rec = simulate_loop(control, square_reference(20.0, 60.0), 120.0, **HEADING)
-    errs = [abs(preds[round(t, 6)] - y) for t, y in zip(rec.t, rec.y_true) if round(t, 6) in preds and t > 10]
+    errs = [abs(preds[round(t, 6)] - y)
+            for t, y in zip(rec.t, rec.y_true, strict=True) if round(t, 6) in preds and t > 10]
     assert len(errs) > 100 and max(errs) < 1e-9
 
 
 def predictor_check(model, seed=0):
-    pp = PredictivePid(model, gains=PidGains(10.0, 20.0, 0.0), eta=0.0)
+    pp = PredictivePid(model, PredictiveConfig(gains=PidGains(kp=10.0, kd=20.0), eta=0.0))
     pd = pd_control(10.0, 20.0)
     rms, valid = [], []
 
@@ -235,8 +237,8 @@ def test_predictor_validity_tells_a_right_model_from_wrong_ones():
 
 def test_predictive_heading_wraps_the_short_way():
     model = LoopModel(0.0286, 3.35, 0.0)                                # no delay: the law is the PID
-    pp = PredictivePid(model, gains=PidGains(10.0, 20.0, 0.0), eta=0.0, scale=HEADING_SCALE, angular=True,
-                       output_limit=1e4)
+    pp = PredictivePid(model, PredictiveConfig(gains=PidGains(kp=10.0, kd=20.0), eta=0.0, scale=HEADING_SCALE,
+                                               angular=True, output_limit=1e4))
     u = pp.update(math.radians(313.0), LoopState(math.radians(123.0), 0.0, 0.0), 0.5)
     assert u == pytest.approx(10.0 * -170.0)
 
@@ -245,7 +247,7 @@ def test_predictive_integral_removes_a_constant_disturbance_offset():
     # a steady input disturbance (a current's yaw moment, 20 units): the held input makes the model
     # predict motion that never comes (0.58 deg over the 3 s delay here); the integral acts on the
     # measured error, so the heading ends on the target, not that phantom motion off it
-    pp = PredictivePid(MODEL, wn=0.5, zeta=0.9, eta=2.0)
+    pp = PredictivePid(MODEL, PredictiveConfig(wn=0.5, zeta=0.9, eta=2.0))
 
     def control(k, t, ref, y, r):
         return pp.update(ref, LoopState(y, r, t), 0.5)
@@ -253,3 +255,25 @@ def test_predictive_integral_removes_a_constant_disturbance_offset():
                         disturbance=lambda t: -20.0, **HEADING)
     assert abs(rec.y_true[-1] - 10.0) < 0.05
     assert abs(np.mean(rec.u[-40:]) - 20.0) < 1.0       # the integral carries the disturbance
+
+
+def test_predictor_closed_form_equals_the_hold_step_reference():
+    """_propagate (closed form, one exp per input block) against _propagate_reference (one exact
+    zero-order-hold step per block) on a record with merged blocks, holes and a changing model."""
+    rng = np.random.default_rng(7)
+    pp = PredictivePid(MODEL, PredictiveConfig(wn=0.5, zeta=0.9, eta=0.0))
+    t, worst = 0.0, 0.0
+    for k in range(3000):
+        dt = float(rng.choice([0.02, 0.02, 0.02, 0.05, 0.3]))
+        t += dt
+        pp.update(float(rng.uniform(-1, 1)), LoopState(float(rng.normal()), float(rng.normal()), t), dt)
+        if k % 500 == 499:
+            pp.set_model(float(rng.uniform(0.02, 0.06)), float(rng.uniform(1.0, 8.0)), float(rng.uniform(0, 6)))
+        if k % 7 == 0:
+            y0, r0 = float(rng.normal() * 50), float(rng.normal() * 5)
+            t0 = t - float(rng.uniform(0.0, 6.0))
+            for t1 in (t0, t0 + 0.01, t, t + pp.model.delay_s):
+                fast = pp._propagate(y0, r0, t0, t1)
+                ref = pp._propagate_reference(y0, r0, t0, t1)
+                worst = max(worst, abs(fast[0] - ref[0]), abs(fast[1] - ref[1]))
+    assert worst < 1e-9, worst

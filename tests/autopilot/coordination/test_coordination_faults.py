@@ -6,16 +6,22 @@ import random
 from pathlib import Path
 
 import pytest
-
-from tools.harness import REPO
 import yaml
 
 from autopilot.control.allocation import Allocator, load_frame
 from autopilot.coordination.faults import (
-    _TIMED, FAULTS, PARAMS, Action, FaultInputs, FaultMonitor, load_nominal_model, sent_wrench,
+    _TIMED,
+    FAULTS,
+    PARAMS,
+    Action,
+    FaultInputs,
+    FaultMonitor,
+    load_nominal_model,
+    sent_wrench,
 )
 from autopilot.navigation.navigator import NavHealth, SensorHealth
 from autopilot.params import ParamRegistry
+from tools.harness import REPO
 
 VEHICLE = REPO / "params" / "vehicles" / "arctic.yaml"
 DT = 0.02   # the 50 Hz loop
@@ -203,7 +209,8 @@ def test_imu_spike_is_reported_once_and_clears():
                 "accel": {"accepted": 100, "range": 0, "frozen": 0, "spike": 0, "step": 0}}
     assert drive(mon, 0.0, 2.0, lambda t: inputs(t, health(t, preprocess=counts(0)))) == []
     ev = drive(mon, 2.0, 5.0, lambda t: inputs(t, health(t, preprocess=counts(2))))   # two samples refused at 2 s
-    assert [(t, e.fault, e.onset) for t, e in ev] == [(2.0, "imu_spike", True), (pytest.approx(4.03, abs=0.02), "imu_spike", False)]
+    assert [(t, e.fault, e.onset) for t, e in ev] == [(2.0, "imu_spike", True),
+                                                     (pytest.approx(4.03, abs=0.02), "imu_spike", False)]
     assert ev[0][1].action == Action.WARN and ev[0][1].text == "Failsafe: IMU spike (warn)"
     assert "imu" not in mon.active                  # the samples were refused: the IMU itself is fine
 
@@ -243,6 +250,55 @@ def test_sent_wrench_is_what_the_thrusters_were_told():
     assert not limited and sent_wrench(alloc, cmds) == pytest.approx(demand, abs=1e-9)
     cmds, limited = alloc.allocate((0.0, 0.0, 400.0, 0.0, 0.0, 0.0))
     assert limited and sent_wrench(alloc, cmds)[2] == pytest.approx(160.0)
+
+
+FRAMES = REPO / "params" / "frames"
+
+
+def test_moment_actuators_give_moment_capability_not_force():
+    """The torpedo's tau_q, tau_r and the ship's tau_r are pure moments (kind: moment): the thruster
+    check's yaw axis has their capability and heave none (read as forces, yaw had 0 and heave 500 N)."""
+    surge, heave, yaw = load_nominal_model(FRAMES / "torpedo.yaml").axes
+    assert surge.capability == pytest.approx(300.0)          # min(500 forward, 300 reverse)
+    assert yaw.capability == pytest.approx(500.0)            # tau_r: min(700, 500) N m
+    assert heave.capability == 0.0
+    ship = load_nominal_model(FRAMES / "ship.yaml")
+    assert ship.axes[2].capability == pytest.approx(1.0e6) and ship.axes[1].capability == 0.0
+    # the same meaning as allocation's: each axis's capability is what the allocator's columns give
+    alloc = Allocator(load_frame(FRAMES / "torpedo.yaml"))
+    assert alloc.wrench([0.0, 0.0, 1.0]) == pytest.approx((0, 0, 0, 0, 0, 700.0))
+
+
+def _old_delayed_command(hist, delays, t, cmd):
+    """The fault monitor's delay line as it was (a scan of the history): the reference of _DelayLine."""
+    if not hist or t > hist[-1][0]:
+        hist.append((t, cmd))
+    while len(hist) > 1 and hist[1][0] <= t - max(delays) - 1e-9:
+        hist.popleft()
+    out = []
+    for j, delay in enumerate(delays):
+        value = math.nan
+        for ts, c in reversed(hist):
+            if ts <= t - delay + 1e-9:
+                value = c[j]
+                break
+        out.append(value)
+    return tuple(out)
+
+
+def test_delay_line_gives_what_the_history_scan_gave():
+    from collections import deque
+
+    from autopilot.coordination.faults import _DelayLine
+    rng = random.Random(3)
+    for delays in ((3.0, 0.0, 3.0), (0.0, 0.0, 0.0), (0.5, 1.7, 0.02)):
+        line, hist, t = _DelayLine(delays), deque(), 0.0
+        for k in range(3000):
+            # 50 Hz with jitter, repeated stamps (idle lockstep calls), gaps, and once a step back
+            t += rng.choice((0.02, 0.02, 0.021, 0.0, 0.5)) if k != 1500 else -0.7
+            cmd = (rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1))
+            new, old = line(t, cmd), _old_delayed_command(hist, delays, t, cmd)
+            assert new == pytest.approx(old, nan_ok=True), (k, t)
 
 
 def _plant_constants(axis):
@@ -393,7 +449,7 @@ def closed_loop(duration_s, current=(0.0, 0.0, 0.0), fail=None, fail_at_s=math.i
         t = frame * DT
         if fail is not None and t >= fail_at_s:
             bank.set_fault_efficiency(fail, 0.0)
-        fs = sensors.sample(t, x, lambda: plant.derivative(x, tau)[7:13])
+        fs = sensors.sample(t, x, lambda x=x, tau=tau: plant.derivative(x, tau)[7:13])
         if fs.gyro_rad_s is not None:
             nav.predict(t, fs.gyro_rad_s, fs.accel_m_s2)
         if fs.mag_gauss is not None:
