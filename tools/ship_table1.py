@@ -36,10 +36,10 @@ from autopilot.control.neural_damping import (
     ShipState,
     ShipTarget,
 )
-from autopilot.control.pid import wrap_pi
 from autopilot.control.ship_pid import ShipPid
 from autopilot.guidance.ship_path import ShipPath
 from autopilot.guidance.virtual_ship import VirtualShip
+from autopilot.mathutil import wrap_pi
 from sitl.disturbance import seed003_wrench
 from sitl.dynamics import Plant, PlantOptions, initial_state, quat_to_euler
 from sitl.environment import Environment

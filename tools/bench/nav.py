@@ -38,8 +38,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from autopilot.mathutil import wrap_pi
 from autopilot.navigation import NavConfig, Navigator
-from autopilot.navigation.ekf import GRAVITY_M_S2, tilt_compensated_heading, wrap_pi
+from autopilot.navigation.ekf import GRAVITY_M_S2, tilt_compensated_heading
 from autopilot.navigation.geodesy import GeoOrigin
 
 EARTH_FIELD_NED_G = (0.20, 0.0, 0.45)
