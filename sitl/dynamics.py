@@ -70,7 +70,6 @@ def quat_to_euler(q: np.ndarray) -> tuple[float, float, float]:
     pitch = np.arcsin(np.clip(2 * (w * y - x * z), -1.0, 1.0))
     yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
     return float(roll), float(pitch), float(yaw)
-from dataclasses import dataclass
 
 
 @dataclass(frozen=True)

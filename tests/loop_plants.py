@@ -12,12 +12,12 @@ tests/autopilot/adaptive/test_loop_plants.py.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
-from autopilot.adaptive.models import simulate_discrete, zoh_step
+from autopilot.adaptive.models import zoh_step
 
 HEADING = dict(K=0.0286, tau_s=3.35, delay_s=3.0)
 DEPTH = dict(K=0.0042, tau_s=0.4965, delay_s=0.0)

@@ -21,8 +21,8 @@ Methods (docs/REFERENCES.md, the identification study, says which survive realis
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
 
 import numpy as np
 from scipy.optimize import least_squares

@@ -26,7 +26,8 @@ PARAMS = [
     ParamDef("ID_BU_RATE_MAX", 0.02, 0.0, 1.0, "m/s", "Stationary depth hold: |depth rate| below this"),
     ParamDef("ID_BU_ERR_MAX", 0.1, 0.0, 10.0, "m", "Stationary depth hold: |depth error| below this"),
     ParamDef("ID_BU_SETTLE", 5.0, 0.0, 600.0, "s", "Stationary for this long before samples count"),
-    ParamDef("ID_BU_WINDOW", 60.0, 1.0, 3600.0, "s", "Online estimate averages the last this-many seconds of stationary control"),
+    ParamDef("ID_BU_WINDOW", 60.0, 1.0, 3600.0, "s",
+             "Online estimate averages the last this-many seconds of stationary control"),
     ParamDef("ID_BU_MIN_S", 10.0, 0.0, 3600.0, "s", "Stationary time needed before an estimate is given"),
 ]
 

@@ -19,8 +19,8 @@ so the shell can send a STATUSTEXT. While inactive, laws that have a
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from autopilot.control.base import Controller, LoopState
 from autopilot.params import ParamDef

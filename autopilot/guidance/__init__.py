@@ -1,9 +1,17 @@
 """Guidance: path laws (L1 on a virtual vehicle, lookahead LOS), the depth profile,
 and the mission executor that turns mission items into set-points."""
 
-from autopilot.guidance import executor as _executor, laws as _laws, predictor as _predictor
-from autopilot.guidance.executor import (CurrentChanged, ItemReached, MissionExecutor,
-                                         MissionFinished, NavInput, Setpoint)
+from autopilot.guidance import executor as _executor
+from autopilot.guidance import laws as _laws
+from autopilot.guidance import predictor as _predictor
+from autopilot.guidance.executor import (
+                                         CurrentChanged,
+                                         ItemReached,
+                                         MissionExecutor,
+                                         MissionFinished,
+                                         NavInput,
+                                         Setpoint,
+)
 from autopilot.guidance.geo import LocalFrame
 from autopilot.guidance.laws import GuidanceOutput, L1Guidance, LosGuidance, depth_profile, track
 

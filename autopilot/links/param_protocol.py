@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 import struct
 from collections import deque
-from typing import Callable
+from collections.abc import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -227,7 +227,8 @@ FTP_ERR_FAIL = 1
 FTP_ERR_UNKNOWN_COMMAND = 7
 FTP_ERR_FILE_NOT_FOUND = 10
 _FTP_HEADER = struct.Struct("<HBBBBBBI")      # seq, session, opcode, size, req_opcode, burst_complete, padding, offset
-_FTP_FILE_OPS = {3, 4, 6, 8, 9, 10, 11, 12, 13, 14}   # list, open RO, create, remove, mkdir, rmdir, open WO, truncate, rename, crc
+# list, open RO, create, remove, mkdir, rmdir, open WO, truncate, rename, crc
+_FTP_FILE_OPS = {3, 4, 6, 8, 9, 10, 11, 12, 13, 14}
 
 
 def ftp_nak_reply(msg, target_network: int = 0):

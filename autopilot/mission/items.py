@@ -14,19 +14,24 @@ see ``validate_item`` for the rules and docs/MISSIONS.md for the table.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
-from typing import Callable, Sequence
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.params import ParamDef
 
 PARAMS = [
-    ParamDef("MIS_MAX_ITEMS", 700, 1, 65535, "", "Most mission items accepted in one upload (more: MAV_MISSION_NO_SPACE)", is_int=True),
-    ParamDef("MIS_MAX_DEPTH", 100.0, 0.0, 11000.0, "m", "Deepest waypoint accepted (deeper: MAV_MISSION_INVALID_PARAM7)"),
-    ParamDef("MIS_MAX_SPEED", 3.0, 0.0, 20.0, "m/s", "Fastest DO_CHANGE_SPEED accepted (faster: MAV_MISSION_INVALID_PARAM2)"),
-    ParamDef("MIS_TIMEOUT", 1.5, 0.1, 10.0, "s", "Upload: time without the requested item before it is requested again"),
-    ParamDef("MIS_RETRIES", 5, 0, 20, "", "Upload: re-requests of one item before the upload is cancelled", is_int=True),
+    ParamDef("MIS_MAX_ITEMS", 700, 1, 65535, "",
+             "Most mission items accepted in one upload (more: MAV_MISSION_NO_SPACE)", is_int=True),
+    ParamDef("MIS_MAX_DEPTH", 100.0, 0.0, 11000.0, "m",
+             "Deepest waypoint accepted (deeper: MAV_MISSION_INVALID_PARAM7)"),
+    ParamDef("MIS_MAX_SPEED", 3.0, 0.0, 20.0, "m/s",
+             "Fastest DO_CHANGE_SPEED accepted (faster: MAV_MISSION_INVALID_PARAM2)"),
+    ParamDef("MIS_TIMEOUT", 1.5, 0.1, 10.0, "s",
+             "Upload: time without the requested item before it is requested again"),
+    ParamDef("MIS_RETRIES", 5, 0, 20, "", "Upload: re-requests of one item before the upload is cancelled",
+             is_int=True),
 ]
 
 NAV_WAYPOINT = mavlink.MAV_CMD_NAV_WAYPOINT
@@ -108,11 +113,11 @@ class MissionItem:
         """Field by MAVLink's number: 1-4 param1-4, 5 x, 6 y, 7 z."""
         return (self.param1, self.param2, self.param3, self.param4, self.x, self.y, self.z)[index - 1]
 
-    def with_seq(self, seq: int) -> "MissionItem":
+    def with_seq(self, seq: int) -> MissionItem:
         return replace(self, seq=seq)
 
     @classmethod
-    def from_msg(cls, msg) -> "MissionItem":
+    def from_msg(cls, msg) -> MissionItem:
         """From a decoded MISSION_ITEM_INT (x, y in 1e-7 degrees) or MISSION_ITEM (float degrees)."""
         frame = int(msg.frame)
         x, y = msg.x, msg.y

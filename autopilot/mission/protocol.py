@@ -26,13 +26,12 @@ timeouts.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Callable, Mapping
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.mission.items import (PARAMS, MissionItem, result_name, validate_item,
-                                     validate_mission)
+from autopilot.mission.items import PARAMS, MissionItem, result_name, validate_item, validate_mission
 from autopilot.mission.store import MissionStore
 
 MISSION = mavlink.MAV_MISSION_TYPE_MISSION

@@ -11,7 +11,7 @@ See docs/NAVIGATION.md.
 from .config import PARAMS, NavConfig
 from .geodesy import GeoOrigin, geodetic_to_ned, ned_to_geodetic
 from .health import ekf_status_report_fields, sys_status_sensor_bits
-from .navigator import NavHealth, NavState, Navigator, SensorHealth
+from .navigator import NavHealth, Navigator, NavState, SensorHealth
 
 __all__ = [
     "PARAMS", "NavConfig", "Navigator", "NavState", "NavHealth", "SensorHealth",

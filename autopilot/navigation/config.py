@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
-from typing import Mapping
 
-from scipy.special import gammainc, gammaincinv   # scipy.stats costs seconds of start-up
+from scipy.special import gammainc, gammaincinv  # scipy.stats costs seconds of start-up
 
 from autopilot.params import ParamDef
 
@@ -33,7 +33,8 @@ _TABLE = [
     ("NAV_MAG_DEC_DEG", "mag_declination_deg", 0.0, -180.0, 180.0, "deg", "Magnetic declination (east +)", False),
     ("NAV_MAG_MIN_G", "mag_horiz_min_g", 0.03, 0.0, 1.0, "gauss", "Smallest horizontal field to take a heading", False),
     ("NAV_DVL_SD_MS", "dvl_sd_floor", 0.002, 1e-4, 1.0, "m/s", "DVL velocity noise floor", False),
-    ("NAV_DVL_SCALE", "dvl_sd_scale", 0.003, 0.0, 0.2, "", "DVL noise proportional to speed (if no variance sent)", False),
+    ("NAV_DVL_SCALE", "dvl_sd_scale", 0.003, 0.0, 0.2, "",
+     "DVL noise proportional to speed (if no variance sent)", False),
     ("NAV_BARO_SD_M", "baro_sd_m", 0.01, 1e-4, 10.0, "m", "Depth-from-pressure noise std", False),
     ("NAV_GPS_SD_M", "gps_sd_min_m", 0.5, 0.01, 100.0, "m", "Smallest GPS horizontal std accepted", False),
     ("NAV_RHO_KG_M3", "rho_kg_m3", 1025.0, 990.0, 1050.0, "kg/m^3", "Water density for depth from pressure", False),
@@ -49,11 +50,13 @@ _TABLE = [
     ("NAV_FRZ_S", "frozen_s", 0.5, 0.0, 60.0, "s", "IMU/compass/DVL bit-identical this long = stuck (0 off)", False),
     # A live pressure sensor's quantised output (0.25 hPa steps, 0.2 hPa noise: seed vehicle files)
     # repeats one sample in three; 15 repeats at 20 Hz happen about once in 200 h at rest.
-    ("NAV_FRZ_BARO_S", "frozen_baro_s", 0.75, 0.0, 600.0, "s", "Pressure bit-identical this long = stuck (0 off)", False),
+    ("NAV_FRZ_BARO_S", "frozen_baro_s", 0.75, 0.0, 600.0, "s",
+     "Pressure bit-identical this long = stuck (0 off)", False),
     ("NAV_JMP_GYR", "jump_gyro", 1.0, 0.01, 100.0, "rad/s", "Largest plausible gyro change between samples", False),
     ("NAV_JMP_ACC", "jump_accel", 10.0, 0.1, 500.0, "m/s^2", "Largest plausible accel change between samples", False),
     ("NAV_JMP_MAG", "jump_mag", 0.1, 0.001, 10.0, "gauss", "Largest plausible field change between samples", False),
-    ("NAV_JMP_PRS", "jump_pressure", 5000.0, 10.0, 1e6, "Pa", "Largest plausible pressure change between samples", False),
+    ("NAV_JMP_PRS", "jump_pressure", 5000.0, 10.0, 1e6, "Pa",
+     "Largest plausible pressure change between samples", False),
     ("NAV_JMP_DVL", "jump_dvl", 1.0, 0.01, 20.0, "m/s", "Largest plausible DVL change between samples", False),
     ("NAV_IMU_LPF_HZ", "imu_lpf_hz", 0.0, 0.0, 1000.0, "Hz", "IMU low-pass cut-off (0 = off)", False),
     ("NAV_BARO_LPF_HZ", "baro_lpf_hz", 0.0, 0.0, 1000.0, "Hz", "Pressure low-pass cut-off (0 = off)", False),
@@ -69,8 +72,10 @@ _TABLE = [
      "DVL: no fused bottom-locked velocity this long (dropout or loss of lock) => unhealthy", False),
     ("NAV_TOUT_GPS", "timeout_gps_s", 2.0, 0.05, 600.0, "s", "GPS: no fused fix this long => unhealthy", False),
     ("NAV_FS_THRESH", "fs_thresh", 0.8, 0.0, 10.0, "",
-     "Compass and velocity test ratios both above this => not good to control on (ArduSub FS_EKF_THRESH; 0 off)", False),
-    ("NAV_HDG_SD_MAX", "heading_sd_max_deg", 5.0, 0.1, 180.0, "deg", "Heading std above this => attitude not good", False),
+     "Compass and velocity test ratios both above this => not good to control on (ArduSub FS_EKF_THRESH; 0 off)",
+     False),
+    ("NAV_HDG_SD_MAX", "heading_sd_max_deg", 5.0, 0.1, 180.0, "deg",
+     "Heading std above this => attitude not good", False),
     ("NAV_POS_SD_MAX", "pos_sd_max_m", 25.0, 0.1, 1e5, "m", "Horizontal position std above this => no position", False),
     ("NAV_VEL_SD_MAX", "vel_sd_max_m_s", 0.5, 0.001, 100.0, "m/s", "Velocity std above this => no velocity", False),
 ]
@@ -139,7 +144,7 @@ class NavConfig:
     vel_sd_max_m_s: float = 0.5
 
     @classmethod
-    def from_params(cls, p: Mapping[str, float]) -> "NavConfig":
+    def from_params(cls, p: Mapping[str, float]) -> NavConfig:
         """Build from a mapping NAME -> value (a ParamRegistry works); missing names keep defaults."""
         kw = {}
         for name, fld, *_rest in _TABLE:

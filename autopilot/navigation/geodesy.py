@@ -47,7 +47,8 @@ def _wrap_deg(dlon_deg: float) -> float:
     return (dlon_deg + 180.0) % 360.0 - 180.0
 
 
-def geodetic_to_ned(origin: GeoOrigin, lat_deg: float, lon_deg: float, depth_m: float = 0.0) -> tuple[float, float, float]:
+def geodetic_to_ned(origin: GeoOrigin, lat_deg: float, lon_deg: float,
+                    depth_m: float = 0.0) -> tuple[float, float, float]:
     """(north_m, east_m, down_m) of a geodetic point relative to ``origin`` (flat earth)."""
     r_m, r_n = origin.radii_m
     north = math.radians(lat_deg - origin.lat_deg) * r_m
@@ -55,7 +56,8 @@ def geodetic_to_ned(origin: GeoOrigin, lat_deg: float, lon_deg: float, depth_m: 
     return north, east, depth_m
 
 
-def ned_to_geodetic(origin: GeoOrigin, north_m: float, east_m: float, down_m: float = 0.0) -> tuple[float, float, float]:
+def ned_to_geodetic(origin: GeoOrigin, north_m: float, east_m: float,
+                    down_m: float = 0.0) -> tuple[float, float, float]:
     """(lat_deg, lon_deg, depth_m) of a local NED point; the exact inverse of geodetic_to_ned."""
     r_m, r_n = origin.radii_m
     lat = origin.lat_deg + math.degrees(north_m / r_m)

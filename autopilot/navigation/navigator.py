@@ -27,8 +27,18 @@ import numpy as np
 
 from .config import NavConfig
 from .ekf import (
-    COMPASS_GAIN_MASK, GRAVITY_M_S2, IBA, IBG, ITH, N_STATES, ErrorStateEKF, euler_from_dcm, quat_from_euler,
-    quat_to_dcm, tilt_compensated_heading, wrap_pi,
+    COMPASS_GAIN_MASK,
+    GRAVITY_M_S2,
+    IBA,
+    IBG,
+    ITH,
+    N_STATES,
+    ErrorStateEKF,
+    euler_from_dcm,
+    quat_from_euler,
+    quat_to_dcm,
+    tilt_compensated_heading,
+    wrap_pi,
 )
 from .geodesy import GeoOrigin, geodetic_to_ned, ned_to_geodetic
 from .preprocess import ChannelSpec, Preprocessor

@@ -1,7 +1,8 @@
 """Property tests: .param files and REAL32 decoding round-trip for any value."""
 
 
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from autopilot import params as P
 from autopilot.params import ParamDef, ParamRegistry

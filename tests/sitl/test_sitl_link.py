@@ -59,13 +59,14 @@ def test_sim_params_and_fault_schedule_over_mavlink(tmp_path):
         deadline = time.monotonic() + 20
         monitor_addr = None
         while monitor_addr is None and time.monotonic() < deadline:
-            ap.send(ap.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC, 0, 0, 0), sim_addr)
+            ap.send(ap.mav.heartbeat_encode(mavlink.MAV_TYPE_SUBMARINE, mavlink.MAV_AUTOPILOT_GENERIC, 0, 0, 0),
+                    sim_addr)
             gcs.sock.settimeout(0.5)
             try:
                 msgs, addr = gcs.recv()
                 if any(m.get_type() == "HEARTBEAT" for m in msgs):
                     monitor_addr = addr
-            except socket.timeout:
+            except TimeoutError:
                 pass
         assert monitor_addr, "no heartbeat from sitl"
         gcs.sock.settimeout(5.0)
@@ -94,8 +95,9 @@ def test_sim_params_and_fault_schedule_over_mavlink(tmp_path):
             frames.append((t_us / 1e6, sensor[0].fields_updated))
             if set_at is None and t_us >= 2_000_000:
                 # Set a dropout and a refused value, and wait for both echoes before answering the frame.
-                gcs.send(gcs.mav.param_set_encode(1, 200, b"SIM_BARO_DROP", 1.0, mavlink.MAV_PARAM_TYPE_REAL32), monitor_addr)
-                gcs.send(gcs.mav.param_set_encode(1, 200, b"SIM_BARO_NOISE", 1000.0, mavlink.MAV_PARAM_TYPE_REAL32), monitor_addr)
+                real32 = mavlink.MAV_PARAM_TYPE_REAL32
+                gcs.send(gcs.mav.param_set_encode(1, 200, b"SIM_BARO_DROP", 1.0, real32), monitor_addr)
+                gcs.send(gcs.mav.param_set_encode(1, 200, b"SIM_BARO_NOISE", 1000.0, real32), monitor_addr)
                 echoes = {}
                 while len(echoes) < 2:
                     for m in gcs.recv()[0]:
@@ -118,7 +120,7 @@ def test_sim_params_and_fault_schedule_over_mavlink(tmp_path):
     try:
         while True:
             statustexts += [m.text for m in gcs.recv()[0] if m.get_type() == "STATUSTEXT"]
-    except socket.timeout:
+    except TimeoutError:
         pass
     assert refused_echo == 1.0                                       # refused: the old value echoed
     assert any("refused" in s for s in statustexts)

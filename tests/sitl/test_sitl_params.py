@@ -46,7 +46,8 @@ def test_fault_schedule_loads_sorted_and_names_bad_entries(tmp_path):
 def test_vehicle_file_errors_name_the_entry(tmp_path):
     text = (load_vehicle.__globals__["VEHICLE_DIR"] / "arctic.yaml").read_text()
     bad = tmp_path / "bad.yaml"
-    bad.write_text(text.replace("curve: linear, dead_zone: 0.0, delay_s: 3.0", "curve: cubic, dead_zone: 0.0, delay_s: 3.0", 1))
+    good_curve = "curve: linear, dead_zone: 0.0, delay_s: 3.0"
+    bad.write_text(text.replace(good_curve, good_curve.replace("linear", "cubic"), 1))
     with pytest.raises(VehicleError, match=r"thrusters\[0\].*curve 'cubic'"):
         load_vehicle(bad)
     bad.write_text(text.replace("dof_mask: [1, 1, 1, 1, 1, 1]", "dof_mask: [1, 1, 1]"))

@@ -72,7 +72,8 @@ def test_each_sensor_at_its_own_rate_with_its_latency():
     v = load_vehicle("arctic")
     suite = SensorSuite(v.sensors, Environment(), seed=0)
     frames = run(suite, at_rest(), 500)                          # 10 s
-    count = lambda attr: sum(getattr(f, attr) is not None for f in frames)
+    def count(attr):
+        return sum(getattr(f, attr) is not None for f in frames)
     assert count("gyro_rad_s") == 500                            # 50 Hz
     assert count("mag_gauss") == pytest.approx(300, abs=1)       # 30 Hz TCM
     assert count("abs_pressure_hpa") == pytest.approx(200, abs=1)  # 20 Hz
@@ -89,7 +90,8 @@ def test_fixed_seed_repeats_and_another_seed_changes_only_the_noise():
     assert [f.gyro_rad_s for f in a] == [f.gyro_rad_s for f in b]
     assert [f.mag_gauss for f in a] != [f.mag_gauss for f in c]
     # same truth, same statistics: the means agree within the noise
-    mean_x = lambda frames: np.mean([f.mag_gauss[0] for f in frames if f.mag_gauss is not None])
+    def mean_x(frames):
+        return np.mean([f.mag_gauss[0] for f in frames if f.mag_gauss is not None])
     assert mean_x(a) == pytest.approx(mean_x(c), abs=5e-4)
     # streams are independent: another compass rate does not change the gyro's noise
     cfg = dict(v.sensors, compass=dict(v.sensors["compass"], rate_hz=10))
@@ -142,7 +144,8 @@ def test_gauss_markov_current_has_the_configured_statistics():
     speeds, dirs = [], []
     for k in range(200_000):                                       # 2000 s at 100 Hz, 400 time constants
         n, e, d = sea.update((k + 1) * 0.01, 0.01)
-        speeds.append(math.hypot(n, e)); dirs.append(math.atan2(e, n))
+        speeds.append(math.hypot(n, e))
+        dirs.append(math.atan2(e, n))
         assert d == 0.1
     speeds, dirs = np.array(speeds), np.array(dirs)
     # 400 independent-ish blocks: sampling error of the std ~ 1/sqrt(2*400) = 3.5 %

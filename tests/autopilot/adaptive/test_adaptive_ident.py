@@ -8,12 +8,11 @@ import numpy as np
 import pytest
 from loop_plants import DEPTH, HEADING, depth_record, heading_record, simulate_loop
 
-from autopilot.adaptive.batch import (fit_angle_arx, fit_angle_arx2b, fit_output_error, fit_rate_arx,
-                                      scan_delays)
+from autopilot.adaptive.batch import fit_angle_arx, fit_angle_arx2b, fit_output_error, fit_rate_arx, scan_delays
 from autopilot.adaptive.buoyancy import ResidualBuoyancyEstimator, residual_buoyancy
-from autopilot.adaptive.models import (gain_from_b1, paper_coefficients, simulate_discrete, tau_from_a2,
-                                       zoh_coefficients)
-from autopilot.adaptive.online import IdentConfig, OnlineIdentifier, PARAMS as ID_PARAMS
+from autopilot.adaptive.models import gain_from_b1, paper_coefficients, simulate_discrete, tau_from_a2, zoh_coefficients
+from autopilot.adaptive.online import PARAMS as ID_PARAMS
+from autopilot.adaptive.online import IdentConfig, OnlineIdentifier
 from autopilot.params import ParamRegistry
 
 T = 0.5
@@ -150,7 +149,8 @@ def test_online_validity_needs_bounds_and_residuals():
 
 def test_online_learning_stops_without_excitation_and_validity_holds():
     # steps for 240 s, then a 200 s hold on the set-point: with the gate the estimate must not drift
-    ref = lambda t: (20.0 if (t // 40) % 2 == 0 else -20.0) if t < 240 else 20.0
+    def ref(t):
+        return (20.0 if (t // 40) % 2 == 0 else -20.0) if t < 240 else 20.0
     from loop_plants import pd_control
     rec = simulate_loop(pd_control(10.0, 20.0), ref, 440.0, y_noise=0.3, rate_noise=0.05, seed=6, **HEADING)
     ident = OnlineIdentifier("rate", IdentConfig())
@@ -227,7 +227,8 @@ def pid_depth(kp=60.0, kd=40.0, ki=6.0):
 
 def test_residual_buoyancy_is_the_mean_hold_control():
     # positive buoyancy worth 55.062 control units (the paper's U): the hold needs u = +55.062
-    ref = lambda t: 2.0 if t < 60 else 4.0
+    def ref(t):
+        return 2.0 if t < 60 else 4.0
     rec = simulate_loop(pid_depth(), ref, 160.0, rate_noise=0.002, y_noise=0.005, seed=7,
                         disturbance=lambda t: -55.062, **DEPTH)
     est = residual_buoyancy(rec.t, rec.u, rec.y, rec.rate, rec.ref)
@@ -292,7 +293,8 @@ def test_rate_model_reports_the_papers_equivalent_coefficients():
     # seed 001 reports a1 = -1.8615, a2 = 0.8615, b1 = 0.0020 for this plant
     assert est.a2 == pytest.approx(0.8615, abs=0.005) and est.a1 == pytest.approx(-1.8615, abs=0.005)
     assert est.b1 == pytest.approx(0.0020, abs=0.0001)
-    assert tau_from_a2(est.a2, T) == pytest.approx(est.tau_s) and gain_from_b1(est.b1, est.a2, T) == pytest.approx(est.K)
+    assert tau_from_a2(est.a2, T) == pytest.approx(est.tau_s)
+    assert gain_from_b1(est.b1, est.a2, T) == pytest.approx(est.K)
 
 
 def test_adaptive_layer_skips_the_sample_before_the_first_control():

@@ -41,7 +41,8 @@ def test_rls_recovers_known_model_to_1e3_with_lambda_1():
 
 
 def test_forgetting_tracks_a_parameter_step_and_lambda_1_does_not():
-    step = lambda k: B1 if k < 600 else 1.0
+    def step(k):
+        return B1 if k < 600 else 1.0
     y, u = arx_data(1000, noise=1e-3, b1=step)
     th_f = run_estimator(ArmaxEstimator(2, 1, 2, forgetting=0.95, p0=1e4), y, u)
     th_1 = run_estimator(ArmaxEstimator(2, 1, 2, forgetting=1.0, p0=1e4), y, u)

@@ -1,9 +1,10 @@
 """The loop-plant harness (tests/loop_plants.py) is exact: checked against fine Euler integration."""
 
 import numpy as np
+from loop_plants import HEADING, simulate_loop
 
 from autopilot.adaptive.models import simulate_discrete, zoh_step
-from loop_plants import HEADING, simulate_loop
+
 
 def test_exact_propagation_matches_fine_euler():
     K, tau = 0.0286, 3.35

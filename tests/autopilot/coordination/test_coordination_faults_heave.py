@@ -11,11 +11,10 @@ from __future__ import annotations
 import math
 
 import pytest
+from test_coordination_faults import closed_loop
 
 from autopilot.coordination import faults
 from autopilot.coordination.modes import Setpoints
-
-from test_coordination_faults import closed_loop
 
 REFS_M = [0.0, 0.3, -0.3, 0.0, 0.3, 0.0]
 

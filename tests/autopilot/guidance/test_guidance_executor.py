@@ -5,14 +5,22 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.guidance import (CurrentChanged, ItemReached, LocalFrame, MissionExecutor,
-                                MissionFinished, NavInput)
-from autopilot.guidance.laws import wrap_pi
-from autopilot.mission.items import (CONDITION_DELAY, DO_CHANGE_SPEED, DO_JUMP, NAV_DELAY, NAV_LAND,
-                                     NAV_LOITER_TIME, NAV_LOITER_UNLIM, NAV_RETURN_TO_LAUNCH,
-                                     NAV_WAYPOINT, MissionItem)
-from autopilot.params import ParamRegistry
 import autopilot.guidance as guidance
+from autopilot.guidance import CurrentChanged, ItemReached, LocalFrame, MissionExecutor, MissionFinished, NavInput
+from autopilot.guidance.laws import wrap_pi
+from autopilot.mission.items import (
+    CONDITION_DELAY,
+    DO_CHANGE_SPEED,
+    DO_JUMP,
+    NAV_DELAY,
+    NAV_LAND,
+    NAV_LOITER_TIME,
+    NAV_LOITER_UNLIM,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_WAYPOINT,
+    MissionItem,
+)
+from autopilot.params import ParamRegistry
 
 FRAME = LocalFrame(59.9, 10.7)
 REL = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT
@@ -264,6 +272,7 @@ def test_crab_angle_from_the_current_estimate_holds_the_course_and_survives_a_tu
     turn onto the opposite lane the vehicle points upstream at once (a filtered sideslip would
     point it downstream, the old side, until it re-converged)."""
     from types import SimpleNamespace
+
     from autopilot.coordination.modes import CrabCompensation
 
     crab = CrabCompensation({"WPNAV_CRAB_TC": 20.0})
@@ -303,6 +312,7 @@ def test_a_speed_through_the_water_shows_the_current_along_the_hull_without_a_tu
     """With the surge through the water known (the predictor's speed log), one straight leg gives
     both components of the current; from the sway alone only the one across the hull is seen."""
     from types import SimpleNamespace
+
     from autopilot.coordination.modes import CrabCompensation
 
     u_w, current, psi = 0.514, (0.2, 0.3), math.radians(40.0)

@@ -4,8 +4,14 @@ import struct
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.links.param_protocol import (FTP_ERR_FILE_NOT_FOUND, FTP_OP_NAK, ParamProtocol,
-                                            decode_set_value, ftp_nak_reply, preflight_storage)
+from autopilot.links.param_protocol import (
+    FTP_ERR_FILE_NOT_FOUND,
+    FTP_OP_NAK,
+    ParamProtocol,
+    decode_set_value,
+    ftp_nak_reply,
+    preflight_storage,
+)
 from autopilot.params import ParamDef, ParamRegistry, ParamStore
 
 

@@ -6,9 +6,20 @@ import os
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.mission.items import (CONDITION_DELAY, DO_CHANGE_SPEED, DO_JUMP, NAV_DELAY,
-                                     NAV_LAND, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_WAYPOINT,
-                                     MissionItem, is_home_item, validate_item, validate_mission)
+from autopilot.mission.items import (
+    CONDITION_DELAY,
+    DO_CHANGE_SPEED,
+    DO_JUMP,
+    NAV_DELAY,
+    NAV_LAND,
+    NAV_LOITER_TIME,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_WAYPOINT,
+    MissionItem,
+    is_home_item,
+    validate_item,
+    validate_mission,
+)
 from autopilot.mission.store import MissionFileError, MissionStore, format_wpl, parse_wpl
 
 REL = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT
@@ -68,7 +79,8 @@ def test_home_rule():
 
 def test_validate_mission_jumps():
     wp0 = item(seq=0)
-    jump = lambda seq, target: item(DO_JUMP, frame=mavlink.MAV_FRAME_MISSION, seq=seq, param1=target, param2=1)
+    def jump(seq, target):
+        return item(DO_JUMP, frame=mavlink.MAV_FRAME_MISSION, seq=seq, param1=target, param2=1)
     assert validate_mission([wp0, jump(1, 0)]) == (OK, None)
     assert validate_mission([wp0, jump(1, 1)]) == (mavlink.MAV_MISSION_INVALID_PARAM1, 1)
     assert validate_mission([wp0, jump(1, 5)]) == (mavlink.MAV_MISSION_INVALID_PARAM1, 1)

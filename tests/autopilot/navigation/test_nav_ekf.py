@@ -10,7 +10,12 @@ from scipy.spatial.transform import Rotation
 
 from autopilot.navigation import NavConfig, Navigator
 from autopilot.navigation.ekf import (
-    ErrorStateEKF, euler_from_dcm, quat_from_euler, quat_to_dcm, tilt_compensated_heading, wrap_pi,
+    ErrorStateEKF,
+    euler_from_dcm,
+    quat_from_euler,
+    quat_to_dcm,
+    tilt_compensated_heading,
+    wrap_pi,
 )
 from tools.bench import nav as B
 
@@ -221,7 +226,7 @@ def test_compass_jacobian_matches_finite_difference():
         e, rng = _random_ekf(10 + seed)
         roll, pitch, yaw = euler_from_dcm(e.R)
 
-        def heading_of(dx):
+        def heading_of(dx, e=e, roll=roll, pitch=pitch):
             r_true = np.array(_perturbed(e, dx).R).reshape(3, 3)
             return tilt_compensated_heading(roll, pitch, *(r_true.T @ m_n))[0]
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.navigation import NavConfig, GeoOrigin, geodetic_to_ned, ned_to_geodetic
+from autopilot.navigation import GeoOrigin, NavConfig, geodetic_to_ned, ned_to_geodetic
 from autopilot.navigation.preprocess import Channel, ChannelSpec
 from tools.bench import nav as B
 
