@@ -11,6 +11,7 @@ import threading
 import time
 from pathlib import Path
 
+import pytest
 import yaml
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
@@ -22,6 +23,10 @@ from autopilot.params import ParamRegistry, read_param_file
 from tools.gcs import AUTOPILOT_COMPONENT, GroundStation
 from tools.harness import REPO, Rig, RigOptions, free_udp_port
 from tools.mavclient import NoVehicle, Refused, waypoints
+
+# Under pytest-xdist this module runs with no other test beside it:
+# kills and restarts are timed in wall clock.
+pytestmark = pytest.mark.alone
 
 
 def _schedule(tmp: Path, entries) -> str:

@@ -6,6 +6,7 @@ import json
 import random
 import time
 
+import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.coordination.modes import ALT_HOLD
@@ -19,6 +20,9 @@ from tools.bench.flood import (
 )
 from tools.gcs import AUTOPILOT_COMPONENT, LinkTimeout
 from tools.harness import Rig, RigOptions
+
+# Under pytest-xdist this module runs with no other test beside it: the flood senders' rate is wall-clock.
+pytestmark = pytest.mark.alone
 
 HOLD_M = 5.0
 

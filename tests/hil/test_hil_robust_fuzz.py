@@ -12,6 +12,9 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from tools.bench.fuzz import KINDS, Fuzzer, fuzz_campaign
 
+# The kernel drops part of a burst when another test holds the cores: the counts are judged alone.
+pytestmark = pytest.mark.alone
+
 
 @pytest.fixture(scope="module")
 def campaign():

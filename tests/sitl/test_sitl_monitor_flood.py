@@ -12,9 +12,13 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from tools.bench.flood import start_sender
+
+# Under pytest-xdist this module runs with no other test beside it: the flood sender's rate is wall-clock.
+pytestmark = pytest.mark.alone
 
 REPO = Path(__file__).resolve().parents[2]
 SITL_COMPONENT = 200

@@ -4,6 +4,7 @@ fairness between senders, what is dropped and counted, reply pacing, the bounded
 import socket
 import time
 
+import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.app import all_param_defs
@@ -13,6 +14,9 @@ from autopilot.links.param_protocol import ParamProtocol
 from autopilot.links.udp import MAX_LEARNED_PEERS, MavlinkUdp
 from autopilot.mission import MissionProtocol, MissionStore
 from autopilot.params import ParamDef, ParamRegistry
+
+# Under pytest-xdist this module runs with no other test beside it: the per-cycle budget under a flood is wall-clock.
+pytestmark = pytest.mark.alone
 
 
 def registry(**values):
