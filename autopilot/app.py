@@ -39,8 +39,10 @@ from .coordination import modes as modes_module
 from .coordination import ship as ship_module
 from .coordination.context import VehicleContext
 from .coordination.faults import FaultInputs, FaultMonitor, load_nominal_model, sent_wrench
-from .coordination.modes import AUTO, POSHOLD, ModeManager
+from .coordination.modes import AUTO, GUIDED, POSHOLD, ModeManager
+from .guidance import offboard
 from .guidance.executor import CurrentChanged, ItemReached, MissionFinished
+from .guidance.offboard import StreamLost, StreamResumed
 from .guidance.predictor import ManoeuvringPredictor
 from .links import intake as intake_module
 from .links import telemetry
@@ -76,7 +78,7 @@ def all_param_defs() -> list[ParamDef]:
     """Every parameter the autopilot declares, in a stable order (the MAVLink index)."""
     return [*PARAMS, *modes_module.PARAMS, *faults_module.PARAMS, *control_layer.PARAMS, *adaptive_layer.PARAMS,
             *adaptive_params(), *selftuning.PARAMS, *predictive.PARAMS, *supervisor.PARAMS, *NAV_PARAMS,
-            *mission_items.PARAMS, *guidance.PARAMS, *intake_module.PARAMS, *ship_module.PARAMS]
+            *mission_items.PARAMS, *guidance.PARAMS, *offboard.PARAMS, *intake_module.PARAMS, *ship_module.PARAMS]
 
 
 class Autopilot:
@@ -109,7 +111,7 @@ class Autopilot:
         predictor = ManoeuvringPredictor.from_nominal(model) if model is not None and model.sway else None
         self.vehicle = VehicleContext(self.nav, self.mission_store, predictor)
         self.modes = ModeManager(params, context=self.vehicle)
-        self.control = control_layer.ControlLayer(params, Allocator(frame))
+        self.control = control_layer.ControlLayer(params, Allocator(frame), model)
         self.adaptive = AdaptiveLayer(params)
         self.faults = FaultMonitor(params, model)
         self.ship = ship_module.pilot_for(params, frame, model)     # a surface vessel: seed 003's AUTO
@@ -202,6 +204,10 @@ class Autopilot:
                 self.gcs.send(self._mission_current())
             elif isinstance(event, MissionFinished):
                 self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, "Mission complete")
+            elif isinstance(event, StreamLost):
+                self.gcs.statustext(mavlink.MAV_SEVERITY_WARNING, event.text)
+            elif isinstance(event, StreamResumed):
+                self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, event.text)
         self._diagnose(now_s)
         for text in self.modes.take_texts():
             self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, text)
@@ -369,6 +375,9 @@ class Autopilot:
             "gcs_bad_packets": self.gcs.link.bad_packets,
             "send_errors": self.sim.send_errors + self.gcs.link.send_errors,
             "gcs_refused": self.gcs.refused + self.dispatcher.refused,
+            "guided_setpoints_ignored": dict(self.dispatcher.setpoints_ignored),
+            "guided_setpoints_accepted": self.modes.modes[GUIDED].stream.accepted,
+            "guided_stream_losses": self.modes.modes[GUIDED].stream.losses,
             "gcs_handler_errors": self.gcs.handler_errors,
             "gcs_rx": self.gcs_intake.stats(),
             "gcs_rx_dropped": self.gcs_intake.drops,

@@ -51,6 +51,9 @@ def load_frame(path: Path) -> list[ThrusterGeometry]:
     return out
 
 
+_NO_SHARE_N = 1e-9     # N: a thruster whose share of the surge demand is below this has none
+
+
 class Allocator:
     def __init__(self, thrusters: list[ThrusterGeometry]):
         cols = []
@@ -84,9 +87,11 @@ class Allocator:
         # Largest share alpha of the surge demand that fits beside the rest, per thruster.
         alpha = 1.0
         for b, ds, fwd, rev in zip(base, surge, self._fwd, self._rev):
-            if ds > 0.0:
+            # A thruster with no share of surge (the pseudo-inverse leaves ~1e-17 N there) does not limit it:
+            # else a saturated heave (a dive) would stop the vehicle.
+            if ds > _NO_SHARE_N:
                 alpha = min(alpha, max(0.0, (fwd - b) / ds))
-            elif ds < 0.0:
+            elif ds < -_NO_SHARE_N:
                 alpha = min(alpha, max(0.0, (-rev - b) / ds))
         forces = [b + alpha * ds for b, ds in zip(base, surge)]
         commands = [f / (fwd if f >= 0.0 else rev) for f, fwd, rev in zip(forces, self._fwd, self._rev)]

@@ -103,9 +103,12 @@ class LoopLaws:
 
 
 class ControlLayer:
-    def __init__(self, params, allocator: Allocator):
+    def __init__(self, params, allocator: Allocator, model=None):
+        """``model``: the vehicle's nominal model (coordination/faults.NominalModel), for the force
+        feed-forward of a moving station-keeping target; None: velocity damping only."""
         self.params = params
         self.allocator = allocator
+        self.model = model
         self.depth_pid = FixedPid("depth_pid", self._depth_gains())
         self.heading_pid = FixedPid("heading_pid", self._heading_gains(), angle=True)
         # Path following closes the heading loop on the state one thrust delay ahead (guidance/predictor.py):
@@ -188,8 +191,10 @@ class ControlLayer:
         heave = setpoints.heave_n
         self.u_depth = heave / p["CU_FORCE_N"]
         if setpoints.depth_m is not None:
+            # Damping on the depth rate's error: a depth set-point moving at depth_rate_m_s is not damped away.
             self.u_depth = self.depth.switch.update(
-                setpoints.depth_m, LoopState(nav.depth_m, nav.depth_rate_m_s, nav.time_s), dt_s, self.limited)
+                setpoints.depth_m, LoopState(nav.depth_m, nav.depth_rate_m_s - setpoints.depth_rate_m_s, nav.time_s),
+                dt_s, self.limited)
             heave = self.u_depth * p["CU_FORCE_N"]
         yaw_moment = 0.0
         self.u_heading = 0.0
@@ -198,7 +203,10 @@ class ControlLayer:
             self.u_heading = yaw_moment / p["CU_MOMENT_NM"]
         surge, sway = setpoints.surge_n, setpoints.sway_n
         if setpoints.hold_ne_m is not None:
-            surge, sway = self._station_keep(setpoints.hold_ne_m, nav, dt_s)
+            surge, sway = self._station_keep(setpoints.hold_ne_m, nav, dt_s, setpoints.hold_velocity_ne_m_s)
+            surge_ff, sway_ff = self._trajectory_feed_forward(
+                setpoints.hold_ff_velocity_ne_m_s, setpoints.hold_ff_accel_ne_m_s2, nav.yaw_rad)
+            surge, sway = surge + surge_ff, sway + sway_ff
         elif setpoints.surge_speed_m_s is not None:
             u, u_d = nav.velocity_body_m_s[0], setpoints.surge_speed_m_s
             # Feed-forward of the drag at the set speed: with the 3 s thrust delay of the
@@ -235,14 +243,29 @@ class ControlLayer:
         switch.track(moment / unit, setpoints.heading_rad, measured, dt_s)
         return moment
 
-    def _station_keep(self, target_ne_m, nav, dt_s: float) -> tuple[float, float]:
-        """North/east PID on position with velocity damping, rotated into body surge/sway."""
+    def _station_keep(self, target_ne_m, nav, dt_s: float, velocity_ne_m_s=(0.0, 0.0)) -> tuple[float, float]:
+        """North/east PID on position with damping on the velocity error (the target may move at
+        ``velocity_ne_m_s``), rotated into body surge/sway."""
         n, e, _ = nav.position_ned_m
         vn, ve, _ = nav.velocity_ned_m_s
-        f_n = self.north.update(target_ne_m[0], LoopState(n, vn, nav.time_s), dt_s, self.limited)
-        f_e = self.east.update(target_ne_m[1], LoopState(e, ve, nav.time_s), dt_s, self.limited)
+        f_n = self.north.update(target_ne_m[0], LoopState(n, vn - velocity_ne_m_s[0], nav.time_s), dt_s, self.limited)
+        f_e = self.east.update(target_ne_m[1], LoopState(e, ve - velocity_ne_m_s[1], nav.time_s), dt_s, self.limited)
         c, s = math.cos(nav.yaw_rad), math.sin(nav.yaw_rad)
         return c * f_n + s * f_e, -s * f_n + c * f_e
+
+    def _trajectory_feed_forward(self, velocity_ne_m_s, accel_ne_m_s2, yaw_rad: float) -> tuple[float, float]:
+        """Surge and sway force (N) that move the vehicle at ``velocity_ne_m_s`` accelerating at
+        ``accel_ne_m_s2`` on the nominal model: (m - X_udot) u' - X_u u - X_uu |u| u, the same in
+        sway (Fossen 2021 eq. 6.2 one axis at a time, Coriolis left out as in seed 001 eq. 6)."""
+        m = self.model
+        if m is None or m.sway is None or (velocity_ne_m_s == (0.0, 0.0) and accel_ne_m_s2 == (0.0, 0.0)):
+            return 0.0, 0.0
+        c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+        (vn, ve), (an, ae) = velocity_ne_m_s, accel_ne_m_s2
+        out = []
+        for axis, v, a in ((m.axes[0], c * vn + s * ve, c * an + s * ae), (m.sway, -s * vn + c * ve, -s * an + c * ae)):
+            out.append(axis.inertia * a - axis.linear * v - axis.quadratic * abs(v) * v)
+        return out[0], out[1]
 
     def report(self) -> dict[str, float]:
         out = {f"dep_{k}": v for k, v in self.depth.switch.report().items()}

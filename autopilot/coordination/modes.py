@@ -20,6 +20,7 @@ from dataclasses import dataclass, replace
 from typing import Protocol
 
 from ..guidance.executor import MissionExecutor, NavInput
+from ..guidance.offboard import SetpointStream, TrajectorySetpoint
 from ..guidance.predictor import HorizontalState, ManoeuvringPredictor
 from ..mission.items import NAV_LOITER_UNLIM, MissionItem
 from ..mission.store import MissionStore
@@ -64,6 +65,12 @@ class Setpoints:
     cross_track_m: float = 0.0                      # guidance's cross-track error (+ right), for telemetry
     heave_n: float = 0.0                            # used when depth_m is None
     heading_ahead: tuple[float, float] | None = None  # (yaw_rad, yaw_rate_rad_s) predicted one thrust delay ahead
+    # A moving station-keeping target (GUIDED trajectories): its velocity now (the damping's reference),
+    # the velocity and acceleration the force feed-forward is for, and the depth rate.
+    hold_velocity_ne_m_s: tuple[float, float] = (0.0, 0.0)
+    hold_ff_velocity_ne_m_s: tuple[float, float] = (0.0, 0.0)
+    hold_ff_accel_ne_m_s2: tuple[float, float] = (0.0, 0.0)
+    depth_rate_m_s: float = 0.0
 
 
 class ModeContext(Protocol):
@@ -304,13 +311,16 @@ class AutoMode(Mode):
 
 
 class GuidedMode(Mode):
-    """Go to the last GUIDED target and hold there; with none yet, hold where entered."""
+    """Go to the last GUIDED destination and hold there (with none yet, hold where entered); or track a
+    stream of set-points with velocity and acceleration, holding where it stopped when it is lost
+    (guidance/offboard.py)."""
 
     number, name, needs_depth, needs_position = GUIDED, "GUIDED", True, True
 
     def __init__(self, params, context: ModeContext):
         super().__init__(params, context)
         self.executor = MissionExecutor(context.to_ned, params)
+        self.stream = SetpointStream(params, context.predictor.delay_s if context.predictor is not None else 0.0)
         self.target = None                    # (lat_deg, lon_deg, depth_m)
 
     def enter(self, nav) -> list | None:
@@ -321,15 +331,37 @@ class GuidedMode(Mode):
     def set_target(self, nav, lat_deg: float, lon_deg: float, depth_m: float) -> None:
         self._go(nav, (lat_deg, lon_deg, depth_m))
 
+    def set_trajectory(self, nav, sp: TrajectorySetpoint) -> None:
+        """A streamed set-point (not a destination): track it from now on."""
+        n, e, _ = nav.position_ned_m
+        self.stream.accept(sp, nav.time_s, (n, e), nav.depth_m, nav.yaw_rad)
+
     def _go(self, nav, target) -> None:
+        self.stream.stop()
         self.target = target
         lat, lon, depth = target
         self.executor.load([MissionItem(seq=0, frame=3, command=NAV_LOITER_UNLIM, x=lat, y=lon, z=-depth)])
         self.executor.start(nav_input(nav))          # a GUIDED target is not a mission item: no events
 
     def run(self, nav) -> tuple[Setpoints, list]:
+        if self.stream.active:
+            return self._track(nav)
         sp, _ = self.executor.update(nav_input(nav))
         return from_guidance(sp), []
+
+    def _track(self, nav) -> tuple[Setpoints, list]:
+        ref, events = self.stream.sample(nav.time_s)
+        # The horizontal thrust acts one thrust delay late (3 s on the Arctic AUV): the force
+        # feed-forward is the one the reference will need then.
+        predictor = self.context.predictor
+        ahead = self.stream.ahead(nav.time_s, predictor.delay_s) if predictor is not None else ref
+        return Setpoints(depth_m=ref.depth_m, heading_rad=ref.heading_rad, yaw_rate_ff_rad_s=ref.yaw_rate_rad_s,
+                         hold_ne_m=ref.ne_m, hold_velocity_ne_m_s=ref.velocity_ne_m_s,
+                         hold_ff_velocity_ne_m_s=ahead.velocity_ne_m_s, hold_ff_accel_ne_m_s2=ahead.accel_ne_m_s2,
+                         depth_rate_m_s=ref.depth_rate_m_s), events
+
+    def target_ne_m(self) -> tuple[float, float] | None:
+        return self.stream.target_ne_m() or self.executor.target_ne_m()
 
 
 MODE_CLASSES = (ManualMode, StabilizeMode, DepthHoldMode, SurfaceMode, PosHoldMode, AutoMode, GuidedMode)

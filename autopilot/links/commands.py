@@ -10,6 +10,7 @@ through the objects it is given, never the Autopilot.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Callable
 from typing import Protocol
 
@@ -17,9 +18,11 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from ..coordination.context import VehicleContext
 from ..coordination.modes import AUTO, GUIDED, ModeManager
+from ..guidance.offboard import limits_violation
 from ..mission.protocol import MissionProtocol
 from .gcs import DEFAULT_STREAMS_HZ, STREAM_IDS
 from .param_protocol import preflight_storage
+from .position_target import decode_local_ned
 from .px4 import mode_from_px4
 
 
@@ -48,6 +51,7 @@ class CommandDispatcher:
         self.reboot_requested = False
         self.shutdown_requested = False
         self.refused = 0                         # GUIDED targets refused (out of range, or not in GUIDED)
+        self.setpoints_ignored: Counter = Counter()   # SET_POSITION_TARGET_LOCAL_NED ignored, by reason
 
     def command(self, command: int, p: tuple, frame: int | None) -> int:
         """Run one MAV_CMD (from COMMAND_LONG or COMMAND_INT); returns the MAV_RESULT for its COMMAND_ACK."""
@@ -85,6 +89,30 @@ class CommandDispatcher:
         return mavlink.MAV_RESULT_ACCEPTED
 
     # -- GUIDED ------------------------------------------------------------
+    def guided_position_target(self, msg) -> bool:
+        """SET_POSITION_TARGET_LOCAL_NED (links/position_target.py): a destination, or one set-point of a
+        trajectory stream. It has no ACK: what is not applied is counted by reason, and nothing changes."""
+        nav = self.vehicle.state
+        if self.modes.mode.number != GUIDED or nav is None or not self.vehicle.position_ok():
+            return self.ignore_setpoint("mode")
+        n, e, _ = nav.position_ned_m
+        sp = decode_local_ned(msg, (n, e), nav.depth_m, nav.yaw_rad)
+        if isinstance(sp, str):
+            return self.ignore_setpoint(sp)
+        p = self.params
+        why = limits_violation(sp, p["MIS_MAX_DEPTH"], p["GUID_SPEED_MAX"], p["GUID_ACCEL_MAX"])
+        if why is not None:
+            return self.ignore_setpoint(why)
+        if sp.is_destination:
+            return self.guided_target_local(*sp.ne_m, nav.depth_m if sp.depth_m is None else sp.depth_m)
+        self.modes.mode.set_trajectory(nav, sp)
+        return True
+
+    def ignore_setpoint(self, reason: str) -> bool:
+        self.setpoints_ignored[reason] += 1
+        self.refused += 1
+        return False
+
     def guided_target_local(self, north_m: float, east_m: float, down_m: float) -> bool:
         if not self.vehicle.position_ok() or down_m < 0:
             self.refused += 1

@@ -67,7 +67,9 @@ class Commands(Protocol):
 
     def command(self, command: int, p: tuple, frame: int | None) -> int: ...
 
-    def guided_target_local(self, north_m: float, east_m: float, down_m: float) -> bool: ...
+    def guided_position_target(self, msg) -> bool: ...
+
+    def ignore_setpoint(self, reason: str) -> bool: ...
 
     def guided_target_global(self, lat_deg: float, lon_deg: float, depth_m: float) -> bool: ...
 
@@ -243,12 +245,9 @@ class GroundStationLink:
 
     def _target_local(self, msg, now_s: float) -> None:
         if not self._for_us(msg):
+            self.commands.ignore_setpoint("target")      # no ACK exists for it: counted, as every ignored set-point
             return
-        if msg.coordinate_frame != mavlink.MAV_FRAME_LOCAL_NED or \
-                not all(map(math.isfinite, (msg.x, msg.y, msg.z))) or msg.type_mask & 0b111:
-            self.refused += 1          # only a full NED position target is understood
-            return
-        self.commands.guided_target_local(msg.x, msg.y, msg.z)
+        self.commands.guided_position_target(msg)
 
     def _target_global(self, msg, now_s: float) -> None:
         if not self._for_us(msg):

@@ -1,0 +1,134 @@
+"""GUIDED trajectory tracking over MAVLink (issue 17 item 2), both real processes, judged on sitl's truth.
+
+The test is the ground station: it streams SET_POSITION_TARGET_LOCAL_NED at 5 Hz of simulated
+time (position, velocity, acceleration, yaw) for a straight line at 0.3 m/s and 5 m depth, slips in
+bad set-points that must change nothing, then goes silent: after GUID_TIMEOUT the vehicle holds the
+position the reference had reached, says so once, and a new set-point resumes tracking.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from autopilot.guidance.geo import LocalFrame
+from tools.bench.flood import StatsReader
+from tools.gcs import SITL_COMPONENT
+from tools.harness import Rig, RigOptions
+
+DEPTH_M = 5.0
+SPEED_M_S = 0.3
+ACCEL_M_S2 = 0.05
+RAMP_S = SPEED_M_S / ACCEL_M_S2
+TIMEOUT_S = 3.0
+BRAKE_M_S2 = 0.1                      # GUID_BRAKE_ACC's default
+THRUST_DELAY_S = 3.0                  # the horizontal thrusters', params/frames/arctic.yaml: the reference coasts that long
+DIVE_S, LINE_S, SILENT_S = 40.0, 40.0, 20.0
+PERIOD_S = 0.2                        # 5 Hz of simulated time (PX4 asks for 2 Hz or more)
+SETTLE_S = 15.0                       # the line's start-up transient, not judged
+TRACK_BOUND_M = 0.3                   # horizontal tracking error on truth after SETTLE_S (0.14 m measured)
+LOST = "GUIDED: set-points lost"
+USE_ALL_BUT_YAW_RATE = mavlink.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
+
+
+def _send(gcs, n, e, d, vn=0.0, ve=0.0, an=0.0, mask=USE_ALL_BUT_YAW_RATE, frame=mavlink.MAV_FRAME_LOCAL_NED,
+          target=1):
+    gcs.send(gcs.mav.set_position_target_local_ned_encode(0, target, 1, frame, mask, n, e, d, vn, ve, 0.0,
+                                                          an, 0.0, 0.0, 0.0, 0.0))
+
+
+@pytest.fixture(scope="module")
+def flight():
+    truth = []                                        # (t_s, lat_deg, lon_deg, depth_m, speed_m_s)
+
+    def record(msg):
+        if msg.get_type() == "HIL_STATE_QUATERNION" and msg.get_srcComponent() == SITL_COMPONENT:
+            truth.append((msg.time_usec * 1e-6, msg.lat * 1e-7, msg.lon * 1e-7, -msg.alt / 1000.0,
+                          math.hypot(msg.vx, msg.vy) / 100.0))
+
+    opts = RigOptions(params={"GUID_TIMEOUT": TIMEOUT_S}, autopilot_args=["--stats-json"])
+    with Rig(opts) as rig:
+        gcs = rig.gcs
+        gcs.handlers.append(record)
+        gcs.wait_autopilot(60.0)
+        gcs.wait(lambda: any(t.startswith("Origin set") for t in gcs.statustexts), 60.0, "the origin")
+        home = gcs.wait_message("HOME_POSITION", 30.0)
+        rig.run_until(rig.sim_time_s() + 10.0, wall_timeout_s=60)     # surface fixes averaged
+        rig.arm_when_ready()
+        assert gcs.set_mode(4) == mavlink.MAV_RESULT_ACCEPTED
+        here = gcs.wait_message("LOCAL_POSITION_NED", 5.0)
+        n0, e0 = here.x, here.y
+
+        def stream(until_s, reference, bad=()):
+            """Send reference(t) every PERIOD_S of truth time until ``until_s``; bad set-points at their times."""
+            bad, sent_s = list(bad), -1.0
+            while rig.sim_time_s() < until_s:
+                t = rig.sim_time_s()
+                if t - sent_s >= PERIOD_S:
+                    _send(gcs, *reference(t))
+                    sent_s = t
+                    while bad and bad[0][0] <= t:
+                        bad.pop(0)[1]()
+                rig.gcs.poll(0.01)
+            return sent_s
+
+        t_dive = rig.sim_time_s()
+        stream(t_dive + DIVE_S, lambda t: (n0, e0, DEPTH_M))
+        t1 = rig.sim_time_s()
+
+        def line(t):
+            """From rest at ACCEL_M_S2 to SPEED_M_S, then on at that speed: (n, e, d, vn, ve, an)."""
+            tau = t - t1
+            if tau < RAMP_S:
+                return (n0 + 0.5 * ACCEL_M_S2 * tau * tau, e0, DEPTH_M, ACCEL_M_S2 * tau, 0.0, ACCEL_M_S2)
+            return (n0 + SPEED_M_S * (tau - 0.5 * RAMP_S), e0, DEPTH_M, SPEED_M_S, 0.0, 0.0)
+
+        nan_x = float("nan")
+        bad = [(t1 + 20.0, lambda: _send(gcs, nan_x, e0, DEPTH_M, SPEED_M_S)),                   # not finite
+               (t1 + 21.0, lambda: _send(gcs, n0 - 50.0, e0, DEPTH_M, 5.0)),                     # too fast
+               (t1 + 22.0, lambda: _send(gcs, n0 - 50.0, e0, DEPTH_M, target=7)),                # another system
+               (t1 + 23.0, lambda: _send(gcs, n0 - 50.0, e0, DEPTH_M, frame=mavlink.MAV_FRAME_GLOBAL)),
+               (t1 + 24.0, lambda: _send(gcs, n0 - 50.0, e0, DEPTH_M,                           # x without y
+                                         mask=USE_ALL_BUT_YAW_RATE | mavlink.POSITION_TARGET_TYPEMASK_Y_IGNORE))]
+        t_last = stream(t1 + LINE_S, line, bad)
+        rig.run_until(t_last + SILENT_S, wall_timeout_s=120)
+        texts_silent = list(gcs.statustexts)
+        _send(gcs, *line(rig.sim_time_s()))
+        rig.run_until(rig.sim_time_s() + 1.0, wall_timeout_s=30)
+        stats = StatsReader(rig).snapshot()
+        texts = list(gcs.statustexts)
+    frame = LocalFrame(home.latitude * 1e-7, home.longitude * 1e-7)
+    return {"truth": [(t, *frame.to_ned(lat, lon), d, v) for t, lat, lon, d, v in truth], "t1": t1,
+            "t_last": t_last, "line": line, "texts_silent": texts_silent, "texts": texts, "stats": stats}
+
+
+def test_a_moving_set_point_is_tracked_on_truth(flight):
+    t1, t_last, line = flight["t1"], flight["t_last"], flight["line"]
+    judged = [(t, n, e, d) for t, n, e, d, _ in flight["truth"] if t1 + SETTLE_S <= t <= t_last]
+    assert len(judged) > 10 * (LINE_S - SETTLE_S - 1)
+    errors = [math.hypot(n - line(t)[0], e - line(t)[1]) for t, n, e, _ in judged]
+    assert max(errors) <= TRACK_BOUND_M, max(errors)
+    # The vehicle really moved with it (a hold in place would fail the bound above within 2 s).
+    assert judged[-1][1] - judged[0][1] >= 0.9 * SPEED_M_S * (judged[-1][0] - judged[0][0])
+    assert max(abs(d - DEPTH_M) for *_, d in judged) <= 0.3
+
+
+def test_bad_set_points_are_ignored_and_counted(flight):
+    ignored = flight["stats"]["guided_setpoints_ignored"]
+    assert ignored == {"not finite": 1, "too fast": 1, "target": 1, "frame": 1, "type_mask": 1}, ignored
+
+
+def test_a_lost_stream_holds_the_last_position_says_so_once_and_resumes(flight):
+    t_last, line = flight["t_last"], flight["line"]
+    # Where the reference had reached when the stream was lost, coasted one thrust delay, braked to rest.
+    n, e = line(t_last + TIMEOUT_S)[:2]
+    hold = (n + SPEED_M_S * THRUST_DELAY_S + SPEED_M_S ** 2 / (2 * BRAKE_M_S2), e)
+    held = [(n, e, d, v) for t, n, e, d, v in flight["truth"] if t_last + TIMEOUT_S + 10.0 <= t <= t_last + SILENT_S]
+    assert held
+    assert max(math.hypot(n - hold[0], e - hold[1]) for n, e, _, _ in held) <= 0.3      # 0.12 m measured
+    assert max(v for *_, v in held) <= 0.05 and max(abs(d - DEPTH_M) for _, _, d, _ in held) <= 0.2
+    assert sum(t.startswith(LOST) for t in flight["texts_silent"]) == 1, flight["texts_silent"]
+    assert flight["stats"]["guided_stream_losses"] == 1
+    assert "GUIDED: set-points resumed" in flight["texts"]
