@@ -28,7 +28,11 @@ THRUST_DELAY_S = 3.0                  # horizontal thrust delay (frames/arctic.y
 DIVE_S, LINE_S, SILENT_S = 40.0, 40.0, 20.0
 PERIOD_S = 0.2                        # 5 Hz of simulated time (PX4 asks for 2 Hz or more)
 SETTLE_S = 15.0                       # the line's start-up transient, not judged
-TRACK_BOUND_M = 0.3                   # horizontal tracking error on truth after SETTLE_S (0.14 m measured)
+# Bounds from 8 runs (sensor seeds 0-7, plant draws 3-7; docs/EXPERIMENTS.md): on truth the worst was 0.46 m
+# tracking and 0.53 m holding, mostly the navigation's own error; on the autopilot's estimate 0.20 m.
+TRACK_BOUND_M = 0.6                   # horizontal tracking error on truth after SETTLE_S
+CONTROL_BOUND_M = 0.3                 # the same on the autopilot's estimate: control alone
+HOLD_BOUND_M = 0.7                    # distance to the hold point on truth, once stopped
 LOST = "GUIDED: set-points lost"
 USE_ALL_BUT_YAW_RATE = mavlink.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
 
@@ -39,16 +43,21 @@ def _send(gcs, n, e, d, vn=0.0, ve=0.0, an=0.0, mask=USE_ALL_BUT_YAW_RATE, frame
                                                           an, 0.0, 0.0, 0.0, 0.0))
 
 
-@pytest.fixture(scope="module")
-def flight():
+def fly(seed: int = 0, perturb: str | None = None) -> dict:
+    """One flight (sensor ``seed``, sitl ``--perturb SEED[:SCALE]`` plant draw): truth in the autopilot's NED frame,
+    the line, the texts and the autopilot's statistics."""
     truth = []                                        # (t_s, lat_deg, lon_deg, depth_m, speed_m_s)
+    estimate = []                                     # (t_s, north_m, east_m): the autopilot's own position
 
     def record(msg):
         if msg.get_type() == "HIL_STATE_QUATERNION" and msg.get_srcComponent() == SITL_COMPONENT:
             truth.append((msg.time_usec * 1e-6, msg.lat * 1e-7, msg.lon * 1e-7, -msg.alt / 1000.0,
                           math.hypot(msg.vx, msg.vy) / 100.0))
+        elif msg.get_type() == "LOCAL_POSITION_NED" and truth:
+            estimate.append((truth[-1][0], msg.x, msg.y))
 
-    opts = RigOptions(params={"GUID_TIMEOUT": TIMEOUT_S}, autopilot_args=["--stats-json"])
+    opts = RigOptions(seed=seed, params={"GUID_TIMEOUT": TIMEOUT_S}, autopilot_args=["--stats-json"],
+                      sitl_args=["--perturb", perturb] if perturb else [])
     with Rig(opts) as rig:
         gcs = rig.gcs
         gcs.handlers.append(record)
@@ -100,17 +109,40 @@ def flight():
         stats = StatsReader(rig).snapshot()
         texts = list(gcs.statustexts)
     frame = LocalFrame(home.latitude * 1e-7, home.longitude * 1e-7)
-    return {"truth": [(t, *frame.to_ned(lat, lon), d, v) for t, lat, lon, d, v in truth], "t1": t1,
+    return {"truth": [(t, *frame.to_ned(lat, lon), d, v) for t, lat, lon, d, v in truth], "estimate": estimate,
+            "t1": t1,
             "t_last": t_last, "line": line, "texts_silent": texts_silent, "texts": texts, "stats": stats}
 
 
-def test_a_moving_set_point_is_tracked_on_truth(flight):
+@pytest.fixture(scope="module")
+def flight():
+    return fly()
+
+
+def tracking_figures(flight: dict) -> dict:
+    """Horizontal tracking error (m) on truth after SETTLE_S, and the hold's distance to its point."""
     t1, t_last, line = flight["t1"], flight["t_last"], flight["line"]
-    judged = [(t, n, e, d) for t, n, e, d, _ in flight["truth"] if t1 + SETTLE_S <= t <= t_last]
+    errors = [math.hypot(n - line(t)[0], e - line(t)[1]) for t, n, e, _, _ in flight["truth"]
+              if t1 + SETTLE_S <= t <= t_last]
+    n, e = line(t_last + TIMEOUT_S)[:2]
+    hold = (n + SPEED_M_S * THRUST_DELAY_S + SPEED_M_S ** 2 / (2 * BRAKE_M_S2), e)
+    held = [math.hypot(n - hold[0], e - hold[1]) for t, n, e, _, _ in flight["truth"]
+            if t_last + TIMEOUT_S + 10.0 <= t <= t_last + SILENT_S]
+    # The same on the autopilot's estimate: what control leaves, without the navigation's error.
+    control = [math.hypot(n - line(t)[0], e - line(t)[1]) for t, n, e in flight["estimate"]
+               if t1 + SETTLE_S <= t <= t_last]
+    return {"track_max_m": max(errors), "track_mean_m": sum(errors) / len(errors), "hold_max_m": max(held),
+            "control_track_max_m": max(control)}
+
+
+def test_a_moving_set_point_is_tracked_on_truth(flight):
+    t1, t_last = flight["t1"], flight["t_last"]
+    judged = [(t, n, d) for t, n, _, d, _ in flight["truth"] if t1 + SETTLE_S <= t <= t_last]
     assert len(judged) > 10 * (LINE_S - SETTLE_S - 1)
-    errors = [math.hypot(n - line(t)[0], e - line(t)[1]) for t, n, e, _ in judged]
-    assert max(errors) <= TRACK_BOUND_M, max(errors)
-    # The vehicle really moved with it (a hold in place would fail the bound above within 2 s).
+    figures = tracking_figures(flight)
+    assert figures["track_max_m"] <= TRACK_BOUND_M, figures
+    assert figures["control_track_max_m"] <= CONTROL_BOUND_M, figures
+    # The vehicle really moved with it (a position hold of the moving point lags 2.8 m: docs/EXPERIMENTS.md).
     assert judged[-1][1] - judged[0][1] >= 0.9 * SPEED_M_S * (judged[-1][0] - judged[0][0])
     assert max(abs(d - DEPTH_M) for *_, d in judged) <= 0.3
 
@@ -121,14 +153,12 @@ def test_bad_set_points_are_ignored_and_counted(flight):
 
 
 def test_a_lost_stream_holds_the_last_position_says_so_once_and_resumes(flight):
-    t_last, line = flight["t_last"], flight["line"]
-    # Where the reference had reached when the stream was lost, coasted one thrust delay, braked to rest.
-    n, e = line(t_last + TIMEOUT_S)[:2]
-    hold = (n + SPEED_M_S * THRUST_DELAY_S + SPEED_M_S ** 2 / (2 * BRAKE_M_S2), e)
-    held = [(n, e, d, v) for t, n, e, d, v in flight["truth"] if t_last + TIMEOUT_S + 10.0 <= t <= t_last + SILENT_S]
+    t_last = flight["t_last"]
+    held = [(d, v) for t, n, e, d, v in flight["truth"] if t_last + TIMEOUT_S + 10.0 <= t <= t_last + SILENT_S]
     assert held
-    assert max(math.hypot(n - hold[0], e - hold[1]) for n, e, _, _ in held) <= 0.3      # 0.12 m measured
-    assert max(v for *_, v in held) <= 0.05 and max(abs(d - DEPTH_M) for _, _, d, _ in held) <= 0.2
+    # Where the reference had reached when the stream was lost, coasted one thrust delay, braked to rest.
+    assert tracking_figures(flight)["hold_max_m"] <= HOLD_BOUND_M
+    assert max(v for _, v in held) <= 0.05 and max(abs(d - DEPTH_M) for d, _ in held) <= 0.2
     assert sum(t.startswith(LOST) for t in flight["texts_silent"]) == 1, flight["texts_silent"]
     assert flight["stats"]["guided_stream_losses"] == 1
     assert "GUIDED: set-points resumed" in flight["texts"]
