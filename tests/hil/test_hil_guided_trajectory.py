@@ -43,9 +43,10 @@ def _send(gcs, n, e, d, vn=0.0, ve=0.0, an=0.0, mask=USE_ALL_BUT_YAW_RATE, frame
                                                           an, 0.0, 0.0, 0.0, 0.0))
 
 
-def fly(seed: int = 0, perturb: str | None = None) -> dict:
+def fly(seed: int = 0, perturb: str | None = None, feed_forward: bool = True) -> dict:
     """One flight (sensor ``seed``, sitl ``--perturb SEED[:SCALE]`` plant draw): truth in the autopilot's NED frame,
-    the line, the texts and the autopilot's statistics."""
+    the line, the texts and the autopilot's statistics. ``feed_forward`` False: the line's velocity and
+    acceleration are sent as 0 (the peer: a position hold of a moving point)."""
     truth = []                                        # (t_s, lat_deg, lon_deg, depth_m, speed_m_s)
     estimate = []                                     # (t_s, north_m, east_m): the autopilot's own position
 
@@ -76,7 +77,8 @@ def fly(seed: int = 0, perturb: str | None = None) -> dict:
             while rig.sim_time_s() < until_s:
                 t = rig.sim_time_s()
                 if t - sent_s >= PERIOD_S:
-                    _send(gcs, *reference(t))
+                    r = reference(t)
+                    _send(gcs, *(r if feed_forward else r[:3]))
                     sent_s = t
                     while bad and bad[0][0] <= t:
                         bad.pop(0)[1]()
@@ -162,3 +164,16 @@ def test_a_lost_stream_holds_the_last_position_says_so_once_and_resumes(flight):
     assert sum(t.startswith(LOST) for t in flight["texts_silent"]) == 1, flight["texts_silent"]
     assert flight["stats"]["guided_stream_losses"] == 1
     assert "GUIDED: set-points resumed" in flight["texts"]
+
+
+if __name__ == "__main__":
+    # The distribution in docs/EXPERIMENTS.md: PYTHONPATH=.:tests python tests/hil/test_hil_guided_trajectory.py
+    import json
+
+    runs = [(0, None, True), (1, None, True), (2, None, True), *((k, str(k), True) for k in range(3, 8)),
+            (0, None, False)]
+    for seed, draw, ff in runs:
+        f = fly(seed, draw, ff)
+        print(json.dumps({"seed": seed, "perturb": draw, "feed_forward": ff, **tracking_figures(f),
+                          "lost_texts": sum(t.startswith(LOST) for t in f["texts"]),
+                          "ignored": f["stats"]["guided_setpoints_ignored"]}), flush=True)
