@@ -161,3 +161,13 @@ def test_scheduler_counts_task_errors_and_keeps_running():
         sched.tick(k * 0.1)
     assert sched.tasks[0].errors == 3 and errors == ["bad"]
     assert len(seen) == 3
+
+
+def test_a_saturated_heave_does_not_cut_surge(allocator):
+    # A dive asking a little more heave than the verticals have (170 N of 160): they have no share of surge (the
+    # pseudo-inverse leaves ~1e-17 there), so surge is only scaled with everything else, not cut to zero.
+    commands, limited = allocator.allocate([50.0, 0.0, 170.0, 0.0, 0.0, 0.0])
+    commands = np.array(commands)
+    produced = allocator.B @ np.where(commands >= 0, commands * allocator.max_forward_n,
+                                      commands * allocator.max_reverse_n)
+    assert limited and produced[0] == pytest.approx(50.0 * 160.0 / 170.0)
