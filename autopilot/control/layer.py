@@ -5,7 +5,9 @@ out. Heading and depth each run seed 001's supervisory switch (Fig. 8): the
 fixed PID, the self-tuning PID and the predictive PID behind one Controller
 interface, in the paper's control units, chosen from the adaptive layer's
 validity judgement and capped by HDG_LAW / DEP_LAW. Surge speed and station
-keeping run fixed PIDs in SI units. The allocator turns the wrench into
+keeping run fixed PIDs in SI units; on a moving station-keeping target (GUIDED
+trajectories) the PID damps the velocity error and the nominal model's force for
+the target's velocity and acceleration is fed forward. The allocator turns the wrench into
 thruster commands and reports saturation back as the ``limited`` flag of the
 next update (anti-windup).
 """
