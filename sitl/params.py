@@ -65,14 +65,16 @@ def _sensor_params() -> list[SimParamDef]:
     out = []
     for p, units in SENSOR_UNITS.items():
         out.append(SimParamDef(f"SIM_{p}_DROP", 0, 0, 1, "", f"{SENSOR_PREFIX[p]}: 1 = dropout (no new samples)", True))
-        out.append(SimParamDef(f"SIM_{p}_STUCK", 0, 0, 1, "", f"{SENSOR_PREFIX[p]}: 1 = stuck at its last output", True))
+        out.append(SimParamDef(f"SIM_{p}_STUCK", 0, 0, 1, "", f"{SENSOR_PREFIX[p]}: 1 = stuck at its last output",
+                               True))
         out.append(SimParamDef(f"SIM_{p}_NOISE", 1.0, 0.0, 100.0, "", f"{SENSOR_PREFIX[p]}: noise scale factor"))
         if p == "BARO":
             out.append(SimParamDef("SIM_BARO_BIAS", 0.0, -1000.0, 1000.0, units, "pressure: bias step"))
         else:
             big = {"ACC": 50.0, "GYR": 5.0, "MAG": 2.0, "DVL": 5.0, "GPS": 1000.0}[p]
             for a in AXES[p]:
-                out.append(SimParamDef(f"SIM_{p}_BIAS{a}", 0.0, -big, big, units, f"{SENSOR_PREFIX[p]}: bias step, axis {a}"))
+                out.append(SimParamDef(f"SIM_{p}_BIAS{a}", 0.0, -big, big, units,
+                                       f"{SENSOR_PREFIX[p]}: bias step, axis {a}"))
     return out
 
 

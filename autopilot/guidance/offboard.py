@@ -20,8 +20,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+from ..mathutil import wrap_pi
 from ..params import ParamDef
-from .laws import wrap_pi
 
 PARAMS = [
     ParamDef("GUID_TIMEOUT", 3.0, 0.1, 30.0, "s",

@@ -7,7 +7,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 import autopilot.guidance as guidance
 from autopilot.guidance import CurrentChanged, ItemReached, LocalFrame, MissionExecutor, MissionFinished, NavInput
-from autopilot.guidance.laws import wrap_pi
+from autopilot.mathutil import wrap_pi
 from autopilot.mission.items import (
     CONDITION_DELAY,
     DO_CHANGE_SPEED,

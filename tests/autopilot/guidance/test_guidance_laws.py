@@ -5,7 +5,8 @@ import math
 import pytest
 
 from autopilot.guidance.geo import LocalFrame
-from autopilot.guidance.laws import L1Guidance, LosGuidance, depth_profile, track, wrap_pi
+from autopilot.guidance.laws import L1Guidance, LosGuidance, depth_profile, track
+from autopilot.mathutil import wrap_pi
 
 DT = 0.1
 

@@ -9,8 +9,8 @@ import pytest
 from pymavlink.dialects.v20 import common as mav
 from scipy.stats import chi2
 
+from autopilot.mathutil import wrap_pi
 from autopilot.navigation import NavConfig, Navigator, ekf_status_report_fields, sys_status_sensor_bits
-from autopilot.navigation.ekf import wrap_pi
 from autopilot.navigation.navigator import _level_field
 from tools.bench import nav as B
 
