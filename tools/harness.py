@@ -27,6 +27,15 @@ from .udpproxy import UdpProxy
 REPO = Path(__file__).resolve().parent.parent
 
 
+def rig_slot() -> int:
+    """Which of several rigs running at once this process starts (0 when it is the only one).
+
+    pytest-xdist names its workers gw0, gw1, ...: each worker's rigs take their own core, else every
+    pair would be pinned to the same last core while the others idle."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
+    return int(worker[2:]) if worker.startswith("gw") and worker[2:].isdigit() else 0
+
+
 def free_udp_port() -> int:
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     s.bind(("127.0.0.1", 0))
@@ -146,14 +155,18 @@ class Rig:
         self._core = None
         if o.pin_core and not o.realtime and hasattr(os, "sched_setaffinity"):
             cores = sorted(os.sched_getaffinity(0))
+            slot = rig_slot()
             if len(cores) > 1:
+                core = cores[-1 - slot % len(cores)]
                 try:
                     for p in (self.sitl, self.autopilot):
-                        os.sched_setaffinity(p.pid, {cores[-1]})
-                    self._core = cores[-1]
-                    # The ground station (this process) parses telemetry on the other cores.
-                    self._own_affinity = set(cores)
-                    os.sched_setaffinity(0, set(cores[:-1]))
+                        os.sched_setaffinity(p.pid, {core})
+                    self._core = core
+                    if slot == 0:
+                        # The ground station (this process) parses telemetry on the other cores. With
+                        # several rigs at once (slots), each pair has a core and nobody is confined.
+                        self._own_affinity = set(cores)
+                        os.sched_setaffinity(0, set(cores) - {core})
                 except OSError:
                     pass
         return self
