@@ -9,7 +9,8 @@ from autopilot.params import ParamRegistry
 def test_depth_hold_asks_for_surge_speed_only_when_set():
     reg = ParamRegistry(PARAMS)
     mode = DepthHoldMode(reg, None)
-    assert mode.run(None).surge_speed_m_s is None            # default 0: hover, as before
+    setpoints, events = mode.run(None)
+    assert setpoints.surge_speed_m_s is None and events == []     # default 0: hover, as before
     reg.set("DH_SPEED_M_S", 0.514)
-    sp = mode.run(None)
+    sp, _ = mode.run(None)
     assert sp.surge_speed_m_s == 0.514 and sp.depth_m == reg["DH_DEPTH_M"]

@@ -23,10 +23,6 @@ from tools.campaign.spec import load_campaign, parse_seeds, perturb_for
 from tools.campaign.table import Journal, summarize
 from tools.harness import REPO
 
-# Under pytest-xdist this module runs with no other test beside it:
-# a campaign takes a worker a core itself, and its time limits are wall-clock.
-pytestmark = pytest.mark.alone
-
 AUV = [sys.executable, "-m", "tools.cli"]
 
 SHORT_DIVE = """\
