@@ -12,7 +12,7 @@ import sys
 from .disturbance import seed003_wrench
 from .dynamics import Plant, initial_state
 from .environment import Environment
-from .params import SimParamError, load_fault_schedule
+from .params import SimParamError, SimParams, load_fault_schedule
 from .perturb import PerturbError, parse_perturb, perturb_vehicle
 from .sea import CurrentSettings
 from .sensors import SensorConfigError
@@ -97,6 +97,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="step the current to N,E,D at T s (seed 000: 20:4,4,0.5)")
     p.add_argument("--current-gm", type=parse_vector, default=None, metavar="SPEED_STD,DIR_STD_DEG,TAU",
                    help="Gauss-Markov variation of the current's speed (m/s) and direction (deg), correlation time (s)")
+    p.add_argument("--current-turb", type=parse_vector, default=None, metavar="H_STD,V_STD,TAU",
+                   help="turbulence: Gauss-Markov velocity per axis, std horizontal and vertical (m/s), "
+                        "correlation time (s); e.g. 0.05,0.025,5 (docs/PLANT.md)")
     p.add_argument("--seafloor", type=float, default=None, help="seafloor depth (m), default 60")
     p.add_argument("--faults", default=None, metavar="FILE",
                    help="fault schedule: YAML list of {time_s, param, value} with SIM_* parameter names")
@@ -146,6 +149,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.perturb is not None:
             vehicle, draw = perturb_vehicle(vehicle, *parse_perturb(args.perturb))
         faults = load_fault_schedule(args.faults) if args.faults else []
+        if args.current_turb:                    # checked against the SIM_CUR_TB_* ranges, as a set would be
+            names = ("SIM_CUR_TB_H", "SIM_CUR_TB_V", "SIM_CUR_TB_TAU")
+            table = SimParams()
+            current.turb_h_sigma_m_s, current.turb_v_sigma_m_s, current.turb_time_constant_s = (
+                table.definition(n).check(v) for n, v in zip(names, args.current_turb, strict=True))
         x0 = initial_state((0.0, 0.0, args.depth), (0.0, 0.0, math.radians(args.heading)))
         server = SimServer(Plant(vehicle, env), x0, args.sim, args.monitor, args.frame_rate, args.physics_rate,
                            lockstep=not args.realtime, duration_s=args.duration, timeout_s=args.timeout,

@@ -94,6 +94,10 @@ PARAMS: list[SimParamDef] = [
     SimParamDef("SIM_CUR_GM_SPD", 0.0, 0.0, 5.0, "m/s", "Gauss-Markov current speed std (0 = off)"),
     SimParamDef("SIM_CUR_GM_DIR", 0.0, 0.0, 180.0, "deg", "Gauss-Markov current direction std (0 = off)"),
     SimParamDef("SIM_CUR_GM_TAU", 300.0, 1.0, 1e5, "s", "Gauss-Markov correlation time"),
+    # Turbulence (seconds scale): first-order Gauss-Markov per NED axis; values in docs/PLANT.md.
+    SimParamDef("SIM_CUR_TB_H", 0.0, 0.0, 2.0, "m/s", "turbulence std, north and east each (0 = off)"),
+    SimParamDef("SIM_CUR_TB_V", 0.0, 0.0, 1.0, "m/s", "turbulence std, down (0 = off)"),
+    SimParamDef("SIM_CUR_TB_TAU", 5.0, 0.1, 600.0, "s", "turbulence correlation time"),
     SimParamDef("SIM_FLOOR_M", 60.0, 0.5, 12000.0, "m", "seafloor depth"),
     # seed 001 section 7.2's "pull rope" disturbance: an external yaw moment on the body.
     SimParamDef("SIM_EXT_MZ_NM", 0.0, -1000.0, 1000.0, "N m", "external yaw moment on the body (e.g. a pull rope)"),

@@ -216,6 +216,8 @@ class SimServer:
         v["SIM_CUR_GM_SPD"] = float(c.gm_speed_sigma_m_s)
         v["SIM_CUR_GM_DIR"] = math.degrees(c.gm_direction_sigma_rad)
         v["SIM_CUR_GM_TAU"] = float(c.gm_time_constant_s)
+        v["SIM_CUR_TB_H"], v["SIM_CUR_TB_V"] = float(c.turb_h_sigma_m_s), float(c.turb_v_sigma_m_s)
+        v["SIM_CUR_TB_TAU"] = float(c.turb_time_constant_s)
         v["SIM_FLOOR_M"] = float(self.plant.env.seafloor_depth_m)
         for i, a in enumerate(self.thrusters.actuators[:8]):
             v[f"SIM_THR{i + 1}_EFF"] = a.fault_efficiency
@@ -256,6 +258,8 @@ class SimServer:
             s.gm_speed_sigma_m_s = v["SIM_CUR_GM_SPD"]
             s.gm_direction_sigma_rad = math.radians(v["SIM_CUR_GM_DIR"])
             s.gm_time_constant_s = v["SIM_CUR_GM_TAU"]
+            s.turb_h_sigma_m_s, s.turb_v_sigma_m_s = v["SIM_CUR_TB_H"], v["SIM_CUR_TB_V"]
+            s.turb_time_constant_s = v["SIM_CUR_TB_TAU"]
         elif prefix == "FLOOR":
             self.plant.env.seafloor_depth_m = value
         elif prefix == "EXT":
