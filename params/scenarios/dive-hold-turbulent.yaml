@@ -2,7 +2,11 @@
 # seed 001's heading scenarios use), its slow Gauss-Markov drift (speed std 0.05 m/s,
 # direction std 10 deg, 300 s) and turbulence at the seconds scale (first-order
 # Gauss-Markov per axis: 0.05 m/s horizontal, 0.025 m/s vertical, 5 s; docs/PLANT.md
-# section 4 for why these numbers). Figures over seeds in docs/EXPERIMENTS.md.
+# section 4 for why these numbers). As written it fails (2026-12-21): the vertical
+# turbulence sets off the thruster check's heave residual, whose current bound assumes a
+# horizontal current, and the default FS_THR_ACTION surfaces the vehicle; with
+# `--param FS_THR_ACTION=1` (warn) the dive passes. Figures over seeds and the commands
+# in docs/EXPERIMENTS.md ("Depth and heading in a turbulent sea").
 name: dive-hold-turbulent
 description: depth hold at 5 m and heading hold at 90 deg in ALT_HOLD, Arctic AUV, current with drift and turbulence
 vehicle: arctic
