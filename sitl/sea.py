@@ -102,11 +102,11 @@ class Sea:
             # Switched off, the state decays with its own correlation time rather than vanishing in a step.
             a = math.exp(-dt_s / s.turb_time_constant_s) if s.turb_time_constant_s > 0 else 0.0
             k = math.sqrt(max(0.0, 1.0 - a * a))
-            n_h, e_h, d_v = self._turb_noise.take(3)
+            z_n, z_e, z_d = self._turb_noise.take(3)     # standard normals
             tn, te, td = self.turbulence_ned_m_s
-            self.turbulence_ned_m_s = (gauss_markov_step(tn, a, s.turb_h_sigma_m_s * k, n_h),
-                                       gauss_markov_step(te, a, s.turb_h_sigma_m_s * k, e_h),
-                                       gauss_markov_step(td, a, s.turb_v_sigma_m_s * k, d_v))
+            self.turbulence_ned_m_s = (gauss_markov_step(tn, a, s.turb_h_sigma_m_s * k, z_n),
+                                       gauss_markov_step(te, a, s.turb_h_sigma_m_s * k, z_e),
+                                       gauss_markov_step(td, a, s.turb_v_sigma_m_s * k, z_d))
         self.time_s = t_s
         self.current = self._compose(t_s)
         return self.current
