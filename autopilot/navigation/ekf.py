@@ -62,7 +62,7 @@ _F_CHANGING = np.array(
 # states a compass heading may correct: the yaw error (body z) and the z gyro
 # bias only. Not roll/pitch, x/y gyro bias or accel bias (see compass_model);
 # not position/velocity either: letting it correct them through their
-# correlation with yaw made the 1 km survey drift 0.16 % instead of 0.04 %.
+# correlation with yaw made the survey drift four times as much (docs/EXPERIMENTS.md).
 COMPASS_GAIN_MASK = np.array([0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 1, 0, 0, 0], dtype=float)
 
 
@@ -305,7 +305,7 @@ class ErrorStateEKF:
         self.P = P
 
     # ------------------------------------------------------------------ update
-    # Every numpy call costs ~1-1.5 us on small arrays here, whatever its size,
+    # A numpy call on a small array costs about the same whatever its size (docs/EXPERIMENTS.md),
     # so the algebra below is arranged for few calls (ndarray.dot, reshape views).
     # The covariance update is Joseph's congruence
     #   P+ = (I - K H) P (I - K H)' + K R K'
