@@ -36,8 +36,13 @@ def pytest_runtest_protocol(item, nextitem):
     exclusive = item.get_closest_marker("alone") is not None
     if _held["file"] is None or _held["exclusive"] != exclusive:
         _release()
-        lock = open(Path(tempfile.gettempdir()) / f"auv-tests-{run_id}.lock", "a")
-        fcntl.flock(lock, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        base = Path(tempfile.gettempdir()) / f"auv-tests-{run_id}"
+        # A gate in front of the lock: an alone module waiting holds it, so no worker starts a new
+        # module meanwhile (flock alone would let shared holders take turns and starve it).
+        with open(f"{base}.gate", "a") as gate:
+            fcntl.flock(gate, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+            lock = open(f"{base}.lock", "a")
+            fcntl.flock(lock, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
         _held.update(file=lock, exclusive=exclusive)
     try:
         yield

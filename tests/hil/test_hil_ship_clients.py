@@ -35,7 +35,9 @@ def test_mavproxy_flies_the_ship_in_rovers_modes(tmp_path):
         path = tmp_path / "w1-w10.waypoints"
         path.write_text("\n".join(lines) + "\n")
         mp.send(f"wp load {path}")
-        mp.expect(r"Sent all 11 waypoints|Loaded 11 waypoints", 60)
+        # "Loaded 11 waypoints from FILE" comes before the upload: wait for the vehicle's ACK, else AUTO
+        # can reach it before the mission does (seen under load: "a path needs at least two waypoints").
+        mp.expect(r"MISSION_ACK: TYPE_MISSION: ACCEPTED", 60)
         rig.run_until(rig.sim_time_s() + 20.0, wall_timeout_s=60.0)   # surface fixes, as tools/ship_hil.py
         mp.send("arm throttle")
         mp.expect(r"ARMED", 60)
