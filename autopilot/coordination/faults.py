@@ -71,6 +71,8 @@ PARAMS = [
     ParamDef("FS_THR_TAU_S", 0.15, 0.02, 5.0, "s", "time constant of each of the two residual low-pass stages"),
     ParamDef("FS_THR_CURR", 0.1, 0.0, 3.0, "m/s",
              "largest water current assumed: bounds the model error of using velocity over ground"),
+    ParamDef("FS_THR_CURR_V", 0.0, 0.0, 1.0, "m/s",
+             "largest vertical water velocity assumed (turbulence, internal waves); 0 for calm water"),
     ParamDef("FS_THR_AXES", 6, 0, 7, "", "thruster check axes bitmask: 1 surge, 2 heave, 4 yaw", is_int=True),
 ]
 
@@ -328,17 +330,21 @@ class FaultMonitor:
                     (mass + ad[0]) * q * u - (mass + ad[1]) * pr * v,
                     -(ad[1] - ad[0]) * u * v - (iy - ix + ad[4] - ad[3]) * pr * q)
         # Navigation gives velocity over the ground; damping and the added-mass terms act on
-        # the velocity through the water (nu_r = nu - current). A current up to FS_THR_CURR
-        # changes nu_r by at most c on the body x and y axes and c |sin tilt| on z: bound the
-        # resulting model error (an adaptive threshold, as in model-based fault detection).
-        c = p["FS_THR_CURR"]
+        # the velocity through the water (nu_r = nu - current). A horizontal current up to
+        # FS_THR_CURR changes nu_r by at most c on the body x and y axes and c |sin tilt| on z, a
+        # vertical one up to FS_THR_CURR_V by c_v |sin pitch| on x and c_v |cos pitch cos roll|
+        # on z: bound the resulting model error (an adaptive threshold, as in model-based fault
+        # detection).
+        c, c_v = p["FS_THR_CURR"], p["FS_THR_CURR_V"]
         sd_v = _NAV_SIGMAS * h.vel_sd_m_s / math.sqrt(3.0) if math.isfinite(h.vel_sd_m_s) else 0.0
         sp, cp = math.sin(x.pitch_rad), math.cos(x.pitch_rad)
-        dz = c * math.sqrt(sp * sp + (cp * math.sin(x.roll_rad)) ** 2)
-        dv = (c, dz, 0.0)
+        dx = c + c_v * abs(sp)
+        dz = c * math.sqrt(sp * sp + (cp * math.sin(x.roll_rad)) ** 2) + c_v * abs(cp * math.cos(x.roll_rad))
+        dv = (dx, dz, 0.0)
         bound_c = (ad[1] * abs(r) * c + ad[2] * abs(q) * dz,
-                   ad[0] * abs(q) * c + ad[1] * abs(pr) * c,
-                   (ad[1] - ad[0]) * (c * math.sqrt(u * u + v * v) + 0.5 * c * c))   # |u_r v_r - u v|
+                   ad[0] * abs(q) * dx + ad[1] * abs(pr) * c,
+                   (ad[1] - ad[0]) * (c * math.sqrt(u * u + v * v) + 0.5 * c * c      # |u_r v_r - u v|
+                                      + (dx - c) * (abs(v) + c)))
         alpha = 1.0 - math.exp(-dt / p["FS_THR_TAU_S"])
         mask, thresh, fmin = int(p["FS_THR_AXES"]), p["FS_THR_THRESH"], p["FS_THR_MIN"]
         persist, clear = p["FS_PERSIST_S"], p["FS_CLEAR_S"]

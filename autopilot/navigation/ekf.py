@@ -40,7 +40,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from filterpy.common import Q_discrete_white_noise
 
 from ..mathutil import wrap_pi
 
@@ -180,8 +179,14 @@ class ErrorStateEKF:
         Q = self._Q
         Q[:] = 0.0
         # position/velocity from accelerometer white noise: per-step velocity
-        # increment variance = accel_nd^2 * dt (filterpy's piecewise white-noise model)
-        Q[0:6, 0:6] = Q_discrete_white_noise(2, dt, self.accel_nd ** 2 / dt, block_size=3, order_by_dim=False)
+        # increment variance = accel_nd^2 * dt (filterpy's piecewise white-noise model,
+        # Q_discrete_white_noise(2, dt, var, block_size=3, order_by_dim=False), written out:
+        # importing filterpy costs the autopilot's start-up 1.5 s of CPU, docs/PERFORMANCE.md)
+        var = self.accel_nd ** 2 / dt
+        for i in range(3):
+            Q[IP + i, IP + i] = 0.25 * dt ** 4 * var
+            Q[IP + i, IV + i] = Q[IV + i, IP + i] = 0.5 * dt ** 3 * var
+            Q[IV + i, IV + i] = dt ** 2 * var
         Q[0, 0] += self.pos_rw ** 2 * dt
         Q[1, 1] += self.pos_rw ** 2 * dt
         qa = self.gyro_nd ** 2 * dt

@@ -2,11 +2,11 @@
 # seed 001's heading scenarios use), its slow Gauss-Markov drift (speed std 0.05 m/s,
 # direction std 10 deg, 300 s) and turbulence at the seconds scale (first-order
 # Gauss-Markov per axis: 0.05 m/s horizontal, 0.025 m/s vertical, 5 s; docs/PLANT.md
-# section 4 for why these numbers). As written it fails (2026-12-21): the vertical
-# turbulence sets off the thruster check's heave residual, whose current bound assumes a
-# horizontal current, and the default FS_THR_ACTION surfaces the vehicle; with
-# `--param FS_THR_ACTION=1` (warn) the dive passes. Figures over seeds and the commands
-# in docs/EXPERIMENTS.md ("Depth and heading in a turbulent sea").
+# section 4 for why these numbers). The thruster check is told the site's vertical water
+# velocity, FS_THR_CURR_V 0.075 m/s (three times the turbulence's vertical std, as an operator
+# would set it from an ADCP record): without it the heave residual reads the vertical drag as
+# a thruster fault and the default FS_THR_ACTION surfaces the vehicle. Figures over seeds
+# and the commands in docs/EXPERIMENTS.md ("Depth and heading in a turbulent sea").
 name: dive-hold-turbulent
 description: depth hold at 5 m and heading hold at 90 deg in ALT_HOLD, Arctic AUV, current with drift and turbulence
 vehicle: arctic
@@ -15,6 +15,7 @@ seed: 0
 initial: {depth_m: 0.0, heading_deg: 0.0}
 sitl_args: ["--current", "0.2,0.1,0", "--current-gm", "0.05,10,300", "--current-turb", "0.05,0.025,5"]
 params:
+  FS_THR_CURR_V: 0.075
   DH_DEPTH_M: 5.0
   DH_HEADING_DEG: 90.0
 actions:

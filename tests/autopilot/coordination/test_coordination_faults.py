@@ -490,6 +490,22 @@ def test_closed_loop_in_a_current_does_not_fire():
     assert "heave" in mon.ratio
 
 
+def hold_5m(t):
+    from autopilot.coordination.modes import Setpoints
+    return Setpoints(depth_m=5.0, heading_rad=0.0)
+
+
+def test_a_vertical_current_needs_its_own_bound():
+    # 5 cm/s of upwelling is 58 N of heave drag the model cannot see (Z_w): with the calm-water
+    # default it reads as a heave thruster fault, and FS_THR_CURR_V bounds it away.
+    onsets, _ = closed_loop(20.0, current=(0.0, 0.0, -0.05), setpoints=hold_5m)
+    assert [e.fault for _, e in onsets] == ["thruster"] and "heave" in onsets[0][1].text
+    onsets, mon = closed_loop(20.0, current=(0.0, 0.0, -0.05), setpoints=hold_5m,
+                              defaults={"FS_THR_CURR_V": 0.075})
+    assert not onsets, [e.text for _, e in onsets]
+    assert abs(mon.ratio["heave"]) > 0.3        # judged, and beyond FS_THR_THRESH: only the bound keeps it quiet
+
+
 def test_undecidable_cycles_do_not_count_toward_persistence_or_hysteresis():
     from autopilot.coordination.faults import _Debounce
     d = _Debounce()

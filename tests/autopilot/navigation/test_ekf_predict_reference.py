@@ -69,3 +69,16 @@ def test_hot_predict_equals_the_reference_over_a_long_random_run():
     assert _close(_state(fast), _state(ref)) and _close(fast.P, ref.P)
     assert np.array_equal(fast.P, ref.P)                         # in fact bit for bit
     assert all(n > 100 for n in fused.values()), fused          # every update kind really ran
+
+
+def test_process_noise_is_filterpys_piecewise_white_noise_model():
+    # The EKF writes Q out instead of importing filterpy (start-up cost); filterpy stays the reference.
+    from filterpy.common import Q_discrete_white_noise
+    e = _ekf()
+    for dt in (0.02, 0.005, 0.06):
+        e._make_q(dt)
+        ref = Q_discrete_white_noise(2, dt, e.accel_nd ** 2 / dt, block_size=3, order_by_dim=False)
+        ref[0, 0] += e.pos_rw ** 2 * dt
+        ref[1, 1] += e.pos_rw ** 2 * dt
+        assert np.allclose(e._Q[0:6, 0:6], ref, rtol=1e-12, atol=0.0)
+        assert e._Q[6, 6] == e.gyro_nd ** 2 * dt and e._Q[14, 14] == e.accel_bias_rw ** 2 * dt
