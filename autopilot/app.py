@@ -38,6 +38,7 @@ from .control.allocation import Allocator
 from .coordination import failsafe
 from .coordination import faults as faults_module
 from .coordination import modes as modes_module
+from .coordination import pilot as pilot_module
 from .coordination import ship as ship_module
 from .coordination.context import VehicleContext
 from .coordination.faults import FaultInputs, FaultMonitor, load_nominal_model, sent_wrench
@@ -78,9 +79,10 @@ HEALTH_PERIOD_S = 0.1     # fault persistence is 0.5 s: a 0.1 s old health keeps
 
 def all_param_defs() -> list[ParamDef]:
     """Every parameter the autopilot declares, in a stable order (the MAVLink index)."""
-    return [*PARAMS, *modes_module.PARAMS, *faults_module.PARAMS, *control_layer.PARAMS, *adaptive_layer.PARAMS,
-            *adaptive_params(), *selftuning.PARAMS, *predictive.PARAMS, *supervisor.PARAMS, *NAV_PARAMS,
-            *mission_items.PARAMS, *guidance.PARAMS, *offboard.PARAMS, *intake_module.PARAMS, *ship_module.PARAMS]
+    return [*PARAMS, *modes_module.PARAMS, *pilot_module.PARAMS, *faults_module.PARAMS, *control_layer.PARAMS,
+            *adaptive_layer.PARAMS, *adaptive_params(), *selftuning.PARAMS, *predictive.PARAMS, *supervisor.PARAMS,
+            *NAV_PARAMS, *mission_items.PARAMS, *guidance.PARAMS, *offboard.PARAMS, *intake_module.PARAMS,
+            *ship_module.PARAMS]
 
 
 class Autopilot:
@@ -211,6 +213,7 @@ class Autopilot:
                 self.gcs.statustext(mavlink.MAV_SEVERITY_WARNING, event.text)
             elif isinstance(event, StreamResumed):
                 self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, event.text)
+        self.vehicle.sticks = self.vehicle.pilot.current(time.monotonic(), self.params["FS_PILOT_TIMEOUT"])
         self._diagnose(now_s)
         for text in self.modes.take_texts():
             self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, text)
@@ -218,11 +221,13 @@ class Autopilot:
     def _diagnose(self, now_s: float) -> None:
         """Fault diagnosis and the failsafe responses (seed 001 Fig. 6: fault -> emergency response)."""
         nav = self.vehicle.state
+        wall_s = time.monotonic()
         inputs = FaultInputs(
-            time_s=now_s, wall_time_s=time.monotonic(),
+            time_s=now_s, wall_time_s=wall_s,
             nav=self.nav_health(now_s) if self.nav.initialised else None,
             depth_m=nav.depth_m if nav else None, gcs_last_heartbeat_wall_s=self.gcs.last_heartbeat_s,
             sim_link_lost=self.sim_link.lost, armed=self.modes.armed,
+            pilot_lost=self.modes.mode.piloted and self.vehicle.pilot.lost(wall_s, self.params["FS_PILOT_TIMEOUT"]),
             wrench=self._sent_wrench, wrench_limited=self.control.limited,
             velocity_body_m_s=nav.velocity_body_m_s if nav else None,
             body_rate_rad_s=nav.body_rate_rad_s if nav else None,
@@ -381,6 +386,7 @@ class Autopilot:
             "guided_setpoints_ignored": dict(self.dispatcher.setpoints_ignored),
             "guided_setpoints_accepted": self.modes.modes[GUIDED].stream.accepted,
             "guided_stream_losses": self.modes.modes[GUIDED].stream.losses,
+            "pilot_input": dict(self.vehicle.pilot.counts),
             "gcs_handler_errors": self.gcs.handler_errors,
             "gcs_rx": self.gcs_intake.stats(),
             "gcs_rx_dropped": self.gcs_intake.drops,

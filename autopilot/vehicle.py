@@ -100,15 +100,11 @@ def _nominal_model(doc: dict, thrusters: tuple[Thruster, ...]) -> NominalModel:
     lin, quad = hy["linear_damping"], hy["quadratic_damping"]
     buoy = float(rb.get("residual_buoyancy_n", 0.0))
     tau = sum(t.time_constant_s for t in thrusters) / len(thrusters)
-    # Axis capability: every thruster pushing its best way on this axis (its lower limit).
-    cap = [0.0] * 6
+    cap = axis_capability(thrusters)
     delay = [0.0] * 6
     for t in thrusters:
-        col = t.column
-        f = min(t.max_forward_n, t.max_reverse_n)
-        cap = [c + abs(b) * f for c, b in zip(cap, col, strict=False)]
         # An axis's thrust arrives as late as its slowest contributor (seed 001's 3 s heading dead time).
-        delay = [max(dl, t.delay_s) if abs(b) > 1e-9 else dl for dl, b in zip(delay, col, strict=False)]
+        delay = [max(dl, t.delay_s) if abs(b) > 1e-9 else dl for dl, b in zip(delay, t.column, strict=False)]
     axes = (
         AxisModel("surge", 0, m + added[0], float(lin["X_u"]), float(quad["X_uu"]), 0.0, cap[0]),
         AxisModel("heave", 2, m + added[2], float(lin["Z_w"]), float(quad["Z_ww"]), -buoy, cap[2]),
@@ -149,6 +145,16 @@ def load_vehicle(path: str | Path) -> VehicleDescription:
 def load_frame(path: str | Path) -> list[Thruster]:
     """The thrusters of a vehicle description (what allocation needs)."""
     return list(load_vehicle(path).thrusters)
+
+
+def axis_capability(thrusters) -> list[float]:
+    """Force (N) or moment (N m) per body axis X Y Z K M N with every thruster pushing its best way
+    on that axis alone (the lower of its forward and reverse limits)."""
+    cap = [0.0] * 6
+    for t in thrusters:
+        f = min(t.max_forward_n, t.max_reverse_n)
+        cap = [c + abs(b) * f for c, b in zip(cap, t.column, strict=False)]
+    return cap
 
 
 def load_nominal_model(path: str | Path) -> NominalModel:

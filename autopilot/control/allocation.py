@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..vehicle import Thruster, load_frame
+from ..vehicle import Thruster, axis_capability, load_frame
 
 __all__ = ["Allocator", "load_frame"]   # load_frame: the frame's loader (autopilot/vehicle.py), for the callers here
 
@@ -32,6 +32,7 @@ class Allocator:
         self.max_forward_n = np.array([t.max_forward_n for t in thrusters])
         self.max_reverse_n = np.array([t.max_reverse_n for t in thrusters])
         self.count = len(thrusters)
+        self.capability = axis_capability(thrusters)                   # per axis X Y Z K M N: a pilot's full stick
         # The per-cycle path works on plain floats: a 6 x n product is cheaper
         # by hand than numpy's call overhead at this size.
         self._rows = [tuple(float(v) for v in row) for row in self.B_pinv]

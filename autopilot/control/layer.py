@@ -255,6 +255,16 @@ class ControlLayer:
             # horizontal thrusters a PI alone would have to be slow or would oscillate.
             surge += p["SPD_FF_LIN"] * u_d + p["SPD_FF_QUAD"] * u_d * abs(u_d)
             surge += self.speed.update(u_d, LoopState(u, 0.0, nav.time_s), dt_s, self.limited)
+        share = setpoints.pilot_share
+        if share != (0.0, 0.0, 0.0, 0.0):
+            # The pilot's sticks on the axes no loop holds (the modes zero the others).
+            cap = self.allocator.capability
+            surge += share[0] * cap[0]
+            sway += share[1] * cap[1]
+            if setpoints.depth_m is None:
+                heave -= share[2] * cap[2]                 # stick up, body z down: a negative Z force
+            if setpoints.heading_rad is None:
+                yaw_moment += share[3] * cap[5]
         # Heave and yaw are demanded in the earth-level sense; at small roll and
         # pitch (passively stable frame) body axes are close enough.
         wrench = (surge, sway, heave, 0.0, 0.0, yaw_moment)

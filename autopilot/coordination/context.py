@@ -1,5 +1,5 @@
 """The vehicle as coordination and the links query it: the latest navigation solution, whether it
-is good enough to fly on, the earth frame it is in, the mission and guidance's predictor.
+is good enough to fly on, the earth frame it is in, the mission, guidance's predictor and the pilot's sticks.
 
 It satisfies modes' ``ModeContext`` and is what the command dispatcher and the telemetry
 snapshot read, so none of them needs the ``Autopilot`` object. The navigation task sets ``state``.
@@ -7,11 +7,12 @@ snapshot read, so none of them needs the ``Autopilot`` object. The navigation ta
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..guidance.predictor import ManoeuvringPredictor
 from ..mission.store import MissionStore
 from ..navigation import Navigator, NavState
+from .pilot import NEUTRAL, PilotInput, Sticks
 
 
 @dataclass
@@ -20,6 +21,8 @@ class VehicleContext:
     mission_store: MissionStore
     predictor: ManoeuvringPredictor | None = None
     state: NavState | None = None           # this cycle's navigation solution (None until initialised)
+    pilot: PilotInput = field(default_factory=PilotInput)   # the links hand it MANUAL_CONTROL / RC override
+    sticks: Sticks = NEUTRAL                # this cycle's sticks (the coordination task sets them)
 
     def nav_ok(self) -> bool:
         return self.state is not None and self.nav.good_to_control

@@ -59,6 +59,9 @@ PARAMS = [
     ParamDef("FS_THR_ACTION", 4, description="thrust does not match the command (model residual): action", **_ACT),
     ParamDef("FS_DMAX_ACTION", 4, description="deeper than FS_DEPTH_MAX: action", **_ACT),
     ParamDef("FS_SIM_ACTION", 1, description="sim link lost (no sensor frames): action", **_ACT),
+    ParamDef("FS_PILOT_INPUT", 1, description="pilot input lost in a piloted mode (sticks seen since arming, then "
+             "none for FS_PILOT_TIMEOUT): action; the sticks go neutral whatever it is", **_ACT),
+    ParamDef("FS_PILOT_TIMEOUT", 3.0, 0.1, 60.0, "s", "no pilot input for this long (wall clock) = lost"),
     ParamDef("FS_SPIKE_ACT", 1, description="IMU spike (a sample preprocessing refused as impossible): action", **_ACT),
     ParamDef("FS_PERSIST_S", 0.5, 0.0, 10.0, "s",
              "an instantaneous fault condition (EKF, depth limit, thrust residual) must hold this long before onset; "
@@ -87,12 +90,13 @@ FAULTS = {
     "thruster": ("FS_THR_ACTION", "sim", "thruster"),
     "gcs": ("FS_GCS_ENABLE", "wall", "GCS lost"),
     "sim_link": ("FS_SIM_ACTION", "wall", "sim link lost"),
+    "pilot": ("FS_PILOT_INPUT", "wall", "pilot input lost"),
     "imu_spike": ("FS_SPIKE_ACT", "sim", "IMU spike"),
 }
 # Conditions that are time-based where they are decided (navigation's per-sensor timeouts and
-# stuck-value windows, NAV_TOUT_*, NAV_FRZ_*; FS_GCS_TIMEOUT; SIM_LINK_TMO_S) or a discrete event
+# stuck-value windows, NAV_TOUT_*, NAV_FRZ_*; FS_GCS_TIMEOUT; SIM_LINK_TMO_S; FS_PILOT_TIMEOUT) or a discrete event
 # (an IMU sample refused as a spike): FS_PERSIST_S on top would only delay the detection.
-_TIMED = frozenset(("depth_sensor", "imu", "compass", "dvl", "gcs", "sim_link", "imu_spike"))
+_TIMED = frozenset(("depth_sensor", "imu", "compass", "dvl", "gcs", "sim_link", "imu_spike", "pilot"))
 # Navigation time (the last IMU sample) this far behind the last sensor frame: no IMU sample is
 # arriving at all (0.1 s of health snapshot age + NAV_TOUT_IMU's 0.2 s).
 _NAV_STALL_S = 0.3
@@ -163,6 +167,7 @@ class FaultInputs:
     depth_m: float | None = None                   # navigation depth
     gcs_last_heartbeat_wall_s: float | None = None  # wall time of the last GCS HEARTBEAT, None if never
     sim_link_lost: bool = False
+    pilot_lost: bool = False                       # armed, in a piloted mode, sticks seen and then none (pilot.py)
     armed: bool = False
     wrench: tuple = (0.0,) * 6                     # previous cycle's wrench as sent (sent_wrench)
     wrench_limited: bool = False                   # allocation scaled that cycle's demand
@@ -284,6 +289,7 @@ class FaultMonitor:
         hb = x.gcs_last_heartbeat_wall_s
         c["gcs"] = x.armed and hb is not None and x.wall_time_s - hb > p["FS_GCS_TIMEOUT"]   # ArduSub's rule
         c["sim_link"] = bool(x.sim_link_lost)
+        c["pilot"] = x.armed and bool(x.pilot_lost)
         if p["FS_THR_ACTION"]:
             c["thruster"] = self._thruster_condition(x)
         else:

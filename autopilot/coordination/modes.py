@@ -22,10 +22,12 @@ from typing import Protocol
 from ..guidance.executor import MissionExecutor, NavInput
 from ..guidance.offboard import SetpointStream, TrajectorySetpoint
 from ..guidance.predictor import HorizontalState, ManoeuvringPredictor
+from ..mathutil import wrap_pi
 from ..mission.items import NAV_LOITER_UNLIM, MissionItem
 from ..mission.store import MissionStore
 from ..params import ParamDef
 from .faults import Action
+from .pilot import NEUTRAL, Sticks
 
 # ArduSub custom modes (ArduSub/mode.h).
 STABILIZE = 0
@@ -37,9 +39,10 @@ POSHOLD = 16
 MANUAL = 19
 
 PARAMS = [
-    ParamDef("DH_DEPTH_M", 5.0, 0.0, 300.0, "m", "depth held in depth-hold (ALT_HOLD) mode"),
-    ParamDef("DH_HEADING_DEG", 0.0, -1.0, 360.0, "deg",
-             "heading held in depth-hold and stabilize; -1 holds the heading at mode entry"),
+    ParamDef("DH_DEPTH_M", -1.0, -1.0, 300.0, "m",
+             "depth-hold (ALT_HOLD) target at entry and whenever set; -1 holds the depth at entry (ArduSub)"),
+    ParamDef("DH_HEADING_DEG", -1.0, -1.0, 360.0, "deg",
+             "heading held in depth-hold and stabilize, at entry and whenever set; -1 holds the heading at entry"),
     ParamDef("DH_SPEED_M_S", 0.0, 0.0, 5.0, "m/s",
              "surge speed held in depth-hold (0 = none; seed 001 7.2 runs its heading tests at 1 knot)"),
     ParamDef("SURF_DEPTH_M", 0.45, 0.0, 5.0, "m",
@@ -64,6 +67,9 @@ class Setpoints:
     sway_n: float = 0.0
     cross_track_m: float = 0.0                      # guidance's cross-track error (+ right), for telemetry
     heave_n: float = 0.0                            # used when depth_m is None
+    # The pilot's open-loop demand (surge, sway, heave, yaw) as shares of each axis's thrust, added on
+    # the axes no loop closes (MANUAL all four; the holding modes those they do not hold).
+    pilot_share: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     heading_ahead: tuple[float, float] | None = None  # (yaw_rad, yaw_rate_rad_s) predicted one thrust delay ahead
     # A moving station-keeping target (GUIDED trajectories): its velocity now (the damping's reference),
     # the velocity and acceleration the force feed-forward is for, and the depth rate.
@@ -88,10 +94,14 @@ class ModeContext(Protocol):
 
     def position_ok(self) -> bool: ...
 
+    @property
+    def sticks(self) -> Sticks: ...                            # the pilot's input this cycle (neutral if none)
+
 
 class Mode(ABC):
     number = -1
     name = "?"
+    piloted = False
     needs_attitude = True
     needs_depth = False
     needs_position = False
@@ -118,43 +128,127 @@ class Mode(ABC):
         return self.executor.target_ne_m() if self.executor is not None else None
 
 
-class ManualMode(Mode):
+class _Piloted(Mode):
+    """A mode the pilot flies: the sticks, and the time since the last cycle (the modes have no clock)."""
+
+    piloted = True                                  # FS_PILOT_INPUT watches the input in these modes
+
+    def enter(self, nav) -> list | None:
+        self._last_s = None if nav is None else nav.time_s
+        return []
+
+    def sticks(self) -> Sticks:
+        return NEUTRAL if self.context is None else self.context.sticks
+
+    def step_s(self, nav) -> float:
+        dt = 0.0 if self._last_s is None else min(max(nav.time_s - self._last_s, 0.0), 0.5)
+        self._last_s = nav.time_s
+        return dt
+
+    def share(self, s: Sticks, x: bool = True, y: bool = True, z: bool = True, r: bool = True) -> tuple:
+        g = self.params["PILOT_GAIN"]
+        return (g * s.x if x else 0.0, g * s.y if y else 0.0, g * s.z if z else 0.0, g * s.r if r else 0.0)
+
+
+class ManualMode(_Piloted):
+    """Sticks straight to the thrusters through the allocation (ArduSub's MANUAL): no loop closed."""
+
     number, name, needs_attitude = MANUAL, "MANUAL", False
 
     def run(self, nav) -> tuple[Setpoints, list]:
-        return Setpoints(), []
+        return Setpoints(pilot_share=self.share(self.sticks())), []
 
 
-class _HeadingHoldMode(Mode):
+class _HeadingHoldMode(_Piloted):
+    """Hold a heading; the yaw stick turns at up to PILOT_YAW_RATE and the heading at release is held.
+    DH_HEADING_DEG >= 0 is the heading at entry and whenever it is set (seed 001's scripted runs)."""
+
     def enter(self, nav) -> list | None:
-        self._entry_heading_rad = nav.yaw_rad
+        super().enter(nav)
+        h = self.params["DH_HEADING_DEG"]
+        self._heading_param = h
+        self._heading_rad = nav.yaw_rad if h < 0 else math.radians(h)
         return []
 
-    def heading_rad(self) -> float:
+    def heading(self, nav, r_stick: float) -> tuple[float, float]:
+        """(heading set-point, yaw-rate feed-forward) for this cycle."""
         h = self.params["DH_HEADING_DEG"]
-        return self._entry_heading_rad if h < 0 else math.radians(h)
+        if h != self._heading_param:
+            self._heading_param = h
+            if h >= 0:
+                self._heading_rad = math.radians(h)
+        if r_stick == 0.0:
+            return self._heading_rad, 0.0
+        # A rate demand: the set-point follows the vehicle and the loop's damping acts on rate - rate_d.
+        self._heading_rad = wrap_pi(nav.yaw_rad)
+        return self._heading_rad, r_stick * math.radians(self.params["PILOT_YAW_RATE"])
+
+    def heading_rad(self) -> float:
+        return self._heading_rad
 
 
 class StabilizeMode(_HeadingHoldMode):
     number, name = STABILIZE, "STABILIZE"
 
     def run(self, nav) -> tuple[Setpoints, list]:
-        return Setpoints(heading_rad=self.heading_rad()), []
+        s = self.sticks()
+        self.step_s(nav)
+        heading, rate = self.heading(nav, s.r)
+        return Setpoints(heading_rad=heading, yaw_rate_ff_rad_s=rate, pilot_share=self.share(s, r=False)), []
 
 
-class DepthHoldMode(_HeadingHoldMode):
+class _DepthHoldMode(_HeadingHoldMode):
+    """Hold a depth; the vertical stick moves it at up to PILOT_SPEED_Z and the depth at release is held."""
+
+    def enter(self, nav) -> list | None:
+        super().enter(nav)
+        self._depth_m = nav.depth_m
+        return []
+
+    def set_depth(self, depth_m: float) -> None:
+        """A new depth to hold (SET_POSITION_TARGET_GLOBAL_INT's altitude in ALT_HOLD, as ArduSub)."""
+        self._depth_m = depth_m
+
+    def depth(self, nav, z_stick: float, dt: float) -> tuple[float, float]:
+        """(depth set-point, its rate) for this cycle."""
+        rate = -z_stick * self.params["PILOT_SPEED_Z"]         # stick up: shallower
+        self._depth_m = min(max(self._depth_m + rate * dt, 0.0), self.params["MIS_MAX_DEPTH"])
+        return self._depth_m, rate
+
+
+class DepthHoldMode(_DepthHoldMode):
     number, name, needs_depth = ALT_HOLD, "ALT_HOLD", True
 
+    def enter(self, nav) -> list | None:
+        super().enter(nav)
+        self._depth_param = d = self.params["DH_DEPTH_M"]
+        if d >= 0:
+            self._depth_m = d
+        return []
+
     def run(self, nav) -> tuple[Setpoints, list]:
+        d = self.params["DH_DEPTH_M"]
+        if d != self._depth_param:
+            self._depth_param = d
+            if d >= 0:
+                self._depth_m = d
+        s = self.sticks()
+        depth, depth_rate = self.depth(nav, s.z, self.step_s(nav))
+        heading, rate = self.heading(nav, s.r)
         speed = self.params["DH_SPEED_M_S"]
-        return Setpoints(depth_m=self.params["DH_DEPTH_M"], heading_rad=self.heading_rad(),
-                         surge_speed_m_s=speed if speed > 0 else None), []
+        return Setpoints(depth_m=depth, depth_rate_m_s=depth_rate, heading_rad=heading, yaw_rate_ff_rad_s=rate,
+                         surge_speed_m_s=speed if speed > 0 and s.x == 0.0 else None,
+                         pilot_share=self.share(s, z=False, r=False)), []
 
 
-class SurfaceMode(_HeadingHoldMode):
+class SurfaceMode(Mode):
     """Rise to the surface under control, then let positive buoyancy hold it there."""
 
     number, name, needs_depth = SURFACE, "SURFACE", True
+
+    def enter(self, nav) -> list | None:
+        self._entry_heading_rad = nav.yaw_rad
+        return []
 
     def run(self, nav) -> tuple[Setpoints, list]:
         if nav.depth_m <= self.params["SURF_DEPTH_M"]:
@@ -192,20 +286,33 @@ def from_guidance(sp) -> Setpoints:
                      surge_speed_m_s=sp.surge_speed_m_s, cross_track_m=sp.cross_track_m)
 
 
-class PosHoldMode(_HeadingHoldMode):
-    """Hold position, depth and heading where the mode was entered (lateral thrusters too)."""
+class PosHoldMode(_DepthHoldMode):
+    """Hold position, depth and heading where the mode was entered (lateral thrusters too); the
+    sticks move the held position (PILOT_SPEED_XY, in the body's axes), depth and heading."""
 
     number, name, needs_depth, needs_position = POSHOLD, "POSHOLD", True, True
 
     def enter(self, nav) -> list | None:
-        self._entry_heading_rad = nav.yaw_rad
+        super().enter(nav)
+        self._heading_rad = nav.yaw_rad            # the hold is where the vehicle is, whatever DH_HEADING_DEG says
         self._at = nav.position_ned_m[:2] if self.context is None or self.context.position_ok() else None
-        self._depth_m = nav.depth_m
         return []
 
     def run(self, nav) -> tuple[Setpoints, list]:
-        # Without a position (a failsafe hold before any origin) it holds depth and heading only.
-        return Setpoints(depth_m=self._depth_m, heading_rad=self._entry_heading_rad, hold_ne_m=self._at), []
+        s = self.sticks()
+        dt = self.step_s(nav)
+        depth, depth_rate = self.depth(nav, s.z, dt)
+        heading, rate = self.heading(nav, s.r)
+        if self._at is None:
+            # Without a position (a failsafe hold before any origin): depth and heading, the sticks open loop.
+            return Setpoints(depth_m=depth, depth_rate_m_s=depth_rate, heading_rad=heading, yaw_rate_ff_rad_s=rate,
+                             pilot_share=self.share(s, z=False, r=False)), []
+        speed = self.params["PILOT_SPEED_XY"]
+        c, sn = math.cos(nav.yaw_rad), math.sin(nav.yaw_rad)
+        vn, ve = speed * (c * s.x - sn * s.y), speed * (sn * s.x + c * s.y)
+        self._at = (self._at[0] + vn * dt, self._at[1] + ve * dt)
+        return Setpoints(depth_m=depth, depth_rate_m_s=depth_rate, heading_rad=heading, yaw_rate_ff_rad_s=rate,
+                         hold_ne_m=self._at, hold_velocity_ne_m_s=(vn, ve)), []
 
 
 class CrabCompensation:

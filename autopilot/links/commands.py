@@ -18,6 +18,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from ..coordination.context import VehicleContext
 from ..coordination.modes import AUTO, GUIDED, ModeManager
+from ..coordination.pilot import from_manual_control, from_rc_override
 from ..guidance.offboard import limits_violation
 from ..mission.protocol import MissionProtocol
 from .gcs import DEFAULT_STREAMS_HZ, STREAM_IDS
@@ -52,9 +53,13 @@ class CommandDispatcher:
         self.shutdown_requested = False
         self.refused = 0                         # GUIDED targets refused (out of range, or not in GUIDED)
         self.setpoints_ignored: Counter = Counter()   # SET_POSITION_TARGET_LOCAL_NED ignored, by reason
+        self.armed_by: int | None = None              # the station whose arm command was accepted: the pilot's
+        self._sender: int | None = None
 
-    def command(self, command: int, p: tuple, frame: int | None) -> int:
-        """Run one MAV_CMD (from COMMAND_LONG or COMMAND_INT); returns the MAV_RESULT for its COMMAND_ACK."""
+    def command(self, command: int, p: tuple, frame: int | None, sender: int | None = None) -> int:
+        """Run one MAV_CMD (from COMMAND_LONG or COMMAND_INT, sent by system ``sender``); returns the
+        MAV_RESULT for its COMMAND_ACK."""
+        self._sender = sender
         handler = self._COMMANDS.get(command)
         if handler is None:
             return mavlink.MAV_RESULT_UNSUPPORTED
@@ -130,13 +135,45 @@ class CommandDispatcher:
         mode.set_target(nav, lat_deg, lon_deg, depth_m)
         return True
 
+    def depth_target(self, depth_m: float) -> bool:
+        """A depth alone (SET_POSITION_TARGET_GLOBAL_INT with x and y ignored): the new depth of the
+        depth-holding modes, as ArduSub takes it in ALT_HOLD."""
+        mode = self.modes.mode
+        if not hasattr(mode, "set_depth") or not 0.0 <= depth_m <= self.params["MIS_MAX_DEPTH"]:
+            self.refused += 1
+            return False
+        mode.set_depth(depth_m)
+        return True
+
+    # -- the pilot ----------------------------------------------------------
+    def pilot_input(self, msg, now_s: float) -> bool:
+        """MANUAL_CONTROL or RC_CHANNELS_OVERRIDE (aimed at us; links/gcs.py checked): the sticks, if
+        they come from the station that armed the vehicle (any station while disarmed)."""
+        pilot = self.vehicle.pilot
+        if self.modes.armed and self.armed_by is not None and msg.get_srcSystem() != self.armed_by:
+            pilot.refuse("sender")
+            return False
+        if msg.get_type() == "MANUAL_CONTROL":
+            sticks = from_manual_control(msg.x, msg.y, msg.z, msg.r, msg.buttons, pilot.counts)
+        else:
+            sticks = from_rc_override([getattr(msg, f"chan{i}_raw") for i in range(1, 9)], pilot.sticks, pilot.counts)
+        pilot.accept(sticks, now_s)
+        return True
+
+    def pilot_refused(self, reason: str) -> None:
+        self.vehicle.pilot.refuse(reason)
+
     # -- the handlers: (self, params 1-7, MAV_FRAME or None) -> MAV_RESULT ---
     def _arm(self, p, frame) -> int:
         if p[0] == 1.0:
+            was_armed = self.modes.armed
             ok, why = self.modes.arm(self.vehicle.nav_ok())
             if not ok:
                 self.telemetry.refusal_text(mavlink.MAV_SEVERITY_CRITICAL, why)
                 return mavlink.MAV_RESULT_DENIED
+            if not was_armed:
+                self.armed_by = self._sender
+                self.vehicle.pilot.rearm()
             return mavlink.MAV_RESULT_ACCEPTED
         if p[0] == 0.0:
             self.modes.disarm()

@@ -73,6 +73,12 @@ class Commands(Protocol):
 
     def guided_target_global(self, lat_deg: float, lon_deg: float, depth_m: float) -> bool: ...
 
+    def depth_target(self, depth_m: float) -> bool: ...
+
+    def pilot_input(self, msg, now_s: float) -> bool: ...
+
+    def pilot_refused(self, reason: str) -> None: ...
+
 
 class GroundStationLink:
     """``snapshot(health)`` is the vehicle's state for telemetry (with the navigation health when
@@ -106,6 +112,8 @@ class GroundStationLink:
             "REQUEST_DATA_STREAM": self._request_data_stream,
             "SET_POSITION_TARGET_LOCAL_NED": self._target_local,
             "SET_POSITION_TARGET_GLOBAL_INT": self._target_global,
+            "MANUAL_CONTROL": self._pilot,
+            "RC_CHANNELS_OVERRIDE": self._pilot,
         }
 
     # -- outgoing ---------------------------------------------------------
@@ -219,14 +227,14 @@ class GroundStationLink:
         if not self._for_us(msg) or not self.allow_reply(now_s, msg):
             return                        # over GCS_REPLY_RATE: dropped unanswered (counted), the GCS retries
         params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7)
-        self.ack(msg.command, self.commands.command(msg.command, params, None), msg)
+        self.ack(msg.command, self.commands.command(msg.command, params, None, sender=msg.get_srcSystem()), msg)
 
     def _command_int(self, msg, now_s: float) -> None:
         if not self._for_us(msg) or not self.allow_reply(now_s, msg):
             return
         # x, y are degrees * 1e7 in global frames (MAV_CMD_DO_REPOSITION and friends).
         params = (msg.param1, msg.param2, msg.param3, msg.param4, msg.x * 1e-7, msg.y * 1e-7, msg.z)
-        self.ack(msg.command, self.commands.command(msg.command, params, msg.frame), msg)
+        self.ack(msg.command, self.commands.command(msg.command, params, msg.frame, sender=msg.get_srcSystem()), msg)
 
     def _set_mode_msg(self, msg, now_s: float) -> None:
         # The legacy SET_MODE message (MAVProxy sends it for "mode NAME" on some versions).
@@ -254,8 +262,25 @@ class GroundStationLink:
             return
         if msg.coordinate_frame not in (mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mavlink.MAV_FRAME_GLOBAL_INT,
                                         mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_FRAME_GLOBAL) or \
-                not math.isfinite(msg.alt) or msg.type_mask & 0b111:
+                not math.isfinite(msg.alt) or msg.type_mask & 0b100:
             self.refused += 1
             return
-        self.commands.guided_target_global(msg.lat_int * 1e-7, msg.lon_int * 1e-7, -msg.alt)
+        if msg.type_mask & 0b011 == 0b011:
+            self.commands.depth_target(-msg.alt)       # altitude only: a depth to hold (ArduSub in ALT_HOLD)
+        elif msg.type_mask & 0b011:
+            self.refused += 1
+        else:
+            self.commands.guided_target_global(msg.lat_int * 1e-7, msg.lon_int * 1e-7, -msg.alt)
+
+    def _pilot(self, msg, now_s: float) -> None:
+        # ArduSub takes pilot input aimed at it only (no broadcast): MANUAL_CONTROL has one target field.
+        if msg.get_type() == "MANUAL_CONTROL":
+            ours = msg.target == self.link.mav.srcSystem
+        else:
+            ours = msg.target_system == self.link.mav.srcSystem and \
+                msg.target_component in (0, self.link.mav.srcComponent)
+        if not ours:
+            self.commands.pilot_refused("target")
+            return
+        self.commands.pilot_input(msg, now_s)
 

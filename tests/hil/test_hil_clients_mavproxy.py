@@ -40,7 +40,7 @@ class MavProxy:
         env = dict(os.environ, HOME=str(home))
         self.proc = subprocess.Popen(
             [MAVPROXY, f"--master=udpin:127.0.0.1:{port}", "--no-state",
-             "--default-modules=param,wp,mode,arm,ftp,misc,cmdlong"],
+             "--default-modules=param,wp,mode,arm,ftp,misc,cmdlong,rc"],
             cwd=home, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
             text=True, bufsize=1)
         self._reader = threading.Thread(target=self._read, daemon=True)
@@ -167,5 +167,31 @@ def test_mode_by_name_arm_and_fly_the_file(session):
     rig.gcs.wait(lambda: len(reached) >= 2 or rig.sim_time_s() > t_auto + 240, 180, "both waypoints reached")
     # The file's seq 0 is home: never flown; the first item flown is the file's first waypoint.
     assert reached[:2] == [1, 2], (reached, rig.gcs.statustexts[-4:])
+    mp.send("disarm")
+    mp.expect(r"COMPONENT_ARM_DISARM: ACCEPTED", 20)
+
+
+def test_mavproxys_rc_command_flies_alt_hold(session):
+    # MAVProxy's `rc CHANNEL PWM` sends RC_CHANNELS_OVERRIDE (and repeats it): ArduSub's channel 3 is
+    # the vertical stick, 1100 us full down. MAVProxy arms, so its sticks are the pilot's.
+    mp, rig = session["mp"], session["rig"]
+    # The lockstep pair runs many times faster than MAVProxy's wall clock: a slow stick keeps the
+    # depth the target runs ahead while MAVProxy's next command is on its way small.
+    assert session["client"].param_set("PILOT_SPEED_Z", 0.1) == pytest.approx(0.1)
+    mp.send("mode ALT_HOLD")
+    mp.expect(r"DO_SET_MODE: ACCEPTED")
+    mp.send("arm throttle")
+    mp.expect(r"COMPONENT_ARM_DISARM: ACCEPTED")
+    rig.gcs.wait(lambda: rig.gcs.get("HEARTBEAT").base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED, 5, "armed")
+    t0, depth0 = rig.truth[-1][:2]
+    mp.send("rc 3 1100")
+    rig.gcs.wait(lambda: rig.truth[-1][1] > depth0 + 0.5, 60, "a dive on MAVProxy's throttle channel")
+    mp.send("rc 3 1500")
+    t1 = rig.sim_time_s()
+    rig.run_until(t1 + 60.0, wall_timeout_s=60)
+    held = [d for t, d, _ in rig.truth if t >= t1 + 45.0]
+    assert held and max(held) - min(held) < 0.3, (min(held), max(held))     # released: the new depth is held
+    mp.send("rc all 0")
+    session["client"].param_set("PILOT_SPEED_Z", 0.5)
     mp.send("disarm")
     mp.expect(r"COMPONENT_ARM_DISARM: ACCEPTED", 20)
