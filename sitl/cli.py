@@ -9,6 +9,7 @@ import math
 import signal
 import sys
 
+from .bathymetry import BathymetryError, load_grid
 from .disturbance import seed003_wrench
 from .dynamics import Plant, initial_state
 from .environment import Environment
@@ -100,7 +101,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--current-turb", type=parse_vector, default=None, metavar="H_STD,V_STD,TAU",
                    help="turbulence: Gauss-Markov velocity per axis, std horizontal and vertical (m/s), "
                         "correlation time (s); e.g. 0.05,0.025,5 (docs/PLANT.md)")
-    p.add_argument("--seafloor", type=float, default=None, help="seafloor depth (m), default 60")
+    p.add_argument("--seafloor", type=float, default=None,
+                   help="seafloor mean depth (m), default 60 (sloped and rippled about it: SIM_FLOOR_*)")
+    p.add_argument("--bathymetry", default=None, metavar="FILE",
+                   help="seafloor from a grid file: a depth per node, bilinear (format in sitl/bathymetry.py)")
     p.add_argument("--faults", default=None, metavar="FILE",
                    help="fault schedule: YAML list of {time_s, param, value} with SIM_* parameter names")
     p.add_argument("--disturbance", default=None, metavar="seed003[:SCALE]",
@@ -127,7 +131,20 @@ def main(argv: list[str] | None = None) -> int:
         print("auv-sitl: --truth-rate must be > 0", file=sys.stderr)
         return 2
     env = Environment()
+    if args.bathymetry is not None:
+        if args.seafloor is not None:
+            print("auv-sitl: --bathymetry gives the depths; --seafloor does not apply", file=sys.stderr)
+            return 2
+        try:
+            env.bottom = load_grid(args.bathymetry)
+        except BathymetryError as exc:
+            print(f"auv-sitl: {exc}", file=sys.stderr)
+            return 2
+        env.seafloor_depth_m = env.bottom.mean_m
     if args.seafloor is not None:
+        if not 0.5 <= args.seafloor <= 12000.0:            # SIM_FLOOR_M's range
+            print("auv-sitl: --seafloor must be in [0.5, 12000] m", file=sys.stderr)
+            return 2
         env.seafloor_depth_m = args.seafloor
     current = CurrentSettings(base_ned_m_s=args.current)
     if args.current_step:

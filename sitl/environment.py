@@ -10,13 +10,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .bathymetry import GridBottom, SlopedBottom
+
 
 @dataclass
 class Environment:
     water_density_kg_m3: float = 1025.0        # sea water at ~10 degC, 35 PSU (UNESCO EOS-80 ~1025-1027)
     gravity_m_s2: float = 9.80665              # standard gravity
     surface_pressure_pa: float = 101325.0      # standard atmosphere
-    seafloor_depth_m: float = 60.0             # flat bottom, metres below the surface
+    seafloor_depth_m: float = 60.0             # the bottom's mean depth, metres below the surface
+    # Its relief about that mean (sitl/bathymetry.py): sloped and rippled unless a grid is loaded.
+    bottom: SlopedBottom | GridBottom = field(default_factory=SlopedBottom)
     water_temperature_c: float = 4.0
     # Earth magnetic field in NED, gauss (a mid-latitude field; declination 0).
     magnetic_field_ned_gauss: np.ndarray = field(default_factory=lambda: np.array([0.20, 0.0, 0.45]))
@@ -25,6 +29,10 @@ class Environment:
     # Geodetic origin of the local NED frame (Trondheimsfjord).
     origin_lat_deg: float = 63.44
     origin_lon_deg: float = 10.40
+
+    def bottom_depth_m(self, north_m: float, east_m: float) -> float:
+        """Depth of the seabed under a point of the local NED frame."""
+        return self.seafloor_depth_m + self.bottom.relief_m(north_m, east_m)
 
     def pressure_pa(self, depth_m: float) -> float:
         """Absolute pressure at a depth (hydrostatic, constant density); above the surface, the air's."""

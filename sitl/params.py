@@ -100,7 +100,13 @@ PARAMS: list[SimParamDef] = [
     SimParamDef("SIM_CUR_TB_H", 0.0, 0.0, 2.0, "m/s", "turbulence std, north and east each (0 = off)"),
     SimParamDef("SIM_CUR_TB_V", 0.0, 0.0, 1.0, "m/s", "turbulence std, down (0 = off)"),
     SimParamDef("SIM_CUR_TB_TAU", 5.0, 0.1, 600.0, "s", "turbulence correlation time"),
-    SimParamDef("SIM_FLOOR_M", 60.0, 0.5, 12000.0, "m", "seafloor depth"),
+    SimParamDef("SIM_FLOOR_M", 60.0, 0.5, 12000.0, "m", "seafloor mean depth (a grid's mean when one is loaded)"),
+    # The default bottom's shape (sitl/bathymetry.py SlopedBottom); with a --bathymetry grid they do nothing.
+    SimParamDef("SIM_FLOOR_SLP", 1.0, 0.0, 100.0, "%", "seafloor slope (down toward SIM_FLOOR_SDIR)"),
+    SimParamDef("SIM_FLOOR_SDIR", 45.0, 0.0, 360.0, "deg", "direction the seafloor slopes down toward"),
+    SimParamDef("SIM_FLOOR_RIP_A", 0.5, 0.0, 50.0, "m", "seafloor ripple amplitude"),
+    SimParamDef("SIM_FLOOR_RIP_L", 40.0, 1.0, 10000.0, "m", "seafloor ripple wavelength"),
+    SimParamDef("SIM_FLOOR_RDIR", 0.0, 0.0, 360.0, "deg", "direction the seafloor ripples vary along"),
     # seed 001 section 7.2's "pull rope" disturbance: an external yaw moment on the body.
     SimParamDef("SIM_EXT_MZ_NM", 0.0, -1000.0, 1000.0, "N m", "external yaw moment on the body (e.g. a pull rope)"),
 ]

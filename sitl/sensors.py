@@ -12,7 +12,9 @@ repeated), a bias step added to each axis, and a noise scale.
 Units are those of the MAVLink messages that carry them (docs/PLANT.md):
 accelerometer m/s^2 (specific force, body FRD), gyro rad/s (body FRD),
 magnetometer gauss (body FRD), pressure hPa, DVL m/s (body FRD, over the
-bottom) and altitude m, GPS position error m (NED).
+bottom) and altitude m, GPS position error m (NED). The DVL is four beams over
+the environment's seabed (sitl/dvl.py): its channel adds bias, latency and the
+faults; the beams give the noise, the lock and the altitude.
 
 Parameters come from the vehicle YAML's ``sensors`` section; every figure
 there names its datasheet (or says that it is assumed).
@@ -25,11 +27,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .dvl import JanusDvl
 from .environment import Environment
 from .noise import NormalStream
 
 # The order of the spawned noise streams; never reorder (it would change every run's noise).
 STREAMS = ("accel", "gyro", "compass", "pressure", "dvl", "gps", "sea")
+_NO_PING = (False, math.nan, 0, math.nan, False)
 
 
 class SensorConfigError(ValueError):
@@ -146,7 +150,9 @@ class SensorFrame:
     dvl_new: bool = False
     dvl_bottom_lock: bool = False
     dvl_variance_m2_s2: float = float("nan")
-    altitude_m: float = float("nan")
+    dvl_beams_locked: int = 0
+    altitude_m: float = float("nan")            # mean vertical range of the locked beams; nan if none
+    dvl_too_close: bool = False                 # no lock because the bottom is nearer than the minimum
     gps_new: bool = False
     gps_fix: bool = False
     gps_error_ned_m: list | None = None
@@ -204,11 +210,17 @@ class SensorSuite:
                                 seeds["pressure"], bias=_get(p, "bias_hpa", 0.0),
                                 quant=_get(p, "quant_hpa", 0.0), latency_s=float(_get(p, "latency_s", 0.0)))
         d = config.get("dvl", {}) or {}
-        self.dvl = Channel("dvl", 3, float(_get(d, "rate_hz", 10.0)), _get(d, "noise_m_s", 0.0), seeds["dvl"],
+        # The channel carries bias, latency, quantisation and the faults; the beams the noise (sitl/dvl.py).
+        self.dvl = Channel("dvl", 3, float(_get(d, "rate_hz", 10.0)), 0.0, seeds["dvl"],
                            bias=_get(d, "bias_m_s", 0.0), turn_on_bias_sigma=_get(d, "turn_on_bias_sigma_m_s", 0.0),
                            quant=_get(d, "quant_m_s", 0.0), latency_s=float(_get(d, "latency_s", 0.0)))
         self.dvl_min_altitude_m = float(_get(d, "min_altitude_m", 0.3))
         self.dvl_max_altitude_m = float(_get(d, "max_altitude_m", 80.0))
+        self.dvl_beams = JanusDvl(float(_get(d, "beam_angle_deg", 30.0)),
+                                  tuple(_get(d, "beam_azimuths_deg", (45.0, 135.0, 225.0, 315.0))),
+                                  self.dvl_min_altitude_m, self.dvl_max_altitude_m,
+                                  float(_get(d, "max_incidence_deg", 60.0)), float(_get(d, "noise_m_s", 0.0)),
+                                  float(_get(d, "noise_frac", 0.0)), float(_get(d, "range_noise_frac", 0.0)))
         self.dvl_rate_hz = self.dvl.rate_hz
         g = config.get("gps", {}) or {}
         white_h, white_v = float(_get(g, "noise_h_m", 1.5)), float(_get(g, "noise_v_m", 3.0))
@@ -222,7 +234,8 @@ class SensorSuite:
         self.channels = {"accel": self.accel, "gyro": self.gyro, "compass": self.compass,
                          "pressure": self.pressure, "dvl": self.dvl, "gps": self.gps}
         self.temperature_c = self.env.water_temperature_c
-        self._dvl_locked: dict[float, bool] = {}
+        self._dvl_velocity = [0.0, 0.0, 0.0]        # the last ping's solved velocity (the channel's truth)
+        self._dvl_pings: dict[float, tuple] = {}     # delivery time -> (velocity ok, variance, altitude, ...)
 
     # -- the frame -----------------------------------------------------------
     def sample(self, t_s: float, x, nu_dot_fn) -> SensorFrame:
@@ -250,17 +263,14 @@ class SensorSuite:
             r10 = 2 * (qx * qy + qw * qz); r11 = 1 - 2 * (qx * qx + qz * qz); r12 = 2 * (qy * qz - qw * qx)
             return [r00 * mn + r10 * me + r20 * md, r01 * mn + r11 * me + r21 * md, r02 * mn + r12 * me + r22 * md]
 
-        altitude = env.seafloor_depth_m - depth
-        lock = self.dvl_min_altitude_m < altitude <= self.dvl_max_altitude_m
-
         self.accel.offer(t_s, accel_truth)
         self.gyro.offer(t_s, lambda: [p, q, r])
         self.compass.offer(t_s, mag_truth)
         self.pressure.offer(t_s, lambda: [env.pressure_pa(depth) / 100.0])
-        dvl_due = t_s + 1e-9 >= self.dvl.next_sample_s
-        self.dvl.offer(t_s, lambda: [u, v, w])
-        if dvl_due and not self.dvl.dropout:
-            self._dvl_locked[round(t_s + self.dvl.latency_s, 6)] = lock
+        dvl = self.dvl
+        if t_s + 1e-9 >= dvl.next_sample_s and not dvl.dropout:
+            self._dvl_pings[round(t_s + dvl.latency_s, 6)] = self._ping(x)
+        dvl.offer(t_s, lambda: self._dvl_velocity)
         at_surface = depth < self.gps_antenna_depth_m
         self.gps.offer(t_s, lambda: [0.0, 0.0, 0.0])
 
@@ -270,17 +280,17 @@ class SensorSuite:
         f.mag_gauss = self.compass.take(t_s)
         pr = self.pressure.take(t_s)
         f.abs_pressure_hpa = pr[0] if pr is not None else None
-        dv = self.dvl.take(t_s)
+        dv = dvl.take(t_s)
         if dv is not None:
             f.dvl_new = True
-            locked = lock
-            for k in [k for k in self._dvl_locked if k <= t_s + 1e-6]:
-                locked = self._dvl_locked.pop(k)
+            ping = None
+            for k in [k for k in self._dvl_pings if k <= t_s + 1e-6]:
+                ping = self._dvl_pings.pop(k)
+            locked, variance, f.dvl_beams_locked, f.altitude_m, f.dvl_too_close = ping or _NO_PING
             f.dvl_bottom_lock = locked
             nan = float("nan")
             f.dvl_velocity_m_s = dv if locked else [nan, nan, nan]
-            f.dvl_variance_m2_s2 = (self.dvl.noise_scale * self.dvl.noise_std[0]) ** 2 if locked else nan
-            f.altitude_m = altitude
+            f.dvl_variance_m2_s2 = variance
         gp = self.gps.take(t_s)
         if gp is not None:
             f.gps_new = True
@@ -289,3 +299,22 @@ class SensorSuite:
             f.gps_h_std_m = self.gps_h_std_m * self.gps.noise_scale
             f.gps_v_std_m = self.gps_v_std_m * self.gps.noise_scale
         return f
+
+    def _ping(self, x) -> tuple:
+        """One DVL ping at the true state x: the beams over the bottom, their noise drawn now. Sets the
+        velocity the channel will take; returns (velocity ok, variance, beams locked, altitude, too close)."""
+        qw, qx, qy, qz = x[3], x[4], x[5], x[6]
+        r_nb = ((1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)),
+                (2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)),
+                (2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)))
+        beams = self.dvl_beams
+        ping = beams.ping(self.env, (x[0], x[1], x[2]), r_nb)
+        noise = self.dvl.noise
+        scale = self.dvl.noise_scale
+        v_body = [x[7], x[8], x[9]]
+        solved = beams.solve(ping, v_body, noise.take(beams.n_beams), scale)
+        altitude = beams.noisy_altitude(ping, noise.take(beams.n_beams), scale) if beams.range_noise_frac \
+            else ping.altitude_m
+        self._dvl_velocity = v_body if solved is None else solved[0]
+        too_close = ping.n_locked == 0 and self.env.bottom_depth_m(x[0], x[1]) - x[2] < self.dvl_min_altitude_m
+        return (solved is not None, math.nan if solved is None else solved[1], ping.n_locked, altitude, too_close)

@@ -8,8 +8,9 @@ is counted and the frame is sent again, so a lost datagram costs a timeout,
 never a hang. Real time: frames go out on the wall clock and the latest
 actuator commands received are applied.
 
-Ground truth (HIL_STATE_QUATERNION) goes only to the monitor outputs (tests,
-logs, a GCS), never to the autopilot, so the autopilot cannot use it.
+Ground truth (HIL_STATE_QUATERNION, and the true height above the seabed under
+the vehicle as NAMED_VALUE_FLOAT "SIM_HGT_M") goes only to the monitor outputs
+(tests, logs, a GCS), never to the autopilot, so the autopilot cannot use it.
 
 The monitor socket also serves sitl's SIM_* parameters (sitl.params) with
 the MAVLink parameter protocol: PARAM_REQUEST_LIST, PARAM_REQUEST_READ and
@@ -38,6 +39,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 import simwire
 
+from .bathymetry import SlopedBottom
 from .dynamics import Plant, quat_to_euler, settle
 from .geodesy import Geodesy
 from .params import AXES, SENSOR_PREFIX, FaultEvent, SimParamError, SimParams
@@ -226,7 +228,13 @@ class SimServer:
         v["SIM_CUR_GM_TAU"] = float(c.gm_time_constant_s)
         v["SIM_CUR_TB_H"], v["SIM_CUR_TB_V"] = float(c.turb_h_sigma_m_s), float(c.turb_v_sigma_m_s)
         v["SIM_CUR_TB_TAU"] = float(c.turb_time_constant_s)
-        v["SIM_FLOOR_M"] = float(self.plant.env.seafloor_depth_m)
+        env = self.plant.env
+        v["SIM_FLOOR_M"] = float(env.seafloor_depth_m)
+        if isinstance(env.bottom, SlopedBottom):
+            b = env.bottom
+            v["SIM_FLOOR_SLP"], v["SIM_FLOOR_SDIR"] = 100.0 * b.slope, b.slope_dir_deg
+            v["SIM_FLOOR_RIP_A"], v["SIM_FLOOR_RIP_L"], v["SIM_FLOOR_RDIR"] = (b.ripple_m, b.wavelength_m,
+                                                                              b.ripple_dir_deg)
         for i, a in enumerate(self.thrusters.actuators[:8]):
             v[f"SIM_THR{i + 1}_EFF"] = a.fault_efficiency
 
@@ -269,7 +277,13 @@ class SimServer:
             s.turb_h_sigma_m_s, s.turb_v_sigma_m_s = v["SIM_CUR_TB_H"], v["SIM_CUR_TB_V"]
             s.turb_time_constant_s = v["SIM_CUR_TB_TAU"]
         elif prefix == "FLOOR":
-            self.plant.env.seafloor_depth_m = value
+            env = self.plant.env
+            if fld == "M":
+                env.seafloor_depth_m = value
+            elif isinstance(env.bottom, SlopedBottom):       # the shape's figures; a grid has none
+                v = self.params.values
+                env.bottom = SlopedBottom(v["SIM_FLOOR_SLP"] / 100.0, v["SIM_FLOOR_SDIR"], v["SIM_FLOOR_RIP_A"],
+                                          v["SIM_FLOOR_RIP_L"], v["SIM_FLOOR_RDIR"])
         elif prefix == "EXT":
             self.external_yaw_nm = value
 
@@ -380,12 +394,12 @@ class SimServer:
                 "ODOMETRY", self.time_us, mavlink.MAV_FRAME_LOCAL_FRD, mavlink.MAV_FRAME_BODY_FRD,
                 nan, nan, nan, [nan] * 4, v[0], v[1], v[2], nan, nan, nan,
                 [nan] * 21, vel_cov, 0, mavlink.MAV_ESTIMATOR_TYPE_UNKNOWN,
-                100 if f.dvl_bottom_lock else 0))
-            # No lock: beyond the range the altitude is unknown (UINT16_MAX, MAVLink's "unknown");
-            # closer than the minimum, the vehicle is at most min_distance off the bottom.
-            if f.dvl_bottom_lock:
+                25 * f.dvl_beams_locked if f.dvl_bottom_lock else 0))     # quality: 25 per locked beam
+            # The mean vertical range of the locked beams; none locked: beyond the range the altitude is
+            # unknown (UINT16_MAX, MAVLink's "unknown"); closer than the minimum, at most min_distance.
+            if math.isfinite(f.altitude_m):
                 alt_cm = int(min(max(f.altitude_m, 0.0) * 100, 65534))
-            elif f.altitude_m < self.sensors.dvl_min_altitude_m:
+            elif f.dvl_too_close:
                 alt_cm = int(self.sensors.dvl_min_altitude_m * 100)
             else:
                 alt_cm = 65535
@@ -456,6 +470,8 @@ class SimServer:
             "HIL_STATE_QUATERNION", self.time_us, [float(c) for c in q], w[0], w[1], w[2],
             int(lat * 1e7), int(lon * 1e7), int(-self.x[2] * 1000),
             i16(v_ned[0] * 100), i16(v_ned[1] * 100), i16(v_ned[2] * 100), 0, 0, 0, 0, 0))
+        height_m = self.plant.env.bottom_depth_m(self.x[0], self.x[1]) - self.x[2]
+        self.monitor.send(self.monitor.mav.named_value_float_encode(self.time_us // 1000, b"SIM_HGT_M", height_m))
 
     def _heartbeat(self, now_wall: float) -> None:
         if now_wall - self._last_heartbeat_wall >= 1.0:
