@@ -12,8 +12,9 @@ locks when
   ``max_incidence_deg``: on a steep slope the beams looking down it graze and lose lock.
 
 Each locked beam measures the velocity along itself, d_i . v + noise, with a standard deviation
-``floor + frac |v|`` (the floor set so that four beams give ``noise_m_s`` on each horizontal axis at
-rest: sigma_beam = noise_m_s sqrt(2) sin(beam)). The velocity is the least-squares solution over
+sigma_beam = sqrt(2) sin(beam) (noise_m_s + noise_frac |v|): the floor plus a fraction of the speed,
+scaled so that four beams give ``noise_m_s + noise_frac |v|`` on each horizontal axis (the figure a
+datasheet quotes; the vertical axis comes out tighter, sigma_beam / (2 cos(beam))). The velocity is the least-squares solution over
 the locked beams (three suffice: three independent directions); its horizontal variance is
 sigma_beam^2 [(D^T D)^-1]_xx. The altitude reported is the mean vertical range of the locked beams.
 """
@@ -63,8 +64,9 @@ class JanusDvl:
         self.cos_beam = math.cos(th)
         self.min_altitude_m, self.max_altitude_m = float(min_altitude_m), float(max_altitude_m)
         self.cos_max_incidence = math.cos(math.radians(max_incidence_deg))
-        self.beam_floor_m_s = noise_m_s * math.sqrt(2.0) * math.sin(th)
-        self.noise_frac, self.range_noise_frac = float(noise_frac), float(range_noise_frac)
+        self._beam_gain = math.sqrt(2.0) * math.sin(th)      # velocity sd -> beam sd with four beams
+        self.noise_m_s, self.noise_frac, self.range_noise_frac = float(noise_m_s), float(noise_frac), \
+            float(range_noise_frac)
 
     @property
     def n_beams(self) -> int:
@@ -93,7 +95,7 @@ class JanusDvl:
 
     # -- measurement --------------------------------------------------------
     def beam_sigma(self, speed_m_s: float, scale: float = 1.0) -> float:
-        return scale * (self.beam_floor_m_s + self.noise_frac * speed_m_s)
+        return scale * self._beam_gain * (self.noise_m_s + self.noise_frac * speed_m_s)
 
     def solve(self, ping: Ping, v_body, noise: list[float], scale: float = 1.0):
         """(velocity, horizontal variance) from the locked beams' noisy along-beam velocities;

@@ -209,10 +209,17 @@ sensors:
   # datasheet; VideoRay's integration notes: "limited to about 75 m"),
   # long-term accuracy +/-0.1 % +/-0.1 cm/s (datasheet) as a turn-on bias of
   # 0.001 m/s; single-ping noise 0.005 m/s, 4 Hz and 50 ms latency assumed
-  # (the datasheet's precision depends on speed and ping setup).
+  # (the datasheet's precision depends on speed and ping setup). Four Janus
+  # beams at 30 deg (the DVL1000's geometry); the noise grows by 0.2 % of the
+  # speed and each beam's range has 0.2 % noise (both assumed); a beam meeting
+  # the bottom at more than 60 deg incidence loses lock (assumed).
   dvl:
     rate_hz: 4
     noise_m_s: 0.005
+    noise_frac: 0.002
+    range_noise_frac: 0.002
+    beam_angle_deg: 30
+    max_incidence_deg: 60
     turn_on_bias_sigma_m_s: 0.001
     min_altitude_m: 0.3
     max_altitude_m: 75.0
