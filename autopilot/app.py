@@ -46,6 +46,7 @@ from .guidance import offboard
 from .guidance.executor import CurrentChanged, ItemReached, MissionFinished
 from .guidance.offboard import StreamLost, StreamResumed
 from .guidance.predictor import ManoeuvringPredictor
+from .guidance.terrain import RangeLost, RangeRestored
 from .links import intake as intake_module
 from .links import telemetry
 from .links.commands import CommandDispatcher
@@ -186,8 +187,11 @@ class Autopilot:
             nav.update_gps(ib.gps_lat_deg, ib.gps_lon_deg, ib.gps_h_std_m)   # the first surface fix sets the origin
             if not had_origin and nav.origin is not None:
                 self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, "Origin set from GPS")
+        new_range = ib.new_range
         ib.clear_new()
-        self.vehicle.state = nav.state if nav.initialised else None
+        self.vehicle.state = state = nav.state if nav.initialised else None
+        if new_range and state is not None:       # the bottom's depth: the range from the depth it was taken at
+            self.vehicle.bottom.update(ib.time_s, ib.altitude_m, state.depth_m, ib.altitude_max_m)
 
     def nav_health(self, now_s: float | None = None):
         """The navigation health, at most HEALTH_PERIOD_S old (it is too costly for every cycle)."""
@@ -207,9 +211,9 @@ class Autopilot:
                 self.gcs.send(self._mission_current())
             elif isinstance(event, MissionFinished):
                 self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, "Mission complete")
-            elif isinstance(event, StreamLost):
+            elif isinstance(event, (StreamLost, RangeLost)):
                 self.gcs.statustext(mavlink.MAV_SEVERITY_WARNING, event.text)
-            elif isinstance(event, StreamResumed):
+            elif isinstance(event, (StreamResumed, RangeRestored)):
                 self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, event.text)
         self._diagnose(now_s)
         for text in self.modes.take_texts():

@@ -7,11 +7,12 @@ snapshot read, so none of them needs the ``Autopilot`` object. The navigation ta
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..guidance.predictor import ManoeuvringPredictor
 from ..mission.store import MissionStore
 from ..navigation import Navigator, NavState
+from ..navigation.rangefinder import BottomRange, RangeReading
 
 
 @dataclass
@@ -20,6 +21,10 @@ class VehicleContext:
     mission_store: MissionStore
     predictor: ManoeuvringPredictor | None = None
     state: NavState | None = None           # this cycle's navigation solution (None until initialised)
+    bottom: BottomRange = field(default_factory=BottomRange)     # the DVL's range to the bottom
+
+    def bottom_range(self) -> RangeReading | None:
+        return self.bottom.reading
 
     def nav_ok(self) -> bool:
         return self.state is not None and self.nav.good_to_control

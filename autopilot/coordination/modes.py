@@ -22,6 +22,7 @@ from typing import Protocol
 from ..guidance.executor import MissionExecutor, NavInput
 from ..guidance.offboard import SetpointStream, TrajectorySetpoint
 from ..guidance.predictor import HorizontalState, ManoeuvringPredictor
+from ..guidance.terrain import HeightHold
 from ..mission.items import NAV_LOITER_UNLIM, MissionItem
 from ..mission.store import MissionStore
 from ..params import ParamDef
@@ -35,6 +36,7 @@ GUIDED = 4
 SURFACE = 9
 POSHOLD = 16
 MANUAL = 19
+SURFTRAK = 21
 
 PARAMS = [
     ParamDef("DH_DEPTH_M", 5.0, 0.0, 300.0, "m", "depth held in depth-hold (ALT_HOLD) mode"),
@@ -87,6 +89,8 @@ class ModeContext(Protocol):
     def to_geo(self, north_m: float, east_m: float) -> tuple[float, float]: ...
 
     def position_ok(self) -> bool: ...
+
+    def bottom_range(self): ...                                # the newest RangeReading, or None
 
 
 class Mode(ABC):
@@ -149,6 +153,43 @@ class DepthHoldMode(_HeadingHoldMode):
         speed = self.params["DH_SPEED_M_S"]
         return Setpoints(depth_m=self.params["DH_DEPTH_M"], heading_rad=self.heading_rad(),
                          surge_speed_m_s=speed if speed > 0 else None), []
+
+
+class SurftrakMode(_HeadingHoldMode):
+    """ALT_HOLD over the bottom (ArduSub's SURFTRAK): hold a height above the seabed from the DVL's range
+    (guidance/terrain.py), SURFTRAK_HGT_M or, when 0, the height at entry; heading and speed as ALT_HOLD.
+    Without a range it holds the depth it has (and says so); the height comes when the range does."""
+
+    number, name, needs_depth = SURFTRAK, "SURFTRAK", True
+
+    def __init__(self, params, context: ModeContext | None):
+        super().__init__(params, context)
+        self.height = HeightHold(params)
+
+    def enter(self, nav) -> list | None:
+        super().enter(nav)
+        self.height.reset()
+        reading = self.context.bottom_range() if self.context is not None else None
+        self._entry_height_m = reading.height_m if self.height.valid(nav.time_s, reading) else None
+        return []
+
+    def target_height_m(self, reading) -> float | None:
+        h = self.params["SURFTRAK_HGT_M"]
+        if h > 0:
+            return h
+        if self._entry_height_m is None and reading is not None:
+            self._entry_height_m = reading.height_m          # the first range after entry
+        return self._entry_height_m
+
+    def run(self, nav) -> tuple[Setpoints, list]:
+        reading = self.context.bottom_range() if self.context is not None else None
+        valid = self.height.valid(nav.time_s, reading)
+        target = self.target_height_m(reading if valid else None)
+        sp, events = self.height.update(nav.time_s, nav.depth_m, reading if target is not None else None,
+                                        target if target is not None else 0.0)
+        speed = self.params["DH_SPEED_M_S"]
+        return Setpoints(depth_m=sp.depth_m, depth_rate_m_s=sp.depth_rate_m_s, heading_rad=self.heading_rad(),
+                         surge_speed_m_s=speed if speed > 0 else None), events
 
 
 class SurfaceMode(_HeadingHoldMode):
@@ -364,7 +405,8 @@ class GuidedMode(Mode):
         return self.stream.target_ne_m() or self.executor.target_ne_m()
 
 
-MODE_CLASSES = (ManualMode, StabilizeMode, DepthHoldMode, SurfaceMode, PosHoldMode, AutoMode, GuidedMode)
+MODE_CLASSES = (ManualMode, StabilizeMode, DepthHoldMode, SurfaceMode, PosHoldMode, AutoMode, GuidedMode,
+                SurftrakMode)
 
 
 class ModeManager:

@@ -40,7 +40,8 @@ class SensorInbox:
     dvl_velocity_m_s: tuple = (math.nan, math.nan, math.nan)
     dvl_variance_m2_s2: float = math.nan
     dvl_bottom_lock: bool = False
-    altitude_m: float = math.nan
+    altitude_m: float = math.nan                # range to the bottom (DISTANCE_SENSOR, down); nan: unknown
+    altitude_max_m: float = math.inf
     gps_lat_deg: float = math.nan
     gps_lon_deg: float = math.nan
     gps_fix: bool = False
@@ -50,6 +51,7 @@ class SensorInbox:
     new_pressure: bool = False
     new_dvl: bool = False
     new_gps: bool = False
+    new_range: bool = False
     frames: int = 0
     counts: dict = field(default_factory=dict)
 
@@ -79,8 +81,11 @@ class SensorInbox:
             self.dvl_variance_m2_s2 = msg.velocity_covariance[0]
             self.dvl_bottom_lock = msg.quality > 0 and math.isfinite(msg.vx)
             self.new_dvl = True
-        elif kind == "DISTANCE_SENSOR":
-            self.altitude_m = msg.current_distance / 100.0
+        elif kind == "DISTANCE_SENSOR" and msg.orientation == mavlink.MAV_SENSOR_ROTATION_PITCH_270:
+            # UINT16_MAX: unknown (no bottom in range)
+            self.altitude_m = msg.current_distance / 100.0 if msg.current_distance != 65535 else math.nan
+            self.altitude_max_m = msg.max_distance / 100.0
+            self.new_range = True
         elif kind == "HIL_GPS":
             self.gps_fix = msg.fix_type >= 3
             self.gps_lat_deg = msg.lat * 1e-7
@@ -90,7 +95,7 @@ class SensorInbox:
         return False
 
     def clear_new(self) -> None:
-        self.new_imu = self.new_mag = self.new_pressure = self.new_dvl = self.new_gps = False
+        self.new_imu = self.new_mag = self.new_pressure = self.new_dvl = self.new_gps = self.new_range = False
 
 
 class Frame(enum.Enum):

@@ -1,0 +1,118 @@
+"""Height above the seabed: the depth set-point that holds a height over the bottom the range sees.
+
+The DVL's range (DISTANCE_SENSOR, orientation down; navigation/rangefinder.py) plus the depth it
+was taken at gives the bottom's depth under the vehicle. An alpha-beta tracker on those samples
+(a constant-rate bottom between pings, as the vehicle moves over a slope) gives the bottom and
+its rate now; the depth set-point is bottom - height, moving at the bottom's rate (the depth
+loop's damping reference, so a sloping bottom is followed without lag from the damping).
+
+Safety, in this order:
+- the height asked for is never below SURFTRAK_MIN_M, and the set-point is never deeper than
+  the newest raw bottom sample minus SURFTRAK_MIN_M (the tracker may lag a rising bottom);
+- a range older than SURFTRAK_TMO_S is lost: the set-point becomes the depth the vehicle is at
+  then, held (never a dive on a stale range), and the mode says so; when the range comes
+  back the tracker starts afresh from it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from autopilot.params import ParamDef
+
+PARAMS = [
+    ParamDef("SURFTRAK_HGT_M", 0.0, 0.0, 100.0, "m",
+             "height above the bottom SURFTRAK holds (0: the height at entry, as ArduSub)"),
+    ParamDef("SURFTRAK_MIN_M", 1.0, 0.3, 50.0, "m",
+             "never commanded closer to the bottom than this (height hold, terrain-frame items)"),
+    ParamDef("SURFTRAK_TMO_S", 1.0, 0.1, 10.0, "s",
+             "range older than this is lost: the depth at that moment is held"),
+]
+
+# alpha-beta gains per range sample (about 4 Hz from the DVL): the bottom follows a new level
+# within a few pings and its rate within a few seconds; the rate smooths the range noise.
+_ALPHA = 0.5
+_BETA = 0.08
+
+
+@dataclass(frozen=True)
+class RangeLost:
+    depth_m: float
+
+    @property
+    def text(self) -> str:
+        return f"Range lost: holding depth {self.depth_m:.1f} m"
+
+
+@dataclass(frozen=True)
+class RangeRestored:
+    height_m: float
+
+    @property
+    def text(self) -> str:
+        return f"Range restored: {self.height_m:.1f} m above the bottom"
+
+
+@dataclass(frozen=True)
+class HeightSetpoint:
+    depth_m: float
+    depth_rate_m_s: float
+    tracking: bool                  # False: range lost, depth held
+
+
+class HeightHold:
+    """``update(time_s, depth_m, reading, height_m) -> (HeightSetpoint, events)``; reading is the
+    newest RangeReading (or None) from navigation."""
+
+    def __init__(self, params):
+        self.params = params
+        self.reset()
+
+    def reset(self) -> None:
+        self._sample_s: float | None = None      # the range sample the tracker last took
+        self._bottom_m = math.nan
+        self._rate_m_s = 0.0
+        self._raw_bottom_m = math.nan
+        self._held_depth_m: float | None = None  # set while the range is lost
+        self._tracking: bool | None = None       # None until the first update
+
+    def valid(self, time_s: float, reading) -> bool:
+        return (reading is not None and math.isfinite(reading.height_m)
+                and 0.0 <= time_s - reading.time_s <= self.params["SURFTRAK_TMO_S"])
+
+    def update(self, time_s: float, depth_m: float, reading, height_m: float) -> tuple[HeightSetpoint, list]:
+        events = []
+        if not self.valid(time_s, reading):
+            if self._held_depth_m is None:
+                self._held_depth_m = depth_m
+            if self._tracking is not False:
+                events.append(RangeLost(self._held_depth_m))
+            self._tracking = False
+            self._sample_s = None                 # a range coming back starts the tracker afresh
+            return HeightSetpoint(self._held_depth_m, 0.0, False), events
+        if self._tracking is False:
+            events.append(RangeRestored(reading.height_m))
+        self._tracking = True
+        self._held_depth_m = None
+        self._take(reading)
+        min_m = self.params["SURFTRAK_MIN_M"]
+        target_m = max(height_m, min_m)
+        bottom_now = self._bottom_m + self._rate_m_s * (time_s - self._sample_s)
+        depth_sp = min(bottom_now - target_m, self._raw_bottom_m - min_m)
+        return HeightSetpoint(max(depth_sp, 0.0), self._rate_m_s, True), events
+
+    def _take(self, reading) -> None:
+        if reading.time_s == self._sample_s:
+            return
+        z = reading.bottom_depth_m
+        self._raw_bottom_m = z
+        if self._sample_s is None:
+            self._bottom_m, self._rate_m_s = z, 0.0
+        else:
+            dt = reading.time_s - self._sample_s
+            predicted = self._bottom_m + self._rate_m_s * dt
+            residual = z - predicted
+            self._bottom_m = predicted + _ALPHA * residual
+            self._rate_m_s += _BETA * residual / max(dt, 1e-3)
+        self._sample_s = reading.time_s
