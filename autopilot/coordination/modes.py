@@ -320,10 +320,12 @@ class AutoMode(Mode):
         super().__init__(params, context)
         self.executor = MissionExecutor(context.to_ned, params)
         self.crab = CrabCompensation(params)
+        self.height = HeightHold(params)             # terrain-frame items: a height above the bottom
         self._loaded_version = -1
 
     def enter(self, nav) -> list | None:
         self.crab.reset()
+        self.height.reset()
         store = self.context.mission_store
         if store.count <= store.first_seq:
             return None                                  # nothing to fly
@@ -343,8 +345,17 @@ class AutoMode(Mode):
             ahead = predictor.predict(nav.time_s, horizontal_state(nav), self.crab.current_ne_m_s)
         else:
             self.crab.observe(nav)
-        sp, events = self.executor.update(nav_input(nav, ahead, predictor.delay_s if ahead else 0.0))
+        reading = self.context.bottom_range()
+        height = reading.height_m if self.height.valid(nav.time_s, reading) else None
+        sp, events = self.executor.update(replace(nav_input(nav, ahead, predictor.delay_s if ahead else 0.0),
+                                                  height_m=height))
         out = from_guidance(sp)
+        if sp.height_m is not None:                  # a terrain-frame leg: the depth that holds the height
+            hs, said = self.height.update(nav.time_s, nav.depth_m, reading, sp.height_m)
+            out = replace(out, depth_m=hs.depth_m, depth_rate_m_s=hs.depth_rate_m_s)
+            events = [*events, *said]
+        else:
+            self.height.reset()
         if out.hold_ne_m is None:
             out = replace(out, heading_rad=self.crab.heading(out.heading_rad, nav),
                           heading_ahead=None if ahead is None else (ahead.yaw_rad, ahead.r_rad_s))
@@ -405,8 +416,8 @@ class GuidedMode(Mode):
         return self.stream.target_ne_m() or self.executor.target_ne_m()
 
 
-MODE_CLASSES = (ManualMode, StabilizeMode, DepthHoldMode, SurfaceMode, PosHoldMode, AutoMode, GuidedMode,
-                SurftrakMode)
+MODE_CLASSES = (ManualMode, StabilizeMode, DepthHoldMode, SurftrakMode, SurfaceMode, PosHoldMode, AutoMode,
+                GuidedMode)
 
 
 class ModeManager:

@@ -22,6 +22,12 @@ verifies:
 - CONDITION_DELAY: wait param1 seconds before the next item; the vehicle
   keeps doing what it was doing (holding at the last waypoint, usually).
 
+An item in MAV_FRAME_GLOBAL_TERRAIN_ALT asks for a height above the bottom
+(its z) instead of a depth: its leg's set-point carries ``height_m`` (AUTO
+turns it into a depth from the DVL's range, guidance/terrain.py), it counts
+as reached within WPNAV_DEPTH_TOL of that height (horizontally alone while
+the range is lost), and the hold after it keeps the height.
+
 Lat/lon 0/0 on a NAV item means "here" (ArduPilot). Between items, and
 after the mission, the vehicle holds the last target. Everything is pure:
 ``update(nav)`` is a function of its inputs and the executor's state.
@@ -84,6 +90,7 @@ class NavInput:
     # How far ahead of time_s the horizontal fields are predicted (guidance/predictor.py): legs
     # switch on the prediction, and MISSION_ITEM_REACHED waits until the vehicle is there.
     ahead_s: float = 0.0
+    height_m: float | None = None    # above the bottom (the range), None when unknown
 
     @property
     def course_or_yaw_rad(self) -> float:
@@ -102,6 +109,7 @@ class Setpoint:
     hold_ne_m: Vec2 | None = None    # station-keeping target; None: follow heading and speed
     seq: int = -1                    # the current mission item
     cross_track_m: float = 0.0       # where the vehicle is across the leg it follows (+ right)
+    height_m: float | None = None    # a terrain-frame leg: hold this height above the bottom (depth_m unused)
 
 
 @dataclass(frozen=True)
@@ -126,6 +134,7 @@ class _Track:
     target: Vec2
     start_depth_m: float
     target_depth_m: float
+    height_m: float | None = None
 
 
 @dataclass(frozen=True)
@@ -133,6 +142,7 @@ class _Hold:
     at: Vec2
     depth_m: float
     heading_rad: float
+    height_m: float | None = None
 
 
 def _horizontal_arrival(start: Vec2, target: Vec2, radius_m: float, p: Vec2) -> bool:
@@ -290,7 +300,9 @@ class MissionExecutor:
         here = (nav.north_m, nav.east_m)
         cmd = item.command
         if cmd in (NAV_WAYPOINT, NAV_LOITER_TIME, NAV_LOITER_UNLIM):
-            self._begin_track(self._place(item, nav), item.depth_m, nav)
+            height = item.height_m
+            self._begin_track(self._place(item, nav), nav.depth_m if height is not None else item.depth_m, nav,
+                              height)
         elif cmd == NAV_RETURN_TO_LAUNCH:
             rtl_depth = self._p("WPNAV_RTL_DEPTH")
             self._last_target = None             # straight home from here
@@ -301,7 +313,7 @@ class MissionExecutor:
         elif cmd == NAV_DELAY:
             self._phase = "hold"
             self._until_s = nav.time_s + item.param1
-            self._behaviour = _Hold(here, self._current_depth_target(nav), nav.yaw_rad)
+            self._behaviour = _Hold(here, self._current_depth_target(nav), nav.yaw_rad, self._height_target())
         elif cmd == DO_CHANGE_SPEED:
             if item.param2 >= 0.0:
                 self._speed_m_s = item.param2
@@ -316,7 +328,7 @@ class MissionExecutor:
             beh = self._behaviour
             if isinstance(beh, _Track) and beh.target == self._last_target:
                 # The last waypoint is behind us: wait over it rather than run on along its line.
-                self._behaviour = _Hold(beh.target, beh.target_depth_m, wrap_pi(nav.yaw_rad))
+                self._behaviour = _Hold(beh.target, beh.target_depth_m, wrap_pi(nav.yaw_rad), beh.height_m)
 
     def _verify(self, item: MissionItem, nav: NavInput) -> bool:
         cmd = item.command
@@ -330,7 +342,8 @@ class MissionExecutor:
                 return False
             beh = self._behaviour
             self._last_target = beh.target
-            self._last_depth_m = beh.target_depth_m
+            # after a height leg the next depth profile starts where the vehicle is
+            self._last_depth_m = beh.target_depth_m if beh.height_m is None else nav.depth_m
             if cmd in (NAV_RETURN_TO_LAUNCH, NAV_LAND):
                 self._phase = "surface"
                 self._behaviour = _Hold(beh.target, 0.0, nav.yaw_rad)
@@ -339,7 +352,7 @@ class MissionExecutor:
                 hold_s = item.param1 if cmd in (NAV_WAYPOINT, NAV_LOITER_TIME) else math.inf
                 self._until_s = nav.time_s + hold_s
                 if hold_s > 0.0:
-                    self._behaviour = _Hold(beh.target, beh.target_depth_m, nav.yaw_rad)
+                    self._behaviour = _Hold(beh.target, beh.target_depth_m, nav.yaw_rad, beh.height_m)
         if self._phase == "surface":
             return nav.depth_m <= self._p("WPNAV_SURF_DEPTH")
         return nav.time_s >= self._until_s
@@ -352,26 +365,36 @@ class MissionExecutor:
         if beh.start != beh.target and not _horizontal_arrival(beh.start, beh.target, radius_m,
                                                                (nav.north_m, nav.east_m)):
             return False
-        if abs(nav.depth_m - beh.target_depth_m) <= self._p("WPNAV_DEPTH_TOL"):
+        tol = self._p("WPNAV_DEPTH_TOL")
+        if beh.height_m is not None:
+            if nav.height_m is None or abs(nav.height_m - beh.height_m) <= tol:
+                return True
+        elif abs(nav.depth_m - beh.target_depth_m) <= tol:
             return True
         # There but not at depth: hold station over the point until the depth comes.
-        self._behaviour = _Track(beh.target, beh.target, beh.target_depth_m, beh.target_depth_m)
+        self._behaviour = _Track(beh.target, beh.target, beh.target_depth_m, beh.target_depth_m, beh.height_m)
         return False
 
     # ----------------------------------------------------------- behaviours
-    def _begin_track(self, target: Vec2, depth_m: float, nav: NavInput) -> None:
+    def _begin_track(self, target: Vec2, depth_m: float, nav: NavInput, height_m: float | None = None) -> None:
         start = self._last_target if self._last_target is not None else (nav.north_m, nav.east_m)
         start_depth = self._last_depth_m if self._last_depth_m is not None else nav.depth_m
         if isinstance(self._behaviour, _Hold) or self._behaviour is None:
             self._law(reset_heading=nav.course_or_yaw_rad, force=True)     # bumpless out of a hold
-        self._behaviour = _Track(start, target, start_depth, depth_m)
+        self._behaviour = _Track(start, target, start_depth, depth_m, height_m)
 
     def _hold_here(self, nav: NavInput) -> None:
         at = self._last_target if self._last_target is not None else (nav.north_m, nav.east_m)
-        self._behaviour = _Hold(at, self._current_depth_target(nav), nav.yaw_rad)
+        self._behaviour = _Hold(at, self._current_depth_target(nav), nav.yaw_rad, self._height_target())
+
+    def _height_target(self) -> float | None:
+        beh = self._behaviour
+        return beh.height_m if isinstance(beh, (_Track, _Hold)) else None
 
     def _current_depth_target(self, nav: NavInput) -> float:
         beh = self._behaviour
+        if self._height_target() is not None:
+            return nav.depth_m                   # a height leg's depth is wherever the bottom put it
         if isinstance(beh, _Track):
             return beh.target_depth_m
         if isinstance(beh, _Hold):
@@ -390,10 +413,11 @@ class MissionExecutor:
             return Setpoint(nav.time_s, wrap_pi(nav.yaw_rad), 0.0, nav.depth_m, 0.0,
                             (nav.north_m, nav.east_m), seq)
         if isinstance(beh, _Hold):
-            return Setpoint(nav.time_s, beh.heading_rad, 0.0, beh.depth_m, 0.0, beh.at, seq)
+            return Setpoint(nav.time_s, beh.heading_rad, 0.0, beh.depth_m, 0.0, beh.at, seq, height_m=beh.height_m)
         if beh.start == beh.target:
             # Station keeping over a point (arrived, waiting for depth).
-            return Setpoint(nav.time_s, wrap_pi(nav.yaw_rad), 0.0, beh.target_depth_m, 0.0, beh.target, seq)
+            return Setpoint(nav.time_s, wrap_pi(nav.yaw_rad), 0.0, beh.target_depth_m, 0.0, beh.target, seq,
+                            height_m=beh.height_m)
         # The laws steer the course over the ground (AUTO turns it into a heading, crab included).
         law = self._law(reset_heading=nav.course_or_yaw_rad)
         out = law.update(beh.start, beh.target, (nav.north_m, nav.east_m), nav.course_or_yaw_rad,
@@ -402,7 +426,7 @@ class MissionExecutor:
         depth = depth_profile(beh.start_depth_m, beh.target_depth_m, out.along_track_m, out.length_m,
                               linear=self._p("WPNAV_DPROF") == 1)
         return Setpoint(nav.time_s, out.heading_rad, out.yaw_rate_rad_s, depth, self.speed_m_s, None, seq,
-                        out.cross_track_m)
+                        out.cross_track_m, beh.height_m)
 
     @property
     def speed_m_s(self) -> float:

@@ -53,12 +53,13 @@ POSITION_COMMANDS = frozenset({NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TIME, 
 FRAME_GLOBAL = mavlink.MAV_FRAME_GLOBAL                      # absolute; z above the sea-level datum
 FRAME_RELATIVE = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT       # z above the surface (ArduSub)
 FRAME_MISSION = mavlink.MAV_FRAME_MISSION                    # no position (DO / CONDITION items)
+FRAME_TERRAIN = mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT         # z above the bottom (the DVL's range)
 _FOLD_INT_FRAME = {mavlink.MAV_FRAME_GLOBAL_INT: FRAME_GLOBAL,
                    mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT: FRAME_RELATIVE,
                    mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT: mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT}
 _GLOBAL_FRAMES = {FRAME_GLOBAL, FRAME_RELATIVE, mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT,
                   *_FOLD_INT_FRAME}
-POSITION_FRAMES = frozenset({FRAME_GLOBAL, FRAME_RELATIVE})
+POSITION_FRAMES = frozenset({FRAME_GLOBAL, FRAME_RELATIVE, FRAME_TERRAIN})
 # DO/CONDITION items and RTL ignore x/y/z, and clients label them with any of these.
 NO_POSITION_FRAMES = frozenset({FRAME_GLOBAL, FRAME_RELATIVE, FRAME_MISSION})
 
@@ -104,6 +105,11 @@ class MissionItem:
     @property
     def depth_m(self) -> float:
         return -self.z
+
+    @property
+    def height_m(self) -> float | None:
+        """Height above the bottom for a terrain-frame item, else None (the item gives a depth)."""
+        return self.z if self.frame == FRAME_TERRAIN else None
 
     @property
     def is_nav(self) -> bool:
@@ -177,7 +183,8 @@ def validate_item(item: MissionItem, max_depth_m: float = math.inf,
     NaN; infinity is refused anywhere); latitude outside +-90 ->
     INVALID_PARAM5_X, longitude outside +-180 -> INVALID_PARAM6_Y; a target
     above the surface (z > 0) or deeper than ``max_depth_m`` ->
-    INVALID_PARAM7; negative times or radii -> INVALID_PARAMn; a speed above
+    INVALID_PARAM7 (in MAV_FRAME_GLOBAL_TERRAIN_ALT z is the height above the
+    bottom: negative, or more than ``max_depth_m``, -> INVALID_PARAM7); negative times or radii -> INVALID_PARAMn; a speed above
     ``max_speed_m_s`` -> INVALID_PARAM2; a DO_JUMP target or repeat count
     that is not a whole number >= 0 (-1 allowed for the count) ->
     INVALID_PARAM1/2. The home entry (see ``is_home_item``) is only checked
@@ -200,7 +207,10 @@ def validate_item(item: MissionItem, max_depth_m: float = math.inf,
         return mavlink.MAV_MISSION_INVALID_PARAM6_Y
     if home:
         return mavlink.MAV_MISSION_ACCEPTED
-    if 7 in used and (item.z > 0.0 or -item.z > max_depth_m):
+    if 7 in used and item.frame == FRAME_TERRAIN:
+        if not 0.0 <= item.z <= max_depth_m:
+            return mavlink.MAV_MISSION_INVALID_PARAM7
+    elif 7 in used and (item.z > 0.0 or -item.z > max_depth_m):
         return mavlink.MAV_MISSION_INVALID_PARAM7
     cmd = item.command
     if cmd in (NAV_WAYPOINT, NAV_LOITER_TIME, NAV_DELAY, CONDITION_DELAY) and item.param1 < 0.0:

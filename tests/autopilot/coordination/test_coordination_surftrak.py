@@ -95,3 +95,31 @@ def test_bottom_range_refuses_what_is_not_a_range():
     assert not b.update(1.0, -1.0, 5.0)
     assert b.refused == 3 and b.reading is None
     assert b.update(2.0, 3.0, 5.0) and b.reading == RangeReading(2.0, 3.0, 8.0)
+
+
+def test_auto_flies_terrain_frame_items_at_a_height_above_the_bottom():
+    from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+    from autopilot.coordination.modes import AUTO
+    from autopilot.guidance.executor import ItemReached
+    from autopilot.mission.items import NAV_WAYPOINT, MissionItem
+
+    modes, ctx = _manager(WPNAV_PRED=0, SURFTRAK_MIN_M=1.0)
+    lat, lon = ctx.to_geo(50.0, 0.0)
+    ctx.mission_store.replace([MissionItem(0, mavlink.MAV_FRAME_GLOBAL, NAV_WAYPOINT),
+                               MissionItem(1, mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT, NAV_WAYPOINT, param2=3.0,
+                                           x=lat, y=lon, z=4.0)])
+    _range(ctx, 10.0, 10.0, 5.0)                               # bottom at 15 m: 4 m up is 11 m
+    assert modes.set_mode(AUTO, nav_state(depth_m=5.0), True, True)[0]
+    sp = modes.run(nav_state(depth_m=5.0, time_s=10.1))
+    assert sp.depth_m == pytest.approx(11.0) and sp.surge_speed_m_s > 0
+    # at the waypoint but 6 m up: not reached until the height is within WPNAV_DEPTH_TOL
+    _range(ctx, 20.0, 6.0, 9.0)
+    modes.run(nav_state(north_m=50.0, depth_m=9.0, time_s=20.0))
+    assert not [e for e in modes.take_guidance_events() if isinstance(e, ItemReached)]
+    _range(ctx, 30.0, 4.1, 10.9)
+    modes.run(nav_state(north_m=50.0, depth_m=10.9, time_s=30.0))
+    assert ItemReached(1) in modes.take_guidance_events()
+    # range lost on the hold after it: the depth is held, and said
+    sp = modes.run(nav_state(north_m=50.0, depth_m=10.8, time_s=35.0))
+    assert sp.depth_m == pytest.approx(10.8) and RangeLost(10.8) in modes.take_guidance_events()

@@ -48,7 +48,10 @@ def item(command=NAV_WAYPOINT, frame=REL, seq=1, **kw):
     (item(y=180.5), mavlink.MAV_MISSION_INVALID_PARAM6_Y),
     (item(command=mavlink.MAV_CMD_NAV_TAKEOFF), mavlink.MAV_MISSION_UNSUPPORTED),
     (item(frame=mavlink.MAV_FRAME_LOCAL_NED), mavlink.MAV_MISSION_UNSUPPORTED_FRAME),
-    (item(frame=mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT), mavlink.MAV_MISSION_UNSUPPORTED_FRAME),
+    # terrain frame: z is a height above the bottom (>= 0, at most MIS_MAX_DEPTH)
+    (item(frame=mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT), mavlink.MAV_MISSION_INVALID_PARAM7),
+    (item(frame=mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT, z=3.0), OK),
+    (item(frame=mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT, z=150.0), mavlink.MAV_MISSION_INVALID_PARAM7),
     (item(frame=mavlink.MAV_FRAME_MISSION), mavlink.MAV_MISSION_UNSUPPORTED_FRAME),   # a waypoint needs a position
     (item(NAV_LOITER_TIME, param1=30.0), OK),
     (item(NAV_LOITER_TIME, param1=-3.0), mavlink.MAV_MISSION_INVALID_PARAM1),
