@@ -1,0 +1,17 @@
+"""SURFTRAK in the loop, shortened: the height-hold scenario's first 50 m of judged track over the sloped,
+rippled bottom, judged on sitl's true height (tools.height_hold). The full run is
+`auv run --scenario height-hold` (200 m, docs/EXPERIMENTS.md)."""
+
+from __future__ import annotations
+
+from tools.experiments import shortened
+from tools.scenario import run_scenario
+
+
+def test_surftrak_holds_three_metres_over_the_bottom_on_truth(tmp_path):
+    res = run_scenario(shortened("height-hold", 135.0, tmp_path, track_m=50.0,
+                                 limits={"rms_m": 0.3, "min_height_m": 1.5, "relief_min_m": 2.0}),
+                       wall_timeout_s=300)
+    assert res["ok"], res["failures"]
+    assert res["track_m"] >= 49.0 and res["relief_m"] >= 2.0       # the bottom moved under it
+    assert res["height_rms_m"] <= 0.3 and res["height_min_m"] >= 1.5
