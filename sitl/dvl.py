@@ -14,9 +14,10 @@ locks when
 Each locked beam measures the velocity along itself, d_i . v + noise, with a standard deviation
 sigma_beam = sqrt(2) sin(beam) (noise_m_s + noise_frac |v|): the floor plus a fraction of the speed,
 scaled so that four beams give ``noise_m_s + noise_frac |v|`` on each horizontal axis (the figure a
-datasheet quotes; the vertical axis comes out tighter, sigma_beam / (2 cos(beam))). The velocity is the least-squares solution over
-the locked beams (three suffice: three independent directions); its horizontal variance is
-sigma_beam^2 [(D^T D)^-1]_xx. The altitude reported is the mean vertical range of the locked beams.
+datasheet quotes; the vertical axis comes out tighter, sigma_beam / (2 cos(beam))). The velocity is
+the least-squares solution over the locked beams (three suffice: three independent directions);
+its horizontal variance is sigma_beam^2 [(D^T D)^-1]_xx. The altitude reported is the mean
+vertical range of the locked beams.
 """
 
 from __future__ import annotations

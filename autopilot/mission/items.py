@@ -184,7 +184,8 @@ def validate_item(item: MissionItem, max_depth_m: float = math.inf,
     INVALID_PARAM5_X, longitude outside +-180 -> INVALID_PARAM6_Y; a target
     above the surface (z > 0) or deeper than ``max_depth_m`` ->
     INVALID_PARAM7 (in MAV_FRAME_GLOBAL_TERRAIN_ALT z is the height above the
-    bottom: negative, or more than ``max_depth_m``, -> INVALID_PARAM7); negative times or radii -> INVALID_PARAMn; a speed above
+    bottom: negative, or more than ``max_depth_m``, -> INVALID_PARAM7);
+    negative times or radii -> INVALID_PARAMn; a speed above
     ``max_speed_m_s`` -> INVALID_PARAM2; a DO_JUMP target or repeat count
     that is not a whole number >= 0 (-1 allowed for the count) ->
     INVALID_PARAM1/2. The home entry (see ``is_home_item``) is only checked
