@@ -62,3 +62,36 @@ def judge_height_hold(sc, run: dict, tlog: str) -> dict:
     if out["relief_m"] < lim.get("relief_min_m", -math.inf):
         failures.append(f"relief under the track {out['relief_m']:.2f} m < {lim['relief_min_m']} m")
     return {**out, "ok": not failures, "failures": failures}
+
+
+def judge_range_lost(sc, run: dict, tlog: str) -> dict:
+    """The range taken away in flight (a SIM_DVL_DROP window in the scenario's faults):
+    experiment: {lost_at_s, restored_at_s, depth_tol_m, set_height_m, settle_s}. The autopilot must say
+    "Range lost: holding depth X m", hold X on truth (never deeper than X + tol) from a ping period after
+    the loss to the restore, say "Range restored", and be back within tol of the set height settle_s later."""
+    x = sc.extra
+    lost_s, back_s, tol = float(x["lost_at_s"]), float(x["restored_at_s"]), float(x.get("depth_tol_m", 0.25))
+    texts = list(run.get("statustexts", []))
+    said = [t for t in texts if t.startswith("Range lost: holding depth ")]
+    failures = []
+    if not said:
+        return {"ok": False, "failures": ["no 'Range lost' STATUSTEXT"]}
+    held_m = float(said[0].split()[-2])
+    if not any(t.startswith("Range restored") for t in texts):
+        failures.append("no 'Range restored' STATUSTEXT")
+    # from the timeout (SURFTRAK_TMO_S, 1 s by default) plus the depth loop's settling on the held depth
+    window = [d for t, d, _ in run["truth"] if lost_s + 2.0 <= t <= back_s]
+    if not window:
+        return {"ok": False, "failures": ["no ground truth in the lost-range window"]}
+    deepest = max(window)
+    if deepest > held_m + tol or min(window) < held_m - tol:
+        failures.append(f"depth {min(window):.2f}-{deepest:.2f} m while the range was lost, held {held_m:.2f} m")
+    hgt = read_named(tlog, {"SIM_HGT_M"}).get("SIM_HGT_M")
+    after = back_s + float(x.get("settle_s", 20.0))
+    tail = hgt.v[hgt.t >= after] if hgt is not None else []
+    if not len(tail):
+        failures.append("no height after the restore")
+    elif abs(float(tail.mean()) - float(x["set_height_m"])) > tol:
+        failures.append(f"height {float(tail.mean()):.2f} m after the restore, set {x['set_height_m']} m")
+    return {"ok": not failures, "failures": failures, "held_depth_m": held_m, "lost_depth_min_m": min(window),
+            "lost_depth_max_m": deepest, "height_after_restore_m": float(tail.mean()) if len(tail) else math.nan}
