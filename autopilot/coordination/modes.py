@@ -206,17 +206,19 @@ class SurfaceMode(_HeadingHoldMode):
 _COURSE_MIN_SPEED_M_S = 0.15     # below this the course over the ground is noise
 
 
-def nav_input(nav, ahead: HorizontalState | None = None, ahead_s: float = 0.0) -> NavInput:
-    """What guidance sees: the navigation state, or its horizontal part as predicted ``ahead``."""
+def nav_input(nav, ahead: HorizontalState | None = None, ahead_s: float = 0.0,
+              height_m: float | None = None) -> NavInput:
+    """What guidance sees: the navigation state, or its horizontal part as predicted ``ahead``;
+    ``height_m`` above the bottom when the range is known."""
     if ahead is not None:
         course = ahead.course_rad if ahead.speed_m_s >= _COURSE_MIN_SPEED_M_S else None
         return NavInput(nav.time_s, ahead.north_m, ahead.east_m, nav.depth_m, ahead.yaw_rad, ahead.speed_m_s, course,
-                        ahead_s)
+                        ahead_s, height_m)
     n, e, _ = nav.position_ned_m
     u, v, _ = nav.velocity_body_m_s
     vn, ve, _ = nav.velocity_ned_m_s
     course = math.atan2(ve, vn) if math.hypot(vn, ve) >= _COURSE_MIN_SPEED_M_S else None
-    return NavInput(nav.time_s, n, e, nav.depth_m, nav.yaw_rad, math.hypot(u, v), course)
+    return NavInput(nav.time_s, n, e, nav.depth_m, nav.yaw_rad, math.hypot(u, v), course, height_m=height_m)
 
 
 def horizontal_state(nav) -> HorizontalState:
@@ -347,8 +349,7 @@ class AutoMode(Mode):
             self.crab.observe(nav)
         reading = self.context.bottom_range()
         height = reading.height_m if self.height.valid(nav.time_s, reading) else None
-        sp, events = self.executor.update(replace(nav_input(nav, ahead, predictor.delay_s if ahead else 0.0),
-                                                  height_m=height))
+        sp, events = self.executor.update(nav_input(nav, ahead, predictor.delay_s if ahead else 0.0, height))
         out = from_guidance(sp)
         if sp.height_m is not None:                  # a terrain-frame leg: the depth that holds the height
             hs, said = self.height.update(nav.time_s, nav.depth_m, reading, sp.height_m)
