@@ -70,7 +70,9 @@ class InProcessLoop:
             ib.dvl_velocity_m_s = tuple(f.dvl_velocity_m_s)
             ib.dvl_variance_m2_s2 = f.dvl_variance_m2_s2
             ib.dvl_bottom_lock = f.dvl_bottom_lock and math.isfinite(f.dvl_velocity_m_s[0])
-            ib.altitude_m, ib.new_dvl = f.altitude_m, True
+            ib.altitude_m, ib.new_dvl, ib.new_range = f.altitude_m, True, True
+            if f.dvl_too_close:                   # the wire's DISTANCE_SENSOR gives min_distance then
+                ib.altitude_m = srv.sensors.dvl_min_altitude_m
         if f.gps_new:
             msg = srv._gps_message(f)
             ib.gps_fix = msg.fix_type >= 3
