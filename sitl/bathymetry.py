@@ -23,7 +23,8 @@ Two shapes of relief about the mean depth (``Environment.seafloor_depth_m``: SIM
 
   Every row has the same number of depths (at least two rows of two). A line that is not
   one of these is refused naming its line. Loaded, the grid's own mean becomes SIM_FLOOR_M
-  (its relief is the grid minus that mean); setting SIM_FLOOR_M then shifts the grid.
+  (its relief is the grid minus that mean); setting SIM_FLOOR_M then shifts the grid, and the
+  sloped bottom's SIM_FLOOR_* shape parameters are not offered (sitl.params.param_defs).
 
 ``relief_m(n, e)`` and ``gradient(n, e)`` (dz/dn, dz/de) are what the DVL beams and the
 ground-truth height need.

@@ -13,7 +13,7 @@ from .bathymetry import BathymetryError, load_grid
 from .disturbance import seed003_wrench
 from .dynamics import Plant, initial_state
 from .environment import Environment
-from .params import SimParamError, SimParams, load_fault_schedule
+from .params import SimParamError, SimParams, load_fault_schedule, param_defs
 from .perturb import PerturbError, parse_perturb, perturb_vehicle
 from .sea import CurrentSettings
 from .sensors import SensorConfigError
@@ -165,10 +165,10 @@ def main(argv: list[str] | None = None) -> int:
         draw = None
         if args.perturb is not None:
             vehicle, draw = perturb_vehicle(vehicle, *parse_perturb(args.perturb))
-        faults = load_fault_schedule(args.faults) if args.faults else []
+        table = SimParams(param_defs(args.bathymetry is not None))
+        faults = load_fault_schedule(args.faults, table) if args.faults else []
         if args.current_turb:                    # checked against the SIM_CUR_TB_* ranges, as a set would be
             names = ("SIM_CUR_TB_H", "SIM_CUR_TB_V", "SIM_CUR_TB_TAU")
-            table = SimParams()
             current.turb_h_sigma_m_s, current.turb_v_sigma_m_s, current.turb_time_constant_s = (
                 table.definition(n).check(v) for n, v in zip(names, args.current_turb, strict=True))
         x0 = initial_state((0.0, 0.0, args.depth), (0.0, 0.0, math.radians(args.heading)))

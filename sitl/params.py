@@ -112,6 +112,15 @@ PARAMS: list[SimParamDef] = [
 ]
 
 
+FLOOR_SHAPE = ("SIM_FLOOR_SLP", "SIM_FLOOR_SDIR", "SIM_FLOOR_RIP_A", "SIM_FLOOR_RIP_L", "SIM_FLOOR_RDIR")
+
+
+def param_defs(grid_bottom: bool = False) -> list[SimParamDef]:
+    """The table for a run: with a --bathymetry grid the default bottom's shape parameters do not
+    apply, so they are not offered (a set of one is refused as unknown, not ignored)."""
+    return [d for d in PARAMS if not (grid_bottom and d.name in FLOOR_SHAPE)]
+
+
 class SimParams:
     """Values of ``defs`` in declaration order (the MAVLink index)."""
 

@@ -39,10 +39,10 @@ from pymavlink.dialects.v20 import common as mavlink
 
 import simwire
 
-from .bathymetry import SlopedBottom
+from .bathymetry import GridBottom, SlopedBottom
 from .dynamics import Plant, quat_to_euler, settle
 from .geodesy import Geodesy
-from .params import AXES, SENSOR_PREFIX, FaultEvent, SimParamError, SimParams
+from .params import AXES, SENSOR_PREFIX, FaultEvent, SimParamError, SimParams, param_defs
 from .sea import CurrentSettings, Sea
 from .sensors import SensorSuite
 from .thrusters import ThrusterBank
@@ -195,7 +195,7 @@ class SimServer:
         self._log = log or (lambda text: print(text, file=sys.stderr, flush=True))
         self._last = {"accel": [0.0, 0.0, -plant.env.gravity_m_s2], "gyro": [0.0] * 3, "mag": [0.0] * 3,
                       "pressure": plant.env.surface_pressure_pa / 100.0}
-        self.params = SimParams()
+        self.params = SimParams(param_defs(isinstance(plant.env.bottom, GridBottom)))
         self._init_params(current)
         self.params.on_change = self._param_changed
         self.faults = sorted(faults, key=lambda e: e.time_s)
@@ -280,7 +280,7 @@ class SimServer:
             env = self.plant.env
             if fld == "M":
                 env.seafloor_depth_m = value
-            elif isinstance(env.bottom, SlopedBottom):       # the shape's figures; a grid has none
+            else:                                            # the shape's figures (not offered with a grid)
                 v = self.params.values
                 env.bottom = SlopedBottom(v["SIM_FLOOR_SLP"] / 100.0, v["SIM_FLOOR_SDIR"], v["SIM_FLOOR_RIP_A"],
                                           v["SIM_FLOOR_RIP_L"], v["SIM_FLOOR_RDIR"])

@@ -108,3 +108,28 @@ def test_floor_shape_parameters_reshape_the_bottom_at_run_time():
     finally:
         s.sim.sock.close()
         s.monitor.sock.close()
+
+
+def test_with_a_grid_the_shape_parameters_are_refused_not_ignored(tmp_path):
+    from sitl.cli import main
+    from sitl.dynamics import Plant, initial_state
+    from sitl.params import SimParamError
+    from sitl.server import SimServer
+    from sitl.vehicle import load_vehicle
+
+    path = tmp_path / "bottom.txt"
+    path.write_text(GRID)
+    grid = load_grid(path)
+    env = Environment(bottom=grid, seafloor_depth_m=grid.mean_m)
+    s = SimServer(Plant(load_vehicle("arctic", env), env), initial_state((0, 0, 5.0)), ("127.0.0.1", 0),
+                  settle_s=0.0)
+    try:
+        assert s.params.get("SIM_FLOOR_M") == pytest.approx(22.0)
+        with pytest.raises(SimParamError, match="unknown"):
+            s.params.set("SIM_FLOOR_SLP", 5.0, "test")
+    finally:
+        s.sim.sock.close()
+        s.monitor.sock.close()
+    faults = tmp_path / "faults.yaml"
+    faults.write_text("- {time_s: 0, param: SIM_FLOOR_SLP, value: 2}\n")
+    assert main(["--bathymetry", str(path), "--faults", str(faults), "--duration", "0.1"]) == 2
