@@ -58,7 +58,6 @@ class RangeRestored:
 class HeightSetpoint:
     depth_m: float
     depth_rate_m_s: float
-    tracking: bool                  # False: range lost, depth held
 
 
 class HeightHold:
@@ -90,7 +89,7 @@ class HeightHold:
                 events.append(RangeLost(self._held_depth_m))
             self._tracking = False
             self._sample_s = None                 # a range coming back starts the tracker afresh
-            return HeightSetpoint(self._held_depth_m, 0.0, False), events
+            return HeightSetpoint(self._held_depth_m, 0.0), events
         if self._tracking is False:
             events.append(RangeRestored(reading.height_m))
         self._tracking = True
@@ -100,7 +99,7 @@ class HeightHold:
         target_m = max(height_m, min_m)
         bottom_now = self._bottom_m + self._rate_m_s * (time_s - self._sample_s)
         depth_sp = min(bottom_now - target_m, self._raw_bottom_m - min_m)
-        return HeightSetpoint(max(depth_sp, 0.0), self._rate_m_s, True), events
+        return HeightSetpoint(max(depth_sp, 0.0), self._rate_m_s), events
 
     def _take(self, reading) -> None:
         if reading.time_s == self._sample_s:
