@@ -169,3 +169,19 @@ def test_mode_by_name_arm_and_fly_the_file(session):
     assert reached[:2] == [1, 2], (reached, rig.gcs.statustexts[-4:])
     mp.send("disarm")
     mp.expect(r"COMPONENT_ARM_DISARM: ACCEPTED", 20)
+
+
+def test_surftrak_by_number_and_by_name_where_pymavlink_knows_it(session):
+    from pymavlink import mavutil
+
+    mp, rig = session["mp"], session["rig"]
+    mp.send("param set SURFTRAK_HGT_M 3")
+    mp.send("mode 21")                               # SURFTRAK (ArduSub's number)
+    mp.expect(r"DO_SET_MODE: ACCEPTED")
+    rig.gcs.wait(lambda: rig.gcs.get("HEARTBEAT").custom_mode == 21, 5, "SURFTRAK in the heartbeat")
+    mp.send("mode MANUAL")
+    rig.gcs.wait(lambda: rig.gcs.get("HEARTBEAT").custom_mode == 19, 5, "MANUAL again")
+    if "SURFTRAK" in mavutil.mode_mapping_sub.values():   # pymavlink 2.4.50's ArduSub table stops at 19
+        mp.send("mode SURFTRAK")
+        mp.expect(r"DO_SET_MODE: ACCEPTED")
+        rig.gcs.wait(lambda: rig.gcs.get("HEARTBEAT").custom_mode == 21, 5, "SURFTRAK by name")
