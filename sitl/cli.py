@@ -9,10 +9,11 @@ import math
 import signal
 import sys
 
+from .bathymetry import BathymetryError, load_grid
 from .disturbance import seed003_wrench
 from .dynamics import Plant, initial_state
 from .environment import Environment
-from .params import SimParamError, SimParams, load_fault_schedule
+from .params import SimParamError, SimParams, load_fault_schedule, param_defs
 from .perturb import PerturbError, parse_perturb, perturb_vehicle
 from .sea import CurrentSettings
 from .sensors import SensorConfigError
@@ -100,7 +101,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--current-turb", type=parse_vector, default=None, metavar="H_STD,V_STD,TAU",
                    help="turbulence: Gauss-Markov velocity per axis, std horizontal and vertical (m/s), "
                         "correlation time (s); e.g. 0.05,0.025,5 (docs/PLANT.md)")
-    p.add_argument("--seafloor", type=float, default=None, help="seafloor depth (m), default 60")
+    p.add_argument("--seafloor", type=float, default=None,
+                   help="seafloor mean depth (m), default 60 (sloped and rippled about it: SIM_FLOOR_*)")
+    p.add_argument("--bathymetry", default=None, metavar="FILE",
+                   help="seafloor from a grid file: a depth per node, bilinear (format in sitl/bathymetry.py)")
     p.add_argument("--faults", default=None, metavar="FILE",
                    help="fault schedule: YAML list of {time_s, param, value} with SIM_* parameter names")
     p.add_argument("--disturbance", default=None, metavar="seed003[:SCALE]",
@@ -127,7 +131,20 @@ def main(argv: list[str] | None = None) -> int:
         print("auv-sitl: --truth-rate must be > 0", file=sys.stderr)
         return 2
     env = Environment()
+    if args.bathymetry is not None:
+        if args.seafloor is not None:
+            print("auv-sitl: --bathymetry gives the depths; --seafloor does not apply", file=sys.stderr)
+            return 2
+        try:
+            env.bottom = load_grid(args.bathymetry)
+        except BathymetryError as exc:
+            print(f"auv-sitl: {exc}", file=sys.stderr)
+            return 2
+        env.seafloor_depth_m = env.bottom.mean_m
     if args.seafloor is not None:
+        if not 0.5 <= args.seafloor <= 12000.0:            # SIM_FLOOR_M's range
+            print("auv-sitl: --seafloor must be in [0.5, 12000] m", file=sys.stderr)
+            return 2
         env.seafloor_depth_m = args.seafloor
     current = CurrentSettings(base_ned_m_s=args.current)
     if args.current_step:
@@ -148,10 +165,10 @@ def main(argv: list[str] | None = None) -> int:
         draw = None
         if args.perturb is not None:
             vehicle, draw = perturb_vehicle(vehicle, *parse_perturb(args.perturb))
-        faults = load_fault_schedule(args.faults) if args.faults else []
+        table = SimParams(param_defs(args.bathymetry is not None))
+        faults = load_fault_schedule(args.faults, table) if args.faults else []
         if args.current_turb:                    # checked against the SIM_CUR_TB_* ranges, as a set would be
             names = ("SIM_CUR_TB_H", "SIM_CUR_TB_V", "SIM_CUR_TB_TAU")
-            table = SimParams()
             current.turb_h_sigma_m_s, current.turb_v_sigma_m_s, current.turb_time_constant_s = (
                 table.definition(n).check(v) for n, v in zip(names, args.current_turb, strict=True))
         x0 = initial_state((0.0, 0.0, args.depth), (0.0, 0.0, math.radians(args.heading)))

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from ..guidance.predictor import ManoeuvringPredictor
 from ..mission.store import MissionStore
 from ..navigation import Navigator, NavState
+from ..navigation.rangefinder import BottomRange, RangeReading
 from .pilot import NEUTRAL, PilotInput, Sticks
 
 
@@ -23,6 +24,10 @@ class VehicleContext:
     state: NavState | None = None           # this cycle's navigation solution (None until initialised)
     pilot: PilotInput = field(default_factory=PilotInput)   # the links hand it MANUAL_CONTROL / RC override
     sticks: Sticks = NEUTRAL                # this cycle's sticks (the coordination task sets them)
+    bottom: BottomRange = field(default_factory=BottomRange)     # the DVL's range to the bottom
+
+    def bottom_range(self) -> RangeReading | None:
+        return self.bottom.reading
 
     def nav_ok(self) -> bool:
         return self.state is not None and self.nav.good_to_control

@@ -22,6 +22,7 @@ from typing import Protocol
 from ..guidance.executor import MissionExecutor, NavInput
 from ..guidance.offboard import SetpointStream, TrajectorySetpoint
 from ..guidance.predictor import HorizontalState, ManoeuvringPredictor
+from ..guidance.terrain import HeightHold
 from ..mathutil import wrap_pi
 from ..mission.items import NAV_LOITER_UNLIM, MissionItem
 from ..mission.store import MissionStore
@@ -37,6 +38,7 @@ GUIDED = 4
 SURFACE = 9
 POSHOLD = 16
 MANUAL = 19
+SURFTRAK = 21
 
 PARAMS = [
     ParamDef("DH_DEPTH_M", -1.0, -1.0, 300.0, "m",
@@ -96,6 +98,8 @@ class ModeContext(Protocol):
 
     @property
     def sticks(self) -> Sticks: ...                            # the pilot's input this cycle (neutral if none)
+
+    def bottom_range(self): ...                                # the newest RangeReading, or None
 
 
 class Mode(ABC):
@@ -241,6 +245,47 @@ class DepthHoldMode(_DepthHoldMode):
                          pilot_share=self.share(s, z=False, r=False)), []
 
 
+class SurftrakMode(_HeadingHoldMode):
+    """ALT_HOLD over the bottom (ArduSub's SURFTRAK): hold a height above the seabed from the DVL's range
+    (guidance/terrain.py), SURFTRAK_HGT_M or, when 0, the height at entry; heading and speed as ALT_HOLD.
+    Without a range it holds the depth it has (and says so); the height comes when the range does."""
+
+    number, name, needs_depth = SURFTRAK, "SURFTRAK", True
+
+    def __init__(self, params, context: ModeContext | None):
+        super().__init__(params, context)
+        self.height = HeightHold(params)
+
+    def enter(self, nav) -> list | None:
+        super().enter(nav)
+        self.height.reset()
+        reading = self.context.bottom_range() if self.context is not None else None
+        self._entry_height_m = reading.height_m if self.height.valid(nav.time_s, reading) else None
+        return []
+
+    def target_height_m(self, reading) -> float | None:
+        h = self.params["SURFTRAK_HGT_M"]
+        if h > 0:
+            return h
+        if self._entry_height_m is None and reading is not None:
+            self._entry_height_m = reading.height_m          # the first range after entry
+        return self._entry_height_m
+
+    def run(self, nav) -> tuple[Setpoints, list]:
+        reading = self.context.bottom_range() if self.context is not None else None
+        valid = self.height.valid(nav.time_s, reading)
+        target = self.target_height_m(reading if valid else None)
+        sp, events = self.height.update(nav.time_s, nav.depth_m, reading if target is not None else None,
+                                        target if target is not None else 0.0)
+        s = self.sticks()
+        self.step_s(nav)
+        heading, rate = self.heading(nav, s.r)
+        speed = self.params["DH_SPEED_M_S"]
+        return Setpoints(depth_m=sp.depth_m, depth_rate_m_s=sp.depth_rate_m_s, heading_rad=heading,
+                         yaw_rate_ff_rad_s=rate, surge_speed_m_s=speed if speed > 0 and s.x == 0.0 else None,
+                         pilot_share=self.share(s, z=False, r=False)), events
+
+
 class SurfaceMode(Mode):
     """Rise to the surface under control, then let positive buoyancy hold it there."""
 
@@ -259,17 +304,19 @@ class SurfaceMode(Mode):
 _COURSE_MIN_SPEED_M_S = 0.15     # below this the course over the ground is noise
 
 
-def nav_input(nav, ahead: HorizontalState | None = None, ahead_s: float = 0.0) -> NavInput:
-    """What guidance sees: the navigation state, or its horizontal part as predicted ``ahead``."""
+def nav_input(nav, ahead: HorizontalState | None = None, ahead_s: float = 0.0,
+              height_m: float | None = None) -> NavInput:
+    """What guidance sees: the navigation state, or its horizontal part as predicted ``ahead``;
+    ``height_m`` above the bottom when the range is known."""
     if ahead is not None:
         course = ahead.course_rad if ahead.speed_m_s >= _COURSE_MIN_SPEED_M_S else None
         return NavInput(nav.time_s, ahead.north_m, ahead.east_m, nav.depth_m, ahead.yaw_rad, ahead.speed_m_s, course,
-                        ahead_s)
+                        ahead_s, height_m)
     n, e, _ = nav.position_ned_m
     u, v, _ = nav.velocity_body_m_s
     vn, ve, _ = nav.velocity_ned_m_s
     course = math.atan2(ve, vn) if math.hypot(vn, ve) >= _COURSE_MIN_SPEED_M_S else None
-    return NavInput(nav.time_s, n, e, nav.depth_m, nav.yaw_rad, math.hypot(u, v), course)
+    return NavInput(nav.time_s, n, e, nav.depth_m, nav.yaw_rad, math.hypot(u, v), course, height_m=height_m)
 
 
 def horizontal_state(nav) -> HorizontalState:
@@ -386,10 +433,12 @@ class AutoMode(Mode):
         super().__init__(params, context)
         self.executor = MissionExecutor(context.to_ned, params)
         self.crab = CrabCompensation(params)
+        self.height = HeightHold(params)             # terrain-frame items: a height above the bottom
         self._loaded_version = -1
 
     def enter(self, nav) -> list | None:
         self.crab.reset()
+        self.height.reset()
         store = self.context.mission_store
         if store.count <= store.first_seq:
             return None                                  # nothing to fly
@@ -409,8 +458,16 @@ class AutoMode(Mode):
             ahead = predictor.predict(nav.time_s, horizontal_state(nav), self.crab.current_ne_m_s)
         else:
             self.crab.observe(nav)
-        sp, events = self.executor.update(nav_input(nav, ahead, predictor.delay_s if ahead else 0.0))
+        reading = self.context.bottom_range()
+        height = reading.height_m if self.height.valid(nav.time_s, reading) else None
+        sp, events = self.executor.update(nav_input(nav, ahead, predictor.delay_s if ahead else 0.0, height))
         out = from_guidance(sp)
+        if sp.height_m is not None:                  # a terrain-frame leg: the depth that holds the height
+            hs, said = self.height.update(nav.time_s, nav.depth_m, reading, sp.height_m)
+            out = replace(out, depth_m=hs.depth_m, depth_rate_m_s=hs.depth_rate_m_s)
+            events = [*events, *said]
+        else:
+            self.height.reset()
         if out.hold_ne_m is None:
             out = replace(out, heading_rad=self.crab.heading(out.heading_rad, nav),
                           heading_ahead=None if ahead is None else (ahead.yaw_rad, ahead.r_rad_s))
@@ -471,7 +528,8 @@ class GuidedMode(Mode):
         return self.stream.target_ne_m() or self.executor.target_ne_m()
 
 
-MODE_CLASSES = (ManualMode, StabilizeMode, DepthHoldMode, SurfaceMode, PosHoldMode, AutoMode, GuidedMode)
+MODE_CLASSES = (ManualMode, StabilizeMode, DepthHoldMode, SurftrakMode, SurfaceMode, PosHoldMode, AutoMode,
+                GuidedMode)
 
 
 class ModeManager:
