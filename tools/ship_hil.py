@@ -9,7 +9,8 @@ ship starts 70 m south and 20 m west of W1 heading north (the paper's
 initial conditions), arms, and flies AUTO (autopilot/coordination/ship.py).
 The judge replays the virtual ship from the moment AUTO starts (it depends
 on the real ship only if the ship would pass it) and measures x_e, y_e,
-psi_e on sitl's ground truth (HIL_STATE_QUATERNION, 10 Hz), with seed 003's
+psi_e (eq. 18's psi~, against the bearing to the virtual ship; and against
+its heading, mae_psid_deg) on sitl's ground truth (HIL_STATE_QUATERNION, 10 Hz), with seed 003's
 disturbance on the plant (auv-sitl --disturbance seed003).
 """
 
@@ -31,7 +32,7 @@ from autopilot.guidance.virtual_ship import VirtualShip
 from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT
 from .harness import Rig, RigOptions, quat_yaw_rad
 from .mavclient import MODES, Refused, mission_item
-from .ship_table1 import ARC_RADIUS_M, PAPER, SHIP_START, SPEED_M_S, WAYPOINTS
+from .ship_table1 import ARC_RADIUS_M, PAPER, SHIP_START, SPEED_M_S, WAYPOINTS, heading_errors_rad
 
 VEHICLE = "ship-seed003"
 ROVER_AUTO = 10                        # a SURFACE_BOAT's modes are ArduPilot Rover's
@@ -67,30 +68,32 @@ def mission(frame: LocalFrame) -> list:
 
 
 def judge(truth: list[tuple], t_auto: float, heading0_rad: float, params: dict) -> dict:
-    """x_e, y_e, psi_e (seed 003 eq. 45) of the truth against the replayed virtual ship."""
+    """x_e, y_e, psi_e (seed 003 eqs. 18, 45) of the truth against the replayed virtual ship; beside
+    them the heading error against the virtual ship's heading (mae_psid_deg)."""
     dn, de = -SHIP_START[0], -SHIP_START[1]
     path = ShipPath([(n + dn, e + de) for n, e in WAYPOINTS], params.get("SHIP_ARC_R_M", ARC_RADIUS_M))
     w0 = path.point(0.0)
     vs = VirtualShip(path, params.get("SHIP_SPEED", SPEED_M_S), k_s=params.get("SHIP_L1_K", 20.0),
                      l1_floor_m=params.get("SHIP_L1_E", 20.0), start=(w0.x_m, w0.y_m, heading0_rad))
     t = t_auto
-    xe, ye, pe = [], [], []
-    k = 0
-    samples = [s for s in truth if s[0] >= t_auto]
-    for ts, n, e, yaw in samples:
+    rows = []                                 # (x, y, psi, x_d, y_d, psi_d)
+    for ts, n, e, yaw in (s for s in truth if s[0] >= t_auto):
         while t + 1e-9 < ts and not vs.state.done:     # advance the virtual ship to the sample's time
             vs.update((n, e), LOOP_DT_S)
             t += LOOP_DT_S
         if vs.state.done:
             break
-        xe.append(vs.x_m - n)
-        ye.append(vs.y_m - e)
-        pe.append(math.remainder(vs.psi_rad - yaw, 2 * math.pi))
-        k += 1
-    xe, ye, pe = np.abs(xe), np.abs(ye), np.degrees(np.abs(pe))
-    return {"mae_xe_m": float(xe.mean()) if k else math.nan, "mae_ye_m": float(ye.mean()) if k else math.nan,
-            "mae_psie_deg": float(pe.mean()) if k else math.nan, "samples": k,
-            "late_max_distance_m": float(np.max(np.hypot(xe, ye)[len(xe) // 2:])) if k else math.nan}
+        rows.append((n, e, yaw, vs.x_m, vs.y_m, vs.psi_rad))
+    if not rows:
+        return {"mae_xe_m": math.nan, "mae_ye_m": math.nan, "mae_psie_deg": math.nan, "mae_psid_deg": math.nan,
+                "samples": 0, "late_max_distance_m": math.nan}
+    x, y, psi, xd, yd, psid = np.array(rows).T
+    psi_e, psi_d_e = heading_errors_rad(x, y, psi, xd, yd, psid)
+    xe, ye = np.abs(xd - x), np.abs(yd - y)
+    return {"mae_xe_m": float(xe.mean()), "mae_ye_m": float(ye.mean()),
+            "mae_psie_deg": float(np.degrees(np.abs(psi_e)).mean()),
+            "mae_psid_deg": float(np.degrees(np.abs(psi_d_e)).mean()), "samples": len(rows),
+            "late_max_distance_m": float(np.max(np.hypot(xe, ye)[len(xe) // 2:]))}
 
 
 def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: float = 900.0,

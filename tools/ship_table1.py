@@ -1,6 +1,6 @@
 """Seed 003's Table 1, in one process: the guidance and laws of the autopilot on sitl's ship plant.
 
-    python -m tools.ship_table1 [--duration S] [--plots DIR] [--json]
+    python -m tools.ship_table1 [--duration S] [--from S] [--plots DIR] [--json]
 
 The autopilot's pure parts (the path, the virtual ship with L1, the
 neural-damping law and the tuned-PID comparison) fly sitl's ship plant
@@ -14,7 +14,9 @@ MAVLink (docs/EXPERIMENTS.md).
 Runs: our law and the comparison on the plant as configured, our law with
 its hysteresis compensation (adaptive lambda-hat) off, and both laws with the
 backlash removed from the plant. Printed: MAE of x_e, y_e, psi_e, MAI and
-MTV of tau_u and tau_r (seed 003 eq. 45) beside the paper's Table 1.
+MTV of tau_u and tau_r (seed 003 eq. 45) beside the paper's Table 1; psi_e is
+eq. 18's psi~ (the heading against the bearing to the virtual ship), and the
+heading against the virtual ship's heading is printed beside it (mae_psid_deg).
 """
 
 from __future__ import annotations
@@ -73,6 +75,7 @@ PAPER = {   # seed 003 Table 1: the proposed scheme and the scheme of its ref. [
                    "mai_tau_r": 9.7786e7, "mtv_tau_u": 7732.6765, "mtv_tau_r": 1.7026e5},
 }
 METRICS = list(PAPER["ours"])
+REPORTED = METRICS + ["mae_psid_deg"]     # and the heading error against the virtual ship's heading
 
 
 @dataclass(frozen=True)
@@ -186,9 +189,21 @@ def simulate(spec: RunSpec, duration_s: float | None = None, draw: int = 0) -> d
     return {k: np.asarray(val) for k, val in cols.items()}
 
 
-def metrics(rec: dict[str, np.ndarray]) -> dict[str, float]:
-    """Seed 003 eq. 45 on the record: time means of |e|, |tau| and |tau(k+1) - tau(k)|."""
-    psi_e = np.array([wrap_pi(a - b) for a, b in zip(rec["psid"], rec["psi"])])
+def heading_errors_rad(x, y, psi, xd, yd, psid) -> tuple[np.ndarray, np.ndarray]:
+    """(psi_e, psi_d - psi): psi_e is seed 003's psi~ = psi_R - psi (eq. 18), the heading against the
+    bearing psi_R from the ship to the virtual ship (eq. 19) that the law steers on; psi_d - psi is the
+    heading against the virtual ship's own, which also holds the crab angle a sway disturbance forces."""
+    x, y, psi, xd, yd, psid = (np.asarray(a, dtype=float) for a in (x, y, psi, xd, yd, psid))
+    psi_r = np.arctan2(yd - y, xd - x)
+    return (np.array([wrap_pi(a) for a in psi_r - psi]), np.array([wrap_pi(a) for a in psid - psi]))
+
+
+def metrics(rec: dict[str, np.ndarray], from_s: float = 0.0) -> dict[str, float]:
+    """Seed 003 eq. 45 on the record (from ``from_s`` on): time means of |e|, |tau| and
+    |tau(k+1) - tau(k)|; e is eq. 18's x~, y~, psi~ (Table 1's x_e, y_e, psi_e), and beside them
+    the heading error against the virtual ship's heading (mae_psid_deg)."""
+    rec = {k: v[rec["t"] >= from_s] for k, v in rec.items()} if from_s > 0.0 else rec
+    psi_e, psi_d_e = heading_errors_rad(rec["x"], rec["y"], rec["psi"], rec["xd"], rec["yd"], rec["psid"])
     return {"mae_xe_m": float(np.mean(np.abs(rec["xd"] - rec["x"]))),
             "mae_ye_m": float(np.mean(np.abs(rec["yd"] - rec["y"]))),
             "mae_psie_deg": float(np.degrees(np.mean(np.abs(psi_e)))),
@@ -196,6 +211,7 @@ def metrics(rec: dict[str, np.ndarray]) -> dict[str, float]:
             "mai_tau_r": float(np.mean(np.abs(rec["tau_r"]))),
             "mtv_tau_u": float(np.mean(np.abs(np.diff(rec["tau_u"])))),
             "mtv_tau_r": float(np.mean(np.abs(np.diff(rec["tau_r"])))),
+            "mae_psid_deg": float(np.degrees(np.mean(np.abs(psi_d_e)))),
             "sim_time_s": float(rec["t"][-1]) if len(rec["t"]) else 0.0}
 
 
@@ -226,10 +242,12 @@ def plot(records: dict[str, dict[str, np.ndarray]], out_dir: Path) -> list[Path]
     fig.savefig(paths[-1], dpi=120), plt.close(fig)
     fig, axs = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
     for name, rec in (("ours", ours), ("comparison", comp)):
-        psi_e = np.degrees([wrap_pi(a - b) for a, b in zip(rec["psid"], rec["psi"])])
+        psi_e, psi_d_e = np.degrees(heading_errors_rad(rec["x"], rec["y"], rec["psi"], rec["xd"], rec["yd"],
+                                                        rec["psid"]))
         axs[0].plot(rec["t"], rec["xd"] - rec["x"], lw=0.8, label=name)
         axs[1].plot(rec["t"], rec["yd"] - rec["y"], lw=0.8, label=name)
-        axs[2].plot(rec["t"], psi_e, lw=0.8, label=name)
+        axs[2].plot(rec["t"], psi_e, lw=0.8, label=f"{name}: psi_R - psi (eq. 18)")
+        axs[2].plot(rec["t"], psi_d_e, lw=0.6, ls="--", label=f"{name}: psi_d - psi")
     for a, lab in zip(axs, ("x_e (m)", "y_e (m)", "psi_e (deg)")):
         a.set_ylabel(lab), a.legend(fontsize=7)
     axs[2].set_xlabel("t (s)")
@@ -256,14 +274,15 @@ def table(results: dict[str, dict[str, float]]) -> str:
     for k in METRICS:
         lines.append(f"{k:<14}" + "".join(f"{results[n][k]:>26.5g}" for n in names)
                      + f"{PAPER['ours'][k]:>14.5g}{PAPER['comparison'][k]:>18.5g}")
+    lines.append(f"{'mae_psid_deg':<14}" + "".join(f"{results[n]['mae_psid_deg']:>26.5g}" for n in names))
     lines.append(f"{'sim_time_s':<14}" + "".join(f"{results[n]['sim_time_s']:>26.1f}" for n in names))
     return "\n".join(lines)
 
 
-def draws_main(n: int, duration_s: float | None, as_json: bool) -> int:
+def draws_main(n: int, duration_s: float | None, as_json: bool, from_s: float = 0.0) -> int:
     per_draw = []
     for draw in range(1, n + 1):
-        res = {spec.name: metrics(simulate(spec, duration_s, draw)) for spec in RUNS[:2]}
+        res = {spec.name: metrics(simulate(spec, duration_s, draw), from_s) for spec in RUNS[:2]}
         res["criteria"] = criteria(res)
         per_draw.append(res)
         print(f"draw {draw}: " + ", ".join(f"{k} {'ok' if ok else 'FAIL'}" for k, ok in res["criteria"].items()),
@@ -271,16 +290,16 @@ def draws_main(n: int, duration_s: float | None, as_json: bool) -> int:
     summary = {}
     for name in ("ours", "comparison"):
         summary[name] = {k: {"median": float(np.median([d[name][k] for d in per_draw])),
-                             "max": float(np.max([d[name][k] for d in per_draw]))} for k in METRICS}
+                             "max": float(np.max([d[name][k] for d in per_draw]))} for k in REPORTED}
     passed = {k: sum(d["criteria"][k] for d in per_draw) for k in per_draw[0]["criteria"]}
     if as_json:
         print(json.dumps({"draws": n, "summary": summary, "criteria_passed": passed, "per_draw": per_draw}, indent=1))
     else:
         print(f"{'metric':<14}{'ours median':>14}{'ours max':>12}{'comp median':>14}{'comp max':>12}{'paper_ours':>12}")
-        for k in METRICS:
+        for k in REPORTED:
             o, c = summary["ours"][k], summary["comparison"][k]
             print(f"{k:<14}{o['median']:>14.5g}{o['max']:>12.5g}{c['median']:>14.5g}{c['max']:>12.5g}"
-                  f"{PAPER['ours'][k]:>12.5g}")
+                  f"{PAPER['ours'].get(k, math.nan):>12.5g}")
         for k, count in passed.items():
             print(f"{count}/{n}  {k}")
     return 0 if all(count == n for count in passed.values()) else 1
@@ -291,20 +310,24 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the whole path)")
     ap.add_argument("--plots", type=Path, default=None, help="write PNG plots to this folder")
     ap.add_argument("--json", action="store_true", help="print the figures as JSON")
+    ap.add_argument("--from", dest="from_s", type=float, default=0.0,
+                    help="judge from this simulated second on (default 0: the whole run, as the paper)")
     ap.add_argument("--draws", type=int, default=0,
                     help="instead: our law and the comparison on plant draws 1..N, the distribution of the figures")
     args = ap.parse_args(argv)
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         ap.error("--duration must be a positive number of seconds")
+    if not (math.isfinite(args.from_s) and args.from_s >= 0.0):
+        ap.error("--from must be a non-negative number of seconds")
     if args.draws < 0 or (args.draws and args.plots is not None):
         ap.error("--draws takes a positive count and no --plots")
     if args.draws:
-        return draws_main(args.draws, args.duration, args.json)
+        return draws_main(args.draws, args.duration, args.json, args.from_s)
     records, results = {}, {}
     for spec in RUNS:
         t0 = time.perf_counter()
         records[spec.name] = simulate(spec, args.duration)
-        results[spec.name] = metrics(records[spec.name])
+        results[spec.name] = metrics(records[spec.name], args.from_s)
         results[spec.name]["wall_s"] = time.perf_counter() - t0
         r = results[spec.name]
         print(f"{spec.name}: {r['sim_time_s']:.0f} s simulated in {r['wall_s']:.0f} s",
