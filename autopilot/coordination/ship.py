@@ -10,7 +10,9 @@ allocator to the actuators. Starting refuses a path whose arcs do not fit,
 fewer than two waypoints, or a speed beyond the ship's (the speed at which
 the full surge force meets the nominal drag): the shell answers DENIED with
 a STATUSTEXT. Modes go to and from the ground station in ArduPilot Rover's
-numbers (MANUAL 0, HOLD 4, AUTO 10, GUIDED 15), as a SURFACE_BOAT's are read.
+numbers (MANUAL 0, HOLD 4, AUTO 10, GUIDED 15), as a SURFACE_BOAT's are read;
+MAVSDK's PX4-style requests (a sub-mode in param3) are taken for the same four
+(autopilot/links/commands.py).
 """
 
 from __future__ import annotations
@@ -104,6 +106,11 @@ class ShipPilot:
     def mode_from_rover(rover_number: int) -> int | None:
         """Our mode for a Rover custom-mode number asked for, None for one a ship does not have."""
         return ROVER_TO_MODE.get(rover_number)
+
+    @staticmethod
+    def has_mode(mode_number: int | None) -> bool:
+        """One of our modes that a ship has (the four of ROVER_MODES)."""
+        return mode_number in ROVER_MODES
 
     @staticmethod
     def mission_waypoints(items, to_ne) -> list[tuple[float, float]]:

@@ -147,9 +147,9 @@ class CommandDispatcher:
         if not (int(p[0]) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED):
             return mavlink.MAV_RESULT_DENIED
         custom, sub = int(p[1]), int(p[2])
-        if self.ship is not None:                     # a surface vessel speaks Rover's mode numbers
-            number = None if sub else self.ship.mode_from_rover(custom)
-            return mavlink.MAV_RESULT_DENIED if number is None else self.set_mode(number)
+        if self.ship is not None:                     # a surface vessel speaks Rover's mode numbers, or PX4's
+            number = mode_from_px4(custom, sub) if sub else self.ship.mode_from_rover(custom)
+            return self.set_mode(number) if self.ship.has_mode(number) else mavlink.MAV_RESULT_DENIED
         if sub:
             # MAVSDK (PX4 numbering) puts a sub-mode in param3; ArduSub never does.
             number = mode_from_px4(custom, sub)

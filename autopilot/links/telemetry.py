@@ -70,15 +70,16 @@ class DropRate:
 
 
 def heartbeat(mav, s: VehicleSnapshot, px4: bool = False):
-    """HEARTBEAT in ArduSub's mode numbering, or PX4's (``px4``); a surface vessel's in Rover's."""
+    """HEARTBEAT in ArduSub's mode numbering (a surface vessel's in Rover's), or PX4's (``px4``)."""
     base = _BASE_MODE | (mavlink.MAV_MODE_FLAG_SAFETY_ARMED if s.armed else 0)
     state = mavlink.MAV_STATE_ACTIVE if s.armed else mavlink.MAV_STATE_STANDBY
     if s.failsafe:
         state = mavlink.MAV_STATE_CRITICAL
-    if s.rover_mode_number is not None:            # PX4 has no boat numbering of these modes
-        kind, number = mavlink.MAV_TYPE_SURFACE_BOAT, s.rover_mode_number
+    if px4:                                        # PX4 numbers a boat's modes as any vehicle's
+        number = px4_custom_mode(s.mode_number)
     else:
-        kind, number = mavlink.MAV_TYPE_SUBMARINE, px4_custom_mode(s.mode_number) if px4 else s.mode_number
+        number = s.mode_number if s.rover_mode_number is None else s.rover_mode_number
+    kind = mavlink.MAV_TYPE_SUBMARINE if s.rover_mode_number is None else mavlink.MAV_TYPE_SURFACE_BOAT
     return mav.heartbeat_encode(kind, mavlink.MAV_AUTOPILOT_GENERIC, base, number, state)
 
 

@@ -48,8 +48,10 @@ def test_heartbeat_state_and_numbering():
     idle = telemetry.heartbeat(MAV, snapshot(armed=False))
     assert idle.system_status == mavlink.MAV_STATE_STANDBY and not idle.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
     assert telemetry.heartbeat(MAV, snapshot(failsafe=True)).system_status == mavlink.MAV_STATE_CRITICAL
-    boat = telemetry.heartbeat(MAV, snapshot(rover_mode_number=10), px4=True)        # PX4 has no boat numbering
+    boat = telemetry.heartbeat(MAV, snapshot(mode_number=AUTO, rover_mode_number=10))   # a boat: Rover's numbers
     assert (boat.type, boat.custom_mode) == (mavlink.MAV_TYPE_SURFACE_BOAT, 10)
+    px4_boat = telemetry.heartbeat(MAV, snapshot(mode_number=AUTO, rover_mode_number=10), px4=True)
+    assert (px4_boat.type, px4_boat.custom_mode) == (mavlink.MAV_TYPE_SURFACE_BOAT, px4_custom_mode(AUTO))
 
 
 def test_sys_status_and_its_drop_rate_since_the_last_one():
