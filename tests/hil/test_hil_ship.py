@@ -11,8 +11,8 @@ from tools.ship_table1 import PAPER
 
 
 def test_the_autopilot_flies_seed_003_path_following_over_mavlink():
-    """300 s of AUTO from seed 003's start (73 m off, at rest): the MAE of x_e and y_e within the
-    paper's Table 1, heading error within 2 deg, never more than 30 m from the virtual ship once
+    """300 s of AUTO from seed 003's start (73 m off, at rest): the MAE of x_e, y_e and psi_e within the
+    paper's Table 1, heading error against the virtual ship's heading within 2 deg, never more than 30 m from the virtual ship once
     settled, the vehicle announces itself as a surface boat and refuses ALT_HOLD. (With the paper's standoff of ~1 m,
     SHIP_STANDOFF 0, the heading chases the navigation's noise: psi_e 50 deg over 100 s.)"""
     res = ship_hil.run(300.0)
@@ -22,7 +22,8 @@ def test_the_autopilot_flies_seed_003_path_following_over_mavlink():
     assert res["samples"] > 2900
     assert res["mae_xe_m"] <= PAPER["ours"]["mae_xe_m"]
     assert res["mae_ye_m"] <= PAPER["ours"]["mae_ye_m"]
-    assert res["mae_psie_deg"] <= 2.0
+    assert res["mae_psie_deg"] <= PAPER["ours"]["mae_psie_deg"]      # eq. 18's psi~ (docs/EXPERIMENTS.md)
+    assert res["mae_psid_deg"] <= 2.0                                # against the virtual ship's heading
     assert res["late_max_distance_m"] <= 30.0
 
 

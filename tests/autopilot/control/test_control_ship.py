@@ -140,6 +140,22 @@ def test_a_wide_backlash_breaks_the_loop_and_the_inverse_restores_it():
     assert dist < 2.0 and psi < 4.0
 
 
+def test_psi_e_is_the_heading_against_the_bearing_to_the_virtual_ship():
+    """Seed 003's psi~ = psi_R - psi (eq. 18): a ship 20 m behind and 2 m to port of a virtual ship heading
+    north, its bow on the virtual ship, has psi_e 0 and psi_d - psi = -atan(2/20); --from cuts the record."""
+    t = np.arange(4) * 0.01
+    ones = np.ones(4)
+    bearing = math.atan2(2.0, 20.0)
+    rec = {"t": t, "x": 0.0 * ones, "y": -2.0 * ones, "psi": bearing * ones, "xd": 20.0 * ones, "yd": 0.0 * ones,
+           "psid": 0.0 * ones, "tau_u": np.array([1.0, 2.0, 4.0, 4.0]), "tau_r": -ones}
+    m = metrics(rec)
+    assert m["mae_psie_deg"] == pytest.approx(0.0, abs=1e-12)
+    assert m["mae_psid_deg"] == pytest.approx(math.degrees(bearing))
+    assert (m["mae_xe_m"], m["mae_ye_m"], m["mai_tau_u"], m["mtv_tau_u"]) == (20.0, 2.0, 2.75, 1.0)
+    late = metrics(rec, from_s=0.015)
+    assert (late["mai_tau_u"], late["mtv_tau_u"]) == (4.0, 0.0)
+
+
 def test_plant_draws_are_reproducible_and_within_their_spreads():
     from sitl.environment import Environment
     from sitl.vehicle import load_vehicle
@@ -156,7 +172,7 @@ def test_plant_draws_are_reproducible_and_within_their_spreads():
 
 
 @pytest.mark.parametrize("argv", [["--duration", "0"], ["--duration", "nan"], ["--draws", "-1"],
-                                  ["--draws", "2", "--plots", "x"]])
+                                  ["--draws", "2", "--plots", "x"], ["--from", "-1"], ["--from", "inf"]])
 def test_runner_refuses_bad_options(argv, capsys):
     with pytest.raises(SystemExit) as exc:
         ship_table1.main(argv)
