@@ -76,24 +76,26 @@ def judge(truth: list[tuple], t_auto: float, heading0_rad: float, params: dict) 
     vs = VirtualShip(path, params.get("SHIP_SPEED", SPEED_M_S), k_s=params.get("SHIP_L1_K", 20.0),
                      l1_floor_m=params.get("SHIP_L1_E", 20.0), start=(w0.x_m, w0.y_m, heading0_rad))
     t = t_auto
-    rows = []                                 # (x, y, psi, x_d, y_d, psi_d)
+    rows = []                                 # (x, y, psi, x_d, y_d, psi_d, time in AUTO)
     for ts, n, e, yaw in (s for s in truth if s[0] >= t_auto):
         while t + 1e-9 < ts and not vs.state.done:     # advance the virtual ship to the sample's time
             vs.update((n, e), LOOP_DT_S)
             t += LOOP_DT_S
         if vs.state.done:
             break
-        rows.append((n, e, yaw, vs.x_m, vs.y_m, vs.psi_rad))
+        rows.append((n, e, yaw, vs.x_m, vs.y_m, vs.psi_rad, ts - t_auto))
     if not rows:
         return {"mae_xe_m": math.nan, "mae_ye_m": math.nan, "mae_psie_deg": math.nan, "mae_psid_deg": math.nan,
-                "samples": 0, "late_max_distance_m": math.nan}
-    x, y, psi, xd, yd, psid = np.array(rows).T
+                "samples": 0, "late_max_distance_m": math.nan, "late_max_distance_at_s": math.nan}
+    x, y, psi, xd, yd, psid, t_s = np.array(rows).T
     psi_e, psi_d_e = heading_errors_rad(x, y, psi, xd, yd, psid)
     xe, ye = np.abs(xd - x), np.abs(yd - y)
+    late = len(xe) // 2
+    worst = late + int(np.argmax(np.hypot(xe, ye)[late:]))
     return {"mae_xe_m": float(xe.mean()), "mae_ye_m": float(ye.mean()),
             "mae_psie_deg": float(np.degrees(np.abs(psi_e)).mean()),
             "mae_psid_deg": float(np.degrees(np.abs(psi_d_e)).mean()), "samples": len(rows),
-            "late_max_distance_m": float(np.max(np.hypot(xe, ye)[len(xe) // 2:]))}
+            "late_max_distance_m": float(np.hypot(xe, ye)[worst]), "late_max_distance_at_s": float(t_s[worst])}
 
 
 def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: float = 900.0,

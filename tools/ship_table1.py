@@ -35,6 +35,7 @@ import numpy as np
 from autopilot.control.backlash import BacklashInverse
 from autopilot.control.neural_damping import (
     NeuralDampingController,
+    NeuralDampingGains,
     ShipState,
     ShipTarget,
 )
@@ -85,6 +86,7 @@ class RunSpec:
     backlash: str = "paper"    # "paper": seed 003's Lambda = 1 per newton; "file": ship.yaml's, per full scale; "none"
     compensation: bool = True
     inverse: bool = False      # send through the backlash inverse (autopilot/control/backlash.py)
+    printed_feed_forward: bool = False   # our law with eq. 31's feed-forward as printed, beta_i' (not m_i beta_i' / c)
 
 
 RUNS = [RunSpec("ours", "ndc"), RunSpec("comparison", "pid"),
@@ -145,7 +147,8 @@ def ship_plant(backlash: str = "paper", draw: int = 0) -> Plant:
 def make_law(spec: RunSpec, m_u: float, m_r: float):
     if spec.law == "ndc":
         return NeuralDampingController(m_u, m_r, TAU_U_MAX_N, TAU_R_MAX_NM, adapt=spec.compensation,
-                                       u_max_m_s=U_MAX_M_S)
+                                       u_max_m_s=U_MAX_M_S,
+                                       gains=NeuralDampingGains(mass_feed_forward=not spec.printed_feed_forward))
     return ShipPid(m_u, m_r, TAU_U_MAX_N, TAU_R_MAX_NM, u_max_m_s=U_MAX_M_S)
 
 

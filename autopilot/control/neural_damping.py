@@ -26,8 +26,9 @@ lambda^ stays at lambda^_0 (the "compensation off" variant of the
 experiments).
 
 Readings of the extracted text (docs/EXPERIMENTS.md): the feed-forward of
-eq. 31 is written "+ beta_i'", dimensionally m_i beta_i' / c (force, not an
-acceleration); eq. 22's second "cos psi_R" is sin psi_R (from eq. 21). The
+eq. 31 is written "+ beta_i'" (and eq. 38 bounds the residual (1 - c / m_i)
+beta_i' that this leaves); we use m_i beta_i' / c, which cancels it
+(``mass_feed_forward=False``: as printed); eq. 22's second "cos psi_R" is sin psi_R (from eq. 21). The
 paper's gains (section 5.2) are the defaults; outputs are clipped to the
 actuator limits given by the vehicle description (the paper has none).
 """
@@ -58,6 +59,7 @@ class NeuralDampingGains:
     t_u_s: float = 0.1            # DSC filter time constants (not given in the paper)
     t_r_s: float = 0.1
     c: float = 1.0                # hysteresis slope c of eq. 4 (the vehicle description's)
+    mass_feed_forward: bool = True   # eq. 31's feed-forward as m_i beta_i' / c; False: "+ beta_i'" as printed
     nodes: int = 25
     width: float = 5.0
     centre_u_m_s: float = 5.0     # centres uniform in [-5, 5] m/s for f_u
@@ -203,8 +205,10 @@ class NeuralDampingController:
         rr = rbf(chi, self.centres_r, g.width)
         phi_u = g.c / (2.0 * self.m_u) * float(ru @ ru)                # Phi_i = c / (2 m_i) R^T R
         phi_r = g.c / (2.0 * self.m_r) * float(rr @ rr)
-        tau_u = self.lambda_u * phi_u * u_err ** 3 + g.k_u * u_err + self.m_u * beta_u_dot / g.c   # eq. 31
-        tau_r = self.lambda_r * phi_r * r_err ** 3 + g.k_r * r_err + self.m_r * beta_r_dot / g.c
+        # eq. 31; as printed its feed-forward is beta_i' itself (eq. 38 bounds the rest, (1 - c / m_i) beta_i')
+        ff_u, ff_r = (self.m_u / g.c, self.m_r / g.c) if g.mass_feed_forward else (1.0, 1.0)
+        tau_u = self.lambda_u * phi_u * u_err ** 3 + g.k_u * u_err + ff_u * beta_u_dot
+        tau_r = self.lambda_r * phi_r * r_err ** 3 + g.k_r * r_err + ff_r * beta_r_dot
         if self.adapt:                                                 # eq. 32, Euler
             self.lambda_u += dt_s * g.gamma_u * (phi_u * u_err ** 6 - g.zeta_u * (self.lambda_u - g.lambda_u0))
             self.lambda_r += dt_s * g.gamma_r * (phi_r * r_err ** 6 - g.zeta_r * (self.lambda_r - g.lambda_r0))

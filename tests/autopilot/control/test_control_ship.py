@@ -82,6 +82,21 @@ def test_lambda_hat_follows_eq_32():
     assert frozen.lambda_u == g.lambda_u0                            # compensation off
 
 
+def test_eq_31_feed_forward_with_the_mass_or_as_printed():
+    """tau_i holds m_i beta_i' / c (ours) or beta_i' (eq. 31 as printed): the two differ by exactly that."""
+    ship = ShipState(0.0, 0.0, 0.0, 5.0, 0.1, 0.0)
+    targets = [ShipTarget(50.0, 5.0, 0.0, 6.0), ShipTarget(50.0, 8.0, 0.1, 6.0)]
+    laws = [NeuralDampingController(M_U, M_R, 1e12, 1e14, gains=NeuralDampingGains(mass_feed_forward=m))
+            for m in (True, False)]
+    cmds = [[law.update(ship, t, 0.01) for t in targets][-1] for law in laws]
+    probe = NeuralDampingController(M_U, M_R, 1e12, 1e14)
+    probe.update(ship, targets[0], 0.01)
+    _, _, _, _, bu_dot, br_dot, _, _ = probe.step1.update(ship, targets[1], 0.01)
+    assert abs(br_dot) > 0.1 and abs(bu_dot) > 0.1
+    assert cmds[0].tau_u_n - cmds[1].tau_u_n == pytest.approx((M_U - 1.0) * bu_dot, rel=1e-9)
+    assert cmds[0].tau_r_nm - cmds[1].tau_r_nm == pytest.approx((M_R - 1.0) * br_dot, rel=1e-9)
+
+
 def test_lambda_hat_relaxes_to_its_preliminary_estimate_without_error():
     g = NeuralDampingGains()
     law = NeuralDampingController(M_U, M_R, 1e9, 1e12, gains=g)
