@@ -101,8 +101,10 @@ def judge(truth: list[tuple], t_auto: float, heading0_rad: float, params: dict) 
 def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: float = 900.0,
         disturbance: bool = True, extra_params: dict | None = None, tlog=None, perturb: str | None = None) -> dict:
     # The thruster check's nominal model has no Munk moment (m_u - m_v) u v, which a 6 m/s ship in a
-    # turn makes large: it would read a yaw fault and surface the ship; it warns only here.
-    params = {"SHIP_LAW": law, "FS_THR_ACTION": 1, **(extra_params or {})}
+    # turn makes large: it would read a yaw fault and surface the ship; it warns only here. A ship has
+    # no depth loop, and a pressure fault at the surface cut its thrust (draw 1, docs/EXPERIMENTS.md):
+    # that warns only too.
+    params = {"SHIP_LAW": law, "FS_THR_ACTION": 1, "FS_DEPTH_ACTION": 1, **(extra_params or {})}
     truth: list[tuple] = []
     texts: list[str] = []
     heartbeat_types: set[int] = set()
