@@ -12,9 +12,10 @@ from tools.ship_table1 import PAPER
 
 def test_the_autopilot_flies_seed_003_path_following_over_mavlink():
     """300 s of AUTO from seed 003's start (73 m off, at rest): the MAE of x_e, y_e and psi_e within the
-    paper's Table 1, heading error against the virtual ship's heading within 2 deg, never more than 30 m from the virtual ship once
-    settled, the vehicle announces itself as a surface boat and refuses ALT_HOLD. (With the paper's standoff of ~1 m,
-    SHIP_STANDOFF 0, the heading chases the navigation's noise: psi_e 50 deg over 100 s.)"""
+    paper's Table 1, the heading error against the virtual ship's heading within 2 deg, never more than
+    30 m from the virtual ship once settled, the vehicle announces itself as a surface boat and refuses
+    ALT_HOLD. (With the paper's standoff of ~1 m, SHIP_STANDOFF 0, the heading chases the navigation's
+    noise: psi_d - psi 50 deg over 100 s.)"""
     res = ship_hil.run(300.0)
     assert res["heartbeat_surface_boat"] and res["heartbeat_types"] == [11]
     assert res["alt_hold_refused"]                                  # no depth loop on a surface vessel
