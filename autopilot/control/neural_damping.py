@@ -28,9 +28,10 @@ experiments).
 Readings of the extracted text (docs/EXPERIMENTS.md): the feed-forward of
 eq. 31 is written "+ beta_i'" (and eq. 38 bounds the residual (1 - c / m_i)
 beta_i' that this leaves); we use m_i beta_i' / c, which cancels it
-(``mass_feed_forward=False``: as printed); eq. 22's second "cos psi_R" is sin psi_R (from eq. 21). The
-paper's gains (section 5.2) are the defaults; outputs are clipped to the
-actuator limits given by the vehicle description (the paper has none).
+(``mass_feed_forward=False``: as printed). Eq. 22's second "cos psi_R" is
+sin psi_R (from eq. 21). The paper's gains (section 5.2) are the defaults;
+outputs are clipped to the actuator limits given by the vehicle description
+(the paper has none).
 """
 
 from __future__ import annotations
