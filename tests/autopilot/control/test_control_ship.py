@@ -82,6 +82,21 @@ def test_lambda_hat_follows_eq_32():
     assert frozen.lambda_u == g.lambda_u0                            # compensation off
 
 
+def test_eq_31_feed_forward_with_the_mass_or_as_printed():
+    """tau_i holds m_i beta_i' / c (ours) or beta_i' (eq. 31 as printed): the two differ by exactly that."""
+    ship = ShipState(0.0, 0.0, 0.0, 5.0, 0.1, 0.0)
+    targets = [ShipTarget(50.0, 5.0, 0.0, 6.0), ShipTarget(50.0, 8.0, 0.1, 6.0)]
+    laws = [NeuralDampingController(M_U, M_R, 1e12, 1e14, gains=NeuralDampingGains(mass_feed_forward=m))
+            for m in (True, False)]
+    cmds = [[law.update(ship, t, 0.01) for t in targets][-1] for law in laws]
+    probe = NeuralDampingController(M_U, M_R, 1e12, 1e14)
+    probe.update(ship, targets[0], 0.01)
+    _, _, _, _, bu_dot, br_dot, _, _ = probe.step1.update(ship, targets[1], 0.01)
+    assert abs(br_dot) > 0.1 and abs(bu_dot) > 0.1
+    assert cmds[0].tau_u_n - cmds[1].tau_u_n == pytest.approx((M_U - 1.0) * bu_dot, rel=1e-9)
+    assert cmds[0].tau_r_nm - cmds[1].tau_r_nm == pytest.approx((M_R - 1.0) * br_dot, rel=1e-9)
+
+
 def test_lambda_hat_relaxes_to_its_preliminary_estimate_without_error():
     g = NeuralDampingGains()
     law = NeuralDampingController(M_U, M_R, 1e9, 1e12, gains=g)
@@ -140,6 +155,22 @@ def test_a_wide_backlash_breaks_the_loop_and_the_inverse_restores_it():
     assert dist < 2.0 and psi < 4.0
 
 
+def test_psi_e_is_the_heading_against_the_bearing_to_the_virtual_ship():
+    """Seed 003's psi~ = psi_R - psi (eq. 18): a ship 20 m behind and 2 m to port of a virtual ship heading
+    north, its bow on the virtual ship, has psi_e 0 and psi_d - psi = -atan(2/20); --from cuts the record."""
+    t = np.arange(4) * 0.01
+    ones = np.ones(4)
+    bearing = math.atan2(2.0, 20.0)
+    rec = {"t": t, "x": 0.0 * ones, "y": -2.0 * ones, "psi": bearing * ones, "xd": 20.0 * ones, "yd": 0.0 * ones,
+           "psid": 0.0 * ones, "tau_u": np.array([1.0, 2.0, 4.0, 4.0]), "tau_r": -ones}
+    m = metrics(rec)
+    assert m["mae_psie_deg"] == pytest.approx(0.0, abs=1e-12)
+    assert m["mae_psid_deg"] == pytest.approx(math.degrees(bearing))
+    assert (m["mae_xe_m"], m["mae_ye_m"], m["mai_tau_u"], m["mtv_tau_u"]) == (20.0, 2.0, 2.75, 1.0)
+    late = metrics(rec, from_s=0.015)
+    assert (late["mai_tau_u"], late["mtv_tau_u"]) == (4.0, 0.0)
+
+
 def test_plant_draws_are_reproducible_and_within_their_spreads():
     from sitl.environment import Environment
     from sitl.vehicle import load_vehicle
@@ -156,7 +187,7 @@ def test_plant_draws_are_reproducible_and_within_their_spreads():
 
 
 @pytest.mark.parametrize("argv", [["--duration", "0"], ["--duration", "nan"], ["--draws", "-1"],
-                                  ["--draws", "2", "--plots", "x"]])
+                                  ["--draws", "2", "--plots", "x"], ["--from", "-1"], ["--from", "inf"]])
 def test_runner_refuses_bad_options(argv, capsys):
     with pytest.raises(SystemExit) as exc:
         ship_table1.main(argv)
