@@ -119,8 +119,8 @@ class Autopilot:
         self.modes = ModeManager(params, context=self.vehicle)
         self.control = control_layer.ControlLayer(params, Allocator(frame), model)
         self.adaptive = AdaptiveLayer(params)
-        self.faults = FaultMonitor(params, model)
         self.ship = ship_module.pilot_for(params, frame, model)     # a surface vessel: seed 003's AUTO
+        self.faults = FaultMonitor(params, model, surface_vessel=self.ship is not None)
         self._health = None                  # NavHealth, refreshed at HEALTH_PERIOD_S (it costs ~100 us)
         self._health_time_s = -1.0
         self._setpoints = None                       # the last cycle's guidance output (adaptive layer, telemetry)

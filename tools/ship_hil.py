@@ -104,7 +104,7 @@ def run(duration_s: float = 200.0, law: int = 0, seed: int = 0, wall_timeout_s: 
     # turn makes large: it would read a yaw fault and surface the ship; it warns only here. A ship has
     # no depth loop, and a pressure fault at the surface cut its thrust (draw 1, docs/EXPERIMENTS.md):
     # that warns only too.
-    params = {"SHIP_LAW": law, "FS_THR_ACTION": 1, "FS_DEPTH_ACTION": 1, **(extra_params or {})}
+    params = {"SHIP_LAW": law, "FS_THR_ACTION": 1, **(extra_params or {})}
     truth: list[tuple] = []
     texts: list[str] = []
     heartbeat_types: set[int] = set()

@@ -244,9 +244,11 @@ class _LowPass2:
 # --------------------------------------------------------------------------- the monitor
 
 class FaultMonitor:
-    def __init__(self, params, model: NominalModel | None = None):
+    def __init__(self, params, model: NominalModel | None = None, surface_vessel: bool = False):
         self.params = params
         self.model = model
+        # A surface vessel flies no depth: its pressure sensor and the depth limit decide nothing.
+        self.surface_vessel = surface_vessel
         self._deb = {name: _Debounce() for name in FAULTS}
         self.active: dict[str, float] = {}           # fault -> time_s of onset
         self.counts = {name: 0 for name in FAULTS}
@@ -286,6 +288,8 @@ class FaultMonitor:
         else:
             c.update(depth_sensor=False, imu=False, compass=False, dvl=False, ekf=False, imu_spike=False)
         c["depth_limit"] = x.depth_m is not None and x.depth_m > p["FS_DEPTH_MAX"]
+        if self.surface_vessel:
+            c["depth_sensor"] = c["depth_limit"] = False
         hb = x.gcs_last_heartbeat_wall_s
         c["gcs"] = x.armed and hb is not None and x.wall_time_s - hb > p["FS_GCS_TIMEOUT"]   # ArduSub's rule
         c["sim_link"] = bool(x.sim_link_lost)

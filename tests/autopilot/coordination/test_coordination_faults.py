@@ -124,6 +124,12 @@ def test_action_follows_its_parameter():
     assert drive(mon, 2.02, 4.0, lambda t: inputs(t, health(t, pressure=sensor(frozen=True)))) == []
 
 
+def test_a_surface_vessel_ignores_its_pressure_sensor_and_the_depth_limit():
+    stuck = lambda t: inputs(t, health(t, pressure=sensor(frozen=True)), depth_m=150.0)   # noqa: E731
+    assert {e.fault for _, e in drive(FaultMonitor(registry()), 0.0, 2.0, stuck)} == {"depth_sensor", "depth_limit"}
+    assert drive(FaultMonitor(registry(), surface_vessel=True), 0.0, 2.0, stuck) == []
+
+
 def test_defaults_follow_the_brief():
     reg = registry()
     assert reg["FS_DEPTH_ACTION"] == Action.CUT_THRUST and reg["FS_DMAX_ACTION"] == Action.SURFACE
