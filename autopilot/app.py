@@ -116,10 +116,13 @@ class Autopilot:
         # Guidance's view one thrust delay ahead (guidance/predictor.py); needs the vehicle's model.
         predictor = ManoeuvringPredictor.from_nominal(model) if model is not None and model.sway else None
         self.vehicle = VehicleContext(self.nav, self.mission_store, predictor)
-        self.modes = ModeManager(params, context=self.vehicle)
-        self.control = control_layer.ControlLayer(params, Allocator(frame), model)
-        self.adaptive = AdaptiveLayer(params)
+        allocator = Allocator(frame)
         self.ship = ship_module.pilot_for(params, frame, model)     # a surface vessel: seed 003's AUTO
+        # Modes that need thrust on an axis the frame lacks are refused (a ship's AUTO is its own pilot's).
+        axes = None if self.ship is not None else frozenset(i for i, c in enumerate(allocator.capability) if c > 0.0)
+        self.modes = ModeManager(params, context=self.vehicle, axes=axes)
+        self.control = control_layer.ControlLayer(params, allocator, model)
+        self.adaptive = AdaptiveLayer(params)
         self.faults = FaultMonitor(params, model, surface_vessel=self.ship is not None)
         self._health = None                  # NavHealth, refreshed at HEALTH_PERIOD_S (it costs ~100 us)
         self._health_time_s = -1.0

@@ -102,10 +102,16 @@ class ModeContext(Protocol):
     def bottom_range(self): ...                                # the newest RangeReading, or None
 
 
+# Body axes a mode's loops close (X Y Z K M N indices); a frame without thrust on one cannot fly it.
+SURGE, SWAY, HEAVE, YAW = 0, 1, 2, 5
+AXIS_NAMES = {SURGE: "surge", SWAY: "sway", HEAVE: "heave", YAW: "yaw"}
+
+
 class Mode(ABC):
     number = -1
     name = "?"
     piloted = False
+    needs_axes: frozenset = frozenset()
     needs_attitude = True
     needs_depth = False
     needs_position = False
@@ -193,6 +199,7 @@ class _HeadingHoldMode(_Piloted):
 
 class StabilizeMode(_HeadingHoldMode):
     number, name = STABILIZE, "STABILIZE"
+    needs_axes = frozenset({YAW})
 
     def run(self, nav) -> tuple[Setpoints, list]:
         s = self.sticks()
@@ -222,6 +229,7 @@ class _DepthHoldMode(_HeadingHoldMode):
 
 class DepthHoldMode(_DepthHoldMode):
     number, name, needs_depth = ALT_HOLD, "ALT_HOLD", True
+    needs_axes = frozenset({HEAVE, YAW})            # depth by heave force (depth by pitch: issue 17)
 
     def enter(self, nav) -> list | None:
         super().enter(nav)
@@ -251,6 +259,7 @@ class SurftrakMode(_HeadingHoldMode):
     Without a range it holds the depth it has (and says so); the height comes when the range does."""
 
     number, name, needs_depth = SURFTRAK, "SURFTRAK", True
+    needs_axes = frozenset({HEAVE, YAW})
 
     def __init__(self, params, context: ModeContext | None):
         super().__init__(params, context)
@@ -290,6 +299,7 @@ class SurfaceMode(Mode):
     """Rise to the surface under control, then let positive buoyancy hold it there."""
 
     number, name, needs_depth = SURFACE, "SURFACE", True
+    needs_axes = frozenset({HEAVE, YAW})
 
     def enter(self, nav) -> list | None:
         self._entry_heading_rad = nav.yaw_rad
@@ -338,6 +348,7 @@ class PosHoldMode(_DepthHoldMode):
     sticks move the held position (PILOT_SPEED_XY, in the body's axes), depth and heading."""
 
     number, name, needs_depth, needs_position = POSHOLD, "POSHOLD", True, True
+    needs_axes = frozenset({SURGE, SWAY, HEAVE, YAW})
 
     def enter(self, nav) -> list | None:
         super().enter(nav)
@@ -428,6 +439,7 @@ class AutoMode(Mode):
     """Fly the stored mission (guidance/executor.py); its events go to the shell."""
 
     number, name, needs_depth, needs_position = AUTO, "AUTO", True, True
+    needs_axes = frozenset({SURGE, HEAVE, YAW})
 
     def __init__(self, params, context: ModeContext):
         super().__init__(params, context)
@@ -480,6 +492,7 @@ class GuidedMode(Mode):
     (guidance/offboard.py)."""
 
     number, name, needs_depth, needs_position = GUIDED, "GUIDED", True, True
+    needs_axes = frozenset({SURGE, SWAY, HEAVE, YAW})   # station keeping and set-point streams use sway
 
     def __init__(self, params, context: ModeContext):
         super().__init__(params, context)
@@ -540,8 +553,9 @@ class ModeManager:
     """
 
     def __init__(self, params, context: ModeContext | None = None, mode_classes=MODE_CLASSES,
-                 initial: int = MANUAL):
+                 initial: int = MANUAL, axes: frozenset | None = None):
         self.modes = {cls.number: cls(params, context) for cls in mode_classes}
+        self.axes = axes                  # the body axes the frame has thrust on; None: not checked
         self.mode = self.modes[initial]
         self.armed = False
         self._guidance_events: list = []
@@ -566,10 +580,14 @@ class ModeManager:
         self._guidance_events.extend(events)
         self.mode = mode
 
+    def missing_axes(self, mode: Mode) -> list[str]:
+        """The axes ``mode`` needs thrust on that the frame lacks."""
+        return [] if self.axes is None else [AXIS_NAMES[a] for a in sorted(mode.needs_axes - self.axes)]
+
     def failsafe_hold(self, nav) -> bool:
         """Hold here (position if known, else depth and heading): a failsafe's HOLD action."""
         mode = self.modes[POSHOLD]
-        events = None if nav is None else mode.enter(nav)
+        events = None if nav is None or self.missing_axes(mode) else mode.enter(nav)
         if events is None:
             return False
         self._switch(mode, events, "Mode POSHOLD (failsafe)")
@@ -596,6 +614,9 @@ class ModeManager:
         mode = self.modes.get(number)
         if mode is None:
             return False, f"mode {number} is not supported"
+        missing = self.missing_axes(mode)
+        if missing:
+            return False, f"{mode.name} needs {' and '.join(missing)} thrust: this vehicle has none"
         if (mode.needs_attitude or mode.needs_depth) and not nav_ok:
             return False, f"{mode.name} needs a navigation solution"
         if mode.needs_position and not position_ok:

@@ -50,8 +50,10 @@ PARAMS = [
 
 
 def is_surface_vessel(thrusters) -> bool:
-    """No actuator makes a heave force: the vehicle floats (seed 003's ship: tau_u and tau_r)."""
-    return all(t.kind == "moment" or abs(t.direction[2]) < 1e-9 for t in thrusters)
+    """No actuator makes a heave force or a roll or pitch moment: the vehicle floats (seed 003's ship:
+    tau_u and tau_r). Seed 002's torpedo has no heave force either, but dives by its pitch moment."""
+    return all(abs(t.direction[0]) < 1e-9 and abs(t.direction[1]) < 1e-9 if t.kind == "moment"
+               else abs(t.direction[2]) < 1e-9 for t in thrusters)
 
 
 def max_speed_m_s(surge_n: float, linear_n_s_m: float, quadratic_n_s2_m2: float) -> float:

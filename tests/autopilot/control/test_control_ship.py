@@ -207,6 +207,8 @@ def test_ship_pilot_from_a_surface_frame_and_its_refusals():
     arctic = REPO / "params" / "frames" / "arctic.yaml"
     params = {d.name: d.default for d in all_param_defs()}
     assert is_surface_vessel(load_frame(ship)) and not is_surface_vessel(load_frame(arctic))
+    # seed 002's torpedo has no heave force either: it dives by pitch, it is no boat
+    assert not is_surface_vessel(load_frame(REPO / "params" / "frames" / "torpedo.yaml"))
     assert pilot_for(params, load_frame(arctic), load_nominal_model(Path(arctic))) is None
     pilot = pilot_for(params, load_frame(ship), load_nominal_model(ship))
     assert (pilot.tau_u_max, pilot.tau_r_max) == (4.0e6, 4.0e7)

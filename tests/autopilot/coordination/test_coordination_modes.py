@@ -7,7 +7,17 @@ from autopilot_stubs import nav_state, registry, vehicle
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.coordination.faults import Action
-from autopilot.coordination.modes import ALT_HOLD, AUTO, GUIDED, MANUAL, POSHOLD, SURFACE, ModeManager, PosHoldMode
+from autopilot.coordination.modes import (
+    ALT_HOLD,
+    AUTO,
+    GUIDED,
+    MANUAL,
+    POSHOLD,
+    STABILIZE,
+    SURFACE,
+    ModeManager,
+    PosHoldMode,
+)
 from autopilot.guidance.executor import CurrentChanged, ItemReached
 from autopilot.mission.items import NAV_WAYPOINT, MissionItem
 
@@ -126,3 +136,18 @@ def test_mission_speed_goes_to_every_executor():
     modes, _ = _manager()
     modes.set_mission_speed(0.3)
     assert modes.modes[AUTO].executor.speed_m_s == 0.3 and modes.modes[GUIDED].executor.speed_m_s == 0.3
+
+
+def test_a_mode_that_needs_an_axis_the_frame_lacks_is_refused():
+    # The torpedo of seed 002: surge, pitch and yaw only (X, M, N): no heave force, no sway.
+    ctx = vehicle()
+    modes = ModeManager(registry(), context=ctx, axes=frozenset({0, 4, 5}))
+    assert modes.set_mode(POSHOLD, nav_state(), True, True) == (False, "POSHOLD needs sway and heave thrust: "
+                                                                       "this vehicle has none")
+    assert modes.set_mode(ALT_HOLD, nav_state(), True)[1] == "ALT_HOLD needs heave thrust: this vehicle has none"
+    assert modes.mode.number == MANUAL and modes.set_mode(STABILIZE, nav_state(), True) == (True, "")
+    modes.arm(True)
+    # A failsafe cannot hold or surface under control on it: it cuts thrust (the vehicle floats up).
+    assert modes.failsafe(Action.HOLD, nav_state(), True) and not modes.armed
+    arctic = ModeManager(registry(), context=vehicle(), axes=frozenset({0, 1, 2, 4, 5}))
+    assert arctic.set_mode(POSHOLD, nav_state(), True, True) == (True, "")
