@@ -112,6 +112,8 @@ class Autopilot:
                 print(f"auv-autopilot: thruster check off: {exc}", file=sys.stderr)
         # Guidance's view one thrust delay ahead (guidance/predictor.py); needs the vehicle's model.
         predictor = ManoeuvringPredictor.from_nominal(model) if model is not None and model.sway else None
+        if predictor is not None:
+            predictor.history_s = params["ID_TD_MAX_S"]   # commands kept for any delay the scan may find
         self.vehicle = VehicleContext(self.nav, self.mission_store, predictor)
         self.modes = ModeManager(params, context=self.vehicle)
         self.control = control_layer.ControlLayer(params, Allocator(frame), model)
@@ -249,10 +251,12 @@ class Autopilot:
             if self.ship is not None and self.ship.active and self.modes.mode.number == AUTO:
                 tau_u, tau_r = self.ship.update(nav, self.scheduler.period_s)
                 self._commands, _ = self.control.allocator.allocate((tau_u, 0.0, 0.0, 0.0, 0.0, tau_r))
-            self.adaptive.observe(self.control.u_heading, self.control.u_depth, self.scheduler.period_s)
-        # What the thrusters were told, once a cycle: the thruster check (next cycle's diagnosis)
-        # and the predictor's commands in flight, armed or not.
+        # What the thrusters were told, once a cycle: the thruster check (next cycle's diagnosis),
+        # the thrust-delay scan and the predictor's commands in flight, armed or not.
         self._sent_wrench = sent_wrench(self.control.allocator, self._commands)
+        if self.modes.armed and nav is not None:
+            self.adaptive.observe(self.control.u_heading, self.control.u_depth, self.scheduler.period_s,
+                                  nav.time_s, self._sent_wrench[5])
         predictor = self.vehicle.predictor
         if predictor is not None:
             if nav is None:
@@ -268,6 +272,10 @@ class Autopilot:
             return
         depth_ref_m = self._setpoints.depth_m if self._setpoints is not None else None
         self.adaptive.update(now_s, nav, self.control.u_depth, depth_ref_m)
+        delay = self.adaptive.thrust_delay_estimate
+        predictor = self.vehicle.predictor
+        if predictor is not None and delay is not None and delay.confident and self.params["ID_TD_ENABLE"]:
+            predictor.set_delay(delay.delay_s)     # the dead time this vehicle shows, not the frame file's
         for loop, estimate in ((self.control.heading, self.adaptive.heading_estimate),
                                (self.control.depth, self.adaptive.depth_estimate)):
             loop.apply(estimate, now_s)

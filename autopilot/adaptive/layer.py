@@ -19,6 +19,7 @@ from .buoyancy import ResidualBuoyancyEstimator
 from .models import DEPTH_SCALE, HEADING_SCALE
 from .online import IdentConfig, IdentEstimate, OnlineIdentifier
 from .telemetry import estimate_values
+from .thrust_delay import DelayEstimate, ThrustDelayEstimator
 
 PARAMS = [
     ParamDef("CU_FORCE_N", 2.7 / 55.062, 1e-4, 100.0, "N/unit",
@@ -39,10 +40,16 @@ class AdaptiveLayer:
         self.buoyancy_units: float | None = None     # g of eq. 55 (control units; negative = floats up)
         self.heading_estimate: IdentEstimate | None = None
         self.depth_estimate: IdentEstimate | None = None
+        self.thrust_delay = ThrustDelayEstimator.from_params(params)
+        self.thrust_delay_estimate: DelayEstimate | None = None
 
-    def observe(self, u_heading: float, u_depth: float, dt_s: float) -> None:
-        """The control applied this control cycle (control units)."""
+    def observe(self, u_heading: float, u_depth: float, dt_s: float, time_s: float | None = None,
+                yaw_moment_sent_nm: float | None = None) -> None:
+        """The control applied this control cycle (control units) and, for the thrust-delay scan,
+        the yaw moment the thrusters were told after allocation (N m) at ``time_s``."""
         self.heading.observe_control(u_heading, dt_s)
+        if time_s is not None and yaw_moment_sent_nm is not None:
+            self.thrust_delay.observe(time_s, yaw_moment_sent_nm, dt_s)
         g = self.buoyancy_units
         # seed 001 eq. 55: the depth loop's input is the resultant u_f = u + g.
         self.depth.observe_control(u_depth + (g if g is not None else 0.0), dt_s)
@@ -55,6 +62,7 @@ class AdaptiveLayer:
         est = self.heading.update(time_s, nav.yaw_rad, nav.body_rate_rad_s[2])
         if est is not None:
             self.heading_estimate = est
+        self.thrust_delay_estimate = self.thrust_delay.update(nav.time_s, nav.body_rate_rad_s[2])
         if depth_ref_m is not None:
             b = self.buoyancy.update(time_s, u_depth, nav.depth_m, nav.depth_rate_m_s, depth_ref_m)
             if b is not None and math.isfinite(b.g):
@@ -70,6 +78,9 @@ class AdaptiveLayer:
             out.update(estimate_values(self.heading_estimate, "H"))
         if self.depth_estimate is not None:
             out.update(estimate_values(self.depth_estimate, "D"))
+        td = self.thrust_delay_estimate
+        if td is not None:
+            out.update({"IDT_D_S": td.delay_s, "IDT_RATIO": td.residual_ratio, "IDT_OK": float(td.confident)})
         if self.buoyancy_units is not None:
             out["BUOY_N"] = -self.buoyancy_units * self.params["CU_FORCE_N"]
         return out

@@ -71,6 +71,7 @@ class ManoeuvringPredictor:
         self.m_u, self.m_v, self.m_r = mass_kg + self.a_u, mass_kg + self.a_v, inertia_z + self.a_r
         self.surge, self.sway, self.yaw = surge, sway, yaw   # (linear, quadratic) damping, Fossen's signs (< 0)
         self.delay_s = delay_s
+        self.history_s = delay_s       # commands kept this long back (at least the delay)
         self.step_s = step_s
         # False: the added-mass Coriolis terms (C_A, the Munk moment) left out, as seed 001 eq. 6 does at low speed
         self.added_mass_coriolis = added_mass_coriolis
@@ -105,9 +106,18 @@ class ManoeuvringPredictor:
                 last[1] = total
             else:
                 blocks.append([t0, dur, pending[1], pending[2], pending[3]])
-            while blocks and blocks[0][0] + blocks[0][1] < time_s - self.delay_s - self.block_s:
+            keep_s = max(self.delay_s, self.history_s)
+            while blocks and blocks[0][0] + blocks[0][1] < time_s - keep_s - self.block_s:
                 blocks.popleft()
         self._pending = (time_s, surge_n, sway_n, yaw_nm)
+
+    def set_delay(self, delay_s: float) -> None:
+        """Fly another thrust delay (one identified in flight, adaptive/thrust_delay.py); the commands
+        on record stay, so the next prediction already uses them."""
+        if delay_s < 0:
+            raise ValueError("delay_s must be >= 0")
+        self.delay_s = float(delay_s)
+        self.history_s = max(self.history_s, self.delay_s)
 
     def reset(self) -> None:
         self._blocks.clear()

@@ -304,8 +304,10 @@ def test_adaptive_layer_skips_the_sample_before_the_first_control():
 
     from autopilot.adaptive.layer import PARAMS as LAYER_PARAMS
     from autopilot.adaptive.layer import AdaptiveLayer
-    layer = AdaptiveLayer(ParamRegistry([*ID_PARAMS, *LAYER_PARAMS]))
-    nav = SimpleNamespace(yaw_rad=0.1, body_rate_rad_s=(0.0, 0.0, 0.01), depth_m=5.0, depth_rate_m_s=0.0)
+    from autopilot.adaptive.thrust_delay import PARAMS as TD_PARAMS
+    layer = AdaptiveLayer(ParamRegistry([*ID_PARAMS, *LAYER_PARAMS, *TD_PARAMS]))
+    nav = SimpleNamespace(time_s=0.0, yaw_rad=0.1, body_rate_rad_s=(0.0, 0.0, 0.01), depth_m=5.0,
+                          depth_rate_m_s=0.0)
     layer.update(0.0, nav, 0.0, 5.0)                    # nothing observed yet: no error, no sample
     assert layer.heading.n_samples == 0
     layer.observe(1.0, 0.0, 0.5)
