@@ -78,6 +78,27 @@ def test_lawnmower_survey_in_a_cross_current_meets_the_issue_criteria(tmp_path):
     assert code == 0 and s["ok"], err
 
 
+NOMINAL_SURVEY_S = 365.0     # the survey on the plant as described (seed 3, no --perturb; docs/EXPERIMENTS.md)
+
+
+def test_a_plant_whose_thrust_comes_late_is_flown_in_the_nominal_time(tmp_path):
+    """Plant draw 3 has a 3.41 s dead time where the vehicle description says 3.0 s: with the
+    predictor on the described delay its path-following loop rang through every lane and the survey
+    took 461 s (docs/EXPERIMENTS.md, issue 12). The thrust-delay scan (adaptive/thrust_delay.py)
+    finds the plant's delay in flight and the predictor flies it: within 1.2x the nominal time."""
+    from tools.experiments import read_named
+
+    tlog = tmp_path / "late.tlog"
+    code, s, err = auv_run("--scenario", "lawnmower", "--seed", "3", "--perturb", "--tlog", str(tlog))
+    assert s["reached_in_order"] and s["mission_complete"], err
+    assert s["mission_time_s"] <= 1.2 * NOMINAL_SURVEY_S, s["mission_time_s"]
+    named = read_named(str(tlog), {"delay_s", "IDT_D_S", "IDT_OK"})
+    plant_delay_s = float(named["delay_s"].v[0])                        # sitl's drawn plant (monitor link)
+    assert abs(plant_delay_s - 3.0) > 0.3                                # a draw far from the description
+    assert named["IDT_OK"].v[-1] == 1.0
+    assert named["IDT_D_S"].v[-1] == pytest.approx(plant_delay_s + 0.1, abs=0.15)   # + the 0.1 s rotor lag
+
+
 def test_lawnmower_layout_and_figures_without_processes():
     pts = lawnmower_waypoints_ne()
     assert len(pts) == 10 and len({e for _, e in pts}) == 5                  # 5 lanes, 2 ends each

@@ -217,3 +217,26 @@ def test_in_path_following_the_heading_switch_is_held_on_its_compensated_fixed_l
     for k in range(10):
         ctl.heading.apply(est, nav.time_s + k)           # 10 s of a valid identification
     assert sw.active == FIXED
+
+
+def test_a_delay_set_in_flight_predicts_as_a_predictor_built_with_it():
+    """``set_delay`` (the dead time identified in flight, adaptive/thrust_delay.py): with the history
+    kept for it, the next prediction is the one a predictor built with that delay gives."""
+    model = load_nominal_model(VEHICLE)
+    flown, built = ManoeuvringPredictor.from_nominal(model), ManoeuvringPredictor.from_nominal(model)
+    built.delay_s = built.history_s = 3.6
+    flown.history_s = 5.0
+    for k in range(500):
+        t = k * DT
+        yaw_nm = 20.0 if 4.0 <= t < 6.5 else -5.0
+        for p in (flown, built):
+            p.record(t, 30.0, 0.0, yaw_nm)
+    start = HorizontalState(0.0, 0.0, 0.0, 0.5, 0.0, 0.0)
+    before = flown.predict(10.0, start)
+    flown.set_delay(3.6)
+    after, reference = flown.predict(10.0, start), built.predict(10.0, start)
+    assert after.yaw_rad == pytest.approx(reference.yaw_rad, abs=1e-9)
+    assert after.north_m == pytest.approx(reference.north_m, abs=1e-9)
+    assert after.north_m - before.north_m > 0.1          # half a second more of way made: the delay matters
+    with pytest.raises(ValueError):
+        flown.set_delay(-1.0)
