@@ -112,6 +112,7 @@ class Autopilot:
                 print(f"auv-autopilot: thruster check off: {exc}", file=sys.stderr)
         # Guidance's view one thrust delay ahead (guidance/predictor.py); needs the vehicle's model.
         predictor = ManoeuvringPredictor.from_nominal(model) if model is not None and model.sway else None
+        self._described_delay_s = predictor.delay_s if predictor is not None else 0.0
         if predictor is not None:
             predictor.history_s = params["ID_TD_MAX_S"]   # commands kept for any delay the scan may find
         self.vehicle = VehicleContext(self.nav, self.mission_store, predictor)
@@ -274,8 +275,11 @@ class Autopilot:
         self.adaptive.update(now_s, nav, self.control.u_depth, depth_ref_m)
         delay = self.adaptive.thrust_delay_estimate
         predictor = self.vehicle.predictor
-        if predictor is not None and delay is not None and delay.confident and self.params["ID_TD_ENABLE"]:
-            predictor.set_delay(delay.delay_s)     # the dead time this vehicle shows, not the frame file's
+        if predictor is not None:
+            if not self.params["ID_TD_ENABLE"]:
+                predictor.set_delay(self._described_delay_s)
+            elif delay is not None and delay.confident:
+                predictor.set_delay(delay.delay_s)     # the dead time this vehicle shows, not the frame file's
         for loop, estimate in ((self.control.heading, self.adaptive.heading_estimate),
                                (self.control.depth, self.adaptive.depth_estimate)):
             loop.apply(estimate, now_s)
