@@ -135,7 +135,8 @@ class ThrustDelayEstimator:
         det = np.where(ok, det, np.inf)
         a = (self._xx * self._ry - self._rx * self._xy) / det
         b = (self._rr * self._xy - self._rx * self._ry) / det
-        residual = np.where(ok, self._yy - a * self._ry - b * self._xy, np.inf) / self._w
+        # (clipped at 0: the difference of forgotten sums can round below it on a perfect fit)
+        residual = np.where(ok, np.maximum(self._yy - a * self._ry - b * self._xy, 0.0), np.inf) / self._w
         j = int(np.argmin(residual))
         lag = float(self.lags[j])
         if 0 < j < len(residual) - 1 and np.all(np.isfinite(residual[j - 1:j + 2])):
