@@ -153,6 +153,16 @@ def plant_reference(sc, tlog: str | None, sample_s: float = 0.5) -> dict:
     }
 
 
+def ident_reference(sc) -> str:
+    """What identification is judged against: ``experiment.reference`` if the file says, else the
+    paper's identified models (seed 001) on the nominal plant and the plant's own analytic values
+    on a drawn one (--perturb: the paper's numbers are not that plant's, docs/EXPERIMENTS.md)."""
+    reference = sc.extra.get("reference", "plant" if sc.perturb else "paper")
+    if reference not in ("paper", "plant"):
+        raise ValueError(f"experiment.reference {reference!r} is neither paper nor plant")
+    return reference
+
+
 def judge_ident(sc, run: dict, tlog: str) -> dict:
     """Seed 001 section 7.1: identified tau, K, d of the loop(s) within ``rel`` of the paper's,
     and for depth the residual buoyancy from the mean depth-hold control (section 7.1.2)."""
@@ -161,11 +171,7 @@ def judge_ident(sc, run: dict, tlog: str) -> dict:
     x = sc.extra
     rel = float(x.get("rel", 0.15))
     out: dict = {"figures_text": [], "failures": []}
-    # reference: paper (seed 001's identified models, default) or plant (the simulated plant's own
-    # analytic values: an altered or --perturb plant, docs/EXPERIMENTS.md)
-    reference = x.get("reference", "paper")
-    if reference not in ("paper", "plant"):
-        raise ValueError(f"experiment.reference {reference!r} is neither paper nor plant")
+    reference = ident_reference(sc)
     expected = PAPER if reference == "paper" else plant_reference(sc, tlog)
     out["reference"] = {k: expected[k] for k in ("heading", "depth", "buoyancy_n")}
     for loop in x.get("loops", ["heading"]):

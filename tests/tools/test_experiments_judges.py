@@ -51,3 +51,14 @@ def test_law_switches_count_fallbacks_and_returns():
     to_fixed, to_adaptive, events = law_switches(law)
     assert (to_fixed, to_adaptive) == (1, 2)
     assert [e[1] for e in events] == ["adaptive", "fixed", "adaptive"]
+
+
+def test_identification_is_judged_against_the_drawn_plant_when_there_is_one():
+    from types import SimpleNamespace
+
+    from tools.experiments import ident_reference
+    assert ident_reference(SimpleNamespace(extra={}, perturb=None)) == "paper"
+    assert ident_reference(SimpleNamespace(extra={}, perturb="3:1")) == "plant"
+    assert ident_reference(SimpleNamespace(extra={"reference": "paper"}, perturb="3:1")) == "paper"
+    with pytest.raises(ValueError, match="neither paper nor plant"):
+        ident_reference(SimpleNamespace(extra={"reference": "truth"}, perturb=None))
