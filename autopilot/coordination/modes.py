@@ -193,9 +193,6 @@ class _HeadingHoldMode(_Piloted):
         self._heading_rad = wrap_pi(nav.yaw_rad)
         return self._heading_rad, r_stick * math.radians(self.params["PILOT_YAW_RATE"])
 
-    def heading_rad(self) -> float:
-        return self._heading_rad
-
 
 class StabilizeMode(_HeadingHoldMode):
     number, name = STABILIZE, "STABILIZE"
