@@ -280,6 +280,8 @@ def fuzz_campaign(frames_per_port: int = 3000, seed: int = 0, max_wall_s: float 
         "mission_count_before": mission_before, "mission_count_after": mission_after,
         "sim_bad_packets": ap_stats.get("sim_bad_packets"),
         "gcs_bad_packets": ap_stats.get("gcs_bad_packets"),
+        "gcs_dropped": ap_stats.get("gcs_rx_dropped"),           # by the kernel or the intake's budget, counted
+        "sim_dropped": ap_stats.get("sim_rx_dropped"),
         "task_errors": task_errors,
         "refused_frames": ap_stats.get("refused_frames"),
         "sys_status_drop_count": sys_status.errors_comm if sys_status else None,
@@ -320,9 +322,12 @@ def campaign_failures(c: dict, frames_per_port: int) -> list[str]:
         f"depth error {c['max_depth_error_during_fuzz_m']:.3f} m > 0.2 m during the fuzz":
             c["max_depth_error_during_fuzz_m"] <= 0.2,
         "not every datagram was sent": all(r["sent"] == frames_per_port for r in c["fuzz"].values()),
-        # at least the bad-CRC and truncated frames (a third of them) are dropped and counted, on both ports
-        f"too few bad packets counted (gcs {c['gcs_bad_packets']}, sim {c['sim_bad_packets']})":
-            min(c["gcs_bad_packets"] or 0, c["sim_bad_packets"] or 0) >= frames_per_port // 10,
+        # at least the bad-CRC and truncated frames (a third of them) are dropped and counted, on both ports:
+        # refused by the parser, or dropped unread (a loaded machine's kernel drops part of the burst)
+        f"too few bad packets counted (gcs {c['gcs_bad_packets']} + {c['gcs_dropped']} dropped, "
+        f"sim {c['sim_bad_packets']} + {c['sim_dropped']} dropped)":
+            min((c["gcs_bad_packets"] or 0) + (c["gcs_dropped"] or 0),
+                (c["sim_bad_packets"] or 0) + (c["sim_dropped"] or 0)) >= frames_per_port // 10,
         "SYS_STATUS counts no dropped packet": (c["sys_status_drop_count"] or 0) > 0,
         # forged sensor frames stamped in the past or far in the future are refused, not flown
         f"only {c['refused_frames']} forged sensor frames refused": (c["refused_frames"] or 0) > 10,

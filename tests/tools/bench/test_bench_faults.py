@@ -92,6 +92,7 @@ FUZZ_OK = {
     "params_before": {"DH_DEPTH_M": 5.0}, "params_after": {"DH_DEPTH_M": 5.0}, "mission_count_before": 0,
     "mission_count_after": 0, "sitl_bad_packets": 0, "max_depth_error_during_fuzz_m": 0.05,
     "fuzz": {"gcs": {"sent": 3000}, "sim": {"sent": 3000}}, "gcs_bad_packets": 900, "sim_bad_packets": 800,
+    "gcs_dropped": 0, "sim_dropped": 0,
     "sys_status_drop_count": 5, "refused_frames": 40,
 }
 FUZZ_BROKEN = [("crashes", 1), ("heartbeat_after", False), ("stalled_after", True), ("streams_after", False),
