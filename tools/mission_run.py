@@ -53,6 +53,7 @@ class MissionRunOptions:
     keep_series: bool = False                          # add the raw truth and events to the summary ("series")
     perturb: str | None = None                         # sitl --perturb SEED[:SCALE]: a drawn plant
     frame: str | None = None                           # the autopilot's description (default: the vehicle's frame)
+    sitl_args: tuple = ()                              # more sitl options (e.g. a longer lockstep --timeout)
 
 
 def sitl_has_current_option() -> bool:
@@ -129,6 +130,7 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
                   file=sys.stderr)
     if o.perturb is not None:
         sitl_args += ["--perturb", o.perturb]
+    sitl_args += list(o.sitl_args)
     truth: list[tuple[float, float, float, float]] = []
     reached: list[tuple[float, int]] = []
     texts: list[str] = []

@@ -59,7 +59,7 @@ def lawnmower_mission(depth_m: float = 10.0, speed_m_s: float = KNOT_M_S, origin
 def run_lawnmower(law: int = 1, current_ned_m_s=(0.0, 0.3, 0.0), seed: int = 0, tlog=None,
                   params: dict | None = None, depth_m: float = 10.0, speed_m_s: float = KNOT_M_S,
                   time_limit_s: float | None = None, progress=None, perturb: str | None = None,
-                  frame: str | None = None,
+                  frame: str | None = None, sitl_args: tuple = (),
                   **layout) -> dict:
     """Fly the survey with WPNAV_LAW ``law``; the summary of tools.mission_run.run_mission plus the set-up.
 
@@ -69,7 +69,7 @@ def run_lawnmower(law: int = 1, current_ned_m_s=(0.0, 0.3, 0.0), seed: int = 0, 
     p = {"WPNAV_LAW": law, **(params or {})}
     opts = MissionRunOptions(seed=seed, params=p, current_ned_m_s=tuple(current_ned_m_s), tlog=tlog,
                              time_limit_s=time_limit_s, criteria=dict(CRITERIA), perturb=perturb,
-                             frame=frame)
+                             frame=frame, sitl_args=tuple(sitl_args))
     summary = run_mission(lawnmower_mission(depth_m, speed_m_s, **layout), opts, progress=progress)
     summary.update({"scenario": "lawnmower", "law": {0: "L1", 1: "LOS"}[law], "depth_target_m": depth_m,
                     "speed_m_s": speed_m_s, "current_requested_ned_m_s": list(current_ned_m_s)})

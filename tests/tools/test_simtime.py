@@ -9,12 +9,18 @@ from __future__ import annotations
 
 import time
 
+import pytest
+
 from tools.harness import Rig, RigOptions
 from tools.mavclient import VehicleClient
 from tools.scenario import run as scenario
 from tools.scenarios_lawnmower import run_lawnmower
 from tools.simtime import START_HELD, SimClock
 from tools.tlog import tlog_messages
+
+# Bit-for-bit repetition: beside another worker's rigs it failed once in CI and once in four paired
+# runs here (the cause not found: it passes alone), so the module runs with nothing beside it.
+pytestmark = pytest.mark.alone
 
 DIVE = """\
 name: actions-dive
@@ -75,7 +81,9 @@ def test_a_hold_stops_the_clock_without_losing_the_sim_link(tmp_path):
 
 
 def test_the_lawnmower_run_twice_gives_the_same_survey(tmp_path, monkeypatch):
-    layout = {"lanes": 1, "lane_m": 10.0}
+    # sitl's lockstep gives up on a reply after --timeout (0.5 s of wall time) and steps on without it:
+    # a loaded CI machine stalling the autopilot that long would break the repetition, not the code.
+    layout = {"lanes": 1, "lane_m": 10.0, "sitl_args": ("--timeout", "5")}
     first = run_lawnmower(seed=1, tlog=tmp_path / "a.tlog", **layout)
     upload = VehicleClient.mission_upload
 
@@ -85,6 +93,7 @@ def test_the_lawnmower_run_twice_gives_the_same_survey(tmp_path, monkeypatch):
 
     monkeypatch.setattr(VehicleClient, "mission_upload", slow_upload)
     second = run_lawnmower(seed=1, tlog=tmp_path / "b.tlog", **layout)
+    assert first["lockstep_timeouts"] == second["lockstep_timeouts"] == 0
     for key in ("reached_seq", "mission_time_s", "cross_track_mae_m", "depth_rms_m", "nav_error_at_auto_m"):
         assert first[key] == second[key], key
     a, b = truth_log(tmp_path / "a.tlog"), truth_log(tmp_path / "b.tlog")
