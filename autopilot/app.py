@@ -120,13 +120,14 @@ class Autopilot:
             predictor.history_s = params["ID_TD_MAX_S"]   # commands kept for any delay the scan may find
         self.vehicle = VehicleContext(self.nav, self.mission_store, predictor)
         allocator = Allocator(frame)
-        self.ship = ship_module.pilot_for(params, frame, model)     # a surface vessel: seed 003's AUTO
+        surface_vessel = ship_module.is_surface_vessel(frame)          # decided once, from the frame
+        self.ship = ship_module.pilot_for(params, frame, model) if surface_vessel else None  # seed 003's AUTO
         # Modes that need thrust on an axis the frame lacks are refused (a ship's AUTO is its own pilot's).
-        axes = None if self.ship is not None else frozenset(i for i, c in enumerate(allocator.capability) if c > 0.0)
+        axes = None if surface_vessel else frozenset(i for i, c in enumerate(allocator.capability) if c > 0.0)
         self.modes = ModeManager(params, context=self.vehicle, axes=axes)
         self.control = control_layer.ControlLayer(params, allocator, model)
         self.adaptive = AdaptiveLayer(params)
-        self.faults = FaultMonitor(params, model, surface_vessel=self.ship is not None)
+        self.faults = FaultMonitor(params, model, surface_vessel=surface_vessel)
         self._health = None                  # NavHealth, refreshed at HEALTH_PERIOD_S (it costs ~100 us)
         self._health_time_s = -1.0
         self._setpoints = None                       # the last cycle's guidance output (adaptive layer, telemetry)

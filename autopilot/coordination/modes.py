@@ -169,24 +169,45 @@ class ManualMode(_Piloted):
         return Setpoints(pilot_share=self.share(self.sticks())), []
 
 
+class _ScriptedTarget:
+    """A parameter that scripts a set-point (seed 001's runs): a value >= 0 applies at entry and again
+    whenever it is set; -1 leaves the set-point to the pilot."""
+
+    def __init__(self, params, name: str):
+        self.params, self.name = params, name
+        self._seen = None
+
+    def at_entry(self) -> float | None:
+        self._seen = value = self.params[self.name]
+        return value if value >= 0 else None
+
+    def newly_set(self) -> float | None:
+        value = self.params[self.name]
+        if value == self._seen:
+            return None
+        self._seen = value
+        return value if value >= 0 else None
+
+
 class _HeadingHoldMode(_Piloted):
     """Hold a heading; the yaw stick turns at up to PILOT_YAW_RATE and the heading at release is held.
-    DH_HEADING_DEG >= 0 is the heading at entry and whenever it is set (seed 001's scripted runs)."""
+    DH_HEADING_DEG >= 0 is the heading at entry and whenever it is set."""
+
+    def __init__(self, params, context: ModeContext | None):
+        super().__init__(params, context)
+        self._heading_param = _ScriptedTarget(params, "DH_HEADING_DEG")
 
     def enter(self, nav) -> list | None:
         super().enter(nav)
-        h = self.params["DH_HEADING_DEG"]
-        self._heading_param = h
-        self._heading_rad = nav.yaw_rad if h < 0 else math.radians(h)
+        h = self._heading_param.at_entry()
+        self._heading_rad = nav.yaw_rad if h is None else math.radians(h)
         return []
 
     def heading(self, nav, r_stick: float) -> tuple[float, float]:
         """(heading set-point, yaw-rate feed-forward) for this cycle."""
-        h = self.params["DH_HEADING_DEG"]
-        if h != self._heading_param:
-            self._heading_param = h
-            if h >= 0:
-                self._heading_rad = math.radians(h)
+        h = self._heading_param.newly_set()
+        if h is not None:
+            self._heading_rad = math.radians(h)
         if r_stick == 0.0:
             return self._heading_rad, 0.0
         # A rate demand: the set-point follows the vehicle and the loop's damping acts on rate - rate_d.
@@ -228,19 +249,21 @@ class DepthHoldMode(_DepthHoldMode):
     number, name, needs_depth = ALT_HOLD, "ALT_HOLD", True
     needs_axes = frozenset({HEAVE, YAW})            # depth by heave force (depth by pitch: issue 17)
 
+    def __init__(self, params, context: ModeContext | None):
+        super().__init__(params, context)
+        self._depth_param = _ScriptedTarget(params, "DH_DEPTH_M")
+
     def enter(self, nav) -> list | None:
         super().enter(nav)
-        self._depth_param = d = self.params["DH_DEPTH_M"]
-        if d >= 0:
+        d = self._depth_param.at_entry()
+        if d is not None:
             self._depth_m = d
         return []
 
     def run(self, nav) -> tuple[Setpoints, list]:
-        d = self.params["DH_DEPTH_M"]
-        if d != self._depth_param:
-            self._depth_param = d
-            if d >= 0:
-                self._depth_m = d
+        d = self._depth_param.newly_set()
+        if d is not None:
+            self._depth_m = d
         s = self.sticks()
         depth, depth_rate = self.depth(nav, s.z, self.step_s(nav))
         heading, rate = self.heading(nav, s.r)

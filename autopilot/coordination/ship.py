@@ -140,8 +140,9 @@ class ShipPilot:
 
 
 def pilot_for(params, frame, model) -> ShipPilot | None:
-    """The surface vessel's pilot when the frame is one and its nominal model is known, else None."""
-    if model is None or not is_surface_vessel(frame):
+    """The surface vessel's pilot (``frame`` is one, see is_surface_vessel) when its nominal model is known,
+    else None."""
+    if model is None:
         return None
     surge, _, yaw = model.axes
     # the limits from the frame itself: the surge force of the actuators along x, the moment ones about z

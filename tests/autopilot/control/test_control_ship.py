@@ -195,7 +195,6 @@ def test_runner_refuses_bad_options(argv, capsys):
 
 
 def test_ship_pilot_from_a_surface_frame_and_its_refusals():
-    from pathlib import Path
 
     from autopilot.app import all_param_defs
     from autopilot.control.allocation import load_frame
@@ -209,7 +208,7 @@ def test_ship_pilot_from_a_surface_frame_and_its_refusals():
     assert is_surface_vessel(load_frame(ship)) and not is_surface_vessel(load_frame(arctic))
     # seed 002's torpedo has no heave force either: it dives by pitch, it is no boat
     assert not is_surface_vessel(load_frame(REPO / "params" / "frames" / "torpedo.yaml"))
-    assert pilot_for(params, load_frame(arctic), load_nominal_model(Path(arctic))) is None
+    assert pilot_for(params, load_frame(ship), None) is None               # no nominal model, no law to fly
     pilot = pilot_for(params, load_frame(ship), load_nominal_model(ship))
     assert (pilot.tau_u_max, pilot.tau_r_max) == (4.0e6, 4.0e7)
     assert pilot.max_speed == pytest.approx(max_speed_m_s(4.0e6, 2.15e4, 4.3e3))
