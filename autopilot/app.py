@@ -42,7 +42,7 @@ from .coordination import pilot as pilot_module
 from .coordination import ship as ship_module
 from .coordination.context import VehicleContext
 from .coordination.faults import FaultInputs, FaultMonitor, load_nominal_model, sent_wrench
-from .coordination.modes import AUTO, GUIDED, POSHOLD, ModeManager
+from .coordination.modes import AUTO, GUIDED, POSHOLD, ModeManager, controllable
 from .guidance import offboard
 from .guidance.executor import CurrentChanged, ItemReached, MissionFinished
 from .guidance.offboard import StreamLost, StreamResumed
@@ -123,7 +123,7 @@ class Autopilot:
         surface_vessel = ship_module.is_surface_vessel(frame)          # decided once, from the frame
         self.ship = ship_module.pilot_for(params, frame, model) if surface_vessel else None  # seed 003's AUTO
         # Modes that need thrust on an axis the frame lacks are refused (a ship's AUTO is its own pilot's).
-        axes = None if surface_vessel else frozenset(i for i, c in enumerate(allocator.capability) if c > 0.0)
+        axes = None if surface_vessel else controllable(allocator.capability)
         self.modes = ModeManager(params, context=self.vehicle, axes=axes)
         self.control = control_layer.ControlLayer(params, allocator, model)
         self.adaptive = AdaptiveLayer(params)

@@ -9,7 +9,8 @@ keeping run fixed PIDs in SI units; on a moving station-keeping target (GUIDED
 trajectories) the PID damps the velocity error and the nominal model's force for
 the target's velocity and acceleration is fed forward. The allocator turns the wrench into
 thruster commands and reports saturation back as the ``limited`` flag of the
-next update (anti-windup).
+next update (anti-windup). A frame without heave force but with a pitch moment (seed 002's
+torpedo) holds depth by pitch instead (``DepthByPitch``).
 """
 
 from __future__ import annotations
@@ -52,6 +53,21 @@ PARAMS = [
              "path-following heading gain on the predicted state (no dead time left: stiffer than HDG_KP)"),
     ParamDef("WPNAV_HKD", 300.0, 0.0, 5000.0, "N m/(rad/s)",
              "path-following heading damping on the predicted yaw rate"),
+    # Depth by pitch (a vehicle with a pitch moment and no heave force, seed 002's torpedo): the depth
+    # error asks for a vertical speed, the speed through the water makes it a pitch, the pitch loop a
+    # moment. The pitch gains place seed 002's torpedo (I_yy - M_qdot 181 kg m^2, M_q -140 N m s) near
+    # wn 1.05 rad/s, zeta 0.76.
+    ParamDef("DPP_W_KP", 0.3, 0.0, 10.0, "1/s", "depth by pitch: vertical speed asked per metre of depth error"),
+    ParamDef("DPP_W_KI", 0.02, 0.0, 5.0, "1/s^2", "depth by pitch: integral gain (trims buoyancy and hull lift)"),
+    ParamDef("DPP_W_IMAX", 0.2, 0.0, 5.0, "m/s", "depth by pitch: integrator limit"),
+    ParamDef("DPP_W_MAX", 0.5, 0.01, 5.0, "m/s", "depth by pitch: the fastest dive or climb asked"),
+    ParamDef("DPP_PITCH_MAX", 20.0, 1.0, 60.0, "deg", "depth by pitch: the largest pitch asked"),
+    ParamDef("DPP_MIN_SPEED", 0.3, 0.05, 10.0, "m/s",
+             "depth by pitch: below this speed the pitch for a vertical speed is taken at this speed"),
+    ParamDef("DPP_SPEED", 1.0, 0.0, 10.0, "m/s",
+             "depth by pitch: the speed held while depth is controlled and the mode sets none (headway)"),
+    ParamDef("PIT_KP", 200.0, 0.0, 1e5, "N m/rad", "pitch loop (depth by pitch) proportional gain"),
+    ParamDef("PIT_KD", 150.0, 0.0, 1e5, "N m/(rad/s)", "pitch loop damping on the measured pitch rate"),
     ParamDef("HDG_LAW", 2, 0, 2, "", "heading law: 0 fixed PID only, 1 up to self-tuning, 2 up to predictive PID",
              is_int=True),
     ParamDef("DEP_LAW", 1, 0, 1, "", "depth law: 0 fixed PID only, 1 up to self-tuning (no delay: no predictor)",
@@ -144,6 +160,49 @@ class LoopLaws:
         self.switch.select(ident_ok, predictor_ok, time_s)
 
 
+def depth_by_pitch(capability) -> bool:
+    """A frame with no heave force but a pitch moment holds depth by pitching with headway."""
+    return capability[2] <= 0.0 and capability[4] > 0.0
+
+
+class DepthByPitch:
+    """Depth on a vehicle that has no heave force: vertical speed from the depth error, the pitch that
+    makes it at the present speed (z' = -u sin(theta) at small angle of attack, Fossen 2021 eq. 2.19),
+    and a pitch moment from the pitch error. The integral trims what the kinematics leave out."""
+
+    def __init__(self, params):
+        self.params = params
+        self.vertical = FixedPid("dpp_vertical_pid", self._vertical_gains())
+        self.pitch = FixedPid("pitch_pid", self._pitch_gains())
+        self.pitch_d_rad = 0.0
+
+    def _vertical_gains(self) -> PidGains:
+        p = self.params
+        return PidGains(kp=p["DPP_W_KP"], ki=p["DPP_W_KI"], i_max=p["DPP_W_IMAX"], out_max=p["DPP_W_MAX"],
+                        i_band=p["DEP_IBAND_M"])
+
+    def _pitch_gains(self) -> PidGains:
+        return PidGains(kp=self.params["PIT_KP"], kd=self.params["PIT_KD"])
+
+    def retune(self) -> None:
+        self.vertical.gains, self.pitch.gains = self._vertical_gains(), self._pitch_gains()
+
+    def reset(self) -> None:
+        self.vertical.reset()
+        self.pitch.reset()
+        self.pitch_d_rad = 0.0
+
+    def update(self, depth_m: float, depth_rate_m_s: float, nav, dt_s: float, limited: bool) -> float:
+        """Pitch moment (N m) that takes the vehicle to ``depth_m`` (moving at ``depth_rate_m_s``)."""
+        p = self.params
+        w_d = depth_rate_m_s + self.vertical.update(depth_m, LoopState(nav.depth_m, 0.0, nav.time_s), dt_s, limited)
+        u = max(nav.velocity_body_m_s[0], p["DPP_MIN_SPEED"])
+        limit = math.radians(p["DPP_PITCH_MAX"])
+        self.pitch_d_rad = min(max(-math.atan2(w_d, u), -limit), limit)     # nose down to go deeper
+        return self.pitch.update(self.pitch_d_rad, LoopState(nav.pitch_rad, nav.body_rate_rad_s[1], nav.time_s),
+                                 dt_s, limited)
+
+
 class ControlLayer:
     def __init__(self, params, allocator: Allocator, model=None):
         """``model``: the vehicle's nominal model (coordination/faults.NominalModel), for the force
@@ -151,6 +210,7 @@ class ControlLayer:
         self.params = params
         self.allocator = allocator
         self.model = model
+        self.by_pitch = DepthByPitch(params) if depth_by_pitch(allocator.capability) else None
         self.depth_pid = FixedPid("depth_pid", self._depth_gains())
         self.heading_pid = FixedPid("heading_pid", self._heading_gains(), angle=True)
         # Path following closes the heading loop on the state one thrust delay ahead (guidance/predictor.py):
@@ -203,6 +263,8 @@ class ControlLayer:
     def _on_param(self, name: str, value: float) -> None:
         if name.startswith("DEP_"):
             self.depth_pid.gains = self._depth_gains()
+            if self.by_pitch is not None:
+                self.by_pitch.retune()                 # DEP_IBAND_M is its integral band too
         elif name.startswith(("HDG_", "WPNAV_H")):
             self.heading_pid.gains = self._heading_gains()
             self.path_heading_pid.gains = self._path_heading_gains()
@@ -210,6 +272,8 @@ class ControlLayer:
             self.speed.gains = self._speed_gains()
         elif name.startswith("POS_"):
             self.north.gains = self.east.gains = self._position_gains()
+        elif name.startswith(("DPP_", "PIT_")) and self.by_pitch is not None:
+            self.by_pitch.retune()
         elif name in ("ST_WN", "ST_ZETA", "ST_D_WN", "ST_D_ZETA", "PP_WN", "PP_ZETA"):
             # the adaptive laws' designs, retuned on the model they hold (bumpless)
             p = self.params
@@ -220,6 +284,8 @@ class ControlLayer:
     def reset(self) -> None:
         for law in (self.depth.switch, self.heading.switch, self.speed, self.north, self.east):
             law.reset()
+        if self.by_pitch is not None:
+            self.by_pitch.reset()
         self.u_heading = self.u_depth = 0.0
         self.limited = False
 
@@ -232,7 +298,10 @@ class ControlLayer:
         p = self.params
         heave = setpoints.heave_n
         self.u_depth = heave / p["CU_FORCE_N"]
-        if setpoints.depth_m is not None:
+        pitch_moment = 0.0
+        if setpoints.depth_m is not None and self.by_pitch is not None:
+            pitch_moment = self.by_pitch.update(setpoints.depth_m, setpoints.depth_rate_m_s, nav, dt_s, self.limited)
+        elif setpoints.depth_m is not None:
             # Damping on the depth rate's error: a depth set-point moving at depth_rate_m_s is not damped away.
             self.u_depth = self.depth.switch.update(
                 setpoints.depth_m, LoopState(nav.depth_m, nav.depth_rate_m_s - setpoints.depth_rate_m_s, nav.time_s),
@@ -244,13 +313,17 @@ class ControlLayer:
             yaw_moment = self._heading(setpoints, nav, dt_s)
             self.u_heading = yaw_moment / p["CU_MOMENT_NM"]
         surge, sway = setpoints.surge_n, setpoints.sway_n
+        surge_speed = setpoints.surge_speed_m_s
+        if (surge_speed is None and self.by_pitch is not None and setpoints.depth_m is not None
+                and setpoints.hold_ne_m is None and setpoints.pilot_share[0] == 0.0):
+            surge_speed = p["DPP_SPEED"]               # no depth by pitch without headway
         if setpoints.hold_ne_m is not None:
             surge, sway = self._station_keep(setpoints.hold_ne_m, nav, dt_s, setpoints.hold_velocity_ne_m_s)
             surge_ff, sway_ff = self._trajectory_feed_forward(
                 setpoints.hold_ff_velocity_ne_m_s, setpoints.hold_ff_accel_ne_m_s2, nav.yaw_rad)
             surge, sway = surge + surge_ff, sway + sway_ff
-        elif setpoints.surge_speed_m_s is not None:
-            u, u_d = nav.velocity_body_m_s[0], setpoints.surge_speed_m_s
+        elif surge_speed is not None:
+            u, u_d = nav.velocity_body_m_s[0], surge_speed
             # Feed-forward of the drag at the set speed: with the 3 s thrust delay of the
             # horizontal thrusters a PI alone would have to be slow or would oscillate.
             surge += p["SPD_FF_LIN"] * u_d + p["SPD_FF_QUAD"] * u_d * abs(u_d)
@@ -267,7 +340,7 @@ class ControlLayer:
                 yaw_moment += share[3] * cap[5]
         # Heave and yaw are demanded in the earth-level sense; at small roll and
         # pitch (passively stable frame) body axes are close enough.
-        wrench = (surge, sway, heave, 0.0, 0.0, yaw_moment)
+        wrench = (surge, sway, heave, 0.0, pitch_moment, yaw_moment)
         if not all(map(math.isfinite, wrench)):
             wrench = (0.0,) * 6
         self.wrench = wrench

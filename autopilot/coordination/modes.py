@@ -19,6 +19,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, replace
 from typing import Protocol
 
+from ..control.layer import depth_by_pitch
 from ..guidance.executor import MissionExecutor, NavInput
 from ..guidance.offboard import SetpointStream, TrajectorySetpoint
 from ..guidance.predictor import HorizontalState, ManoeuvringPredictor
@@ -102,9 +103,18 @@ class ModeContext(Protocol):
     def bottom_range(self): ...                                # the newest RangeReading, or None
 
 
-# Body axes a mode's loops close (X Y Z K M N indices); a frame without thrust on one cannot fly it.
-SURGE, SWAY, HEAVE, YAW = 0, 1, 2, 5
-AXIS_NAMES = {SURGE: "surge", SWAY: "sway", HEAVE: "heave", YAW: "yaw"}
+# What a mode's loops control: body axes (X Y Z K M N indices) and depth, which a frame holds by heave
+# thrust or by pitching with headway (control/layer.py); a frame that cannot control one cannot fly it.
+SURGE, SWAY, YAW, DEPTH = 0, 1, 5, 6
+AXIS_NAMES = {SURGE: "surge", SWAY: "sway", YAW: "yaw", DEPTH: "depth"}
+
+
+def controllable(capability) -> frozenset:
+    """What a frame with this per-axis capability (X Y Z K M N, vehicle.axis_capability) can control."""
+    axes = {i for i, c in enumerate(capability) if c > 0.0}
+    if capability[2] > 0.0 or depth_by_pitch(capability):
+        axes.add(DEPTH)
+    return frozenset(axes)
 
 
 class Mode(ABC):
@@ -247,7 +257,7 @@ class _DepthHoldMode(_HeadingHoldMode):
 
 class DepthHoldMode(_DepthHoldMode):
     number, name, needs_depth = ALT_HOLD, "ALT_HOLD", True
-    needs_axes = frozenset({HEAVE, YAW})            # depth by heave force (depth by pitch: issue 17)
+    needs_axes = frozenset({DEPTH, YAW})
 
     def __init__(self, params, context: ModeContext | None):
         super().__init__(params, context)
@@ -279,7 +289,7 @@ class SurftrakMode(_HeadingHoldMode):
     Without a range it holds the depth it has (and says so); the height comes when the range does."""
 
     number, name, needs_depth = SURFTRAK, "SURFTRAK", True
-    needs_axes = frozenset({HEAVE, YAW})
+    needs_axes = frozenset({DEPTH, YAW})
 
     def __init__(self, params, context: ModeContext | None):
         super().__init__(params, context)
@@ -319,7 +329,7 @@ class SurfaceMode(Mode):
     """Rise to the surface under control, then let positive buoyancy hold it there."""
 
     number, name, needs_depth = SURFACE, "SURFACE", True
-    needs_axes = frozenset({HEAVE, YAW})
+    needs_axes = frozenset({DEPTH, YAW})
 
     def enter(self, nav) -> list | None:
         self._entry_heading_rad = nav.yaw_rad
@@ -368,7 +378,7 @@ class PosHoldMode(_DepthHoldMode):
     sticks move the held position (PILOT_SPEED_XY, in the body's axes), depth and heading."""
 
     number, name, needs_depth, needs_position = POSHOLD, "POSHOLD", True, True
-    needs_axes = frozenset({SURGE, SWAY, HEAVE, YAW})
+    needs_axes = frozenset({SURGE, SWAY, DEPTH, YAW})
 
     def enter(self, nav) -> list | None:
         super().enter(nav)
@@ -459,7 +469,7 @@ class AutoMode(Mode):
     """Fly the stored mission (guidance/executor.py); its events go to the shell."""
 
     number, name, needs_depth, needs_position = AUTO, "AUTO", True, True
-    needs_axes = frozenset({SURGE, HEAVE, YAW})
+    needs_axes = frozenset({SURGE, DEPTH, YAW})
 
     def __init__(self, params, context: ModeContext):
         super().__init__(params, context)
@@ -512,7 +522,7 @@ class GuidedMode(Mode):
     (guidance/offboard.py)."""
 
     number, name, needs_depth, needs_position = GUIDED, "GUIDED", True, True
-    needs_axes = frozenset({SURGE, SWAY, HEAVE, YAW})   # station keeping and set-point streams use sway
+    needs_axes = frozenset({SURGE, SWAY, DEPTH, YAW})   # station keeping and set-point streams use sway
 
     def __init__(self, params, context: ModeContext):
         super().__init__(params, context)
@@ -575,7 +585,7 @@ class ModeManager:
     def __init__(self, params, context: ModeContext | None = None, mode_classes=MODE_CLASSES,
                  initial: int = MANUAL, axes: frozenset | None = None):
         self.modes = {cls.number: cls(params, context) for cls in mode_classes}
-        self.axes = axes                  # the body axes the frame has thrust on; None: not checked
+        self.axes = axes                  # what the frame can control (``controllable``); None: not checked
         self.mode = self.modes[initial]
         self.armed = False
         self._guidance_events: list = []
@@ -601,7 +611,7 @@ class ModeManager:
         self.mode = mode
 
     def missing_axes(self, mode: Mode) -> list[str]:
-        """The axes ``mode`` needs thrust on that the frame lacks."""
+        """What ``mode`` needs to control that the frame cannot."""
         return [] if self.axes is None else [AXIS_NAMES[a] for a in sorted(mode.needs_axes - self.axes)]
 
     def failsafe_hold(self, nav) -> bool:
@@ -636,7 +646,7 @@ class ModeManager:
             return False, f"mode {number} is not supported"
         missing = self.missing_axes(mode)
         if missing:
-            return False, f"{mode.name} needs {' and '.join(missing)} thrust: this vehicle has none"
+            return False, f"{mode.name} needs {' and '.join(missing)} control: this vehicle has none"
         if (mode.needs_attitude or mode.needs_depth) and not nav_ok:
             return False, f"{mode.name} needs a navigation solution"
         if mode.needs_position and not position_ok:

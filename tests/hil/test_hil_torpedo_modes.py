@@ -1,6 +1,6 @@
 """Seed 002's torpedo has surge, pitch and yaw thrust only: over MAVLink the autopilot refuses the
-modes that need heave or sway (issue 17 item 1) with the MAVLink result and a STATUSTEXT, and
-flies the one whose axes it has."""
+mode that needs sway (issue 17 item 1) with the MAVLink result and a STATUSTEXT, and holds depth by
+pitch in ALT_HOLD, judged on sitl's truth."""
 
 from __future__ import annotations
 
@@ -10,7 +10,10 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from tools.harness import Rig, RigOptions
 
-ALT_HOLD, POSHOLD, STABILIZE = 2, 16, 0
+ALT_HOLD, POSHOLD = 2, 16
+DEPTH_M = 5.0
+# The surge feed-forward is the torpedo's drag (seed 002 Table 1: -X_u, -X_uu), set as a user would.
+PARAMS = {"DH_DEPTH_M": DEPTH_M, "DH_HEADING_DEG": 90.0, "SPD_FF_LIN": 49.0, "SPD_FF_QUAD": 16.0}
 
 
 def listen(gcs, seconds: float) -> None:
@@ -19,17 +22,21 @@ def listen(gcs, seconds: float) -> None:
         gcs.poll(0.05)
 
 
-def test_torpedo_refuses_modes_it_has_no_thrust_for():
-    with Rig(RigOptions(vehicle="torpedo")) as rig:
+def test_torpedo_refuses_poshold_and_holds_depth_by_pitch():
+    with Rig(RigOptions(vehicle="torpedo", duration_s=60.0, params=PARAMS)) as rig:
         gcs = rig.gcs
         rig.arm_when_ready()                       # navigation good: only the axes can refuse now
         listen(gcs, 1.0)                           # refusal texts are paced (GCS_TEXT_RATE): let PreArm's pass
-        assert gcs.set_mode(ALT_HOLD) == mavlink.MAV_RESULT_DENIED
-        gcs.wait(lambda: any("ALT_HOLD needs heave thrust" in t for t in gcs.statustexts), 5.0, "why ALT_HOLD")
-        listen(gcs, 0.6)
         assert gcs.set_mode(POSHOLD) == mavlink.MAV_RESULT_DENIED
-        gcs.wait(lambda: any("POSHOLD needs sway and heave" in t for t in gcs.statustexts), 5.0, "why POSHOLD")
+        gcs.wait(lambda: any("POSHOLD needs sway control" in t for t in gcs.statustexts), 5.0, "why POSHOLD")
         gcs.wait_message("HEARTBEAT", 5.0)
         assert gcs.get("HEARTBEAT").custom_mode == 19                       # still MANUAL
-        assert gcs.set_mode(STABILIZE) == mavlink.MAV_RESULT_ACCEPTED
-        gcs.wait(lambda: gcs.get("HEARTBEAT").custom_mode == STABILIZE, 5.0, "STABILIZE in the heartbeat")
+        assert gcs.set_mode(ALT_HOLD) == mavlink.MAV_RESULT_ACCEPTED
+        rig.run_until(60.0, wall_timeout_s=180)
+        stats = rig.wait_sitl()
+    depth = [(t, d) for t, d, _ in rig.truth]
+    assert depth[-1][0] >= 59.9 and stats["lockstep_timeouts"] == 0
+    # No heave force: the depth came from pitching down at DPP_SPEED (1 m/s) and levelling off.
+    assert max(d for _, d in depth) <= DEPTH_M + 0.5
+    late = [d for t, d in depth if t >= 45.0]
+    assert max(abs(d - DEPTH_M) for d in late) <= 0.15, late[::50]

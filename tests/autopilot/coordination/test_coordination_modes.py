@@ -10,13 +10,17 @@ from autopilot.coordination.faults import Action
 from autopilot.coordination.modes import (
     ALT_HOLD,
     AUTO,
+    DEPTH,
     GUIDED,
     MANUAL,
     POSHOLD,
     STABILIZE,
     SURFACE,
+    SURGE,
+    YAW,
     ModeManager,
     PosHoldMode,
+    controllable,
 )
 from autopilot.guidance.executor import CurrentChanged, ItemReached
 from autopilot.mission.items import NAV_WAYPOINT, MissionItem
@@ -139,15 +143,19 @@ def test_mission_speed_goes_to_every_executor():
 
 
 def test_a_mode_that_needs_an_axis_the_frame_lacks_is_refused():
-    # The torpedo of seed 002: surge, pitch and yaw only (X, M, N): no heave force, no sway.
-    ctx = vehicle()
-    modes = ModeManager(registry(), context=ctx, axes=frozenset({0, 4, 5}))
-    assert modes.set_mode(POSHOLD, nav_state(), True, True) == (False, "POSHOLD needs sway and heave thrust: "
+    # The torpedo of seed 002: surge, pitch and yaw only (X, M, N): no sway; depth by pitch.
+    torpedo = (300.0, 0.0, 0.0, 0.0, 500.0, 500.0)
+    assert controllable(torpedo) == frozenset({SURGE, 4, YAW, DEPTH})
+    modes = ModeManager(registry(), context=vehicle(), axes=controllable(torpedo))
+    assert modes.set_mode(POSHOLD, nav_state(), True, True) == (False, "POSHOLD needs sway control: "
                                                                        "this vehicle has none")
-    assert modes.set_mode(ALT_HOLD, nav_state(), True)[1] == "ALT_HOLD needs heave thrust: this vehicle has none"
+    assert modes.set_mode(ALT_HOLD, nav_state(), True) == (True, "")
+    # Surge and yaw only (no heave, no pitch moment): no depth at all.
+    modes = ModeManager(registry(), context=vehicle(), axes=controllable((300.0, 0.0, 0.0, 0.0, 0.0, 500.0)))
+    assert modes.set_mode(ALT_HOLD, nav_state(), True)[1] == "ALT_HOLD needs depth control: this vehicle has none"
     assert modes.mode.number == MANUAL and modes.set_mode(STABILIZE, nav_state(), True) == (True, "")
     modes.arm(True)
     # A failsafe cannot hold or surface under control on it: it cuts thrust (the vehicle floats up).
     assert modes.failsafe(Action.HOLD, nav_state(), True) and not modes.armed
-    arctic = ModeManager(registry(), context=vehicle(), axes=frozenset({0, 1, 2, 4, 5}))
+    arctic = ModeManager(registry(), context=vehicle(), axes=controllable((1.0, 1.0, 1.0, 0.0, 1.0, 1.0)))
     assert arctic.set_mode(POSHOLD, nav_state(), True, True) == (True, "")
