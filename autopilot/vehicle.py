@@ -6,7 +6,11 @@ coefficients in Fossen's notation and signs). Allocation, the fault monitor's th
 guidance's manoeuvring predictor all read this one model, so a thruster means the same to each:
 ``kind: force`` pushes along ``direction`` at ``position_m`` (wrench column [d, r x d]), ``kind:
 moment`` is a pure moment about ``direction`` (column [0, d]; seed 002's tau_q, tau_r), its limits
-in N m. Data only: the autopilot never reads the simulator's plant files.
+in N m. ``kind: fin`` (a rudder or stern plane) is flown as the moment its lift makes about the
+centre of gravity, r x d: lift k delta u^2 with k = rho A C_L_delta / 2, so its limits are those at
+``reference_speed_m_s`` and allocation rescales them with the speed (control/allocation.py); the
+lift's side force is left to the loops, as a torpedo's autopilot does. Data only: the autopilot
+never reads the simulator's plant files.
 """
 
 from __future__ import annotations
@@ -25,15 +29,21 @@ class Thruster:
     direction: tuple[float, float, float]     # unit vector (normalised on load)
     max_forward_n: float                      # N, or N m for a moment
     max_reverse_n: float
-    kind: str = "force"                       # "force" or "moment"
+    kind: str = "force"                       # "force", "moment" or "fin" (a moment whose limits scale with u^2)
     time_constant_s: float = 0.0              # rotor lag
     delay_s: float = 0.0                      # transport delay of the thrust (seed 001's 3 s on the heading)
+    reference_speed_m_s: float = 0.0          # a fin: the speed its limits are given at
+    min_speed_m_s: float = 0.0                # a fin: allocation takes the speed as at least this
+
+    @property
+    def is_moment(self) -> bool:
+        return self.kind in ("moment", "fin")
 
     @property
     def column(self) -> tuple[float, ...]:
         """The body wrench (X Y Z K M N) of one newton (or newton-metre) of this thruster."""
         d = self.direction
-        if self.kind == "moment":
+        if self.is_moment:
             return (0.0, 0.0, 0.0, *d)
         r = self.position_m
         return (*d, r[1] * d[2] - r[2] * d[1], r[2] * d[0] - r[0] * d[2], r[0] * d[1] - r[1] * d[0])
@@ -73,10 +83,26 @@ class VehicleDescription:
     model_error: str = ""               # why there is none
 
 
+def _fin(t: dict, pos: tuple, d: tuple) -> Thruster:
+    """A fin as the moment of its lift: about r x d, limit k delta_max U_ref^2 |r x d| N m."""
+    k, deflection = float(t["lift_n_s2_m2_rad"]), math.radians(float(t["max_deflection_deg"]))
+    speed, floor = float(t["reference_speed_m_s"]), float(t.get("min_speed_m_s", 0.3))
+    if not (k > 0 and 0 < deflection <= math.pi / 2 and speed > 0 and 0 < floor <= speed):
+        raise ValueError("a fin needs lift_n_s2_m2_rad > 0, 0 < max_deflection_deg <= 90 and "
+                         "0 < min_speed_m_s <= reference_speed_m_s")
+    arm = (pos[1] * d[2] - pos[2] * d[1], pos[2] * d[0] - pos[0] * d[2], pos[0] * d[1] - pos[1] * d[0])
+    lever = math.sqrt(sum(x * x for x in arm))
+    if not lever > 0:
+        raise ValueError("a fin at the centre of gravity, or lifting through it, makes no moment")
+    limit = k * deflection * speed * speed * lever
+    return Thruster(str(t["name"]), pos, tuple(x / lever for x in arm), limit, limit, "fin",
+                    float(t.get("time_constant_s", 0.0)), 0.0, speed, floor)
+
+
 def _thruster(t: dict) -> Thruster:
     kind = str(t.get("kind", "force"))
-    if kind not in ("force", "moment"):
-        raise ValueError(f"kind {kind!r} is neither force nor moment")
+    if kind not in ("force", "moment", "fin"):
+        raise ValueError(f"kind {kind!r} is not force, moment or fin")
     d = tuple(map(float, t["direction"]))
     n = math.sqrt(sum(x * x for x in d))
     if len(d) != 3 or not n > 0:
@@ -84,6 +110,8 @@ def _thruster(t: dict) -> Thruster:
     pos = tuple(map(float, t.get("position_m", (0.0, 0.0, 0.0))))
     if len(pos) != 3:
         raise ValueError(f"position_m {t['position_m']!r} is not a 3-vector")
+    if kind == "fin":
+        return _fin(t, pos, tuple(x / n for x in d))
     fwd, rev = float(t["max_forward_n"]), float(t["max_reverse_n"])
     lag, delay = float(t.get("time_constant_s", 0.0)), float(t.get("delay_s", 0.0))
     if not (fwd > 0 and rev > 0 and lag >= 0 and delay >= 0):

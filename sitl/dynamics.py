@@ -218,6 +218,14 @@ class Plant:
                 x[7 + i] = 0.0
         return x
 
+    def surge_through_water_m_s(self, x) -> float:
+        """u_r: the surge speed relative to the current (what a fin's lift sees)."""
+        qw, qx, qy, qz = x[3], x[4], x[5], x[6]
+        cn, ce, cd = self.current_ned_m_s
+        # the body x axis in NED is R's first column
+        return x[7] - ((1.0 - 2.0 * (qy * qy + qz * qz)) * cn + 2.0 * (qx * qy + qw * qz) * ce
+                       + 2.0 * (qx * qz - qw * qy) * cd)
+
     def derivative(self, x, tau) -> list[float]:
         """f(x, tau) in plain floats (generated; same equations as ``reference_derivative``)."""
         return self._derivative(x, tau, self.current_ned_m_s)

@@ -117,7 +117,8 @@ def perturb_vehicle(vehicle: VehicleModel, seed: int, scale: float = 1.0) -> tup
         values[f"thr{i + 1}_gain"], nominal[f"thr{i + 1}_gain"] = float(g), 1.0
         delay = t.delay_s + delay_offset if t.delay_s > 0 else 0.0
         thrusters.append(dataclasses.replace(t, max_forward_n=t.max_forward_n * float(g),
-                                             max_reverse_n=t.max_reverse_n * float(g), delay_s=delay))
+                                             max_reverse_n=t.max_reverse_n * float(g), delay_s=delay,
+                                             lift_n_s2_m2_rad=t.lift_n_s2_m2_rad * float(g)))   # a fin's gain
     if delays:
         values["delay_s"], nominal["delay_s"] = max(delays) + delay_offset, max(delays)
 

@@ -17,6 +17,11 @@ set in the vehicle YAML, docs/PLANT.md):
    and ``max_reverse_n`` for n < 0 (asymmetric saturation);
 6. efficiency: the YAML's value times the run-time fault factor (0 = lost).
 
+A fin (``kind: fin``) instead turns the command into a deflection (servo lag ``time_constant_s``,
+rate limit ``max_rate_rad_s``, at most ``max_deflection_rad``) and lifts k delta u_r |u_r| along
+its direction, with induced drag k delta^2 u_r^2 against the flow; u_r is the surge speed through
+the water, given to ``ThrusterBank.step``.
+
 Plain Python floats: for six thrusters numpy's per-call overhead costs far more
 than the arithmetic (figures: docs/EXPERIMENTS.md).
 """
@@ -31,7 +36,7 @@ from .vehicle import Thruster, VehicleModel
 class _Actuator:
     __slots__ = ("spec", "delay_steps", "buffer", "head", "hyst_in", "hyst_out", "alpha", "n",
                  "fwd", "rev", "dz", "curve", "table_x", "table_y", "efficiency", "fault_efficiency",
-                 "thrust", "col")
+                 "thrust", "col", "fin", "deflection_rad", "rate_step_rad", "drag")
 
     def __init__(self, spec: Thruster, dt_s: float):
         self.spec = spec
@@ -52,6 +57,22 @@ class _Actuator:
         self.fault_efficiency = 1.0
         self.thrust = 0.0
         self.col = tuple(float(c) for c in spec.wrench_column())
+        self.fin = spec.kind == "fin"
+        self.deflection_rad = 0.0
+        self.rate_step_rad = spec.max_rate_rad_s * dt_s
+        self.drag = 0.0                    # a fin's induced drag this step, N along -flow
+
+    def fin_step(self, c: float, flow_m_s: float) -> float:
+        """A fin: deflection after the servo's lag and rate limit, then lift (N) at this flow."""
+        spec = self.spec
+        move = self.alpha * (c * spec.max_deflection_rad - self.deflection_rad)
+        step = self.rate_step_rad
+        self.deflection_rad += step if move > step else -step if move < -step else move
+        k = spec.lift_n_s2_m2_rad * self.efficiency * self.fault_efficiency
+        d = self.deflection_rad
+        self.drag = k * d * d * flow_m_s * flow_m_s * (1.0 if flow_m_s >= 0.0 else -1.0)
+        self.thrust = k * d * flow_m_s * abs(flow_m_s)
+        return self.thrust
 
     def _table(self, n: float) -> float:
         xs, ys = self.table_x, self.table_y
@@ -119,6 +140,7 @@ class ThrusterBank:
         self.actuators = [_Actuator(t, dt_s) for t in vehicle.thrusters]
         self.count = len(self.actuators)
         self.names = [t.name for t in vehicle.thrusters]
+        self.fins = any(a.fin for a in self.actuators)
 
     @property
     def thrust_n(self) -> list[float]:
@@ -128,8 +150,9 @@ class ThrusterBank:
         """Run-time efficiency factor of one actuator (1 healthy, 0 lost)."""
         self.actuators[index].fault_efficiency = float(factor)
 
-    def step(self, commands, dt_s: float | None = None) -> list[float]:
-        """Advance every actuator by one physics step (dt fixed at construction)."""
+    def step(self, commands, dt_s: float | None = None, flow_m_s: float = 0.0) -> list[float]:
+        """Advance every actuator by one physics step (dt fixed at construction); ``flow_m_s`` is the
+        surge speed through the water (what a fin's lift needs)."""
         if dt_s is not None and abs(dt_s - self.dt_s) > 1e-12:
             raise ValueError(f"ThrusterBank built for dt {self.dt_s} s, stepped with {dt_s} s")
         X = Y = Z = K = M = N = 0.0
@@ -139,7 +162,11 @@ class ThrusterBank:
             if not (c == c):                       # NaN -> 0
                 c = 0.0
             c = 1.0 if c > 1.0 else -1.0 if c < -1.0 else c
-            t = act.step(c)
+            if act.fin:
+                t = act.fin_step(c, flow_m_s)
+                X -= act.drag
+            else:
+                t = act.step(c)
             if t:
                 c0, c1, c2, c3, c4, c5 = act.col
                 X += t * c0; Y += t * c1; Z += t * c2; K += t * c3; M += t * c4; N += t * c5

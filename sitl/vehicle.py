@@ -11,6 +11,7 @@ max_reverse_n.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -24,7 +25,7 @@ _AXES_ADDED = ("X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot")
 _AXES_LINEAR = ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r")
 _AXES_QUAD = ("X_uu", "Y_vv", "Z_ww", "K_pp", "M_qq", "N_rr")
 DOF_NAMES = ("surge", "sway", "heave", "roll", "pitch", "yaw")
-ACTUATOR_KINDS = ("force", "moment")
+ACTUATOR_KINDS = ("force", "moment", "fin")
 THRUST_CURVES = ("linear", "quadratic", "table")
 
 
@@ -45,7 +46,8 @@ class Hysteresis:
 @dataclass(frozen=True)
 class Thruster:
     """One actuator. ``kind: force`` pushes along ``direction`` at ``position_m``;
-    ``kind: moment`` is a pure moment about ``direction`` (limits then in N m)."""
+    ``kind: moment`` is a pure moment about ``direction`` (limits then in N m); ``kind: fin`` lifts
+    along ``direction`` at ``position_m`` in proportion to its deflection and the flow speed squared."""
 
     name: str
     position_m: np.ndarray       # body FRD, from the centre of gravity
@@ -60,6 +62,12 @@ class Thruster:
     delay_s: float = 0.0         # transport delay of the command
     hysteresis: Hysteresis | None = None
     efficiency: float = 1.0      # 1 = healthy, 0 = lost (faults scale it at run time)
+    # kind: fin - a control surface: lift k delta u_r |u_r| along ``direction`` at ``position_m``,
+    # k = rho A C_L_delta / 2, and the induced drag k delta^2 u_r^2 against the flow (Fossen 2021 section
+    # 9.5, as PythonVehicleSimulator's REMUS 100); command +1 is +max_deflection_rad.
+    lift_n_s2_m2_rad: float = 0.0
+    max_deflection_rad: float = 0.0
+    max_rate_rad_s: float = math.inf
 
     def wrench_column(self) -> np.ndarray:
         """Body wrench [X Y Z K M N] of unit thrust."""
@@ -113,7 +121,19 @@ def resolve_vehicle_path(name_or_path: str | Path) -> Path:
     return VEHICLE_DIR / f"{name_or_path}.yaml"
 
 
-def _thruster(t: dict, where: str) -> Thruster:
+def _fin(t: dict, where: str, density_kg_m3: float) -> dict:
+    """A fin's own entries: area_m2, lift_slope_per_rad (C_L_delta), max_deflection_deg, max_rate_deg_s."""
+    area, slope = float(t["area_m2"]), float(t["lift_slope_per_rad"])
+    deflection, rate = float(t["max_deflection_deg"]), float(t.get("max_rate_deg_s", math.inf))
+    if not (area > 0 and slope > 0 and 0 < deflection <= 90 and rate > 0):
+        raise VehicleError(f"{where}: a fin needs area_m2 > 0, lift_slope_per_rad > 0, "
+                           "0 < max_deflection_deg <= 90 and max_rate_deg_s > 0")
+    return {"lift_n_s2_m2_rad": 0.5 * density_kg_m3 * area * slope,
+            "max_deflection_rad": math.radians(deflection), "max_rate_rad_s": math.radians(rate),
+            "max_forward_n": 0.0, "max_reverse_n": 0.0}
+
+
+def _thruster(t: dict, where: str, density_kg_m3: float = 1025.0) -> Thruster:
     direction = np.array([float(x) for x in t["direction"]])
     norm = float(np.linalg.norm(direction))
     if direction.shape != (3,) or not norm > 0:
@@ -134,12 +154,15 @@ def _thruster(t: dict, where: str) -> Thruster:
         hyst = Hysteresis(float(h.get("c", 1.0)), float(h.get("lambda", 1.0)), float(h.get("b1", 0.346)))
         if not (hyst.c > 0 and hyst.lam > 0 and hyst.c > hyst.b1):
             raise VehicleError(f"{where}: hysteresis needs c > 0, lambda > 0 and c > b1 (seed 003 eq. 3)")
+    if kind == "fin":
+        limits = _fin(t, where, density_kg_m3)
+    else:
+        limits = {"max_forward_n": float(t["max_forward_n"]), "max_reverse_n": float(t["max_reverse_n"])}
     th = Thruster(
         name=str(t["name"]),
         position_m=np.array([float(x) for x in t["position_m"]]),
         direction=direction / norm,
-        max_forward_n=float(t["max_forward_n"]),
-        max_reverse_n=float(t["max_reverse_n"]),
+        **limits,
         time_constant_s=float(t.get("time_constant_s", 0.0)),
         kind=kind, curve=curve, table=table,
         dead_zone=float(t.get("dead_zone", 0.0)),
@@ -181,7 +204,7 @@ def load_vehicle(name_or_path: str | Path, env: Environment | None = None) -> Ve
         for i, t in enumerate(doc["thrusters"]):
             where = f"{path}: thrusters[{i}]"
             try:
-                thrusters.append(_thruster(t, where))
+                thrusters.append(_thruster(t, where, env.water_density_kg_m3))
             except KeyError as exc:
                 raise VehicleError(f"{where}: missing entry {exc.args[0]!r}") from None
             except (TypeError, ValueError) as exc:

@@ -344,7 +344,7 @@ class ControlLayer:
         if not all(map(math.isfinite, wrench)):
             wrench = (0.0,) * 6
         self.wrench = wrench
-        self.commands, self.limited = self.allocator.allocate(wrench)
+        self.commands, self.limited = self.allocator.allocate(wrench, nav.velocity_body_m_s[0])
         return self.commands
 
     def _heading(self, setpoints, nav, dt_s: float) -> float:

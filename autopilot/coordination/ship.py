@@ -52,7 +52,7 @@ PARAMS = [
 def is_surface_vessel(thrusters) -> bool:
     """No actuator makes a heave force or a roll or pitch moment: the vehicle floats (seed 003's ship:
     tau_u and tau_r). Seed 002's torpedo has no heave force either, but dives by its pitch moment."""
-    return all(abs(t.direction[0]) < 1e-9 and abs(t.direction[1]) < 1e-9 if t.kind == "moment"
+    return all(abs(t.direction[0]) < 1e-9 and abs(t.direction[1]) < 1e-9 if t.is_moment
                else abs(t.direction[2]) < 1e-9 for t in thrusters)
 
 
@@ -147,5 +147,5 @@ def pilot_for(params, frame, model) -> ShipPilot | None:
     surge, _, yaw = model.axes
     # the limits from the frame itself: the surge force of the actuators along x, the moment ones about z
     tau_u = sum(min(t.max_forward_n, t.max_reverse_n) * abs(t.direction[0]) for t in frame if t.kind == "force")
-    tau_r = sum(min(t.max_forward_n, t.max_reverse_n) * abs(t.direction[2]) for t in frame if t.kind == "moment")
+    tau_r = sum(min(t.max_forward_n, t.max_reverse_n) * abs(t.direction[2]) for t in frame if t.is_moment)
     return ShipPilot(params, surge.inertia, yaw.inertia, tau_u, tau_r, -surge.linear, -surge.quadratic)

@@ -1,19 +1,26 @@
-"""Seed 002's torpedo has surge, pitch and yaw thrust only: over MAVLink the autopilot refuses the
-mode that needs sway (issue 17 item 1) with the MAVLink result and a STATUSTEXT, and holds depth by
-pitch in ALT_HOLD, judged on sitl's truth."""
+"""Seed 002's torpedo has surge, pitch and yaw thrust only, and its finned variant a propeller, stern
+planes and rudders: over MAVLink the autopilot refuses the mode that needs sway (issue 17 item 1)
+with the MAVLink result and a STATUSTEXT, and holds depth by pitch and heading in ALT_HOLD, judged
+on sitl's truth."""
 
 from __future__ import annotations
 
+import math
 import time
 
+import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from tools.harness import Rig, RigOptions
 
 ALT_HOLD, POSHOLD = 2, 16
 DEPTH_M = 5.0
-# The surge feed-forward is the torpedo's drag (seed 002 Table 1: -X_u, -X_uu), set as a user would.
-PARAMS = {"DH_DEPTH_M": DEPTH_M, "DH_HEADING_DEG": 90.0, "SPD_FF_LIN": 49.0, "SPD_FF_QUAD": 16.0}
+# Set as a user would for this vehicle: the surge feed-forward is the torpedo's drag (seed 002 Table 1:
+# -X_u, -X_uu); the heading flies the fixed PID (the adaptive heading laws are seed 001's, designed
+# for its 3 s thrust delay, which the torpedo does not have). Seed 002's 700 N m yaw moment takes
+# stiffer heading gains; the fins' 15 N m at 1.5 m/s saturate with them and keep the defaults.
+PARAMS = {"DH_DEPTH_M": DEPTH_M, "DH_HEADING_DEG": 90.0, "SPD_FF_LIN": 49.0, "SPD_FF_QUAD": 16.0, "HDG_LAW": 0}
+HEADING_GAINS = {"torpedo": {"HDG_KP": 100.0, "HDG_KI": 1.0, "HDG_KD": 150.0}, "torpedo-fins": {}}
 
 
 def listen(gcs, seconds: float) -> None:
@@ -22,8 +29,9 @@ def listen(gcs, seconds: float) -> None:
         gcs.poll(0.05)
 
 
-def test_torpedo_refuses_poshold_and_holds_depth_by_pitch():
-    with Rig(RigOptions(vehicle="torpedo", duration_s=60.0, params=PARAMS)) as rig:
+@pytest.mark.parametrize("vehicle", ["torpedo", "torpedo-fins"])
+def test_torpedo_refuses_poshold_and_holds_depth_by_pitch(vehicle):
+    with Rig(RigOptions(vehicle=vehicle, duration_s=60.0, params={**PARAMS, **HEADING_GAINS[vehicle]})) as rig:
         gcs = rig.gcs
         rig.arm_when_ready()                       # navigation good: only the axes can refuse now
         listen(gcs, 1.0)                           # refusal texts are paced (GCS_TEXT_RATE): let PreArm's pass
@@ -35,8 +43,10 @@ def test_torpedo_refuses_poshold_and_holds_depth_by_pitch():
         rig.run_until(60.0, wall_timeout_s=180)
         stats = rig.wait_sitl()
     depth = [(t, d) for t, d, _ in rig.truth]
+    heading_deg = [(t, math.degrees(y)) for t, _, y in rig.truth]
     assert depth[-1][0] >= 59.9 and stats["lockstep_timeouts"] == 0
     # No heave force: the depth came from pitching down at DPP_SPEED (1 m/s) and levelling off.
     assert max(d for _, d in depth) <= DEPTH_M + 0.5
     late = [d for t, d in depth if t >= 45.0]
     assert max(abs(d - DEPTH_M) for d in late) <= 0.15, late[::50]
+    assert max(abs(h - 90.0) for t, h in heading_deg if t >= 45.0) <= 5.0

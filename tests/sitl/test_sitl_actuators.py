@@ -124,3 +124,43 @@ def test_arctic_heading_dead_time_equals_the_configured_delay():
     heave[names.index("vert_fwd")] = heave[names.index("vert_aft")] = 0.3
     bank2 = ThrusterBank(v, DT)
     assert bank2.step(heave)[2] > 0
+
+
+def test_a_fin_lifts_with_deflection_and_flow_speed_squared_within_its_servo_limits():
+    """A stern plane aft: lift k delta u|u| along +Z at x = -1.25 m (nose up), induced drag k delta^2 u^2."""
+    fins = load_vehicle("torpedo-fins")
+    plane = fins.thrusters[1]
+    k = 0.5 * 1025.0 * 0.04 * 0.7
+    assert plane.kind == "fin" and plane.lift_n_s2_m2_rad == pytest.approx(k)
+    bank = ThrusterBank(fins, DT)
+    half = 0.5 * math.radians(30.0)
+    for _ in range(300):                                   # 3 s: past the 0.1 s lag and the 30 deg/s rate
+        out = bank.step([0.0, 0.5, 0.0], flow_m_s=1.5)
+    assert bank.actuators[1].deflection_rad == pytest.approx(half, rel=1e-6)
+    assert out[2] == pytest.approx(k * half * 1.5 ** 2, rel=1e-6)
+    assert out[4] == pytest.approx(1.25 * k * half * 1.5 ** 2, rel=1e-6)           # nose up
+    assert out[0] == pytest.approx(-k * half ** 2 * 1.5 ** 2, rel=1e-6)             # drag, against the flow
+    assert bank.step([0.0, 0.5, 0.0], flow_m_s=3.0)[2] == pytest.approx(4.0 * out[2], rel=1e-6)
+    assert bank.step([0.0, 0.5, 0.0], flow_m_s=0.0) == [0.0] * 6                 # no flow, no force
+    # full command is the 30 deg limit, reached no faster than 30 deg/s
+    fresh = ThrusterBank(fins, DT)
+    angles = []
+    for _ in range(300):
+        fresh.step([0.0, 1.0, 0.0], flow_m_s=1.5)
+        angles.append(fresh.actuators[1].deflection_rad)
+    assert max(b - a for a, b in zip(angles, angles[1:])) <= math.radians(30.0) * DT + 1e-12
+    assert angles[99] < math.radians(30.0) and angles[-1] == pytest.approx(math.radians(30.0), rel=1e-6)
+    # a lost fin (efficiency fault) lifts nothing
+    fresh.set_fault_efficiency(1, 0.0)
+    assert fresh.step([0.0, 1.0, 0.0], flow_m_s=1.5)[4] == 0.0
+
+
+def test_the_plant_gives_a_fin_the_surge_speed_through_the_water():
+    fins = load_vehicle("torpedo-fins")
+    plant = Plant(fins, Environment(current_ned_m_s=np.array([0.5, 0.0, 0.0])))
+    x = list(map(float, initial_state((0.0, 0.0, 5.0))))
+    x[7] = 1.5                                              # heading north at 1.5 m/s over the ground
+    assert plant.surge_through_water_m_s(x) == pytest.approx(1.0)                     # with the current
+    q = math.sqrt(0.5)
+    x[3:7] = [q, 0.0, 0.0, q]                               # heading east: the current is across the hull
+    assert plant.surge_through_water_m_s(x) == pytest.approx(1.5)

@@ -53,3 +53,14 @@ def test_vehicle_file_errors_name_the_entry(tmp_path):
     bad.write_text(text.replace("dof_mask: [1, 1, 1, 1, 1, 1]", "dof_mask: [1, 1, 1]"))
     with pytest.raises(VehicleError, match="dof_mask"):
         load_vehicle(bad)
+
+
+def test_a_fin_without_its_lift_data_is_refused_naming_the_entry(tmp_path):
+    text = (load_vehicle.__globals__["VEHICLE_DIR"] / "torpedo-fins.yaml").read_text()
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("area_m2: 0.04,", "area_m2: 0.0,", 1))
+    with pytest.raises(VehicleError, match=r"thrusters\[1\].*a fin needs area_m2 > 0"):
+        load_vehicle(bad)
+    bad.write_text(text.replace("lift_slope_per_rad: 0.5,", "", 1))
+    with pytest.raises(VehicleError, match=r"thrusters\[2\].*lift_slope_per_rad"):
+        load_vehicle(bad)

@@ -52,6 +52,13 @@ def test_the_drawn_plant_is_what_sitl_flies():
     assert np.allclose(p.M_inv @ p.M, np.eye(6))
 
 
+def test_a_fins_drawn_gain_scales_its_lift():
+    v = load_vehicle("torpedo-fins")
+    p, d = perturb_vehicle(v, 4)
+    assert d.values["thr2_gain"] != 1.0
+    assert p.thrusters[1].lift_n_s2_m2_rad == pytest.approx(v.thrusters[1].lift_n_s2_m2_rad * d.values["thr2_gain"])
+
+
 def test_scale_zero_is_the_vehicle_file():
     v = load_vehicle("arctic")
     p, _ = perturb_vehicle(v, 5, 0.0)

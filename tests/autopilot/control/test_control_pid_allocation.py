@@ -189,3 +189,21 @@ def test_a_saturated_heave_does_not_cut_surge(allocator):
     produced = allocator.B @ np.where(commands >= 0, commands * allocator.max_forward_n,
                                       commands * allocator.max_reverse_n)
     assert limited and produced[0] == pytest.approx(50.0 * 160.0 / 170.0)
+
+
+def test_a_fin_is_flown_as_its_lift_moment_with_limits_that_scale_with_speed_squared():
+    from tools.harness import REPO
+    frame = load_frame(REPO / "params" / "frames" / "torpedo-fins.yaml")
+    propeller, plane, rudder = frame
+    assert (plane.kind, plane.direction, rudder.direction) == ("fin", (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    limit = 14.35 * math.radians(30.0) * 1.5 ** 2 * 1.25          # k delta_max U_ref^2 x lever, N m
+    assert plane.max_forward_n == pytest.approx(limit) and plane.column == (0.0, 0.0, 0.0, 0.0, 1.0, 0.0)
+    alloc = Allocator(frame)
+    assert alloc.capability[2] == 0.0 and alloc.capability[4] == pytest.approx(limit)
+    half = (0.0, 0.0, 0.0, 0.0, 0.5 * limit, 0.0)
+    assert alloc.allocate(half, 1.5)[0][1] == pytest.approx(0.5)
+    assert alloc.allocate(half, 3.0)[0][1] == pytest.approx(0.125)              # lift ~ u^2
+    assert alloc.wrench(alloc.allocate(half, 3.0)[0])[4] == pytest.approx(0.5 * limit)
+    # too slow for the moment asked: the fin saturates alone, the propeller keeps its thrust
+    commands, limited = alloc.allocate((200.0, 0.0, 0.0, 0.0, 0.5 * limit, 0.0), 0.0)
+    assert limited and commands[1] == 1.0 and commands[0] == pytest.approx(200.0 / 500.0)
