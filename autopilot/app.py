@@ -32,8 +32,8 @@ from .adaptive import all_params as adaptive_params
 from .adaptive import layer as adaptive_layer
 from .adaptive.layer import AdaptiveLayer
 from .clock import LockstepClock, MonotonicClock, Pacer
+from .control import dafnoc, hedge_algebra, predictive, selftuning, supervisor
 from .control import layer as control_layer
-from .control import predictive, selftuning, supervisor
 from .control.allocation import Allocator
 from .coordination import failsafe
 from .coordination import faults as faults_module
@@ -83,7 +83,7 @@ def all_param_defs() -> list[ParamDef]:
     return [*PARAMS, *modes_module.PARAMS, *pilot_module.PARAMS, *faults_module.PARAMS, *control_layer.PARAMS,
             *adaptive_layer.PARAMS, *adaptive_params(), *selftuning.PARAMS, *predictive.PARAMS, *supervisor.PARAMS,
             *NAV_PARAMS, *mission_items.PARAMS, *guidance.PARAMS, *offboard.PARAMS, *intake_module.PARAMS,
-            *ship_module.PARAMS]
+            *ship_module.PARAMS, *dafnoc.PARAMS, *hedge_algebra.PARAMS]
 
 
 class Autopilot:
@@ -127,7 +127,8 @@ class Autopilot:
         self.modes = ModeManager(params, context=self.vehicle, axes=axes)
         self.control = control_layer.ControlLayer(params, allocator, model)
         self.adaptive = AdaptiveLayer(params)
-        self.faults = FaultMonitor(params, model, surface_vessel=surface_vessel)
+        fin_axes = frozenset(i for t in frame if t.kind == "fin" for i, c in enumerate(t.column) if c)
+        self.faults = FaultMonitor(params, model, surface_vessel=surface_vessel, fin_axes=fin_axes)
         self._health = None                  # NavHealth, refreshed at HEALTH_PERIOD_S (it costs ~100 us)
         self._health_time_s = -1.0
         self._setpoints = None                       # the last cycle's guidance output (adaptive layer, telemetry)
@@ -367,6 +368,8 @@ class Autopilot:
                 named["SP_DEP"] = sp.depth_m
             if sp.heading_rad is not None:
                 named["SP_HDG"] = math.degrees(sp.heading_rad) % 360.0
+            if sp.depth_m is not None and c.by_pitch is not None:
+                named["SP_PIT"] = math.degrees(c.by_pitch.pitch_d_rad)      # depth by pitch: the pitch asked
         number = self.modes.mode.number
         return VehicleSnapshot(
             armed=self.modes.armed, mode_number=number,

@@ -88,6 +88,7 @@ class ParamRegistry:
         # Defaults as overridden by params/*.yaml: "changed" means "differs from these".
         self._defaults = dict(self._values)
         self._listeners: list[Callable[[str, float], None]] = []
+        self._vetoes: dict[str, list[Callable[[float], None]]] = {}
 
     def __len__(self) -> int:
         return len(self._names)
@@ -115,9 +116,16 @@ class ParamRegistry:
         except KeyError:
             raise ParamError(f"unknown parameter {name!r}") from None
 
+    def add_veto(self, name: str, check: Callable[[float], None]) -> None:
+        """``check(value)`` raises ParamError for a value this vehicle cannot use (a law it cannot fly)."""
+        self.definition(name)
+        self._vetoes.setdefault(name, []).append(check)
+
     def set(self, name: str, value: float) -> float:
         """Set ``name`` after its checks; return the stored value. Raises ParamError."""
         stored = self.definition(name).check(value)
+        for check in self._vetoes.get(name, ()):
+            check(stored)
         if stored != self._values[name]:
             self._values[name] = stored
             for listener in self._listeners:

@@ -191,3 +191,11 @@ def load_nominal_model(path: str | Path) -> NominalModel:
     if vehicle.model is None:
         raise ValueError(vehicle.model_error)
     return vehicle.model
+
+
+def steady_speed_m_s(surge_n: float, linear_n_s_m: float, quadratic_n_s2_m2: float) -> float:
+    """The speed at which a surge force meets the drag X_u u + X_uu u^2 (positive coefficients)."""
+    if quadratic_n_s2_m2 <= 0.0:
+        return surge_n / linear_n_s_m if linear_n_s_m > 0.0 else math.inf
+    a, b = quadratic_n_s2_m2, linear_n_s_m
+    return (-b + math.sqrt(b * b + 4.0 * a * surge_n)) / (2.0 * a)

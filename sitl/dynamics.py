@@ -218,13 +218,16 @@ class Plant:
                 x[7 + i] = 0.0
         return x
 
-    def surge_through_water_m_s(self, x) -> float:
-        """u_r: the surge speed relative to the current (what a fin's lift sees)."""
+    def flow(self, x) -> tuple[float, float, float, float, float, float]:
+        """(u_r, v_r, w_r, p, q, r): the body's velocity through the water (the current taken off, in
+        body axes) and its rates, what a fin's lift sees."""
         qw, qx, qy, qz = x[3], x[4], x[5], x[6]
         cn, ce, cd = self.current_ned_m_s
-        # the body x axis in NED is R's first column
-        return x[7] - ((1.0 - 2.0 * (qy * qy + qz * qz)) * cn + 2.0 * (qx * qy + qw * qz) * ce
-                       + 2.0 * (qx * qz - qw * qy) * cd)
+        # R^T c: the current in body axes (R's columns are the body axes in NED)
+        cu = (1.0 - 2.0 * (qy * qy + qz * qz)) * cn + 2.0 * (qx * qy + qw * qz) * ce + 2.0 * (qx * qz - qw * qy) * cd
+        cv = 2.0 * (qx * qy - qw * qz) * cn + (1.0 - 2.0 * (qx * qx + qz * qz)) * ce + 2.0 * (qy * qz + qw * qx) * cd
+        cw = 2.0 * (qx * qz + qw * qy) * cn + 2.0 * (qy * qz - qw * qx) * ce + (1.0 - 2.0 * (qx * qx + qy * qy)) * cd
+        return x[7] - cu, x[8] - cv, x[9] - cw, x[10], x[11], x[12]
 
     def derivative(self, x, tau) -> list[float]:
         """f(x, tau) in plain floats (generated; same equations as ``reference_derivative``)."""

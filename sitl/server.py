@@ -553,8 +553,10 @@ class SimServer:
         t = self.time_us / 1e6
         for k in range(self.substeps):
             plant.set_current(self.sea.update(t + (k + 1) * dt, dt))
-            flow = plant.surge_through_water_m_s(self.x) if self.thrusters.fins else 0.0
-            self.tau = self.thrusters.step(self.commands, flow_m_s=flow)
+            if self.thrusters.fins:
+                self.tau = self.thrusters.step(self.commands, flow=plant.flow(self.x))
+            else:
+                self.tau = self.thrusters.step(self.commands)
             if self.external_yaw_nm:
                 self.tau = list(self.tau)
                 self.tau[5] += self.external_yaw_nm

@@ -18,9 +18,12 @@ set in the vehicle YAML, docs/PLANT.md):
 6. efficiency: the YAML's value times the run-time fault factor (0 = lost).
 
 A fin (``kind: fin``) instead turns the command into a deflection (servo lag ``time_constant_s``,
-rate limit ``max_rate_rad_s``, at most ``max_deflection_rad``) and lifts k delta u_r |u_r| along
-its direction, with induced drag k delta^2 u_r^2 against the flow; u_r is the surge speed through
-the water, given to ``ThrusterBank.step``.
+rate limit ``max_rate_rad_s``, at most ``max_deflection_rad``) and lifts along its direction in
+proportion to its angle of attack, the deflection less the flow's angle at the fin:
+L = k |u_r| (delta u_r - v_l), v_l the water's velocity relative to the fin along the lift
+direction ((v_r + omega x r_fin) . d), with induced drag k delta^2 u_r^2 against the flow. The
+v_l term is the fins' weathercock stability, which a torpedo hull needs (its Munk moment turns it
+away from the flow). ``ThrusterBank.step`` takes the body velocity through the water and rates.
 
 Plain Python floats: for six thrusters numpy's per-call overhead costs far more
 than the arithmetic (figures: docs/EXPERIMENTS.md).
@@ -62,16 +65,22 @@ class _Actuator:
         self.rate_step_rad = spec.max_rate_rad_s * dt_s
         self.drag = 0.0                    # a fin's induced drag this step, N along -flow
 
-    def fin_step(self, c: float, flow_m_s: float) -> float:
-        """A fin: deflection after the servo's lag and rate limit, then lift (N) at this flow."""
+    def fin_step(self, c: float, flow) -> float:
+        """A fin: deflection after the servo's lag and rate limit, then lift (N) in this flow
+        (u_r, v_r, w_r, p, q, r: the body's velocity through the water and its rates)."""
         spec = self.spec
         move = self.alpha * (c * spec.max_deflection_rad - self.deflection_rad)
         step = self.rate_step_rad
         self.deflection_rad += step if move > step else -step if move < -step else move
         k = spec.lift_n_s2_m2_rad * self.efficiency * self.fault_efficiency
+        u, v, w, p, q, r = flow
+        rx, ry, rz = spec.position_m
+        dx, dy, dz = spec.direction
+        lateral = ((v + r * rx - p * rz) * dy + (w + p * ry - q * rx) * dz    # (v_r + omega x r_fin) . d
+                   + (u + q * rz - r * ry) * dx)
         d = self.deflection_rad
-        self.drag = k * d * d * flow_m_s * flow_m_s * (1.0 if flow_m_s >= 0.0 else -1.0)
-        self.thrust = k * d * flow_m_s * abs(flow_m_s)
+        self.drag = k * d * d * u * u * (1.0 if u >= 0.0 else -1.0)
+        self.thrust = k * abs(u) * (d * u - lateral)
         return self.thrust
 
     def _table(self, n: float) -> float:
@@ -132,6 +141,9 @@ class _Actuator:
         return w1
 
 
+_STILL = (0.0,) * 6
+
+
 class ThrusterBank:
     """All actuators of a vehicle. ``step(commands)`` -> wrench [X Y Z K M N] to hold over the step."""
 
@@ -150,9 +162,9 @@ class ThrusterBank:
         """Run-time efficiency factor of one actuator (1 healthy, 0 lost)."""
         self.actuators[index].fault_efficiency = float(factor)
 
-    def step(self, commands, dt_s: float | None = None, flow_m_s: float = 0.0) -> list[float]:
-        """Advance every actuator by one physics step (dt fixed at construction); ``flow_m_s`` is the
-        surge speed through the water (what a fin's lift needs)."""
+    def step(self, commands, dt_s: float | None = None, flow=_STILL) -> list[float]:
+        """Advance every actuator by one physics step (dt fixed at construction); ``flow`` is the body's
+        velocity through the water and its rates (u_r, v_r, w_r, p, q, r), what a fin's lift needs."""
         if dt_s is not None and abs(dt_s - self.dt_s) > 1e-12:
             raise ValueError(f"ThrusterBank built for dt {self.dt_s} s, stepped with {dt_s} s")
         X = Y = Z = K = M = N = 0.0
@@ -163,7 +175,7 @@ class ThrusterBank:
                 c = 0.0
             c = 1.0 if c > 1.0 else -1.0 if c < -1.0 else c
             if act.fin:
-                t = act.fin_step(c, flow_m_s)
+                t = act.fin_step(c, flow)
                 X -= act.drag
             else:
                 t = act.step(c)

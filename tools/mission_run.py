@@ -28,6 +28,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.guidance.geo import LocalFrame
 from autopilot.guidance.laws import track
 from autopilot.mission.items import NAV_COMMANDS
+from sitl.dynamics import quat_to_euler
 
 from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT
 from .harness import Rig, RigOptions
@@ -54,6 +55,7 @@ class MissionRunOptions:
     perturb: str | None = None                         # sitl --perturb SEED[:SCALE]: a drawn plant
     frame: str | None = None                           # the autopilot's description (default: the vehicle's frame)
     sitl_args: tuple = ()                              # more sitl options (e.g. a longer lockstep --timeout)
+    at_auto: object = None                             # called (rig, t_auto_s) in AUTO while the clock is held
 
 
 def sitl_has_current_option() -> bool:
@@ -132,6 +134,7 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
         sitl_args += ["--perturb", o.perturb]
     sitl_args += list(o.sitl_args)
     truth: list[tuple[float, float, float, float]] = []
+    attitude: list[tuple[float, float, float]] = []      # (t_s, pitch_rad, yaw_rad) on truth, for keep_series
     reached: list[tuple[float, int]] = []
     texts: list[str] = []
     finished = []
@@ -143,6 +146,9 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
         comp = msg.get_srcComponent()
         if t == "HIL_STATE_QUATERNION" and comp == SITL_COMPONENT:
             truth.append((msg.time_usec * 1e-6, msg.lat * 1e-7, msg.lon * 1e-7, -msg.alt / 1000.0))
+            if o.keep_series:
+                _, pitch, yaw = quat_to_euler(msg.attitude_quaternion)
+                attitude.append((msg.time_usec * 1e-6, float(pitch), float(yaw)))
         elif comp != AUTOPILOT_COMPONENT:
             return
         elif t == "GLOBAL_POSITION_INT" and truth:
@@ -191,6 +197,8 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
                 clock.hold_at(clock.held_s + 0.5)
         client.set_mode(MODES["AUTO"])
         t_auto = clock.held_s
+        if o.at_auto is not None:
+            o.at_auto(rig, t_auto)
         clock.release()
         limit = o.time_limit_s
         if limit is None:
@@ -266,7 +274,7 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
     summary["failed"] = [k for k, v in verdicts.items() if not v]
     summary["ok"] = all(verdicts.values())
     if o.keep_series:
-        summary["series"] = {"truth": truth, "reached": reached, "statustexts": texts}
+        summary["series"] = {"truth": truth, "attitude": attitude, "reached": reached, "statustexts": texts}
     return summary
 
 

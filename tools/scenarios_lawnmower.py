@@ -82,4 +82,10 @@ def _seed003_table1(**kwargs) -> dict:
     return run_table1(**kwargs)
 
 
-SCENARIOS = {"lawnmower": run_lawnmower, "seed003-table1": _seed003_table1}
+def _seed000_goal(**kwargs) -> dict:
+    # seed 000's finned torpedo (issue 17)
+    from .seed000_goal import run_goal
+    return run_goal(**kwargs)
+
+
+SCENARIOS = {"lawnmower": run_lawnmower, "seed003-table1": _seed003_table1, "seed000-goal": _seed000_goal}

@@ -41,6 +41,7 @@ class Allocator:
         self._rev = [float(v) for v in self.max_reverse_n]
         self._fins = [(i, t.reference_speed_m_s, t.min_speed_m_s) for i, t in enumerate(thrusters) if t.kind == "fin"]
         self._fwd_now, self._rev_now = self._fwd, self._rev         # the limits of the last allocation
+        self.has_fins = bool(self._fins)
 
     def _limits(self, speed_m_s: float) -> tuple[list[float], list[float]]:
         """Forward and reverse limits at this speed through the water (a fin's scale with u^2)."""

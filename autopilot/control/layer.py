@@ -18,9 +18,12 @@ from __future__ import annotations
 import math
 
 from ..adaptive.models import DEPTH_SCALE, HEADING_SCALE, NOMINAL_DEPTH, NOMINAL_HEADING
-from ..params import ParamDef
+from ..params import ParamDef, ParamError
+from ..vehicle import steady_speed_m_s
 from .allocation import Allocator
 from .base import LoopState
+from .dafnoc import Dafnoc, DafnocGains
+from .hedge_algebra import HaGains, HedgeAlgebraController
 from .pid import FixedPid, PidGains
 from .predictive import PredictivePid
 from .selftuning import SelfTuningPid
@@ -68,6 +71,8 @@ PARAMS = [
              "depth by pitch: the speed held while depth is controlled and the mode sets none (headway)"),
     ParamDef("PIT_KP", 200.0, 0.0, 1e5, "N m/rad", "pitch loop (depth by pitch) proportional gain"),
     ParamDef("PIT_KD", 150.0, 0.0, 1e5, "N m/(rad/s)", "pitch loop damping on the measured pitch rate"),
+    ParamDef("ORI_LAW", 0, 0, 2, "", "orientation law of a vehicle that dives by pitch (heading and pitch): "
+             "0 PID, 1 seed 000's DAFNOC, 2 seed 000's hedge-algebra controller", is_int=True),
     ParamDef("HDG_LAW", 2, 0, 2, "", "heading law: 0 fixed PID only, 1 up to self-tuning, 2 up to predictive PID",
              is_int=True),
     ParamDef("DEP_LAW", 1, 0, 1, "", "depth law: 0 fixed PID only, 1 up to self-tuning (no delay: no predictor)",
@@ -192,15 +197,53 @@ class DepthByPitch:
         self.pitch.reset()
         self.pitch_d_rad = 0.0
 
-    def update(self, depth_m: float, depth_rate_m_s: float, nav, dt_s: float, limited: bool) -> float:
-        """Pitch moment (N m) that takes the vehicle to ``depth_m`` (moving at ``depth_rate_m_s``)."""
+    def update(self, depth_m: float, depth_rate_m_s: float, nav, dt_s: float, limited: bool,
+               orientation: OrientationLaws | None = None, moment_nm: float = 0.0) -> float:
+        """Pitch moment (N m) that takes the vehicle to ``depth_m`` (moving at ``depth_rate_m_s``); the
+        pitch channel is seed 000's ``orientation`` law (its command times ``moment_nm``) when one is on."""
         p = self.params
         w_d = depth_rate_m_s + self.vertical.update(depth_m, LoopState(nav.depth_m, 0.0, nav.time_s), dt_s, limited)
         u = max(nav.velocity_body_m_s[0], p["DPP_MIN_SPEED"])
         limit = math.radians(p["DPP_PITCH_MAX"])
         self.pitch_d_rad = min(max(-math.atan2(w_d, u), -limit), limit)     # nose down to go deeper
+        if orientation is not None and orientation.active:
+            return moment_nm * orientation.command("pitch", self.pitch_d_rad, nav.pitch_rad, nav.body_rate_rad_s[1],
+                                                   dt_s, limited)
         return self.pitch.update(self.pitch_d_rad, LoopState(nav.pitch_rad, nav.body_rate_rad_s[1], nav.time_s),
                                  dt_s, limited)
+
+
+def _orientation_needs_pitch(law: float) -> None:
+    if law != 0:
+        raise ParamError("ORI_LAW: seed 000's laws fly a vehicle that dives by pitch")
+
+
+class OrientationLaws:
+    """Seed 000's orientation channels for a vehicle that dives by pitch: heading and pitch each by
+    DAFNOC or the hedge-algebra controller (``ORI_LAW``), a command in [-1, 1] of the axis's moment."""
+
+    def __init__(self, params):
+        self.params = params
+        self.retune()
+
+    def retune(self) -> None:
+        d, h = DafnocGains.from_params(self.params), HaGains.from_params(self.params)
+        self.dafnoc = {"heading": Dafnoc(d), "pitch": Dafnoc(d)}
+        self.hedge = {"heading": HedgeAlgebraController(h), "pitch": HedgeAlgebraController(h)}
+
+    def reset(self) -> None:
+        for law in (*self.dafnoc.values(), *self.hedge.values()):
+            law.reset()
+
+    @property
+    def active(self) -> bool:
+        return int(self.params["ORI_LAW"]) != 0
+
+    def command(self, channel: str, reference: float, measured: float, rate: float, dt_s: float,
+                limited: bool = False) -> float:
+        if int(self.params["ORI_LAW"]) == 1:
+            return self.dafnoc[channel].update(reference, measured, dt_s, limited)
+        return self.hedge[channel].update(reference, measured, rate, dt_s)
 
 
 class ControlLayer:
@@ -211,6 +254,9 @@ class ControlLayer:
         self.allocator = allocator
         self.model = model
         self.by_pitch = DepthByPitch(params) if depth_by_pitch(allocator.capability) else None
+        self.orientation = OrientationLaws(params) if self.by_pitch is not None else None
+        if self.by_pitch is None:
+            params.add_veto("ORI_LAW", _orientation_needs_pitch)
         self.depth_pid = FixedPid("depth_pid", self._depth_gains())
         self.heading_pid = FixedPid("heading_pid", self._heading_gains(), angle=True)
         # Path following closes the heading loop on the state one thrust delay ahead (guidance/predictor.py):
@@ -274,6 +320,8 @@ class ControlLayer:
             self.north.gains = self.east.gains = self._position_gains()
         elif name.startswith(("DPP_", "PIT_")) and self.by_pitch is not None:
             self.by_pitch.retune()
+        elif name.startswith(("DAF_", "HA_")) and self.orientation is not None:
+            self.orientation.retune()
         elif name in ("ST_WN", "ST_ZETA", "ST_D_WN", "ST_D_ZETA", "PP_WN", "PP_ZETA"):
             # the adaptive laws' designs, retuned on the model they hold (bumpless)
             p = self.params
@@ -286,6 +334,7 @@ class ControlLayer:
             law.reset()
         if self.by_pitch is not None:
             self.by_pitch.reset()
+            self.orientation.reset()
         self.u_heading = self.u_depth = 0.0
         self.limited = False
 
@@ -300,7 +349,8 @@ class ControlLayer:
         self.u_depth = heave / p["CU_FORCE_N"]
         pitch_moment = 0.0
         if setpoints.depth_m is not None and self.by_pitch is not None:
-            pitch_moment = self.by_pitch.update(setpoints.depth_m, setpoints.depth_rate_m_s, nav, dt_s, self.limited)
+            pitch_moment = self.by_pitch.update(setpoints.depth_m, setpoints.depth_rate_m_s, nav, dt_s, self.limited,
+                                                self.orientation, self.allocator.capability[4])
         elif setpoints.depth_m is not None:
             # Damping on the depth rate's error: a depth set-point moving at depth_rate_m_s is not damped away.
             self.u_depth = self.depth.switch.update(
@@ -344,11 +394,27 @@ class ControlLayer:
         if not all(map(math.isfinite, wrench)):
             wrench = (0.0,) * 6
         self.wrench = wrench
-        self.commands, self.limited = self.allocator.allocate(wrench, nav.velocity_body_m_s[0])
+        self.commands, self.limited = self.allocator.allocate(wrench, self._water_speed_m_s(nav))
         return self.commands
 
+    def _water_speed_m_s(self, nav) -> float:
+        """The speed through the water a fin's lift needs: the steady speed of the surge force sent last
+        cycle on the nominal model's drag (the autopilot measures only the speed over the ground, which
+        a current makes wrong by the current's speed); without a model, the speed over the ground."""
+        m = self.model
+        if m is None or not self.allocator.has_fins:
+            return nav.velocity_body_m_s[0]
+        surge = self.allocator.wrench(self.commands)[0]
+        axis = m.axes[0]
+        return steady_speed_m_s(max(surge, 0.0), -axis.linear, -axis.quadratic)
+
     def _heading(self, setpoints, nav, dt_s: float) -> float:
-        """Yaw moment (N m) from seed 001's switch; in AUTO its fixed law, on the predicted state."""
+        """Yaw moment (N m) from seed 001's switch; in AUTO its fixed law, on the predicted state; on a
+        vehicle that dives by pitch, seed 000's law when ORI_LAW selects one."""
+        if self.orientation is not None and self.orientation.active:
+            u = self.orientation.command("heading", setpoints.heading_rad, nav.yaw_rad,
+                                         nav.body_rate_rad_s[2] - setpoints.yaw_rate_ff_rad_s, dt_s, self.limited)
+            return u * self.allocator.capability[5]
         ff = setpoints.yaw_rate_ff_rad_s
         # Velocity feedback on (rate - feed-forward rate): a commanded turn is not damped away.
         measured = LoopState(nav.yaw_rad, nav.body_rate_rad_s[2] - ff, nav.time_s)

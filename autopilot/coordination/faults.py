@@ -244,11 +244,15 @@ class _LowPass2:
 # --------------------------------------------------------------------------- the monitor
 
 class FaultMonitor:
-    def __init__(self, params, model: NominalModel | None = None, surface_vessel: bool = False):
+    def __init__(self, params, model: NominalModel | None = None, surface_vessel: bool = False,
+                 fin_axes: frozenset = frozenset()):
         self.params = params
         self.model = model
         # A surface vessel flies no depth: its pressure sensor and the depth limit decide nothing.
         self.surface_vessel = surface_vessel
+        # Axes (wrench indices) a fin drives: its moment depends on the flow's angle at the fin, which
+        # the nominal model does not have, so the thruster check does not judge them.
+        self.fin_axes = fin_axes
         self._deb = {name: _Debounce() for name in FAULTS}
         self.active: dict[str, float] = {}           # fault -> time_s of onset
         self.counts = {name: 0 for name in FAULTS}
@@ -377,7 +381,7 @@ class FaultMonitor:
                                      + nav_err, alpha)
             verdict = None
             deb = self._axis[ax.name]
-            if not mask & (1 << j):
+            if not mask & (1 << j) or i in self.fin_axes:
                 deb.active, deb.cond_since = False, None
                 continue
             if ref and abs(ref) >= fmin * ax.capability and (   # a ship has no heave: ref 0, capability 0

@@ -17,8 +17,6 @@ MAVSDK's PX4-style requests (a sub-mode in param3) are taken for the same four
 
 from __future__ import annotations
 
-import math
-
 from ..control.neural_damping import (
     NeuralDampingController,
     NeuralDampingGains,
@@ -30,6 +28,7 @@ from ..guidance.ship_path import PathError, ShipPath
 from ..guidance.virtual_ship import VirtualShip
 from ..mission.items import NAV_WAYPOINT, is_home_item
 from ..params import ParamDef
+from ..vehicle import steady_speed_m_s as max_speed_m_s
 from .modes import AUTO, GUIDED, MANUAL, POSHOLD
 
 # A SURFACE_BOAT's custom modes are read from ArduPilot Rover's table (Rover/mode.h) by MAVProxy,
@@ -54,14 +53,6 @@ def is_surface_vessel(thrusters) -> bool:
     tau_u and tau_r). Seed 002's torpedo has no heave force either, but dives by its pitch moment."""
     return all(abs(t.direction[0]) < 1e-9 and abs(t.direction[1]) < 1e-9 if t.is_moment
                else abs(t.direction[2]) < 1e-9 for t in thrusters)
-
-
-def max_speed_m_s(surge_n: float, linear_n_s_m: float, quadratic_n_s2_m2: float) -> float:
-    """The speed at which a surge force meets the drag X_u u + X_uu u^2 (positive coefficients)."""
-    if quadratic_n_s2_m2 <= 0.0:
-        return surge_n / linear_n_s_m if linear_n_s_m > 0.0 else math.inf
-    a, b = quadratic_n_s2_m2, linear_n_s_m
-    return (-b + math.sqrt(b * b + 4.0 * a * surge_n)) / (2.0 * a)
 
 
 class ShipPilot:

@@ -141,11 +141,15 @@ class ManoeuvringPredictor:
             du = (X + self.m_v * v * r_rad_s + (self.surge[0] + self.surge[1] * abs(u)) * u) / self.m_u
             dv = (Y - self.m_u * u * r_rad_s + (self.sway[0] + self.sway[1] * abs(v)) * v) / self.m_v
             u, v = u + h * du, v + h * dv
+        if not (math.isfinite(u) and math.isfinite(v)):
+            self._water = None          # a model that diverged (far outside its envelope): start again
+            return 0.0, 0.0
         self._water = (time_s, u, v)
         return u, v
 
-    def predict(self, time_s: float, state: HorizontalState, current_ne_m_s=(0.0, 0.0)) -> HorizontalState:
-        """The state at ``time_s + delay_s``; commands not on record (before it starts) count as zero."""
+    def predict(self, time_s: float, state: HorizontalState, current_ne_m_s=(0.0, 0.0)) -> HorizontalState | None:
+        """The state at ``time_s + delay_s``; commands not on record (before it starts) count as zero.
+        None when the model diverged (not finite): guidance then flies the measured state."""
         if self.delay_s <= 0.0:
             return state
         n_steps = max(1, math.ceil(self.delay_s / self.step_s - 1e-9))
@@ -177,6 +181,8 @@ class ManoeuvringPredictor:
             dn, de, du2, dv2, dr2 = rates(psi + hh * r, u + hh * du, v + hh * dv, r + hh * dr, X, Y, N)
             n, e, psi = n + h * dn, e + h * de, psi + h * (r + hh * dr)
             u, v, r = u + h * du2, v + h * dv2, r + h * dr2
+        if not all(map(math.isfinite, (n, e, psi, u, v, r))):
+            return None
         return HorizontalState(n, e, psi, u, v, r)
 
     def _step_means(self, start_s: float, h: float, n_steps: int) -> list[tuple[float, float, float]]:

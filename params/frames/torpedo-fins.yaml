@@ -17,9 +17,10 @@ rigid_body:
   inertia_kg_m2: [3.0, 95.0, 95.0]
   length_m: 2.5                      # assumed: I_zz = m L^2 / 12 gives 2.5 m
   height_m: 0.36                     # assumed: diameter 2 x 0.18 m
-  # Seed 002's G = [0, 0, 0, Z_BG sin(theta), 0] has no net heave force:
-  # neutrally buoyant (W = B).
-  residual_buoyancy_n: 0.0
+  # Seed 002's hull is neutrally buoyant; this one is trimmed 2 N positive, as torpedo AUVs are
+  # (it floats at the surface for its GPS fix and rises if it loses power; assumed, the Arctic
+  # AUV's 2.7 N order).
+  residual_buoyancy_n: 2.0
   # Z_BG is not given in seed 002. Assumed 0.0196 m, the z_G of the REMUS 100
   # torpedo AUV (Prestero 2001, MIT thesis, Table 4.1), a vehicle of the same class.
   r_b_m: [0.0, 0.0, -0.0196]

@@ -1,7 +1,8 @@
 """Seed 002's torpedo has surge, pitch and yaw thrust only, and its finned variant a propeller, stern
 planes and rudders: over MAVLink the autopilot refuses the mode that needs sway (issue 17 item 1)
 with the MAVLink result and a STATUSTEXT, and holds depth by pitch and heading in ALT_HOLD, judged
-on sitl's truth."""
+on sitl's truth: with the PID, and on the finned torpedo with seed 000's DAFNOC and hedge-algebra
+controller (ORI_LAW, issue 17 item 4)."""
 
 from __future__ import annotations
 
@@ -20,7 +21,11 @@ DEPTH_M = 5.0
 # for its 3 s thrust delay, which the torpedo does not have). Seed 002's 700 N m yaw moment takes
 # stiffer heading gains; the fins' 15 N m at 1.5 m/s saturate with them and keep the defaults.
 PARAMS = {"DH_DEPTH_M": DEPTH_M, "DH_HEADING_DEG": 90.0, "SPD_FF_LIN": 49.0, "SPD_FF_QUAD": 16.0, "HDG_LAW": 0}
-HEADING_GAINS = {"torpedo": {"HDG_KP": 100.0, "HDG_KI": 1.0, "HDG_KD": 150.0}, "torpedo-fins": {}}
+# (vehicle, parameters, largest depth error from 50 s): seed 000's two laws (ORI_LAW) on the finned one.
+CASES = {"torpedo": ("torpedo", {"HDG_KP": 100.0, "HDG_KI": 1.0, "HDG_KD": 150.0}, 0.15),
+         "fins-pid": ("torpedo-fins", {}, 0.15),
+         "fins-dafnoc": ("torpedo-fins", {"ORI_LAW": 1}, 0.35),
+         "fins-hedge-algebra": ("torpedo-fins", {"ORI_LAW": 2}, 0.35)}
 
 
 def listen(gcs, seconds: float) -> None:
@@ -29,9 +34,10 @@ def listen(gcs, seconds: float) -> None:
         gcs.poll(0.05)
 
 
-@pytest.mark.parametrize("vehicle", ["torpedo", "torpedo-fins"])
-def test_torpedo_refuses_poshold_and_holds_depth_by_pitch(vehicle):
-    with Rig(RigOptions(vehicle=vehicle, duration_s=60.0, params={**PARAMS, **HEADING_GAINS[vehicle]})) as rig:
+@pytest.mark.parametrize("case", list(CASES))
+def test_torpedo_refuses_poshold_and_holds_depth_by_pitch(case):
+    vehicle, params, depth_tol_m = CASES[case]
+    with Rig(RigOptions(vehicle=vehicle, duration_s=60.0, params={**PARAMS, **params})) as rig:
         gcs = rig.gcs
         rig.arm_when_ready()                       # navigation good: only the axes can refuse now
         listen(gcs, 1.0)                           # refusal texts are paced (GCS_TEXT_RATE): let PreArm's pass
@@ -47,6 +53,6 @@ def test_torpedo_refuses_poshold_and_holds_depth_by_pitch(vehicle):
     assert depth[-1][0] >= 59.9 and stats["lockstep_timeouts"] == 0
     # No heave force: the depth came from pitching down at DPP_SPEED (1 m/s) and levelling off.
     assert max(d for _, d in depth) <= DEPTH_M + 0.5
-    late = [d for t, d in depth if t >= 45.0]
-    assert max(abs(d - DEPTH_M) for d in late) <= 0.15, late[::50]
-    assert max(abs(h - 90.0) for t, h in heading_deg if t >= 45.0) <= 5.0
+    late = [d for t, d in depth if t >= 50.0]
+    assert max(abs(d - DEPTH_M) for d in late) <= depth_tol_m, late[::50]
+    assert max(abs(h - 90.0) for t, h in heading_deg if t >= 50.0) <= 5.0

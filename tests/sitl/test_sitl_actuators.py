@@ -135,32 +135,38 @@ def test_a_fin_lifts_with_deflection_and_flow_speed_squared_within_its_servo_lim
     bank = ThrusterBank(fins, DT)
     half = 0.5 * math.radians(30.0)
     for _ in range(300):                                   # 3 s: past the 0.1 s lag and the 30 deg/s rate
-        out = bank.step([0.0, 0.5, 0.0], flow_m_s=1.5)
+        out = bank.step([0.0, 0.5, 0.0], flow=(1.5, 0, 0, 0, 0, 0))
     assert bank.actuators[1].deflection_rad == pytest.approx(half, rel=1e-6)
     assert out[2] == pytest.approx(k * half * 1.5 ** 2, rel=1e-6)
     assert out[4] == pytest.approx(1.25 * k * half * 1.5 ** 2, rel=1e-6)           # nose up
     assert out[0] == pytest.approx(-k * half ** 2 * 1.5 ** 2, rel=1e-6)             # drag, against the flow
-    assert bank.step([0.0, 0.5, 0.0], flow_m_s=3.0)[2] == pytest.approx(4.0 * out[2], rel=1e-6)
-    assert bank.step([0.0, 0.5, 0.0], flow_m_s=0.0) == [0.0] * 6                 # no flow, no force
+    assert bank.step([0.0, 0.5, 0.0], flow=(3.0, 0, 0, 0, 0, 0))[2] == pytest.approx(4.0 * out[2], rel=1e-6)
+    assert bank.step([0.0, 0.5, 0.0], flow=(0.0, 0, 0, 0, 0, 0)) == [0.0] * 6                 # no flow, no force
     # full command is the 30 deg limit, reached no faster than 30 deg/s
     fresh = ThrusterBank(fins, DT)
     angles = []
     for _ in range(300):
-        fresh.step([0.0, 1.0, 0.0], flow_m_s=1.5)
+        fresh.step([0.0, 1.0, 0.0], flow=(1.5, 0, 0, 0, 0, 0))
         angles.append(fresh.actuators[1].deflection_rad)
     assert max(b - a for a, b in zip(angles, angles[1:])) <= math.radians(30.0) * DT + 1e-12
     assert angles[99] < math.radians(30.0) and angles[-1] == pytest.approx(math.radians(30.0), rel=1e-6)
+    # the flow's angle at the fin: a yaw rate swings the tail, the rudders' lift opposes it (damping)
+    still = ThrusterBank(fins, DT)
+    turning = still.step([0.0, 0.0, 0.0], flow=(1.5, 0.0, 0.0, 0.0, 0.0, 0.2))
+    assert turning[5] == pytest.approx(-1.25 * 10.25 * 1.5 * 1.25 * 0.2, rel=1e-6)      # N = x_r L, L ~ -|u| r x_r
+    slipping = still.step([0.0, 0.0, 0.0], flow=(1.5, 0.3, 0.0, 0.0, 0.0, 0.0))
+    assert slipping[5] > 0.0 and slipping[1] < 0.0           # weathercock: the nose turns into the slip
     # a lost fin (efficiency fault) lifts nothing
     fresh.set_fault_efficiency(1, 0.0)
-    assert fresh.step([0.0, 1.0, 0.0], flow_m_s=1.5)[4] == 0.0
+    assert fresh.step([0.0, 1.0, 0.0], flow=(1.5, 0, 0, 0, 0, 0))[4] == 0.0
 
 
-def test_the_plant_gives_a_fin_the_surge_speed_through_the_water():
+def test_the_plant_gives_a_fin_the_flow_through_the_water():
     fins = load_vehicle("torpedo-fins")
     plant = Plant(fins, Environment(current_ned_m_s=np.array([0.5, 0.0, 0.0])))
     x = list(map(float, initial_state((0.0, 0.0, 5.0))))
-    x[7] = 1.5                                              # heading north at 1.5 m/s over the ground
-    assert plant.surge_through_water_m_s(x) == pytest.approx(1.0)                     # with the current
+    x[7], x[12] = 1.5, 0.1                                  # heading north at 1.5 m/s over the ground, turning
+    assert plant.flow(x) == pytest.approx((1.0, 0.0, 0.0, 0.0, 0.0, 0.1))          # with the current
     q = math.sqrt(0.5)
-    x[3:7] = [q, 0.0, 0.0, q]                               # heading east: the current is across the hull
-    assert plant.surge_through_water_m_s(x) == pytest.approx(1.5)
+    x[3:7] = [q, 0.0, 0.0, q]                               # heading east: the current is from port
+    assert plant.flow(x) == pytest.approx((1.5, 0.5, 0.0, 0.0, 0.0, 0.1))

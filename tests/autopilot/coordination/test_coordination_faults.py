@@ -322,12 +322,14 @@ def _plant_constants(axis):
             hy["quadratic_damping"]["X_uu"], 0.0, 0)
 
 
-def simulate(axis, duration_s, efficiency=1.0, fault_at_s=0.0, seed=0, params=None, nav_changes=None):
+def simulate(axis, duration_s, efficiency=1.0, fault_at_s=0.0, seed=0, params=None, nav_changes=None,
+             fin_axes=frozenset()):
     """1-DOF closed loop (PD on position/heading, steps every 20 s) with 0.1 s rotor lag, 8 substeps per
     cycle; velocity noise 3 mm/s, rate noise 0.05 deg/s. Returns (onset times, times the fault was active)."""
     inertia, lin, quad, restoring, idx = _plant_constants(axis)
     # The synthetic 1-DOF plants here have no transport delay.
-    mon = FaultMonitor(registry(**(params or {})), dataclasses.replace(load_nominal_model(FRAME), delays_s=(0, 0, 0)))
+    mon = FaultMonitor(registry(**(params or {})), dataclasses.replace(load_nominal_model(FRAME), delays_s=(0, 0, 0)),
+                       fin_axes=fin_axes)
     rng = random.Random(seed)
     sv, sr = 0.003, math.radians(0.05)
     pos, vel, thrust, cmd = 10.0 if axis == "heave" else 0.0, 0.0, 0.0, 0.0
@@ -373,6 +375,12 @@ def test_half_thrust_is_detected_within_1_2_s(axis, fault_at_s):
     assert fault_at_s < t_on <= fault_at_s + 1.2
     assert e.action == Action.SURFACE and axis in e.text and len(e.text) <= 50
     assert mon.ratio[axis] == pytest.approx(-0.5, abs=0.15)
+
+
+def test_an_axis_a_fin_drives_is_not_judged():
+    """A fin's moment depends on the flow's angle at it, which the nominal model lacks (torpedo-fins)."""
+    onsets, mon = simulate("yaw", 43.5, efficiency=0.5, fault_at_s=40.5, fin_axes=frozenset({5}))
+    assert onsets == [] and "yaw" not in mon.ratio
 
 
 def test_surge_check_when_enabled():

@@ -240,3 +240,17 @@ def test_a_delay_set_in_flight_predicts_as_a_predictor_built_with_it():
     assert after.north_m - before.north_m > 0.1          # half a second more of way made: the delay matters
     with pytest.raises(ValueError):
         flown.set_delay(-1.0)
+
+
+def test_a_prediction_that_diverges_is_not_flown():
+    """Far outside its envelope (a yaw rate of 1e150 rad/s) the model overflows: no state, not inf."""
+    pred = ManoeuvringPredictor.from_nominal(load_nominal_model(REPO / "params" / "frames" / "arctic.yaml"))
+    for k in range(300):
+        pred.record(k * DT, 40.0, 0.0, 5.0)
+        pred.water_velocity(k * DT, 0.0)
+    assert pred.water_velocity(300 * DT, 0.0)[0] > 0.05                     # a speed, from the thrust
+    assert pred.predict(300 * DT, HorizontalState(0.0, 0.0, 0.0, 0.5, 0.0, 0.0)) is not None
+    assert pred.predict(300 * DT, HorizontalState(0.0, 0.0, 0.0, 0.5, 1e150, 1e150)) is None
+    pred.water_velocity(305 * DT, 1e300)                                # sway grows to ~1e298 m/s,
+    assert pred.water_velocity(310 * DT, 1e300) == (0.0, 0.0)           # then overflows: the log starts again
+    assert all(map(math.isfinite, pred.water_velocity(311 * DT, 0.0)))
