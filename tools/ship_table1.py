@@ -39,7 +39,7 @@ from autopilot.control.neural_damping import (
     ShipState,
     ShipTarget,
 )
-from autopilot.control.ship_pid import ShipPid
+from autopilot.control.ship_pid import ShipPid, ShipPidGains
 from autopilot.guidance.ship_path import ShipPath
 from autopilot.guidance.virtual_ship import VirtualShip
 from autopilot.mathutil import wrap_pi
@@ -87,6 +87,7 @@ class RunSpec:
     compensation: bool = True
     inverse: bool = False      # send through the backlash inverse (autopilot/control/backlash.py)
     printed_feed_forward: bool = False   # our law with eq. 31's feed-forward as printed, beta_i' (not m_i beta_i' / c)
+    gain_scale: float = 1.0    # the kinetic step's gains times this (--sweep): k_u, k_r; or the PIDs' kp, ki
 
 
 RUNS = [RunSpec("ours", "ndc"), RunSpec("comparison", "pid"),
@@ -145,11 +146,16 @@ def ship_plant(backlash: str = "paper", draw: int = 0) -> Plant:
 
 
 def make_law(spec: RunSpec, m_u: float, m_r: float):
+    f = spec.gain_scale
     if spec.law == "ndc":
+        d = NeuralDampingGains()
+        gains = dataclasses.replace(d, mass_feed_forward=not spec.printed_feed_forward, k_u=f * d.k_u, k_r=f * d.k_r)
         return NeuralDampingController(m_u, m_r, TAU_U_MAX_N, TAU_R_MAX_NM, adapt=spec.compensation,
-                                       u_max_m_s=U_MAX_M_S,
-                                       gains=NeuralDampingGains(mass_feed_forward=not spec.printed_feed_forward))
-    return ShipPid(m_u, m_r, TAU_U_MAX_N, TAU_R_MAX_NM, u_max_m_s=U_MAX_M_S)
+                                       u_max_m_s=U_MAX_M_S, gains=gains)
+    p = ShipPidGains()
+    gains = dataclasses.replace(p, surge_kp=f * p.surge_kp, surge_ki=f * p.surge_ki,
+                                yaw_kp=f * p.yaw_kp, yaw_ki=f * p.yaw_ki)
+    return ShipPid(m_u, m_r, TAU_U_MAX_N, TAU_R_MAX_NM, gains=gains, u_max_m_s=U_MAX_M_S)
 
 
 def simulate(spec: RunSpec, duration_s: float | None = None, draw: int = 0) -> dict[str, np.ndarray]:
@@ -308,6 +314,46 @@ def draws_main(n: int, duration_s: float | None, as_json: bool, from_s: float = 
     return 0 if all(count == n for count in passed.values()) else 1
 
 
+SWEEP_SCALES = (0.25, 0.5, 1.0, 2.0, 4.0)
+
+
+def sweep_main(duration_s: float | None, from_s: float, as_json: bool, plots: Path | None) -> int:
+    """Tracking error against input effort: both laws with their kinetic gains scaled (the PID's kp, ki;
+    our k_u, k_r), the kinematic step and everything else as in the Table 1 runs. Our law's defaults are
+    the paper's (scale 1); the other scales are a measurement, not a tuning."""
+    points = []
+    for law in ("ndc", "pid"):
+        for f in SWEEP_SCALES:
+            m = metrics(simulate(RunSpec(f"{law} x{f:g}", law, gain_scale=f), duration_s), from_s)
+            points.append({"law": law, "gain_scale": f, **m})
+            print(f"{law} x{f:g}: {m['sim_time_s']:.0f} s simulated", file=sys.stderr)
+    if as_json:
+        print(json.dumps({"from_s": from_s, "points": points}, indent=1))
+    else:
+        print(f"{'law':<5}{'scale':>7}" + "".join(f"{k:>14}" for k in METRICS))
+        for pt in points:
+            print(f"{pt['law']:<5}{pt['gain_scale']:>7g}" + "".join(f"{pt[k]:>14.5g}" for k in METRICS))
+    if plots is not None:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        plots.mkdir(parents=True, exist_ok=True)
+        fig, axs = plt.subplots(1, 2, figsize=(10, 4.5))
+        for law, label in (("ndc", "neural damping, k_u, k_r x scale"), ("pid", "tuned PID, kp, ki x scale")):
+            pts = [pt for pt in points if pt["law"] == law]
+            for ax, effort in zip(axs, ("mai_tau_r", "mtv_tau_r")):
+                ax.plot([pt[effort] for pt in pts], [pt["mae_xe_m"] + pt["mae_ye_m"] for pt in pts], "o-", label=label)
+                for pt in pts:
+                    ax.annotate(f"x{pt['gain_scale']:g}", (pt[effort], pt["mae_xe_m"] + pt["mae_ye_m"]), fontsize=7)
+        for ax, lab in zip(axs, ("MAI tau_r (N m)", "MTV tau_r (N m per step)")):
+            ax.set_xlabel(lab), ax.set_ylabel("MAE x_e + MAE y_e (m)"), ax.legend(fontsize=7), ax.grid(alpha=0.3)
+        fig.suptitle("seed 003 W1-W10: tracking error against yaw effort (scale 1: the paper's gains / the PID's)")
+        out = plots / "seed003-sweep.png"
+        fig.savefig(out, dpi=120), plt.close(fig)
+        print(f"plot: {out}", file=sys.stderr)
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m tools.ship_table1", description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=None, help="simulated seconds (default: the whole path)")
@@ -317,6 +363,8 @@ def main(argv=None) -> int:
                     help="judge from this simulated second on (default 0: the whole run, as the paper)")
     ap.add_argument("--draws", type=int, default=0,
                     help="instead: our law and the comparison on plant draws 1..N, the distribution of the figures")
+    ap.add_argument("--sweep", action="store_true",
+                    help="instead: both laws with their kinetic gains x 0.25-4, tracking error against input effort")
     args = ap.parse_args(argv)
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         ap.error("--duration must be a positive number of seconds")
@@ -324,6 +372,10 @@ def main(argv=None) -> int:
         ap.error("--from must be a non-negative number of seconds")
     if args.draws < 0 or (args.draws and args.plots is not None):
         ap.error("--draws takes a positive count and no --plots")
+    if args.sweep and args.draws:
+        ap.error("--sweep and --draws are separate runs")
+    if args.sweep:
+        return sweep_main(args.duration, args.from_s, args.json, args.plots)
     if args.draws:
         return draws_main(args.draws, args.duration, args.json, args.from_s)
     records, results = {}, {}
