@@ -261,9 +261,10 @@ class Autopilot:
             setpoints = self.modes.run(nav)
             self._setpoints = setpoints
             self._commands = self.control.update(setpoints, nav, self.scheduler.period_s)
-            if self.ship is not None and self.ship.active and self.modes.mode.number == AUTO:
-                tau_u, tau_r = self.ship.update(nav, self.scheduler.period_s)
-                self._commands, _ = self.control.allocator.allocate((tau_u, 0.0, 0.0, 0.0, 0.0, tau_r))
+            # the ship's AUTO, HOLD and GUIDED fly its own pilot (coordination/ship.py)
+            tau = None if self.ship is None else self.ship.update(self.modes.mode.number, nav, self.scheduler.period_s)
+            if tau is not None:
+                self._commands, _ = self.control.allocator.allocate((tau[0], 0.0, 0.0, 0.0, 0.0, tau[1]))
         # What the thrusters were told, once a cycle: the thruster check (next cycle's diagnosis),
         # the thrust-delay scan and the predictor's commands in flight, armed or not.
         self._sent_wrench = sent_wrench(self.control.allocator, self._commands)

@@ -13,6 +13,17 @@ a STATUSTEXT. Modes go to and from the ground station in ArduPilot Rover's
 numbers (MANUAL 0, HOLD 4, AUTO 10, GUIDED 15), as a SURFACE_BOAT's are read;
 MAVSDK's PX4-style requests (a sub-mode in param3) are taken for the same four
 (autopilot/links/commands.py).
+
+HOLD and GUIDED as ArduPilot Rover flies a boat (Rover/mode_hold.cpp,
+mode_guided.cpp, mode_loiter.cpp): HOLD stops the motors and centres the
+steering, so the ship coasts to a stop and drifts (tau_u = tau_r = 0). GUIDED
+loiters where it was entered until a destination comes; a destination
+(SET_POSITION_TARGET_GLOBAL_INT / _LOCAL_NED, MAV_CMD_DO_REPOSITION) becomes a
+straight path from the ship to it that the virtual ship runs at SHIP_SPEED,
+and once the virtual ship is there the ship loiters on it: the same law
+chases the destination as a virtual ship at rest, so the ship closes to
+SHIP_STANDOFF of it, stops, and comes back when pushed off. AUTO ends the same
+way at the mission's last waypoint (Rover: "boats loiter").
 """
 
 from __future__ import annotations
@@ -31,6 +42,8 @@ from ..guidance.virtual_ship import VirtualShip
 from ..mission.items import NAV_WAYPOINT, is_home_item
 from ..params import ParamDef
 from .modes import AUTO, GUIDED, MANUAL, POSHOLD
+
+MIN_GUIDED_LEG_M = 1.0          # a destination nearer than this: loiter on it, no path to run
 
 # A SURFACE_BOAT's custom modes are read from ArduPilot Rover's table (Rover/mode.h) by MAVProxy,
 # QGC and MAVSDK: the modes a ship has, in Rover's numbers (HOLD is our POSHOLD).
@@ -75,6 +88,8 @@ class ShipPilot:
         self.max_speed = max_speed_m_s(tau_u_max_n, drag_lin, drag_quad)
         self.virtual: VirtualShip | None = None
         self.law = None
+        self.loiter_ne_m: tuple[float, float] | None = None   # GUIDED's point before a destination came
+        self.mode: int | None = None                          # the mode this pilot was last set up for
 
     def start(self, waypoints_ne: list[tuple[float, float]], heading_rad: float) -> str | None:
         """Build the path and the law; a reason (str) when refused, None when started."""
@@ -89,7 +104,14 @@ class ShipPilot:
         w0 = path.point(0.0)
         self.virtual = VirtualShip(path, speed, k_s=p["SHIP_L1_K"], l1_floor_m=p["SHIP_L1_E"],
                                    start=(w0.x_m, w0.y_m, heading_rad))
-        u_max = min(self.max_speed, max(p["SHIP_UMAX"], speed))
+        self.loiter_ne_m = None
+        self._make_law()
+        self.mode = AUTO
+        return None
+
+    def _make_law(self) -> None:
+        p = self.params
+        u_max = min(self.max_speed, max(p["SHIP_UMAX"], p["SHIP_SPEED"]))
         kinematics = NeuralDampingGains(standoff_m=p["SHIP_STANDOFF"])
         if int(p["SHIP_LAW"]) == 1:
             self.law = ShipPid(self.m_u, self.m_r, self.tau_u_max, self.tau_r_max, kinematics=kinematics,
@@ -97,6 +119,32 @@ class ShipPilot:
         else:
             self.law = NeuralDampingController(self.m_u, self.m_r, self.tau_u_max, self.tau_r_max, kinematics,
                                                u_max_m_s=u_max)
+
+    def enter(self, mode_number: int, nav) -> None:
+        """Set up for a mode the ship has just entered (AUTO is set up by ``start``): HOLD stops the
+        motors; GUIDED loiters where the ship is until a destination comes (Rover's boats)."""
+        self.stop()
+        self.mode = mode_number
+        if mode_number == GUIDED and nav is not None:
+            self.loiter_ne_m = (nav.position_ned_m[0], nav.position_ned_m[1])
+            self._make_law()
+
+    def go_to(self, target_ne_m: tuple[float, float], nav) -> str | None:
+        """A GUIDED destination: a straight path from the ship to it, run by the virtual ship, then a
+        loiter on it. A reason (str) when refused (a speed beyond the ship's), None when taken."""
+        speed = self.params["SHIP_SPEED"]
+        if speed > self.max_speed:
+            return f"Ship speed {speed:g} m/s beyond the ship's {self.max_speed:.1f} m/s"
+        here = (nav.position_ned_m[0], nav.position_ned_m[1])
+        self.stop()
+        self.mode = GUIDED
+        self._make_law()
+        if math.dist(here, target_ne_m) < MIN_GUIDED_LEG_M:
+            self.loiter_ne_m = tuple(target_ne_m)
+            return None
+        path = ShipPath([here, tuple(target_ne_m)], self.params["SHIP_ARC_R_M"])   # one leg: no arc to fit
+        self.virtual = VirtualShip(path, speed, k_s=self.params["SHIP_L1_K"], l1_floor_m=self.params["SHIP_L1_E"],
+                                   start=(here[0], here[1], nav.yaw_rad))
         return None
 
     @staticmethod
@@ -120,22 +168,39 @@ class ShipPilot:
         return [to_ne(it.x, it.y) for it in items if it.command == NAV_WAYPOINT and not is_home_item(it)]
 
     def stop(self) -> None:
-        self.virtual = self.law = None
+        self.virtual = self.law = self.loiter_ne_m = None
+        self.mode = None
 
     @property
     def active(self) -> bool:
-        return self.virtual is not None
+        return self.virtual is not None or self.loiter_ne_m is not None
 
-    def update(self, nav, dt_s: float) -> tuple[float, float]:
-        """(tau_u N, tau_r N m) this cycle; (0, 0) once the virtual ship has ended the path."""
-        vs = self.virtual.state
-        if vs.done:
-            return 0.0, 0.0
+    def target(self) -> ShipTarget | None:
+        """What the law chases: the virtual ship, or at the end of its path (and in GUIDED before a
+        destination) a point at rest: the loiter."""
+        if self.virtual is not None:
+            vs = self.virtual.state
+            return ShipTarget(vs.x_m, vs.y_m, vs.heading_rad, 0.0 if vs.done else vs.speed_m_s)
+        if self.loiter_ne_m is not None:
+            return ShipTarget(*self.loiter_ne_m, 0.0, 0.0)
+        return None
+
+    def update(self, mode_number: int, nav, dt_s: float) -> tuple[float, float] | None:
+        """(tau_u N, tau_r N m) this cycle in the ship's own modes (HOLD, GUIDED, a started AUTO), None
+        in the others (MANUAL's sticks go through the control layer). A mode entered without this pilot
+        being told (a failsafe's HOLD) is set up here."""
+        if mode_number != self.mode and mode_number in (POSHOLD, GUIDED):
+            self.enter(mode_number, nav)
+        if mode_number == POSHOLD:
+            return 0.0, 0.0                            # Rover's HOLD: motors stopped, steering centred
+        target = self.target() if mode_number == self.mode else None
+        if target is None:
+            return None
         n, e = nav.position_ned_m[0], nav.position_ned_m[1]
         u, v = nav.velocity_body_m_s[0], nav.velocity_body_m_s[1]
-        cmd = self.law.update(ShipState(n, e, nav.yaw_rad, u, v, nav.body_rate_rad_s[2]),
-                              ShipTarget(vs.x_m, vs.y_m, vs.heading_rad, vs.speed_m_s), dt_s)
-        self.virtual.update((n, e), dt_s)
+        cmd = self.law.update(ShipState(n, e, nav.yaw_rad, u, v, nav.body_rate_rad_s[2]), target, dt_s)
+        if self.virtual is not None and not self.virtual.state.done:
+            self.virtual.update((n, e), dt_s)
         return cmd.tau_u_n, cmd.tau_r_nm
 
 

@@ -78,7 +78,7 @@ class CommandDispatcher:
         v = self.vehicle
         if self.ship is not None:
             mode = self.modes.modes.get(number)
-            if number != AUTO and mode is not None and mode.needs_depth:   # a surface vessel: no depth loop
+            if not self.ship.has_mode(number) and mode is not None and mode.needs_depth:   # no depth loop
                 self.telemetry.statustext(mavlink.MAV_SEVERITY_WARNING, f"{mode.name}: no depth on a surface vessel")
                 return mavlink.MAV_RESULT_DENIED
             self.ship.stop()
@@ -91,6 +91,8 @@ class CommandDispatcher:
         if not ok:
             self.telemetry.refusal_text(mavlink.MAV_SEVERITY_WARNING, why)
             return mavlink.MAV_RESULT_DENIED
+        if self.ship is not None and number != AUTO:
+            self.ship.enter(number, v.state)          # the ship's HOLD and GUIDED (coordination/ship.py)
         return mavlink.MAV_RESULT_ACCEPTED
 
     # -- GUIDED ------------------------------------------------------------
@@ -104,6 +106,8 @@ class CommandDispatcher:
         sp = decode_local_ned(msg, (n, e), nav.depth_m, nav.yaw_rad)
         if isinstance(sp, str):
             return self.ignore_setpoint(sp)
+        if self.ship is not None:                     # a ship takes destinations, not set-point streams
+            return self.ship_target(*sp.ne_m) if sp.is_destination else self.ignore_setpoint("ship")
         p = self.params
         why = limits_violation(sp, p["MIS_MAX_DEPTH"], p["GUID_SPEED_MAX"], p["GUID_ACCEL_MAX"])
         if why is not None:
@@ -125,7 +129,26 @@ class CommandDispatcher:
         lat, lon = self.vehicle.to_geo(north_m, east_m)
         return self.guided_target_global(lat, lon, down_m)
 
+    def ship_target(self, north_m: float, east_m: float) -> bool:
+        """A surface vessel's GUIDED destination (its altitude ignored, as Rover does)."""
+        nav = self.vehicle.state
+        if self.modes.mode.number != GUIDED or nav is None or not (math.isfinite(north_m) and math.isfinite(east_m)):
+            self.refused += 1
+            return False
+        why = self.ship.go_to((north_m, east_m), nav)
+        if why is not None:
+            self.telemetry.statustext(mavlink.MAV_SEVERITY_WARNING, why)
+            self.refused += 1
+            return False
+        return True
+
     def guided_target_global(self, lat_deg: float, lon_deg: float, depth_m: float) -> bool:
+        if self.ship is not None:
+            ok = math.isfinite(lat_deg) and math.isfinite(lon_deg) and abs(lat_deg) <= 90 and abs(lon_deg) <= 180
+            if not ok or not self.vehicle.position_ok():
+                self.refused += 1
+                return False
+            return self.ship_target(*self.vehicle.to_ned(lat_deg, lon_deg))
         mode, nav = self.modes.mode, self.vehicle.state
         if mode.number != GUIDED or nav is None or not (
                 math.isfinite(lat_deg) and math.isfinite(lon_deg) and 0.0 <= depth_m <= self.params["MIS_MAX_DEPTH"]
