@@ -95,8 +95,8 @@ class ShipPilot:
         """Build the path and the law; a reason (str) when refused, None when started."""
         p = self.params
         speed = p["SHIP_SPEED"]
-        if speed > self.max_speed:
-            return f"Ship speed {speed:g} m/s beyond the ship's {self.max_speed:.1f} m/s"
+        if (why := self._too_fast()) is not None:
+            return why
         try:
             path = ShipPath(waypoints_ne, p["SHIP_ARC_R_M"])
         except PathError as exc:
@@ -107,6 +107,12 @@ class ShipPilot:
         self.loiter_ne_m = None
         self._make_law()
         self.mode = AUTO
+        return None
+
+    def _too_fast(self) -> str | None:
+        speed = self.params["SHIP_SPEED"]
+        if speed > self.max_speed:
+            return f"Ship speed {speed:g} m/s beyond the ship's {self.max_speed:.1f} m/s"
         return None
 
     def _make_law(self) -> None:
@@ -132,9 +138,8 @@ class ShipPilot:
     def go_to(self, target_ne_m: tuple[float, float], nav) -> str | None:
         """A GUIDED destination: a straight path from the ship to it, run by the virtual ship, then a
         loiter on it. A reason (str) when refused (a speed beyond the ship's), None when taken."""
-        speed = self.params["SHIP_SPEED"]
-        if speed > self.max_speed:
-            return f"Ship speed {speed:g} m/s beyond the ship's {self.max_speed:.1f} m/s"
+        if (why := self._too_fast()) is not None:
+            return why
         here = (nav.position_ned_m[0], nav.position_ned_m[1])
         self.stop()
         self.mode = GUIDED
@@ -143,8 +148,8 @@ class ShipPilot:
             self.loiter_ne_m = tuple(target_ne_m)
             return None
         path = ShipPath([here, tuple(target_ne_m)], self.params["SHIP_ARC_R_M"])   # one leg: no arc to fit
-        self.virtual = VirtualShip(path, speed, k_s=self.params["SHIP_L1_K"], l1_floor_m=self.params["SHIP_L1_E"],
-                                   start=(here[0], here[1], nav.yaw_rad))
+        self.virtual = VirtualShip(path, self.params["SHIP_SPEED"], k_s=self.params["SHIP_L1_K"],
+                                   l1_floor_m=self.params["SHIP_L1_E"], start=(here[0], here[1], nav.yaw_rad))
         return None
 
     @staticmethod
