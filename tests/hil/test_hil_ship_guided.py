@@ -34,7 +34,9 @@ def _reposition(client, frame: LocalFrame, north_m: float, east_m: float, change
     raise AssertionError("no COMMAND_ACK for DO_REPOSITION")
 
 
-def test_guided_reaches_and_loiters_on_its_destination_and_hold_stops_the_ship():
+def fly(seed: int = 0, perturb: str | None = None) -> dict:
+    """One flight (sensor ``seed``, sitl ``--perturb`` plant draw, a calm sea): GUIDED to 600 m north and
+    60 s of loiter, then towards (600, 800) and HOLD after 60 s; the figures judged on truth."""
     truth: list[tuple] = []            # (t, lat, lon, speed over ground m/s)
     modes: list[int] = []
 
@@ -44,8 +46,10 @@ def test_guided_reaches_and_loiters_on_its_destination_and_hold_stops_the_ship()
         elif m.get_type() == "HEARTBEAT" and m.get_srcComponent() == AUTOPILOT_COMPONENT:
             modes.append(m.custom_mode)
 
-    rig = Rig(RigOptions(vehicle="ship-seed003", params={"FS_THR_ACTION": 1}))
+    rig = Rig(RigOptions(vehicle="ship-seed003", seed=seed, params={"FS_THR_ACTION": 1},
+                         sitl_args=["--perturb", perturb] if perturb else []))
     rig.gcs.handlers.append(record)
+    out: dict = {"seed": seed, "perturb": perturb}
     try:
         rig.start()
         client = rig.gcs.client(timeout_s=60.0)
@@ -66,8 +70,8 @@ def test_guided_reaches_and_loiters_on_its_destination_and_hold_stops_the_ship()
             except Refused:
                 rig.gcs.poll(0.2)
         # a destination is refused outside GUIDED; with CHANGE_MODE it switches to GUIDED itself
-        assert _reposition(client, frame, 600.0, 0.0) == mavlink.MAV_RESULT_DENIED
-        assert _reposition(client, frame, 600.0, 0.0, change_mode=True) == mavlink.MAV_RESULT_ACCEPTED
+        out["denied_outside_guided"] = _reposition(client, frame, 600.0, 0.0) == mavlink.MAV_RESULT_DENIED
+        out["accepted"] = _reposition(client, frame, 600.0, 0.0, change_mode=True) == mavlink.MAV_RESULT_ACCEPTED
         rig.gcs.wait(lambda: modes and modes[-1] == ROVER_GUIDED, 10.0, "GUIDED (Rover's 15) in the heartbeat")
         t0 = rig.sim_time_s()
         reached = None
@@ -76,33 +80,47 @@ def test_guided_reaches_and_loiters_on_its_destination_and_hold_stops_the_ship()
             t, n, e, _ = where()
             if math.hypot(n - 600.0, e) <= REACHED_M:
                 reached = t
-        assert reached is not None, f"GUIDED did not reach 600 m N within {REACHED_M} m: at {where()}"
-        assert reached - t0 < 180.0            # 600 m at 6 m/s is 100 s; plus the start from rest
+        out["reached_after_s"] = None if reached is None else round(reached - t0, 1)
+        if reached is None:
+            return out
         # loiter: it stays there and comes to rest
         rig.run_until(reached + 60.0, wall_timeout_s=120.0)
-        tail = [s for s in truth if s[0] >= reached]
-        far = max(math.hypot(*(a - b for a, b in zip(frame.to_ned(lat, lon), (600.0, 0.0)))) for _, lat, lon, _ in tail)
-        assert far <= REACHED_M + 10.0, f"drifted {far:.1f} m from the destination while loitering"
-        assert truth[-1][3] < 0.5, f"still at {truth[-1][3]:.2f} m/s 60 s after arriving"
-
+        tail = [frame.to_ned(lat, lon) for t, lat, lon, _ in truth if t >= reached]
+        out["loiter_max_distance_m"] = round(max(math.hypot(n - 600.0, e) for n, e in tail), 1)
+        out["loiter_end_distance_m"] = round(math.hypot(tail[-1][0] - 600.0, tail[-1][1]), 1)
+        out["loiter_end_speed_m_s"] = round(truth[-1][3], 3)
         # a second destination, 800 m east; at speed, HOLD: the motors stop and the ship coasts to rest
-        assert _reposition(client, frame, 600.0, 800.0) == mavlink.MAV_RESULT_ACCEPTED
-        t1 = rig.sim_time_s()
-        rig.run_until(t1 + 60.0, wall_timeout_s=120.0)
+        out["accepted_second"] = _reposition(client, frame, 600.0, 800.0) == mavlink.MAV_RESULT_ACCEPTED
+        rig.run_until(rig.sim_time_s() + 60.0, wall_timeout_s=120.0)
         moving = where()
-        assert moving[3] > 4.0, f"not under way towards the second destination: {moving}"
         client.set_mode(ROVER_HOLD)
         rig.gcs.wait(lambda: modes and modes[-1] == ROVER_HOLD, 10.0, "HOLD (Rover's 4) in the heartbeat")
-        t_hold = rig.sim_time_s()
-        rig.run_until(t_hold + 60.0, wall_timeout_s=120.0)
+        rig.run_until(rig.sim_time_s() + 60.0, wall_timeout_s=120.0)
         stopped = where()
-        assert stopped[3] < 0.2, f"HOLD: still at {stopped[3]:.2f} m/s after 60 s"
-        coast = math.hypot(stopped[1] - moving[1], stopped[2] - moving[2])
-        assert coast < 250.0, f"HOLD: coasted {coast:.0f} m"      # zero thrust against the drag: no drive on
-        assert math.hypot(stopped[1] - 600.0, stopped[2] - 800.0) > 200.0   # it did not go on to the target
-        print(json.dumps({"reached_after_s": round(reached - t0, 1), "loiter_max_distance_m": round(far, 1),
-                          "loiter_end_speed_m_s": round(tail[-1][3], 3), "speed_at_hold_m_s": round(moving[3], 2),
-                          "speed_60s_after_hold_m_s": round(stopped[3], 3), "coast_m": round(coast, 1)}))
+        out.update({"speed_at_hold_m_s": round(moving[3], 2), "speed_60s_after_hold_m_s": round(stopped[3], 3),
+                    "coast_m": round(math.hypot(stopped[1] - moving[1], stopped[2] - moving[2]), 1),
+                    "hold_to_second_target_m": round(math.hypot(stopped[1] - 600.0, stopped[2] - 800.0), 1)})
         client.close()
     finally:
         rig.stop()
+    return out
+
+
+def test_guided_reaches_and_loiters_on_its_destination_and_hold_stops_the_ship():
+    f = fly()
+    print(json.dumps(f))
+    assert f["denied_outside_guided"] and f["accepted"] and f["accepted_second"]
+    assert f["reached_after_s"] is not None, f"GUIDED did not reach 600 m N within {REACHED_M} m"
+    assert f["reached_after_s"] < 180.0                 # 600 m at 6 m/s is 100 s; plus the start from rest
+    assert f["loiter_max_distance_m"] <= REACHED_M + 10.0   # loiters: stays there
+    assert f["loiter_end_speed_m_s"] < 0.5              # and comes to rest
+    assert f["speed_at_hold_m_s"] > 4.0                 # under way towards the second destination
+    assert f["speed_60s_after_hold_m_s"] < 0.2          # HOLD: zero thrust, the drag stops it
+    assert f["coast_m"] < 250.0                         # no drive on
+    assert f["hold_to_second_target_m"] > 200.0         # it did not go on to the target
+
+
+if __name__ == "__main__":
+    # The distribution in docs/EXPERIMENTS.md: PYTHONPATH=.:tests python tests/hil/test_hil_ship_guided.py
+    for seed, draw in ((0, None), (1, "1"), (2, "2"), (3, "3"), (4, "4")):
+        print(json.dumps(fly(seed, draw)), flush=True)
