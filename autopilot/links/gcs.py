@@ -260,17 +260,19 @@ class GroundStationLink:
     def _target_global(self, msg, now_s: float) -> None:
         if not self._for_us(msg):
             return
+        z_ignored = bool(msg.type_mask & 0b100)
         if msg.coordinate_frame not in (mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mavlink.MAV_FRAME_GLOBAL_INT,
                                         mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_FRAME_GLOBAL) or \
-                not math.isfinite(msg.alt) or msg.type_mask & 0b100:
+                not (z_ignored or math.isfinite(msg.alt)) or (z_ignored and msg.type_mask & 0b011):
             self.refused += 1
             return
         if msg.type_mask & 0b011 == 0b011:
             self.commands.depth_target(-msg.alt)       # altitude only: a depth to hold (ArduSub in ALT_HOLD)
         elif msg.type_mask & 0b011:
             self.refused += 1
-        else:
-            self.commands.guided_target_global(msg.lat_int * 1e-7, msg.lon_int * 1e-7, -msg.alt)
+        else:   # no depth (z ignored, as Rover's clients may send): NaN, which only a surface vessel takes
+            self.commands.guided_target_global(msg.lat_int * 1e-7, msg.lon_int * 1e-7,
+                                               math.nan if z_ignored else -msg.alt)
 
     def _pilot(self, msg, now_s: float) -> None:
         # ArduSub takes pilot input aimed at it only (no broadcast): MANUAL_CONTROL has one target field.

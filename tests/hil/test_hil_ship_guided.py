@@ -1,6 +1,7 @@
 """The ship's GUIDED and HOLD over MAVLink, as ArduPilot Rover flies a boat, judged on sitl's truth:
-a MAV_CMD_DO_REPOSITION destination 600 m off is reached and loitered on; a second one is abandoned
-for HOLD at full speed, and HOLD stops the ship (motors stopped, it coasts to rest)."""
+a MAV_CMD_DO_REPOSITION destination 600 m off is reached and loitered on; a second one, by
+SET_POSITION_TARGET_GLOBAL_INT with its altitude ignored, is abandoned for HOLD at full speed, and
+HOLD stops the ship (motors stopped, it coasts to rest)."""
 
 from __future__ import annotations
 
@@ -89,10 +90,17 @@ def fly(seed: int = 0, perturb: str | None = None) -> dict:
         out["loiter_max_distance_m"] = round(max(math.hypot(n - 600.0, e) for n, e in tail), 1)
         out["loiter_end_distance_m"] = round(math.hypot(tail[-1][0] - 600.0, tail[-1][1]), 1)
         out["loiter_end_speed_m_s"] = round(truth[-1][3], 3)
-        # a second destination, 800 m east; at speed, HOLD: the motors stop and the ship coasts to rest
-        out["accepted_second"] = _reposition(client, frame, 600.0, 800.0) == mavlink.MAV_RESULT_ACCEPTED
+        # a second destination, 800 m east, as SET_POSITION_TARGET_GLOBAL_INT with only x, y (no ACK: judged
+        # by the ship going there); at speed, HOLD: the motors stop and the ship coasts to rest
+        lat, lon = frame.to_geo(600.0, 800.0)
+        before = where()
+        rig.gcs.send(client.mav.set_position_target_global_int_encode(
+            0, 1, AUTOPILOT_COMPONENT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 0b110111111100,
+            int(lat * 1e7), int(lon * 1e7), 0.0, 0, 0, 0, 0, 0, 0, 0, 0))
         rig.run_until(rig.sim_time_s() + 60.0, wall_timeout_s=120.0)
         moving = where()
+        out["closed_on_second_m"] = round(math.hypot(before[1] - 600.0, before[2] - 800.0)
+                                          - math.hypot(moving[1] - 600.0, moving[2] - 800.0), 1)
         client.set_mode(ROVER_HOLD)
         rig.gcs.wait(lambda: modes and modes[-1] == ROVER_HOLD, 10.0, "HOLD (Rover's 4) in the heartbeat")
         rig.run_until(rig.sim_time_s() + 60.0, wall_timeout_s=120.0)
@@ -109,12 +117,13 @@ def fly(seed: int = 0, perturb: str | None = None) -> dict:
 def test_guided_reaches_and_loiters_on_its_destination_and_hold_stops_the_ship():
     f = fly()
     print(json.dumps(f))
-    assert f["denied_outside_guided"] and f["accepted"] and f["accepted_second"]
+    assert f["denied_outside_guided"] and f["accepted"]
     assert f["reached_after_s"] is not None, f"GUIDED did not reach 600 m N within {REACHED_M} m"
     assert f["reached_after_s"] < 180.0                 # 600 m at 6 m/s is 100 s; plus the start from rest
     assert f["loiter_max_distance_m"] <= REACHED_M + 10.0   # loiters: stays there
     assert f["loiter_end_speed_m_s"] < 0.5              # and comes to rest
-    assert f["speed_at_hold_m_s"] > 4.0                 # under way towards the second destination
+    assert f["closed_on_second_m"] > 200.0              # SET_POSITION_TARGET_GLOBAL_INT taken: 60 s towards it
+    assert f["speed_at_hold_m_s"] > 4.0                 # under way
     assert f["speed_60s_after_hold_m_s"] < 0.2          # HOLD: zero thrust, the drag stops it
     assert f["coast_m"] < 250.0                         # no drive on
     assert f["hold_to_second_target_m"] > 200.0         # it did not go on to the target
