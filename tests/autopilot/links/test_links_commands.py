@@ -201,3 +201,29 @@ def test_guided_targets_are_refused_and_counted_outside_their_range():
     assert not d.guided_target_global(60.0, 5.0, d.params["MIS_MAX_DEPTH"] + 1)
     assert d.refused == 4
     assert d.guided_target_local(10.0, 0.0, 3.0) and d.modes.mode.target[2] == 3.0
+
+
+def test_a_ship_flies_rovers_hold_and_guided_and_takes_destinations_without_a_depth():
+    from autopilot.control.allocation import load_frame
+    from autopilot.coordination.faults import load_nominal_model
+    from autopilot.coordination.ship import pilot_for
+    from tools.harness import REPO
+
+    d, tel, _ = _dispatcher(nav_state(depth_m=0.0))
+    frame = REPO / "params" / "frames" / "ship-seed003.yaml"
+    d.ship = pilot_for(d.params, load_frame(frame), load_nominal_model(frame))
+    assert cmd(d, mavlink.MAV_CMD_DO_SET_MODE, CUSTOM, 4) == ACCEPTED               # Rover's HOLD
+    assert d.modes.mode.number == POSHOLD and d.ship.mode == POSHOLD
+    assert cmd(d, mavlink.MAV_CMD_DO_SET_MODE, CUSTOM, 2) == DENIED                 # ALT_HOLD: no Rover mode 2
+    assert d.set_mode(ALT_HOLD) == DENIED and "no depth on a surface vessel" in tel.texts[-1]
+    lat, lon = d.vehicle.to_geo(300.0, 40.0)
+    assert not d.guided_target_global(lat, lon, math.nan) and d.refused == 1       # not in GUIDED
+    # DO_REPOSITION with CHANGE_MODE: GUIDED (a loiter here), then the leg to the destination
+    flags = mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
+    assert d.command(mavlink.MAV_CMD_DO_REPOSITION, (-1, flags, 0, math.nan, lat, lon, 7.0),
+                     mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT) == ACCEPTED          # the altitude ignored
+    assert d.modes.mode.number == GUIDED and d.ship.virtual.path.length_m == pytest.approx(math.hypot(300, 40), abs=0.5)
+    assert d.guided_target_global(lat, lon, math.nan)                               # no depth: a ship takes it
+    stream = mavlink.MAVLink_set_position_target_local_ned_message(
+        0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, 0b110111000111, 0, 0, 0, 1.0, 0, 0, 0, 0, 0, 0, 0)
+    assert not d.guided_position_target(stream) and d.setpoints_ignored["ship"] == 1   # no set-point streams
