@@ -1,6 +1,7 @@
 """Seed 003's Table 1, in one process: the guidance and laws of the autopilot on sitl's ship plant.
 
     python -m tools.ship_table1 [--duration S] [--from S] [--plots DIR] [--json]
+    python -m tools.ship_table1 --draws N | --sweep [--duration S] [--from S] ...
 
 The autopilot's pure parts (the path, the virtual ship with L1, the
 neural-damping law and the tuned-PID comparison) fly sitl's ship plant
@@ -17,6 +18,8 @@ backlash removed from the plant. Printed: MAE of x_e, y_e, psi_e, MAI and
 MTV of tau_u and tau_r (seed 003 eq. 45) beside the paper's Table 1; psi_e is
 eq. 18's psi~ (the heading against the bearing to the virtual ship), and the
 heading against the virtual ship's heading is printed beside it (mae_psid_deg).
+--draws flies our law and the comparison on plant draws; --sweep scales both
+laws' kinetic gains (tracking error against input effort, docs/EXPERIMENTS.md).
 """
 
 from __future__ import annotations

@@ -143,16 +143,14 @@ class CommandDispatcher:
         return True
 
     def guided_target_global(self, lat_deg: float, lon_deg: float, depth_m: float) -> bool:
-        if self.ship is not None:
-            ok = math.isfinite(lat_deg) and math.isfinite(lon_deg) and abs(lat_deg) <= 90 and abs(lon_deg) <= 180
-            if not ok or not self.vehicle.position_ok():
-                self.refused += 1
-                return False
-            return self.ship_target(*self.vehicle.to_ned(lat_deg, lon_deg))
         mode, nav = self.modes.mode, self.vehicle.state
-        if mode.number != GUIDED or nav is None or not (
-                math.isfinite(lat_deg) and math.isfinite(lon_deg) and 0.0 <= depth_m <= self.params["MIS_MAX_DEPTH"]
-                and abs(lat_deg) <= 90 and abs(lon_deg) <= 180):
+        if not (math.isfinite(lat_deg) and math.isfinite(lon_deg) and abs(lat_deg) <= 90 and abs(lon_deg) <= 180):
+            self.refused += 1
+            return False
+        if self.ship is not None and self.vehicle.position_ok():     # a surface vessel: no depth
+            return self.ship_target(*self.vehicle.to_ned(lat_deg, lon_deg))
+        if self.ship is not None or mode.number != GUIDED or nav is None or \
+                not 0.0 <= depth_m <= self.params["MIS_MAX_DEPTH"]:
             self.refused += 1
             return False
         mode.set_target(nav, lat_deg, lon_deg, depth_m)
