@@ -187,7 +187,8 @@ def test_plant_draws_are_reproducible_and_within_their_spreads():
 
 
 @pytest.mark.parametrize("argv", [["--duration", "0"], ["--duration", "nan"], ["--draws", "-1"],
-                                  ["--draws", "2", "--plots", "x"], ["--from", "-1"], ["--from", "inf"]])
+                                  ["--draws", "2", "--plots", "x"], ["--from", "-1"], ["--from", "inf"],
+                                  ["--sweep", "--draws", "2"]])
 def test_runner_refuses_bad_options(argv, capsys):
     with pytest.raises(SystemExit) as exc:
         ship_table1.main(argv)
@@ -220,6 +221,15 @@ def test_ship_pilot_from_a_surface_frame_and_its_refusals():
     assert "beyond the ship's" in pilot.start([(0, 0), (0, 5000)], 0.0)
     params["SHIP_SPEED"] = 6.0
     assert pilot.start([(0, 0), (0, 5000)], 0.0) is None and pilot.active
+
+
+def test_the_gain_sweep_scales_the_kinetic_gains_of_both_laws_only():
+    ndc = ship_table1.make_law(RunSpec("s", "ndc", gain_scale=2.0), M_U, M_R)
+    pid = ship_table1.make_law(RunSpec("s", "pid", gain_scale=0.5), M_U, M_R)
+    base = NeuralDampingGains()
+    assert (ndc.g.k_u, ndc.g.k_r) == (2.0 * base.k_u, 2.0 * base.k_r)
+    assert (ndc.g.k_z, ndc.g.k_psi, ndc.g.gamma_r) == (base.k_z, base.k_psi, base.gamma_r)   # the rest as printed
+    assert (pid.yaw.gains.kp, pid.yaw.gains.ki) == (2.0e8, 2.0e7) and pid.surge.gains.kp == 2.0e5
 
 
 def test_sitl_disturbance_option():
