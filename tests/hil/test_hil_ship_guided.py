@@ -35,9 +35,10 @@ def _reposition(client, frame: LocalFrame, north_m: float, east_m: float, change
     raise AssertionError("no COMMAND_ACK for DO_REPOSITION")
 
 
-def fly(seed: int = 0, perturb: str | None = None) -> dict:
-    """One flight (sensor ``seed``, sitl ``--perturb`` plant draw, a calm sea): GUIDED to 600 m north and
-    60 s of loiter, then towards (600, 800) and HOLD after 60 s; the figures judged on truth."""
+def fly(seed: int = 0, perturb: str | None = None, sea: bool = False) -> dict:
+    """One flight (sensor ``seed``, sitl ``--perturb`` plant draw; a calm sea, or ``sea``: seed 003's
+    disturbance): GUIDED to 600 m north and 60 s of loiter, then towards (600, 800) and HOLD after
+    60 s; the figures judged on truth."""
     truth: list[tuple] = []            # (t, lat, lon, speed over ground m/s)
     modes: list[int] = []
 
@@ -48,9 +49,10 @@ def fly(seed: int = 0, perturb: str | None = None) -> dict:
             modes.append(m.custom_mode)
 
     rig = Rig(RigOptions(vehicle="ship-seed003", seed=seed, params={"FS_THR_ACTION": 1},
-                         sitl_args=["--perturb", perturb] if perturb else []))
+                         sitl_args=(["--perturb", perturb] if perturb else [])
+                         + (["--disturbance", "seed003"] if sea else [])))
     rig.gcs.handlers.append(record)
-    out: dict = {"seed": seed, "perturb": perturb}
+    out: dict = {"seed": seed, "perturb": perturb, "sea": sea}
     try:
         rig.start()
         client = rig.gcs.client(timeout_s=60.0)
@@ -130,6 +132,9 @@ def test_guided_reaches_and_loiters_on_its_destination_and_hold_stops_the_ship()
 
 
 if __name__ == "__main__":
-    # The distribution in docs/EXPERIMENTS.md: PYTHONPATH=.:tests python tests/hil/test_hil_ship_guided.py
-    for seed, draw in ((0, None), (1, "1"), (2, "2"), (3, "3"), (4, "4")):
-        print(json.dumps(fly(seed, draw)), flush=True)
+    # The distribution in docs/EXPERIMENTS.md: PYTHONPATH=.:tests python tests/hil/test_hil_ship_guided.py [--sea]
+    import sys
+    runs = [(0, None, True)] if "--sea" in sys.argv else [(0, None, False), (1, "1", False), (2, "2", False),
+                                                           (3, "3", False), (4, "4", False)]
+    for seed, draw, sea in runs:
+        print(json.dumps(fly(seed, draw, sea)), flush=True)
