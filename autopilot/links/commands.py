@@ -140,6 +140,8 @@ class CommandDispatcher:
             self.telemetry.statustext(mavlink.MAV_SEVERITY_WARNING, why)
             self.refused += 1
             return False
+        # the mode's own target too: what NAV_CONTROLLER_OUTPUT reports (the ship's pilot flies it)
+        self.modes.mode.set_target(nav, *self.vehicle.to_geo(north_m, east_m), nav.depth_m)
         return True
 
     def guided_target_global(self, lat_deg: float, lon_deg: float, depth_m: float) -> bool:

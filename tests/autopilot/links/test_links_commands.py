@@ -224,6 +224,8 @@ def test_a_ship_flies_rovers_hold_and_guided_and_takes_destinations_without_a_de
                      mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT) == ACCEPTED          # the altitude ignored
     assert d.modes.mode.number == GUIDED and d.ship.virtual.path.length_m == pytest.approx(math.hypot(300, 40), abs=0.5)
     assert d.guided_target_global(lat, lon, math.nan)                               # no depth: a ship takes it
+    d.modes.run(d.vehicle.state)                                                    # one cycle of the mode
+    assert d.modes.mode.target_ne_m() == pytest.approx((300.0, 40.0), abs=0.01)     # NAV_CONTROLLER_OUTPUT's
     stream = mavlink.MAVLink_set_position_target_local_ned_message(
         0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, 0b110111000111, 0, 0, 0, 1.0, 0, 0, 0, 0, 0, 0, 0)
     assert not d.guided_position_target(stream) and d.setpoints_ignored["ship"] == 1   # no set-point streams
