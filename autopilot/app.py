@@ -33,13 +33,14 @@ from .adaptive import layer as adaptive_layer
 from .adaptive.layer import AdaptiveLayer
 from .clock import LockstepClock, MonotonicClock, Pacer
 from .control import layer as control_layer
-from .control import predictive, selftuning, supervisor
+from .control import predefined_time, predictive, selftuning, supervisor
 from .control.allocation import Allocator
 from .coordination import failsafe
 from .coordination import faults as faults_module
 from .coordination import modes as modes_module
 from .coordination import pilot as pilot_module
 from .coordination import ship as ship_module
+from .coordination import trajectory as trajectory_module
 from .coordination.context import VehicleContext
 from .coordination.faults import FaultInputs, FaultMonitor, load_nominal_model, sent_wrench
 from .coordination.modes import AUTO, GUIDED, POSHOLD, ModeManager, controllable
@@ -83,7 +84,7 @@ def all_param_defs() -> list[ParamDef]:
     return [*PARAMS, *modes_module.PARAMS, *pilot_module.PARAMS, *faults_module.PARAMS, *control_layer.PARAMS,
             *adaptive_layer.PARAMS, *adaptive_params(), *selftuning.PARAMS, *predictive.PARAMS, *supervisor.PARAMS,
             *NAV_PARAMS, *mission_items.PARAMS, *guidance.PARAMS, *offboard.PARAMS, *intake_module.PARAMS,
-            *ship_module.PARAMS]
+            *ship_module.PARAMS, *predefined_time.PARAMS]
 
 
 class Autopilot:
@@ -125,6 +126,11 @@ class Autopilot:
         # Modes that need thrust on an axis the frame lacks are refused (a ship's AUTO is its own pilot's).
         axes = None if surface_vessel else controllable(allocator.capability)
         self.modes = ModeManager(params, context=self.vehicle, axes=axes)
+        # Seed 002's trajectory laws in GUIDED, on a surge/pitch/yaw frame (coordination/trajectory.py).
+        flies = trajectory_module.can_fly(allocator.capability) and model is not None and model.pitch is not None
+        self.trajectory = trajectory_module.TrajectoryPilot(params, model) if flies else None
+        params.add_check("TRJ_LAW", self._check_trajectory_law)
+        self.modes.modes[GUIDED].trajectory_law = lambda: self.trajectory is not None and params["TRJ_LAW"] > 0
         self.control = control_layer.ControlLayer(params, allocator, model)
         self.adaptive = AdaptiveLayer(params)
         self.faults = FaultMonitor(params, model, surface_vessel=surface_vessel)
@@ -156,6 +162,13 @@ class Autopilot:
             Task("telemetry", self.gcs.send_streams, loop_hz, 2000),
         ], timer_us=lambda: time.perf_counter() * 1e6)
         self.scheduler.on_error = self._task_error
+
+    def _check_trajectory_law(self, law: float) -> str | None:
+        if law > 0 and self.trajectory is None:
+            return "TRJ_LAW: frame not surge/pitch/yaw only"
+        if law == 0 and self.trajectory is not None and self.modes.mode.number == GUIDED:
+            return "TRJ_LAW: GUIDED flies by it here"
+        return None
 
     # For whoever steps the autopilot in process (tools/bench/inprocess.py): the vehicle context's.
     @property
@@ -265,6 +278,13 @@ class Autopilot:
             if self.ship is not None and self.ship.active and self.modes.mode.number == AUTO:
                 tau_u, tau_r = self.ship.update(nav, self.scheduler.period_s)
                 self._commands, _ = self.control.allocator.allocate((tau_u, 0.0, 0.0, 0.0, 0.0, tau_r))
+            if self.trajectory is not None:
+                if setpoints.trajectory is not None and self.params["TRJ_LAW"] > 0:
+                    wrench = self.trajectory.update(nav, setpoints.trajectory, self.scheduler.period_s)
+                    self._commands, _ = self.control.allocator.allocate(wrench)
+                    self.trajectory.applied(sent_wrench(self.control.allocator, self._commands))
+                else:
+                    self.trajectory.stop()
         # What the thrusters were told, once a cycle: the thruster check (next cycle's diagnosis),
         # the thrust-delay scan and the predictor's commands in flight, armed or not.
         self._sent_wrench = sent_wrench(self.control.allocator, self._commands)
@@ -361,6 +381,8 @@ class Autopilot:
                  "LAW_H": float(supervisor.LAW_INDEX[c.heading.switch.active]),
                  "LAW_D": float(supervisor.LAW_INDEX[c.depth.switch.active])}
         named.update(self.adaptive.named_values())
+        if self.trajectory is not None:
+            named.update(self.trajectory.named_values())
         sp = self._setpoints                                 # the set-points flown, for plots (tools/plot.py)
         if sp is not None and self.modes.armed:
             if sp.depth_m is not None:

@@ -88,6 +88,7 @@ class ParamRegistry:
         # Defaults as overridden by params/*.yaml: "changed" means "differs from these".
         self._defaults = dict(self._values)
         self._listeners: list[Callable[[str, float], None]] = []
+        self._checks: dict[str, Callable[[float], str | None]] = {}
 
     def __len__(self) -> int:
         return len(self._names)
@@ -118,6 +119,9 @@ class ParamRegistry:
     def set(self, name: str, value: float) -> float:
         """Set ``name`` after its checks; return the stored value. Raises ParamError."""
         stored = self.definition(name).check(value)
+        why = self._checks[name](stored) if name in self._checks else None
+        if why:
+            raise ParamError(why)
         if stored != self._values[name]:
             self._values[name] = stored
             for listener in self._listeners:
@@ -164,6 +168,12 @@ class ParamRegistry:
             except ParamError as exc:
                 raise ParamError(f"{source}: {exc}" if source else str(exc)) from None
         return checked
+
+    def add_check(self, name: str, check: Callable[[float], str | None]) -> None:
+        """A check of ``name`` beyond its range that only the vehicle can make (a law this frame cannot fly):
+        ``check(value)`` gives why the value is refused, or None."""
+        self.definition(name)
+        self._checks[name] = check
 
     def on_change(self, listener: Callable[[str, float], None]) -> None:
         """Call ``listener(name, value)`` after every accepted change."""

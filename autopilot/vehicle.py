@@ -63,6 +63,8 @@ class NominalModel:
     sway: AxisModel | None = None       # not checked (seed 001 does not identify it); the manoeuvring predictor's
     sway_delay_s: float = 0.0
     added_mass_coriolis: bool = True    # False: the predictor leaves C_A out (hydrodynamics.added_mass_coriolis)
+    pitch: AxisModel | None = None      # M_q, M_qq (seed 002's trajectory law observes its disturbance with it)
+    bg_m: float = 0.0                   # z_G - z_B: the pitch restoring moment is W bg sin(theta)
 
 
 @dataclass(frozen=True)
@@ -114,7 +116,11 @@ def _nominal_model(doc: dict, thrusters: tuple[Thruster, ...]) -> NominalModel:
     coriolis = hy.get("added_mass_coriolis", True)
     if not isinstance(coriolis, bool):
         raise ValueError(f"hydrodynamics.added_mass_coriolis must be true or false, not {coriolis!r}")
-    return NominalModel(m, added, inertia, tau, axes, (delay[0], delay[2], delay[5]), sway, delay[1], coriolis)
+    pitch = AxisModel("pitch", 4, inertia[1] + added[4], float(lin.get("M_q", 0.0)), float(quad.get("M_qq", 0.0)),
+                      0.0, cap[4])
+    bg = -float((rb.get("r_b_m") or (0.0, 0.0, 0.0))[2])     # origin at the CG: z_G - z_B = -z_B
+    return NominalModel(m, added, inertia, tau, axes, (delay[0], delay[2], delay[5]), sway, delay[1], coriolis,
+                        pitch, bg)
 
 
 def load_vehicle(path: str | Path) -> VehicleDescription:

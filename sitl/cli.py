@@ -10,7 +10,7 @@ import signal
 import sys
 
 from .bathymetry import BathymetryError, load_grid
-from .disturbance import seed003_wrench
+from .disturbance import seed002_wrench, seed003_wrench
 from .dynamics import Plant, initial_state
 from .environment import Environment
 from .params import SimParamError, SimParams, load_fault_schedule, param_defs
@@ -58,14 +58,21 @@ def parse_speed(text: str) -> float:
 
 
 def parse_disturbance(text: str):
-    """``seed003`` or ``seed003:SCALE`` -> a function of time giving the body wrench, None if malformed."""
+    """``seed003[:SCALE]`` or ``seed002[:SCALE][@START_S]`` -> a function of time giving the body wrench,
+    None if malformed (seed 002's starts at START_S, its t = 0; nothing before)."""
+    text, _, start = text.partition("@")
     name, _, scale = text.partition(":")
     try:
         k = float(scale) if scale else 1.0
+        t0 = float(start) if start else 0.0
     except ValueError:
         return None
-    if name != "seed003" or not (math.isfinite(k) and k >= 0.0):
+    if name not in ("seed003", "seed002") or not (math.isfinite(k) and k >= 0.0 and math.isfinite(t0) and t0 >= 0.0):
         return None
+    if name == "seed002":
+        return lambda t_s: seed002_wrench(t_s - t0, scale=k)
+    if start:
+        return None                                   # seed 003's has no start
     return lambda t_s: seed003_wrench(t_s, scale=k)
 
 
@@ -107,8 +114,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="seafloor from a grid file: a depth per node, bilinear (format in sitl/bathymetry.py)")
     p.add_argument("--faults", default=None, metavar="FILE",
                    help="fault schedule: YAML list of {time_s, param, value} with SIM_* parameter names")
-    p.add_argument("--disturbance", default=None, metavar="seed003[:SCALE]",
-                   help="time-varying body-frame disturbance wrench: seed 003 section 5's (sitl/disturbance.py)")
+    p.add_argument("--disturbance", default=None, metavar="seed003[:SCALE] | seed002[:SCALE][@START_S]",
+                   help="time-varying body-frame disturbance wrench: seed 003 section 5's, or seed 002 section "
+                        "5.1's from START_S on (sitl/disturbance.py)")
     p.add_argument("--hold", type=float, default=None, metavar="S",
                    help="lockstep: stand still at simulated time S until a ground station sends "
                         "MAV_CMD_DO_PAUSE_CONTINUE on the monitor link (scheduled actions, docs/CAMPAIGNS.md)")
@@ -157,7 +165,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.disturbance is not None:
         disturbance = parse_disturbance(args.disturbance)
         if disturbance is None:
-            print(f"auv-sitl: --disturbance {args.disturbance!r}: expected seed003 or seed003:SCALE (SCALE >= 0)",
+            print(f"auv-sitl: --disturbance {args.disturbance!r}: expected seed003[:SCALE] or "
+                  f"seed002[:SCALE][@START_S] (SCALE, START_S >= 0)",
                   file=sys.stderr)
             return 2
     try:

@@ -472,6 +472,11 @@ class SimServer:
             i16(v_ned[0] * 100), i16(v_ned[1] * 100), i16(v_ned[2] * 100), 0, 0, 0, 0, 0))
         height_m = self.plant.env.bottom_depth_m(self.x[0], self.x[1]) - self.x[2]
         self.monitor.send(self.monitor.mav.named_value_float_encode(self.time_us // 1000, b"SIM_HGT_M", height_m))
+        if self.disturbance is not None:             # the wrench injected now, for a judge of an estimate of it
+            wrench = self.disturbance(self.time_us / 1e6)
+            for name, k in (("SIM_DST_X", 0), ("SIM_DST_M", 4), ("SIM_DST_N", 5)):
+                self.monitor.send(self.monitor.mav.named_value_float_encode(
+                    self.time_us // 1000, name.encode(), float(wrench[k])))
 
     def _heartbeat(self, now_wall: float) -> None:
         if now_wall - self._last_heartbeat_wall >= 1.0:

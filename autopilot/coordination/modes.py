@@ -21,7 +21,7 @@ from typing import Protocol
 
 from ..control.layer import depth_by_pitch
 from ..guidance.executor import MissionExecutor, NavInput
-from ..guidance.offboard import SetpointStream, TrajectorySetpoint
+from ..guidance.offboard import SetpointStream, TrajectoryReference, TrajectorySetpoint
 from ..guidance.predictor import HorizontalState, ManoeuvringPredictor
 from ..guidance.terrain import HeightHold
 from ..mathutil import wrap_pi
@@ -80,6 +80,8 @@ class Setpoints:
     hold_ff_velocity_ne_m_s: tuple[float, float] = (0.0, 0.0)
     hold_ff_accel_ne_m_s2: tuple[float, float] = (0.0, 0.0)
     depth_rate_m_s: float = 0.0
+    # GUIDED's reference (position, velocity) for a trajectory law that flies it whole (coordination/trajectory.py)
+    trajectory: TrajectoryReference | None = None
 
 
 class ModeContext(Protocol):
@@ -522,13 +524,22 @@ class GuidedMode(Mode):
     (guidance/offboard.py)."""
 
     number, name, needs_depth, needs_position = GUIDED, "GUIDED", True, True
-    needs_axes = frozenset({SURGE, SWAY, DEPTH, YAW})   # station keeping and set-point streams use sway
 
     def __init__(self, params, context: ModeContext):
         super().__init__(params, context)
         self.executor = MissionExecutor(context.to_ned, params)
         self.stream = SetpointStream(params, context.predictor.delay_s if context.predictor is not None else 0.0)
         self.target = None                    # (lat_deg, lon_deg, depth_m)
+        # The shell's: True while a trajectory law (TRJ_LAW) flies GUIDED's references on this frame; then
+        # without a stream the target is held by that law (a reference standing still), not by station keeping.
+        self.trajectory_law = lambda: False
+        self._held: TrajectoryReference | None = None
+
+    @property
+    def needs_axes(self) -> frozenset:
+        if self.trajectory_law():
+            return frozenset({SURGE, DEPTH, YAW})
+        return frozenset({SURGE, SWAY, DEPTH, YAW})   # station keeping and set-point streams use sway
 
     def enter(self, nav) -> list | None:
         lat, lon = self.context.to_geo(*nav.position_ned_m[:2])
@@ -547,12 +558,17 @@ class GuidedMode(Mode):
         self.stream.stop()
         self.target = target
         lat, lon, depth = target
+        n, e = self.context.to_ned(lat, lon)
+        self._held = TrajectoryReference((n, e), depth, (0.0, 0.0), 0.0, (0.0, 0.0), nav.yaw_rad, 0.0)
         self.executor.load([MissionItem(seq=0, frame=3, command=NAV_LOITER_UNLIM, x=lat, y=lon, z=-depth)])
         self.executor.start(nav_input(nav))          # a GUIDED target is not a mission item: no events
 
     def run(self, nav) -> tuple[Setpoints, list]:
         if self.stream.active:
             return self._track(nav)
+        if self.trajectory_law():
+            held = self._held
+            return Setpoints(depth_m=held.depth_m, heading_rad=held.heading_rad, trajectory=held), []
         sp, _ = self.executor.update(nav_input(nav))
         return from_guidance(sp), []
 
@@ -565,7 +581,7 @@ class GuidedMode(Mode):
         return Setpoints(depth_m=ref.depth_m, heading_rad=ref.heading_rad, yaw_rate_ff_rad_s=ref.yaw_rate_rad_s,
                          hold_ne_m=ref.ne_m, hold_velocity_ne_m_s=ref.velocity_ne_m_s,
                          hold_ff_velocity_ne_m_s=ahead.velocity_ne_m_s, hold_ff_accel_ne_m_s2=ahead.accel_ne_m_s2,
-                         depth_rate_m_s=ref.depth_rate_m_s), events
+                         depth_rate_m_s=ref.depth_rate_m_s, trajectory=ref), events
 
     def target_ne_m(self) -> tuple[float, float] | None:
         return self.stream.target_ne_m() or self.executor.target_ne_m()
