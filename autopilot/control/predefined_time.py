@@ -73,6 +73,12 @@ PARAMS = [
     ParamDef("TRJ_NN_RATE", 1.0, 0.01, 100.0, "1/s",
              "RBF learning rate of the gradient step on the observed disturbance (ours: eq. 52's delta acts on a "
              "cost residual the extracted text does not define)"),
+    ParamDef("TRJ_PITCH_MAX", 20.0, 0.0, 89.0, "deg",
+             "pitch envelope of the virtual law (ours; 0 = none, as the paper): the pitch rate asked is turned back "
+             "inside it"),
+    ParamDef("TRJ_PITCH_K", 2.0, 0.05, 20.0, "1/s", "pitch envelope: pitch rate allowed per radian of room left"),
+    ParamDef("TRJ_YAWR_MAX", 0.0, 0.0, 360.0, "deg/s",
+             "yaw rate the virtual law may ask (ours; 0 = no limit, as the paper)"),
     ParamDef("TRJ_OBS_TC", 0.5, 0.02, 10.0, "s",
              "low-pass time constant of the disturbance the nominal model observes"),
 ]
@@ -128,6 +134,9 @@ class Gains:
     nn_w_max: float = 5.0
     nn_b: float = 0.1
     nn_rate: float = 1.0
+    pitch_max: float = 0.0                 # pitch envelope (rad): alpha_q turned back inside it; 0: none (the paper)
+    pitch_gain: float = 1.0                # 1/s: the pitch rate allowed per radian left to the envelope
+    yaw_rate_max: float = 0.0              # |alpha_r| limit (rad/s); 0: none (the paper)
 
     @classmethod
     def from_params(cls, params, m: float) -> Gains:
@@ -137,7 +146,9 @@ class Gains:
                    rho1=(p["TRJ_RHO1_A"], p["TRJ_RHO1_L"], p["TRJ_RHO1_B"]), rho2=p["TRJ_RHO2"], rho3=p["TRJ_RHO3"],
                    gamma=(p["TRJ_GAMMA0"], p["TRJ_GAMMA1"], p["TRJ_GAMMA2"]),
                    m=p["TRJ_M"] if p["TRJ_M"] > 0.0 else m,
-                   nn_w_max=p["TRJ_NN_WMAX"], nn_b=p["TRJ_NN_B"], nn_rate=p["TRJ_NN_RATE"])
+                   nn_w_max=p["TRJ_NN_WMAX"], nn_b=p["TRJ_NN_B"], nn_rate=p["TRJ_NN_RATE"],
+                   pitch_max=math.radians(p["TRJ_PITCH_MAX"]), pitch_gain=p["TRJ_PITCH_K"],
+                   yaw_rate_max=math.radians(p["TRJ_YAWR_MAX"]))
 
     def rho(self, t_s: float) -> tuple[Vec3, Vec3]:
         """M = [rho1, rho2, rho3] and M' at ``t_s`` after the start (Table 2's rho1 = exp(-5 t) + 0.1)."""
@@ -197,7 +208,16 @@ def virtual_control(gains: Gains, t_s: float, state: TrackingState, ref: Trackin
         shaped = -c2 * np.asarray(gains.k2) * np.tanh(z1) - c1 * np.asarray(gains.k1) * sig(z1, 1.0 + b)
     else:
         shaped = -c1 * np.asarray(gains.k1) * sig(z1, 1.0 + b) - c2 * np.asarray(gains.k2) * sig(z1, 1.0 - b)  # eq. 43
-    return np.linalg.solve(lam, shaped + feed), z1, lam
+    alpha = np.linalg.solve(lam, shaped + feed)
+    if gains.pitch_max > 0.0:
+        # Envelope protection (ours): the paper's gains pitch the torpedo past 80 deg from its start; past ~30 deg
+        # the DVL's beams graze the bottom (60 deg incidence) and the navigation dead-reckons. The pitch rate
+        # asked is bounded by the room left.
+        k, th = gains.pitch_gain, state.pitch_rad
+        alpha[1] = min(max(alpha[1], k * (-gains.pitch_max - th)), k * (gains.pitch_max - th))
+    if gains.yaw_rate_max > 0.0:
+        alpha[2] = min(max(alpha[2], -gains.yaw_rate_max), gains.yaw_rate_max)
+    return alpha, z1, lam
 
 
 class AdaptiveBound:
