@@ -165,7 +165,7 @@ class Autopilot:
 
     def _check_trajectory_law(self, law: float) -> str | None:
         if law > 0 and self.trajectory is None:
-            return "TRJ_LAW: frame not surge/pitch/yaw only"
+            return "TRJ_LAW: not a surge/pitch/yaw frame"
         if law == 0 and self.trajectory is not None and self.modes.mode.number == GUIDED:
             return "TRJ_LAW: GUIDED flies by it here"
         return None

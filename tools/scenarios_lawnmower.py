@@ -82,4 +82,15 @@ def _seed003_table1(**kwargs) -> dict:
     return run_table1(**kwargs)
 
 
-SCENARIOS = {"lawnmower": run_lawnmower, "seed003-table1": _seed003_table1}
+def _seed002_trajectory(current_ned_m_s=None, law=None, **kwargs) -> dict:
+    # the torpedo's scenario (issue 17): seed 002's law, without its RBF term, and the fixed-time comparison
+    if current_ned_m_s is not None and any(current_ned_m_s):
+        raise ValueError("seed002-trajectory has seed 002's disturbance, not a current: --current does not apply")
+    if law is not None:
+        raise ValueError("seed002-trajectory flies its three laws side by side: --law does not apply")
+    from .seed002_hil import run_scenario
+    return run_scenario(**kwargs)
+
+
+SCENARIOS = {"lawnmower": run_lawnmower, "seed003-table1": _seed003_table1,
+             "seed002-trajectory": _seed002_trajectory}

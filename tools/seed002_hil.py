@@ -83,8 +83,9 @@ def input_limits(frame: str = VEHICLE) -> list[tuple[float, float]]:
 
 
 def fly(law: int, seed: int = 0, duration_s: float = DURATION_S, perturb: str | None = None, tlog=None,
-        params: dict | None = None, t0_s: float = T0_S, wall_timeout_s: float = 600.0) -> dict:
-    """One flight: truth, set-point placement, inputs, the RBF estimate and the injected disturbance."""
+        params: dict | None = None, t0_s: float = T0_S, wall_timeout_s: float = 600.0, actions=()) -> dict:
+    """One flight: truth, set-point placement, inputs, the RBF estimate and the injected disturbance.
+    ``actions``: (time from the trajectory's start, function of the rig) done while the clock is held there."""
     truth, estimate, servo, named, injected, texts = [], [], [], {}, {}, []
 
     def record(msg):
@@ -130,9 +131,12 @@ def fly(law: int, seed: int = 0, duration_s: float = DURATION_S, perturb: str | 
         place = Placement(here.x, here.y)
         if gcs.set_mode(GUIDED) != mavlink.MAV_RESULT_ACCEPTED:
             raise RuntimeError("GUIDED refused: " + "; ".join(gcs.statustexts[-3:]))
+        actions = sorted(actions, key=lambda a: a[0])
         for k in range(int(round(duration_s / PERIOD_S)) + 1):
             if k:
                 clock.hold_at(t_start + k * PERIOD_S)
+            while actions and actions[0][0] <= k * PERIOD_S:
+                actions.pop(0)[1](rig)
             (n, e, d), (vn, ve, vd), (an, ae, ad) = place.reference(k * PERIOD_S)
             gcs.send(gcs.mav.set_position_target_local_ned_encode(
                 0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, IGNORE_YAW, n, e, d, vn, ve, vd, an, ae, ad, 0.0, 0.0))
@@ -216,7 +220,7 @@ def judge(flight: dict, limits=None) -> dict:
            "input_step_max_share": [float(x) for x in steps.max(axis=0) / ranges],
            "input_step_mean_share": [float(x) for x in steps.mean(axis=0) / ranges],
            "samples": len(t), "wall_time_s": flight["wall_time_s"]}
-    rbf = rbf_versus_injected(flight)
+    rbf = rbf_versus_injected(flight) if flight["law"] == SEED002 else {}
     if rbf:
         err_after = [float(np.mean(np.abs(est - inj)[tt >= RBF_S])) for tt, est, inj in rbf.values()]
         out["rbf_error_after_5s"] = err_after
