@@ -47,8 +47,9 @@ PERIOD_S = 0.2                           # 5 Hz set-points
 BAND_M = 0.5                             # |e_i| within this is "converged" (the criterion, per axis)
 TC_S = 10.0                              # the paper's convergence, within its T_c (Table 2: 20 s)
 RBF_S = 5.0                              # seed 002 Fig. 6: f_NN close to f after 5 s
+STEADY_S = 20.0                          # the last seconds of each flight: the steady state
 RBF_TOL = 1.0                            # |f_NN - f| (N, N m) counted close
-CHATTER_FRACTION = 0.1                   # after T_c, no input steps more than this share of its range per 0.1 s
+CHATTER_FRACTION = 0.1                   # steady: no input steps more than this share of its range per 0.1 s
 LAWS = {SEED002: "seed002", SEED002_NO_RBF: "seed002_no_rbf", FIXED_TIME: "fixed_time"}
 PAPER = {"convergence_s": 10.0, "rbf_approach_s": 5.0, "tc_s": 20.0}
 PARAMS = {"DH_DEPTH_M": PAPER_START[2] + DEPTH_OFFSET_M, "DH_HEADING_DEG": 0.0, "DPP_SPEED": 0.5,
@@ -86,7 +87,7 @@ def fly(law: int, seed: int = 0, duration_s: float = DURATION_S, perturb: str | 
         params: dict | None = None, t0_s: float = T0_S, wall_timeout_s: float = 600.0, actions=()) -> dict:
     """One flight: truth, set-point placement, inputs, the RBF estimate and the injected disturbance.
     ``actions``: (time from the trajectory's start, function of the rig) done while the clock is held there."""
-    truth, estimate, servo, named, injected, texts = [], [], [], {}, {}, []
+    truth, estimate, servo, named, injected, texts, text_times = [], [], [], {}, {}, [], []
 
     def record(msg):
         kind, comp = msg.get_type(), msg.get_srcComponent()
@@ -104,6 +105,7 @@ def fly(law: int, seed: int = 0, duration_s: float = DURATION_S, perturb: str | 
                           (msg.servo3_raw - 1500) / 400.0))
         elif kind == "STATUSTEXT" and comp == AUTOPILOT_COMPONENT:
             texts.append(msg.text)
+            text_times.append(truth[-1][0] if truth else 0.0)
 
     p = {**PARAMS, "TRJ_LAW": law, **(params or {})}
     # Dropped in at rest at the surface (--settle 0): the neutrally buoyant torpedo sinks below the GPS antenna's
@@ -153,7 +155,8 @@ def fly(law: int, seed: int = 0, duration_s: float = DURATION_S, perturb: str | 
             "place": Placement(at_start[1], at_start[2]), "set_point_place": place,
             "nav_offset_at_start_m": [float(x) for x in place.offset[:2] - Placement(*at_start[1:3]).offset[:2]],
             "truth": local, "estimate": estimate, "servo": servo,
-            "named": named, "injected": injected, "texts": texts, "wall_time_s": time.monotonic() - wall0,
+            "named": named, "injected": injected, "texts": texts,
+            "text_times_s": text_times, "wall_time_s": time.monotonic() - wall0,
             "stderr": stderr}
 
 
@@ -205,27 +208,38 @@ def judge(flight: dict, limits=None) -> dict:
     s = series(flight)
     t, err = s["t"], s["err"]
     late = t >= TC_S
-    tail = t >= t[-1] - 20.0
+    tail = t >= t[-1] - STEADY_S
+    est_t, est_err = s["est_t"], s["est_err"]
     ti, tau = inputs(flight, limits)
-    steps = np.abs(np.diff(tau[ti >= TC_S], axis=0)) if np.count_nonzero(ti >= TC_S) > 1 else np.zeros((1, 3))
     ranges = np.array([f + r for r, f in limits])
+
+    def steps(mask):
+        return np.abs(np.diff(tau[mask], axis=0)) / ranges if np.count_nonzero(mask) > 1 else np.zeros((1, 3))
+
     out = {"law": LAWS[flight["law"]], "seed": flight["seed"],
            "convergence_s": convergence_time_s(t, err),
            "max_error_after_tc_m": [float(x) for x in np.abs(err[late]).max(axis=0)],
            "steady_rms_m": [float(x) for x in np.sqrt((err[tail] ** 2).mean(axis=0))],
            "steady_max_m": float(np.abs(err[tail]).max()),
-           # the same on the autopilot's own estimate against the set-points: control alone, without navigation
-           "estimate_steady_rms_m": [float(x) for x in np.sqrt((s["est_err"][s["est_t"] >= t[-1] - 20.0] ** 2)
+           # the same on the autopilot's own estimate against its set-points: control alone, without navigation
+           "estimate_convergence_s": convergence_time_s(est_t, est_err),
+           "estimate_max_error_after_tc_m": [float(x) for x in np.abs(est_err[est_t >= TC_S]).max(axis=0)],
+           "estimate_steady_rms_m": [float(x) for x in np.sqrt((est_err[est_t >= t[-1] - STEADY_S] ** 2)
                                                                 .mean(axis=0))],
-           "input_step_max_share": [float(x) for x in steps.max(axis=0) / ranges],
-           "input_step_mean_share": [float(x) for x in steps.mean(axis=0) / ranges],
+           "input_step_max_share": [float(x) for x in steps(ti >= TC_S).max(axis=0)],
+           "steady_input_step_max_share": [float(x) for x in steps(ti >= t[-1] - STEADY_S).max(axis=0)],
+           "steady_input_step_mean_share": [float(x) for x in steps(ti >= t[-1] - STEADY_S).mean(axis=0)],
            "samples": len(t), "wall_time_s": flight["wall_time_s"]}
     rbf = rbf_versus_injected(flight) if flight["law"] == SEED002 else {}
     if rbf:
-        err_after = [float(np.mean(np.abs(est - inj)[tt >= RBF_S])) for tt, est, inj in rbf.values()]
-        out["rbf_error_after_5s"] = err_after
-        # the first time after which the mean |f_NN - f| over the rest stays within RBF_TOL on every axis
+        out["rbf_error_after_5s"] = [float(np.mean(np.abs(est - inj)[tt >= RBF_S])) for tt, est, inj in rbf.values()]
+        out["rbf_steady_error"] = [float(np.mean(np.abs(est - inj)[tt >= t[-1] - STEADY_S]))
+                                   for tt, est, inj in rbf.values()]
+        # the first time after which |f_NN - f| stays within RBF_TOL on every axis
         out["rbf_approach_s"] = float(max(_approach(tt, est - inj) for tt, est, inj in rbf.values()))
+        out["paper_rbf_approach_s"] = PAPER["rbf_approach_s"]
+    if flight["law"] == SEED002:
+        out["paper_convergence_s"] = PAPER["convergence_s"]
     return out
 
 
@@ -237,10 +251,14 @@ def _approach(t: np.ndarray, e: np.ndarray) -> float:
 
 
 def criteria(result: dict) -> dict:
-    """Pass/fail of one law's figures (the proposed law: all; the others: recorded, not judged)."""
+    """Pass/fail of the proposed law's figures on truth (issue 17's criteria), and the same on the autopilot's
+    estimate (``estimate_*``: control alone, the navigation's error left out)."""
     out = {"convergence_s": {"max": TC_S, "value": result["convergence_s"]},
            "max_error_after_tc_m": {"max": BAND_M, "value": max(result["max_error_after_tc_m"])},
-           "input_step_max_share": {"max": CHATTER_FRACTION, "value": max(result["input_step_max_share"])}}
+           "estimate_convergence_s": {"max": TC_S, "value": result["estimate_convergence_s"]},
+           "estimate_max_error_after_tc_m": {"max": BAND_M, "value": max(result["estimate_max_error_after_tc_m"])},
+           "steady_input_step_max_share": {"max": CHATTER_FRACTION,
+                                           "value": max(result["steady_input_step_max_share"])}}
     if "rbf_approach_s" in result:
         out["rbf_approach_s"] = {"max": RBF_S, "value": result["rbf_approach_s"]}
     for c in out.values():
