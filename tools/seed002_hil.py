@@ -346,6 +346,57 @@ def plot(flights: dict, out_dir) -> list:
     return paths
 
 
+def offline(law: int = SEED002, duration_s: float = DURATION_S, rate_hz: float = 50.0, params: dict | None = None,
+            disturbance: bool = True) -> dict:
+    """The law on sitl's plant in one process, on the true state (the paper's assumption: no EKF, no noise), at
+    ``rate_hz``: what the law does without the navigation. Same start, trajectory and disturbance."""
+    from autopilot.control import predefined_time as pt
+    from autopilot.control.predefined_time import PARAMS as LAW_PARAMS
+    from autopilot.coordination.trajectory import M_MARGIN, actuated_model
+    from autopilot.params import ParamRegistry
+    from autopilot.vehicle import load_nominal_model
+    from sitl.disturbance import seed002_wrench
+    from sitl.dynamics import Plant, PlantOptions, initial_state, quat_to_euler
+    from sitl.environment import Environment
+    from sitl.vehicle import load_vehicle
+    registry = ParamRegistry(LAW_PARAMS)
+    registry.load_overrides({"TRJ_LAW": law, **(params or {})})
+    model = actuated_model(load_nominal_model(PARAMS_DIR / "frames" / f"{VEHICLE}.yaml"))
+    gains = pt.Gains.from_params(registry, M_MARGIN * max(model.inertia))
+    tracker = pt.TrajectoryTracker(law, gains, pt.DisturbanceObserver(model, registry["TRJ_OBS_TC"]))
+    env = Environment()
+    plant = Plant(load_vehicle(PARAMS_DIR / "vehicles" / f"{VEHICLE}.yaml", env), env, PlantOptions())
+    start = np.array(PAPER_START) + np.array([0.0, 0.0, DEPTH_OFFSET_M])
+    x = plant.constrain(initial_state(tuple(start), (0.0, 0.0, 0.0)).tolist())
+    place = Placement(*start[:2])
+    lo, hi = (np.array(v) for v in zip(*input_limits(), strict=True))
+    dt = 1.0 / rate_hz
+    substeps = max(1, int(round(dt / 0.01)))                     # sitl's 100 Hz physics, or the law's rate if faster
+    rows = []
+    for k in range(int(round(duration_s * rate_hz))):
+        t = k * dt
+        _, pitch, yaw = quat_to_euler(np.array(x[3:7]))
+        state = pt.TrackingState(tuple(x[0:3]), pitch, yaw, tuple(x[7:10]), x[11], x[12])
+        p, v, _ = place.reference(t)
+        out = tracker.update(t, state, pt.TrackingReference(tuple(p), tuple(v)), dt)
+        tau = np.clip(out.tau, -lo, hi)
+        tracker.applied(tau)
+        wrench = np.array([tau[0], 0.0, 0.0, 0.0, tau[1], tau[2]])
+        for j in range(substeps):
+            d = seed002_wrench(t + j * dt / substeps) if disturbance else (0.0,) * 6
+            x = plant.step(x, wrench + np.array(d), dt / substeps)
+        rows.append((t, *(np.array(x[0:3]) - p), *tau))
+    a = np.array(rows)
+    t, err, tau = a[:, 0], a[:, 1:4], a[:, 4:7]
+    late, tail = t >= TC_S, t >= t[-1] - STEADY_S
+    ranges = hi + lo
+    steps = np.abs(np.diff(tau[tail], axis=0)) / ranges * (0.1 / dt)     # per 0.1 s, as the HIL judge's
+    return {"law": LAWS[law], "rate_hz": rate_hz, "convergence_s": convergence_time_s(t, err),
+            "max_error_after_tc_m": [float(v) for v in np.abs(err[late]).max(axis=0)],
+            "steady_rms_m": [float(v) for v in np.sqrt((err[tail] ** 2).mean(axis=0))],
+            "steady_input_rate_max_share": [float(v) for v in steps.max(axis=0)]}
+
+
 def _seed_range(text: str) -> list[int]:
     a, _, b = text.partition("-")
     return list(range(int(a), int(b or a) + 1))
@@ -357,11 +408,17 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=DURATION_S, help="simulated seconds of trajectory per law")
     ap.add_argument("--seeds", default="0", metavar="A-B", help="sensor seeds (default 0)")
     ap.add_argument("--plots", default=None, metavar="DIR", help="write the PNGs of the first seed here")
+    ap.add_argument("--offline", type=float, default=None, metavar="RATE_HZ",
+                    help="fly the laws in one process on sitl's plant and the true state at this rate instead")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     laws = tuple(int(x) for x in args.laws.split(","))
     if any(law not in LAWS for law in laws) or not (math.isfinite(args.duration) and args.duration > TC_S):
         ap.error(f"--laws from {sorted(LAWS)}; --duration > {TC_S:g} s")
+    if args.offline is not None:
+        res = [offline(law, args.duration, args.offline) for law in laws]
+        print(json.dumps(res, indent=None if args.json else 1))
+        return 0
     runs = []
     for seed in _seed_range(args.seeds):
         res = run_scenario(seed, laws=laws, duration_s=args.duration, keep_flights=args.plots is not None)
