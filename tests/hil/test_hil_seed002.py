@@ -35,8 +35,9 @@ def test_the_torpedo_tracks_seed_002s_trajectory_on_truth():
     s = s2.series(flight)
     assert res["samples"] >= 10 * DURATION_S - 5
     assert np.allclose(np.abs(s["err"][0]), 4.0, atol=0.3), s["err"][0]       # the paper's start, on truth
-    assert s2.convergence_time_s(s["est_t"], s["est_err"], ESTIMATE_BAND_M) <= ESTIMATE_CONVERGED_S, res
-    assert np.abs(s["err"][s["t"] >= TRUTH_AFTER_S]).max() <= TRUTH_BOUND_M, res
+    why = (res, flight["texts"])
+    assert s2.convergence_time_s(s["est_t"], s["est_err"], ESTIMATE_BAND_M) <= ESTIMATE_CONVERGED_S, why
+    assert np.abs(s["err"][s["t"] >= TRUTH_AFTER_S]).max() <= TRUTH_BOUND_M, why
     assert np.abs(s["err"][-1]).max() < 0.5 * np.abs(s["err"][0]).max()       # it did close in, on truth
     assert max(res["steady_input_step_max_share"]) <= STEADY_STEP_SHARE, res
     assert max(res["rbf_error_after_5s"]) <= RBF_MEAN, res
