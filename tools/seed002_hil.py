@@ -284,9 +284,20 @@ def run_scenario(seed: int = 0, tlog=None, perturb: str | None = None, params: d
         summary["ok"] = not summary["failed"]
     else:
         summary["ok"] = True
+    summary = _finite_or_none(summary)              # strict JSON: a figure never reached is null, not NaN
     if keep_flights:
         summary["flights"] = flights
     return summary
+
+
+def _finite_or_none(value):
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite_or_none(v) for v in value]
+    return value
 
 
 def plot(flights: dict, out_dir) -> list:
