@@ -52,8 +52,12 @@ RBF_TOL = 1.0                            # |f_NN - f| (N, N m) counted close
 CHATTER_FRACTION = 0.1                   # steady: no input steps more than this share of its range per 0.1 s
 LAWS = {SEED002: "seed002", SEED002_NO_RBF: "seed002_no_rbf", FIXED_TIME: "fixed_time"}
 PAPER = {"convergence_s": 10.0, "rbf_approach_s": 5.0, "tc_s": 20.0}
+# The surge feed-forward is the torpedo's drag (-X_u, -X_uu), set as a user would. The start's half turn at up to
+# 2 rad/s can take the EKF's health past its threshold for a moment (1 flight in 5): the scenario measures the law,
+# so that failsafe warns instead of surfacing (as tools/ship_hil.py does for the thruster check); the judge
+# reports the failsafes that fired.
 PARAMS = {"DH_DEPTH_M": PAPER_START[2] + DEPTH_OFFSET_M, "DH_HEADING_DEG": 0.0, "DPP_SPEED": 0.5,
-          "SPD_FF_LIN": 49.0, "SPD_FF_QUAD": 16.0}
+          "SPD_FF_LIN": 49.0, "SPD_FF_QUAD": 16.0, "FS_EKF_ACTION": 1}
 IGNORE_YAW = mavlink.POSITION_TARGET_TYPEMASK_YAW_IGNORE | mavlink.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
 
 
@@ -229,6 +233,7 @@ def judge(flight: dict, limits=None) -> dict:
            "input_step_max_share": [float(x) for x in steps(ti >= TC_S).max(axis=0)],
            "steady_input_step_max_share": [float(x) for x in steps(ti >= t[-1] - STEADY_S).max(axis=0)],
            "steady_input_step_mean_share": [float(x) for x in steps(ti >= t[-1] - STEADY_S).mean(axis=0)],
+           "failsafes": sorted({x for x in flight["texts"] if x.startswith("Failsafe")}),
            "samples": len(t), "wall_time_s": flight["wall_time_s"]}
     rbf = rbf_versus_injected(flight) if flight["law"] == SEED002 else {}
     if rbf:
