@@ -1,8 +1,8 @@
 """Seed 002's predefined-time trajectory tracking law for an underactuated torpedo (surge force, pitch
 and yaw moments), and the fixed-time law it is compared with (seed 002 section 5.2).
 
-The vehicle's position error is seen from the body, z1 = J1^T eta_e (eqs. 34-38); a virtual point
-rho ahead of the centre of gravity (M = [rho1, rho2, rho3]) links the three actuated velocities
+The position error of a virtual point M = [rho1, rho2, rho3] ahead of the centre of gravity is seen
+from the body, z1 = J1^T eta_e + M (eqs. 34-38, read below); the lever M links the three actuated velocities
 upsilon = [u, q, r] to all three components of z1 through the connection matrix Lambda (eq. 39).
 The virtual law alpha (eq. 43) asks upsilon for what makes z1 converge in the predefined time T_c;
 the actual law tau_a (eq. 55) makes upsilon follow alpha, with an adaptive bound sigma on the
@@ -98,7 +98,8 @@ def rotation_j1(pitch_rad: float, yaw_rad: float) -> np.ndarray:
 
 
 def omega_matrix(q: float, r: float) -> np.ndarray:
-    """omega of Assumption 2 (J1' = J1 omega), skew-symmetric."""
+    """omega of Assumption 2 (J1' = J1 omega), skew-symmetric: the -omega z1 of eq. 40, which V1' does not see
+    (z1^T omega z1 = 0), so the law leaves it out."""
     return np.array([[0.0, -r, q], [r, 0.0, 0.0], [-q, 0.0, 0.0]])
 
 
