@@ -114,8 +114,8 @@ def fly(law: int, seed: int = 0, duration_s: float = DURATION_S, perturb: str | 
     p = {**PARAMS, "TRJ_LAW": law, **(params or {})}
     # Dropped in at rest at the surface (--settle 0): the neutrally buoyant torpedo sinks below the GPS antenna's
     # depth within 2 s, and adrift at its draft (sitl's default) it never has a fix, so no origin.
-    # A 30 m seafloor keeps the DVL's bottom lock on the slanted beams of a pitched vehicle (at sitl's default
-    # 60 m the beams reach past its 75 m range at 30 deg of pitch and the navigation dead-reckons).
+    # A 15 m seafloor keeps the slanted beams of a pitched vehicle within the DVL's range (at sitl's default 60 m
+    # they run past it); past ~30 deg of pitch they graze the bottom anyway (the pitch envelope, TRJ_PITCH_MAX).
     sitl_args = START_HELD + ["--settle", "0", "--seafloor", f"{SEAFLOOR_M:g}", "--disturbance", f"seed002@{t0_s:g}"]
     sitl_args += ["--perturb", perturb] if perturb else []
     wall0 = time.monotonic()
@@ -123,7 +123,7 @@ def fly(law: int, seed: int = 0, duration_s: float = DURATION_S, perturb: str | 
         gcs, clock = rig.gcs, SimClock(rig)
         gcs.handlers.append(record)
         gcs.wait_autopilot(60.0)
-        clock.hold_at(SURFACE_S)                   # the origin from the first fix, then fixes averaged
+        clock.hold_at(SURFACE_S)                   # the origin from the first fixes, before the hull sinks
         for msg_id in (mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, mavlink.MAVLINK_MSG_ID_NAMED_VALUE_FLOAT):
             gcs.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e5)     # 10 Hz
         clock.arm_when_ready()
@@ -132,8 +132,9 @@ def fly(law: int, seed: int = 0, duration_s: float = DURATION_S, perturb: str | 
         # Held at T0: the autopilot's position now places the trajectory; GUIDED and its first set-point
         # take effect on that frame, then one set-point every PERIOD_S of simulated time.
         t_start = clock.hold_at(t0_s, wall_timeout_s=wall_timeout_s)
-        home = gcs.get("HOME_POSITION")
-        here = gcs.get("LOCAL_POSITION_NED")
+        home, here = gcs.get("HOME_POSITION"), gcs.get("LOCAL_POSITION_NED")
+        if home is None or here is None:
+            raise RuntimeError("no HOME_POSITION or LOCAL_POSITION_NED by T0: " + "; ".join(gcs.statustexts[-3:]))
         place = Placement(here.x, here.y)
         if gcs.set_mode(GUIDED) != mavlink.MAV_RESULT_ACCEPTED:
             raise RuntimeError("GUIDED refused: " + "; ".join(gcs.statustexts[-3:]))
