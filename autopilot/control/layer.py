@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 
 from ..adaptive.models import DEPTH_SCALE, HEADING_SCALE, NOMINAL_DEPTH, NOMINAL_HEADING
-from ..params import ParamDef, ParamError
+from ..params import ParamDef
 from ..vehicle import steady_speed_m_s
 from .allocation import Allocator
 from .base import LoopState
@@ -213,9 +213,8 @@ class DepthByPitch:
                                  dt_s, limited)
 
 
-def _orientation_needs_pitch(law: float) -> None:
-    if law != 0:
-        raise ParamError("ORI_LAW: seed 000's laws fly a vehicle that dives by pitch")
+def _orientation_needs_pitch(law: float) -> str | None:
+    return "ORI_LAW: seed 000's laws fly a vehicle that dives by pitch" if law != 0 else None
 
 
 class OrientationLaws:
@@ -256,7 +255,7 @@ class ControlLayer:
         self.by_pitch = DepthByPitch(params) if depth_by_pitch(allocator.capability) else None
         self.orientation = OrientationLaws(params) if self.by_pitch is not None else None
         if self.by_pitch is None:
-            params.add_veto("ORI_LAW", _orientation_needs_pitch)
+            params.add_check("ORI_LAW", _orientation_needs_pitch)
         self.depth_pid = FixedPid("depth_pid", self._depth_gains())
         self.heading_pid = FixedPid("heading_pid", self._heading_gains(), angle=True)
         # Path following closes the heading loop on the state one thrust delay ahead (guidance/predictor.py):

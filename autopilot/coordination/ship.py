@@ -28,6 +28,8 @@ way at the mission's last waypoint (Rover: "boats loiter").
 
 from __future__ import annotations
 
+import math
+
 from ..control.neural_damping import (
     NeuralDampingController,
     NeuralDampingGains,

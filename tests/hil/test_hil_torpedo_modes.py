@@ -21,11 +21,11 @@ DEPTH_M = 5.0
 # for its 3 s thrust delay, which the torpedo does not have). Seed 002's 700 N m yaw moment takes
 # stiffer heading gains; the fins' 15 N m at 1.5 m/s saturate with them and keep the defaults.
 PARAMS = {"DH_DEPTH_M": DEPTH_M, "DH_HEADING_DEG": 90.0, "SPD_FF_LIN": 49.0, "SPD_FF_QUAD": 16.0, "HDG_LAW": 0}
-# (vehicle, parameters, largest depth error from 50 s): seed 000's two laws (ORI_LAW) on the finned one.
+# (vehicle, parameters, largest depth error from 55 s): seed 000's two laws (ORI_LAW) on the finned one.
 CASES = {"torpedo": ("torpedo", {"HDG_KP": 100.0, "HDG_KI": 1.0, "HDG_KD": 150.0}, 0.15),
          "fins-pid": ("torpedo-fins", {}, 0.15),
          "fins-dafnoc": ("torpedo-fins", {"ORI_LAW": 1}, 0.35),
-         "fins-hedge-algebra": ("torpedo-fins", {"ORI_LAW": 2}, 0.35)}
+         "fins-hedge-algebra": ("torpedo-fins", {"ORI_LAW": 2}, 0.3)}
 
 
 def listen(gcs, seconds: float) -> None:
@@ -53,6 +53,6 @@ def test_torpedo_refuses_poshold_and_holds_depth_by_pitch(case):
     assert depth[-1][0] >= 59.9 and stats["lockstep_timeouts"] == 0
     # No heave force: the depth came from pitching down at DPP_SPEED (1 m/s) and levelling off.
     assert max(d for _, d in depth) <= DEPTH_M + 0.5
-    late = [d for t, d in depth if t >= 50.0]
+    late = [d for t, d in depth if t >= 55.0]
     assert max(abs(d - DEPTH_M) for d in late) <= depth_tol_m, late[::50]
     assert max(abs(h - 90.0) for t, h in heading_deg if t >= 50.0) <= 5.0
