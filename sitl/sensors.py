@@ -45,8 +45,8 @@ class Channel:
     ``take(t)`` returns the newest sample whose latency has passed (or None)."""
 
     def __init__(self, name: str, dim: int, rate_hz: float, noise_std, seed, *, bias=0.0,
-                 turn_on_bias_sigma=0.0, bias_rw=0.0, quant=0.0, latency_s: float = 0.0, gm_sigma=0.0,
-                 gm_tau_s: float = 0.0):
+                 turn_on_bias_sigma=0.0, bias_rw=0.0, bias_tau_s: float = 0.0, quant=0.0, latency_s: float = 0.0,
+                 gm_sigma=0.0, gm_tau_s: float = 0.0):
         if not rate_hz > 0:
             raise SensorConfigError(f"{name}: rate_hz must be > 0")
         if latency_s < 0:
@@ -65,6 +65,17 @@ class Channel:
         self.bias = [b + s * self.noise.next() if s else b for b, s in zip(fixed, tob)]
         sqrt_dt = math.sqrt(self.period_s)
         self._rw_step = [k * sqrt_dt for k in self.bias_rw] if any(self.bias_rw) else None
+        # With a correlation time the walk is bounded: a first-order Gauss-Markov bias from 0 about the
+        # turn-on bias, b_k+1 = phi b_k + k sqrt(tau/2 (1 - phi^2)) n_k (Maybeck 4-114; the ADIS16448
+        # model of rotors_simulator's gazebo_imu_plugin). Without one it is the unbounded random walk.
+        self._bias_base = list(self.bias)
+        self._bias_phi = 1.0
+        if bias_tau_s < 0:
+            raise SensorConfigError(f"{name}: the bias correlation time must be >= 0")
+        if bias_tau_s > 0 and self._rw_step:
+            self._bias_phi = math.exp(-self.period_s / bias_tau_s)
+            gain = math.sqrt(bias_tau_s / 2.0 * (1.0 - self._bias_phi ** 2))
+            self._rw_step = [k * gain for k in self.bias_rw]
         self._noisy = any(self.noise_std)
         # First-order Gauss-Markov error per axis (a receiver's slowly wandering error), stationary from
         # the start: e_k+1 = phi e_k + sigma sqrt(1 - phi^2) n_k, phi = exp(-period / tau).
@@ -98,8 +109,13 @@ class Channel:
         """One noisy, biased, quantised reading of ``truth`` (advances the bias random walk)."""
         bias = self.bias
         if self._rw_step:
+            phi = self._bias_phi
             for i, (k, n) in enumerate(zip(self._rw_step, self.noise.take(self.dim))):
-                bias[i] += k * n
+                if phi < 1.0:
+                    base = self._bias_base[i]
+                    bias[i] = base + phi * (bias[i] - base) + k * n
+                else:
+                    bias[i] += k * n
         out = [t + b + s for t, b, s in zip(truth, bias, self.bias_step)]
         if self._gm is not None:
             phi, ns = self._gm_phi, self.noise_scale
@@ -195,11 +211,13 @@ class SensorSuite:
                              bias=_get(imu, "accel_bias_m_s2", 0.0),
                              turn_on_bias_sigma=_get(imu, "accel_turn_on_bias_sigma", 0.0),
                              bias_rw=_get(imu, "accel_bias_random_walk", 0.0),
+                             bias_tau_s=float(_get(imu, "accel_bias_correlation_time_s", 0.0)),
                              quant=_get(imu, "accel_quant_m_s2", 0.0))
         self.gyro = Channel("gyro", 3, rate, gyr_std, seeds["gyro"], latency_s=lat,
                             bias=_get(imu, "gyro_bias_rad_s", 0.0),
                             turn_on_bias_sigma=_get(imu, "gyro_turn_on_bias_sigma", 0.0),
                             bias_rw=_get(imu, "gyro_bias_random_walk", 0.0),
+                            bias_tau_s=float(_get(imu, "gyro_bias_correlation_time_s", 0.0)),
                             quant=_get(imu, "gyro_quant_rad_s", 0.0))
         c = config.get("compass", {}) or {}
         self.compass = Channel("compass", 3, float(_get(c, "rate_hz", 50.0)), _get(c, "noise_gauss", 0.0),

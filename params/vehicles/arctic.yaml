@@ -173,6 +173,9 @@ sensors:
   # 2 * 4 deg/h/sqrt(h) = 3.8785e-5 rad/s^2/sqrt(Hz), turn-on bias 0.5 deg/s =
   # 0.0087 rad/s; accel noise density 2 * 2e-3 = 0.004 m/s^2/sqrt(Hz), bias
   # random walk 2 * 3e-3 = 0.006 m/s^3/sqrt(Hz), turn-on bias 20 mg = 0.196 m/s^2.
+  # The plugin's bias is first-order Gauss-Markov, not an unbounded walk: bias
+  # correlation time 1000 s (gyro) and 300 s (accel), started from 0 about the
+  # turn-on bias (steady spread RW x sqrt(tau / 2): 8.7e-4 rad/s, 0.073 m/s^2).
   # Resolution (ADIS16448 datasheet): gyro 0.04 deg/s/LSB, accel 0.833 mg/LSB.
   # The Arctic AUV's OCTANS is a FOG INS far better than this; a MEMS part is
   # the harder, more common case for an autopilot. Latency: one sample, taken as 0.
@@ -180,10 +183,12 @@ sensors:
     rate_hz: 50
     gyro_noise_density: 3.3936e-4
     gyro_bias_random_walk: 3.8785e-5
+    gyro_bias_correlation_time_s: 1000
     gyro_turn_on_bias_sigma: 0.0087
     gyro_quant_rad_s: 6.98e-4
     accel_noise_density: 0.004
     accel_bias_random_walk: 0.006
+    accel_bias_correlation_time_s: 300
     accel_turn_on_bias_sigma: 0.02
     accel_quant_m_s2: 0.00817
     latency_s: 0.0
