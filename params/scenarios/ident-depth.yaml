@@ -3,9 +3,12 @@
 # Kp = 60, Kd = 40, Ki = 0, read as control units per cm and per cm/s (the
 # reading under which the paper's K, tau, U = 55.062 and 2.7 N agree with a
 # 280 kg vehicle: docs/EXPERIMENTS.md): x 100 cm/m x CU_FORCE_N 0.049035 N/unit
-# = 294.2 N/m and 196.1 N/(m/s); fixed law only (DEP_LAW 0). Excited by +/-0.3 m
-# set-point steps (0.5 m would saturate the vertical pair), every 25 s; then a
-# 120 s hold whose mean control is the paper's U (Fig. 12) for the buoyancy.
+# = 294.2 N/m and 196.1 N/(m/s); fixed law only (DEP_LAW 0). Excited by 0.3 m
+# set-point steps about 5.0 m, every 25 s; then a 95 s hold at 4.7 m whose mean control
+# is the paper's U (Fig. 12) for the buoyancy. Every step is 0.3 m: a 0.6 m one
+# (5.3 -> 4.7, as this file had) asks 175 N up of a pair that gives 120 N in
+# reverse, and the fit, fed the commanded control, read tau 15-25 % long
+# (docs/EXPERIMENTS.md, ident-depth's tau).
 name: ident-depth
 description: depth-loop identification and residual buoyancy under the paper's PD (seed 001 7.1.2)
 vehicle: arctic
@@ -26,12 +29,12 @@ actions:
   - {at_s: 0, arm: true}
   - {at_s: 0, mode: ALT_HOLD}
   - {at_s: 30, param: {DH_DEPTH_M: 5.3}}
-  - {at_s: 55, param: {DH_DEPTH_M: 4.7}}
-  - {at_s: 80, param: {DH_DEPTH_M: 5.0}}
-  - {at_s: 105, param: {DH_DEPTH_M: 5.3}}
-  - {at_s: 130, param: {DH_DEPTH_M: 5.0}}
-  - {at_s: 155, param: {DH_DEPTH_M: 4.7}}
-  - {at_s: 180, param: {DH_DEPTH_M: 5.0}}
+  - {at_s: 55, param: {DH_DEPTH_M: 5.0}}
+  - {at_s: 80, param: {DH_DEPTH_M: 4.7}}
+  - {at_s: 105, param: {DH_DEPTH_M: 5.0}}
+  - {at_s: 130, param: {DH_DEPTH_M: 5.3}}
+  - {at_s: 155, param: {DH_DEPTH_M: 5.0}}
+  - {at_s: 180, param: {DH_DEPTH_M: 4.7}}
 judge: tools.experiments.judge_ident
 experiment:
   loops: [depth]
