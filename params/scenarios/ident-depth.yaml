@@ -42,6 +42,11 @@ experiment:
   before_s: 205
   hold_s: [205, 300]      # section 7.1.2: mean control over the stationary hold = U
   rel: 0.15
+  # Judged against the plant's own first-order model (tau = (m - Z_wdot) / -Z_w + the 0.1 s rotor
+  # lag, tools.experiments.plant_reference), drawn or not: the Arctic plant's heave added mass was
+  # calibrated against the 0.6 m step's saturated record, so its own model (0.440 s) is 11 % below
+  # the paper's 0.4965 s, and only the saturation made the two agree (docs/EXPERIMENTS.md).
+  reference: plant
   # Pass figure from the rate ARX (exact for the rate channel). The output-error fit is printed
   # too; at tau < T it reads the within-sample variation of u as lag (docs/EXPERIMENTS.md).
   method: rate_arx

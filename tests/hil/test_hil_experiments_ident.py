@@ -23,10 +23,13 @@ def test_heading_identification_finds_the_papers_model(tmp_path):
 
 
 def test_depth_identification_and_residual_buoyancy(tmp_path):
-    # the whole scenario (300 s): +/-0.3 m steps to 205 s, then the hold whose mean control is U
+    # the whole scenario (300 s): 0.3 m steps to 205 s, then the hold whose mean control is U; judged
+    # against the plant's own model (the scenario's reference: plant), the buoyancy against the paper's
     res = run_scenario(shortened("ident-depth", 300.0, tmp_path, print_tables=False), wall_timeout_s=900)
     assert res["ok"], res["failures"]
+    ref = res["reference"]["depth"]
+    assert ref["tau_s"] == pytest.approx(0.440, abs=0.001)          # (280 + 117) / 1167 + 0.1 s
     assert res["depth_delay_steps"] == 0
-    assert res["depth_tau_s"] == pytest.approx(PAPER["depth"]["tau_s"], rel=0.15)
-    assert res["depth_k"] == pytest.approx(PAPER["depth"]["K"], rel=0.15)
+    assert res["depth_tau_s"] == pytest.approx(ref["tau_s"], rel=0.15)
+    assert res["depth_k"] == pytest.approx(ref["K"], rel=0.15)
     assert res["residual_buoyancy_n"] == pytest.approx(2.7, rel=0.15)

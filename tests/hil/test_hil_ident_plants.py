@@ -44,10 +44,11 @@ def _yaw_inertia(factor: float):
     return edit
 
 
-def _run(tmp_path, scenario: str, duration_s: float, vehicle: str) -> dict:
+def _run(tmp_path, scenario: str, duration_s: float, vehicle: str, params: dict | None = None) -> dict:
     p = shortened(scenario, duration_s, tmp_path, print_tables=False, reference="plant")
     doc = yaml.safe_load(p.read_text())
     doc["vehicle"] = vehicle
+    doc["params"] = {**doc.get("params", {}), **(params or {})}
     p.write_text(yaml.safe_dump(doc, sort_keys=False))
     return run_scenario(p, wall_timeout_s=900)
 
@@ -72,3 +73,27 @@ def test_heading_identification_follows_the_plant(tmp_path, name, edit, d):
     assert res["heading_delay_steps"] == d
     assert res["heading_tau_s"] == pytest.approx(ref["tau_s"], rel=0.15)
     assert res["heading_k"] == pytest.approx(ref["K"], rel=0.15)
+
+
+def _heave_damping(factor: float):
+    def edit(doc):
+        _scale("linear_damping", "Z_w", factor)(doc)
+        _scale("quadratic_damping", "Z_ww", factor)(doc)
+    return edit
+
+
+# ident-depth whole (300 s: the steps, then the hold whose mean control gives the buoyancy). At -30 %
+# the nominal model's heave thruster check cannot tell the lighter damping from a strong thruster and
+# would surface the vehicle (docs/EXPERIMENTS.md): that variant flies with the heave check off.
+DEPTH = [("heave-damping+30", _heave_damping(1.3), {}),
+         ("heave-damping-30", _heave_damping(0.7), {"FS_THR_AXES": 5})]
+
+
+@pytest.mark.parametrize("name,edit,params", DEPTH, ids=[h[0] for h in DEPTH])
+def test_depth_identification_follows_the_plant(tmp_path, name, edit, params):
+    res = _run(tmp_path, "ident-depth", 300.0, _variant(tmp_path, name, edit), params)
+    ref = res["reference"]["depth"]
+    assert res["ok"], res["failures"]                                # d = 0, tau and K within 15 %
+    assert res["depth_delay_steps"] == 0
+    assert res["depth_tau_s"] == pytest.approx(ref["tau_s"], rel=0.15)
+    assert res["depth_k"] == pytest.approx(ref["K"], rel=0.15)
