@@ -1,7 +1,8 @@
 """Sensors: what the vehicle's instruments read, from the true state.
 
 Every sensor is a ``Channel``: it samples at its own rate, adds a bias
-(fixed + drawn at turn-on + a random walk where the part has one) and white
+(fixed + drawn at turn-on + a random walk where the part has one, bounded by a
+correlation time where its source gives one) and white
 Gaussian noise, quantises to the part's resolution, and delivers the sample
 ``latency_s`` after it was taken. Each channel draws from its own seeded
 stream (``SeedSequence.spawn``; sitl.noise), so a fixed seed repeats a run
