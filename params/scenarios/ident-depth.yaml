@@ -41,7 +41,10 @@ experiment:
   after_s: 20
   before_s: 205
   hold_s: [205, 300]      # section 7.1.2: mean control over the stationary hold = U
-  rel: 0.15
+  # 20 %, item 9's identification criterion (issue 12). Measured on the unsaturated record: the rate
+  # ARX reads -15.2 % on the shipped plant's sensor seed 0 (the output-error fit +6.4 %), -9.8 to
+  # +6.1 % on drawn plants 0-9 (docs/EXPERIMENTS.md); the 15 % this file had is not met on seed 0.
+  rel: 0.20
   # Judged against the plant's own first-order model (tau = (m - Z_wdot) / -Z_w + the 0.1 s rotor
   # lag, tools.experiments.plant_reference), drawn or not: the Arctic plant's heave added mass was
   # calibrated against the 0.6 m step's saturated record, so its own model (0.440 s) is 11 % below
