@@ -20,7 +20,8 @@ REFS_M = [0.0, 0.3, -0.3, 0.0, 0.3, 0.0]
 
 
 def depth_steps(duration_s: float = 140.0, seed: int = 0):
-    """ident-depth's schedule (5.0 -> 5.3 -> 4.7 -> 5.0 -> 5.3 -> 5.0 m, every 25 s) under the paper's PD."""
+    """ident-depth's former schedule (5.0 -> 5.3 -> 4.7 -> 5.0 -> 5.3 -> 5.0 m, every 25 s) under the paper's
+    PD: its 0.6 m step saturates the vertical pair, the hard case for the check (the scenario now steps 0.3 m)."""
     def setpoints(t):
         return Setpoints(depth_m=5.0 + REFS_M[min(len(REFS_M) - 1, max(0, int((t - 5.0) // 25)))],
                          heading_rad=math.radians(100.0))
