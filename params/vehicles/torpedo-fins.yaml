@@ -65,8 +65,9 @@ thrusters:
 # Sensors: seed 002 names none; the Arctic AUV's suite (see arctic.yaml for sources).
 sensors:
   imu: {rate_hz: 50, gyro_noise_density: 3.3936e-4, gyro_bias_random_walk: 3.8785e-5, gyro_turn_on_bias_sigma: 0.0087,
-        gyro_quant_rad_s: 6.98e-4, accel_noise_density: 0.004, accel_bias_random_walk: 0.006,
-        accel_turn_on_bias_sigma: 0.02, accel_quant_m_s2: 0.00817}
+        gyro_bias_correlation_time_s: 1000, gyro_quant_rad_s: 6.98e-4, accel_noise_density: 0.004,
+        accel_bias_random_walk: 0.006, accel_bias_correlation_time_s: 300, accel_turn_on_bias_sigma: 0.02,
+        accel_quant_m_s2: 0.00817}
   compass: {rate_hz: 30, noise_gauss: 0.00105}
   pressure: {rate_hz: 20, noise_hpa: 0.2, quant_hpa: 0.25, latency_s: 0.02}
   dvl: {rate_hz: 4, noise_m_s: 0.005, turn_on_bias_sigma_m_s: 0.001, min_altitude_m: 0.3, max_altitude_m: 75.0, latency_s: 0.05}
