@@ -22,7 +22,7 @@ import binascii
 import struct
 
 # What the sim link carries each frame: sitl's sensor messages and the autopilot's reply.
-SIM_LINK_MESSAGES = ("HIL_SENSOR", "ODOMETRY", "DISTANCE_SENSOR", "HIL_GPS", "HIL_ACTUATOR_CONTROLS")
+SIM_LINK_MESSAGES = ("HIL_SENSOR", "ODOMETRY", "DISTANCE_SENSOR", "HIL_GPS", "LANDING_TARGET", "HIL_ACTUATOR_CONTROLS")
 MAGIC_V2 = 0xFD
 _MAGIC_V2_BYTE = bytes([MAGIC_V2])
 HEADER_LEN_V2 = 10

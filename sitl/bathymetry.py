@@ -36,6 +36,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from .linefile import numbers, statements
+
 
 class BathymetryError(ValueError):
     """A bathymetry file that cannot be used; the message names the file and line."""
@@ -95,42 +97,23 @@ class GridBottom:
                 (self.relief_m(n, e + h) - self.relief_m(n, e - h)) / (2 * h))
 
 
-def _numbers(words: list[str], where: str) -> list[float]:
-    try:
-        values = [float(w) for w in words]
-    except ValueError:
-        raise BathymetryError(f"{where}: not a number in {' '.join(words)!r}") from None
-    if not all(math.isfinite(v) for v in values):
-        raise BathymetryError(f"{where}: numbers must be finite")
-    return values
-
-
 def load_grid(path: str | Path) -> GridBottom:
     """Read a bathymetry grid file (format in the module docstring); a bad line is named."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise BathymetryError(f"cannot read bathymetry file {path}: {exc.strerror}") from None
     cell = origin = None
     rows: list[list[float]] = []
-    for number, raw in enumerate(text.splitlines(), start=1):
-        words = raw.split("#", 1)[0].replace(",", " ").split()
-        if not words:
-            continue
-        where = f"{path}:{number}"
+    for where, words in statements(path, BathymetryError, "bathymetry"):
         if words[0] == "cell_m":
             if rows or len(words) != 2:
                 raise BathymetryError(f"{where}: cell_m takes one number and comes before the depths")
-            cell = _numbers(words[1:], where)[0]
+            cell = numbers(words[1:], where, BathymetryError)[0]
             if not cell > 0:
                 raise BathymetryError(f"{where}: cell_m must be > 0")
         elif words[0] == "origin_ne_m":
             if rows or len(words) != 3:
                 raise BathymetryError(f"{where}: origin_ne_m takes two numbers (north east), before the depths")
-            origin = tuple(_numbers(words[1:], where))
+            origin = tuple(numbers(words[1:], where, BathymetryError))
         else:
-            row = _numbers(words, where)
+            row = numbers(words, where, BathymetryError)
             if any(z <= 0 for z in row):
                 raise BathymetryError(f"{where}: depths must be > 0 (metres below the surface)")
             if rows and len(row) != len(rows[0]):

@@ -13,6 +13,7 @@ from .bathymetry import BathymetryError, load_grid
 from .disturbance import seed003_wrench
 from .dynamics import Plant, initial_state
 from .environment import Environment
+from .ice import IceError, load_ice
 from .params import SimParamError, SimParams, load_fault_schedule, param_defs
 from .perturb import PerturbError, parse_perturb, perturb_vehicle
 from .sea import CurrentSettings
@@ -103,6 +104,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "correlation time (s); e.g. 0.05,0.025,5 (docs/PLANT.md)")
     p.add_argument("--seafloor", type=float, default=None,
                    help="seafloor mean depth (m), default 60 (sloped and rippled about it: SIM_FLOOR_*)")
+    p.add_argument("--ice", default=None, metavar="FILE",
+                   help="an ice canopy: a file or a shipped name (transect); format in sitl/ice.py")
     p.add_argument("--bathymetry", default=None, metavar="FILE",
                    help="seafloor from a grid file: a depth per node, bilinear (format in sitl/bathymetry.py)")
     p.add_argument("--faults", default=None, metavar="FILE",
@@ -141,6 +144,12 @@ def main(argv: list[str] | None = None) -> int:
             print(f"auv-sitl: {exc}", file=sys.stderr)
             return 2
         env.seafloor_depth_m = env.bottom.mean_m
+    if args.ice is not None:
+        try:
+            env.ice = load_ice(args.ice)
+        except IceError as exc:
+            print(f"auv-sitl: {exc}", file=sys.stderr)
+            return 2
     if args.seafloor is not None:
         if not 0.5 <= args.seafloor <= 12000.0:            # SIM_FLOOR_M's range
             print("auv-sitl: --seafloor must be in [0.5, 12000] m", file=sys.stderr)

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .bathymetry import GridBottom, SlopedBottom
+from .ice import IceCanopy
 
 
 @dataclass
@@ -22,6 +23,7 @@ class Environment:
     # Its relief about that mean (sitl/bathymetry.py): sloped and rippled unless a grid is loaded.
     bottom: SlopedBottom | GridBottom = field(default_factory=SlopedBottom)
     water_temperature_c: float = 4.0
+    ice: IceCanopy | None = None               # the ice canopy (sitl/ice.py, --ice); None: open sea
     # Earth magnetic field in NED, gauss (a mid-latitude field; declination 0).
     magnetic_field_ned_gauss: np.ndarray = field(default_factory=lambda: np.array([0.20, 0.0, 0.45]))
     # Initial water current in the earth frame, m/s (sitl.sea.Sea takes it from here).
@@ -33,6 +35,10 @@ class Environment:
     def bottom_depth_m(self, north_m: float, east_m: float) -> float:
         """Depth of the seabed under a point of the local NED frame."""
         return self.seafloor_depth_m + self.bottom.relief_m(north_m, east_m)
+
+    def ice_draft_m(self, north_m: float, east_m: float) -> float:
+        """The ice's draft over a point (0 in open water or with no ice)."""
+        return 0.0 if self.ice is None else self.ice.draft_m(north_m, east_m)
 
     def pressure_pa(self, depth_m: float) -> float:
         """Absolute pressure at a depth (hydrostatic, constant density); above the surface, the air's."""

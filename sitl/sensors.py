@@ -271,7 +271,7 @@ class SensorSuite:
         if t_s + 1e-9 >= dvl.next_sample_s and not dvl.dropout:
             self._dvl_pings[round(t_s + dvl.latency_s, 6)] = self._ping(x)
         dvl.offer(t_s, lambda: self._dvl_velocity)
-        at_surface = depth < self.gps_antenna_depth_m
+        at_surface = depth < self.gps_antenna_depth_m and env.ice_draft_m(x[0], x[1]) <= 0.0   # no fix under ice
         self.gps.offer(t_s, lambda: [0.0, 0.0, 0.0])
 
         f = SensorFrame(temperature_c=self.temperature_c)
