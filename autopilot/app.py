@@ -37,12 +37,13 @@ from .control import predictive, selftuning, supervisor
 from .control.allocation import Allocator
 from .coordination import failsafe
 from .coordination import faults as faults_module
+from .coordination import ice as ice_module
 from .coordination import modes as modes_module
 from .coordination import pilot as pilot_module
 from .coordination import ship as ship_module
 from .coordination.context import VehicleContext
 from .coordination.faults import FaultInputs, FaultMonitor, load_nominal_model, sent_wrench
-from .coordination.modes import AUTO, GUIDED, POSHOLD, ModeManager
+from .coordination.modes import AUTO, GUIDED, ICE_RETURN, MODE_CLASSES, POSHOLD, ModeManager
 from .guidance import offboard
 from .guidance.executor import CurrentChanged, ItemReached, MissionFinished
 from .guidance.offboard import StreamLost, StreamResumed
@@ -83,7 +84,7 @@ def all_param_defs() -> list[ParamDef]:
     return [*PARAMS, *modes_module.PARAMS, *pilot_module.PARAMS, *faults_module.PARAMS, *control_layer.PARAMS,
             *adaptive_layer.PARAMS, *adaptive_params(), *selftuning.PARAMS, *predictive.PARAMS, *supervisor.PARAMS,
             *NAV_PARAMS, *mission_items.PARAMS, *guidance.PARAMS, *offboard.PARAMS, *intake_module.PARAMS,
-            *ship_module.PARAMS]
+            *ship_module.PARAMS, *ice_module.PARAMS]
 
 
 class Autopilot:
@@ -119,11 +120,13 @@ class Autopilot:
         if predictor is not None:
             predictor.history_s = params["ID_TD_MAX_S"]   # commands kept for any delay the scan may find
         self.vehicle = VehicleContext(self.nav, self.mission_store, predictor)
+        self.vehicle.ice = ice_module.IceState(params)
         allocator = Allocator(frame)
         self.ship = ship_module.pilot_for(params, frame, model)     # a surface vessel: seed 003's AUTO
         # Modes that need thrust on an axis the frame lacks are refused (a ship's AUTO is its own pilot's).
         axes = None if self.ship is not None else frozenset(i for i, c in enumerate(allocator.capability) if c > 0.0)
-        self.modes = ModeManager(params, context=self.vehicle, axes=axes)
+        self.modes = ModeManager(params, context=self.vehicle, axes=axes,
+                                 mode_classes=(*MODE_CLASSES, ice_module.IceReturnMode))
         self.control = control_layer.ControlLayer(params, allocator, model)
         self.adaptive = AdaptiveLayer(params)
         self.faults = FaultMonitor(params, model, surface_vessel=self.ship is not None)
@@ -191,15 +194,28 @@ class Autopilot:
         if ib.new_dvl:
             nav.update_dvl(ib.dvl_velocity_m_s, ib.dvl_variance_m2_s2, ib.dvl_bottom_lock)
         if ib.new_gps and ib.gps_fix:
+            self.vehicle.ice.observe_fix(ib.time_s)
             had_origin = nav.origin is not None
             nav.update_gps(ib.gps_lat_deg, ib.gps_lon_deg, ib.gps_h_std_m)   # the first surface fix sets the origin
             if not had_origin and nav.origin is not None:
                 self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, "Origin set from GPS")
-        new_range = ib.new_range
+        new_range, new_up, new_target = ib.new_range, ib.new_up_range, ib.new_target
         ib.clear_new()
         self.vehicle.state = state = nav.state if nav.initialised else None
-        if new_range and state is not None:       # the bottom's depth: the range from the depth it was taken at
+        if state is None:
+            return
+        if new_range:                 # the bottom's depth: the range from the depth it was taken at
             self.vehicle.bottom.update(ib.time_s, ib.altitude_m, state.depth_m, ib.altitude_max_m)
+        ice = self.vehicle.ice
+        if new_up:                    # the ice's (or the surface's) depth above
+            ice.observe_range(ib.time_s, ib.up_range_m, state.depth_m, ib.up_range_max_m)
+        if new_target and ice.enabled and nav.origin is not None:
+            p = self.params
+            if nav.update_transponder(ib.target_range_m, ib.target_bearing_rad, ib.time_s - ib.target_time_s,
+                                      (p["ICE_TP_N_M"], p["ICE_TP_E_M"], p["ICE_TP_D_M"]), p["ICE_TP_RNG_SD"],
+                                      math.radians(p["ICE_TP_BRG_SD"])):
+                self.vehicle.state = state = nav.state
+        ice.observe_track(state, self.modes.armed, self.modes.mode.number == ICE_RETURN)
 
     def nav_health(self, now_s: float | None = None):
         """The navigation health, at most HEALTH_PERIOD_S old (it is too costly for every cycle)."""
@@ -219,7 +235,7 @@ class Autopilot:
                 self.gcs.send(self._mission_current())
             elif isinstance(event, MissionFinished):
                 self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, "Mission complete")
-            elif isinstance(event, (StreamLost, RangeLost)):
+            elif isinstance(event, (StreamLost, RangeLost, ice_module.IceNotice)):
                 self.gcs.statustext(mavlink.MAV_SEVERITY_WARNING, event.text)
             elif isinstance(event, (StreamResumed, RangeRestored)):
                 self.gcs.statustext(mavlink.MAV_SEVERITY_INFO, event.text)
@@ -244,7 +260,8 @@ class Autopilot:
             roll_rad=nav.roll_rad if nav else 0.0, pitch_rad=nav.pitch_rad if nav else 0.0,
             frame_time_s=self.inbox.time_s if self.inbox.frames else None)
         events = self.faults.update(inputs)
-        decision = failsafe.decide(events, (self.faults.action_of(n) for n in self.faults.active))
+        decision = failsafe.decide(events, (self.faults.action_of(n) for n in self.faults.active),
+                                   self.vehicle.ice.under_ice(now_s))
         for report in decision.reports:
             self.gcs.statustext(mavlink.MAV_SEVERITY_CRITICAL if report.critical else mavlink.MAV_SEVERITY_WARNING,
                                 report.text)
@@ -258,7 +275,9 @@ class Autopilot:
             self._commands = [0.0] * self.control.allocator.count
             self.control.reset()
         else:
-            setpoints = self.modes.run(nav)
+            setpoints, notice = self.vehicle.ice.guard(self.modes.run(nav), nav)
+            if notice is not None:
+                self.gcs.statustext(mavlink.MAV_SEVERITY_WARNING, notice.text)
             self._setpoints = setpoints
             self._commands = self.control.update(setpoints, nav, self.scheduler.period_s)
             if self.ship is not None and self.ship.active and self.modes.mode.number == AUTO:

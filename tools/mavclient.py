@@ -42,7 +42,7 @@ DEFAULT_CONNECTION = "udpin:127.0.0.1:14550"
 
 # ArduSub's custom modes: what MAVProxy and pymavlink show for MAV_TYPE_SUBMARINE (docs/ARCHITECTURE.md).
 MODES = {"STABILIZE": 0, "ACRO": 1, "ALT_HOLD": 2, "AUTO": 3, "GUIDED": 4, "CIRCLE": 7, "SURFACE": 9,
-         "POSHOLD": 16, "MANUAL": 19, "SURFTRAK": 21}
+         "POSHOLD": 16, "MANUAL": 19, "SURFTRAK": 21, "ICE_RETURN": 22}
 MODE_NAMES = {v: k for k, v in MODES.items()}
 
 # Frames whose x/y are latitude/longitude: 1e-7 degree integers in MISSION_ITEM_INT.

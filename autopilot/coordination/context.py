@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from ..guidance.predictor import ManoeuvringPredictor
 from ..mission.store import MissionStore
 from ..navigation import Navigator, NavState
-from ..navigation.rangefinder import BottomRange, RangeReading
+from ..navigation.rangefinder import RangeReading, VerticalRange
 from .pilot import NEUTRAL, PilotInput, Sticks
 
 
@@ -24,7 +24,8 @@ class VehicleContext:
     state: NavState | None = None           # this cycle's navigation solution (None until initialised)
     pilot: PilotInput = field(default_factory=PilotInput)   # the links hand it MANUAL_CONTROL / RC override
     sticks: Sticks = NEUTRAL                # this cycle's sticks (the coordination task sets them)
-    bottom: BottomRange = field(default_factory=BottomRange)     # the DVL's range to the bottom
+    bottom: VerticalRange = field(default_factory=VerticalRange)     # the DVL's range to the bottom
+    ice: object = None                      # coordination/ice.IceState (the app sets it: it needs the params)
 
     def bottom_range(self) -> RangeReading | None:
         return self.bottom.reading

@@ -11,7 +11,19 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
-from .faults import Action, FaultEvent
+from .faults import ACTION_TEXT, Action, FaultEvent
+
+# Faults whose hold, surface or cut-thrust response becomes ICE_RETURN under the ice.
+RETURN_FAULTS = frozenset(("gcs", "ekf", "thruster"))
+
+
+def under_ice_response(fault: str, action: Action, under_ice: bool) -> Action:
+    """The response a fault's onset starts, under the ice policy (coordination/ice.py)."""
+    if not under_ice:
+        return action
+    if action == Action.SURFACE or (fault in RETURN_FAULTS and action in (Action.HOLD, Action.CUT_THRUST)):
+        return Action.ICE_RETURN
+    return action
 
 
 @dataclass(frozen=True)
@@ -29,8 +41,14 @@ class FailsafeDecision:
     fixed_pid: bool                # some active fault asks the control layer for its fixed PID laws
 
 
-def decide(events: Sequence[FaultEvent], active_actions: Iterable[Action]) -> FailsafeDecision:
-    """This cycle's decision from the monitor's events and the actions of the faults still active."""
-    reports = tuple(FaultReport(e.text, e.onset and e.action >= Action.FIXED_PID, e.action if e.onset else None)
-                    for e in events)
+def decide(events: Sequence[FaultEvent], active_actions: Iterable[Action], under_ice: bool = False) -> FailsafeDecision:
+    """This cycle's decision from the monitor's events and the actions of the faults still active; under
+    the ice, the responses the ice policy changes (coordination/ice.py) are said in the text."""
+    reports = []
+    for e in events:
+        response = under_ice_response(e.fault, e.action, under_ice) if e.onset else None
+        text = e.text if response == e.action or response is None else \
+            e.text.replace(f"({ACTION_TEXT[int(e.action)]})", f"({ACTION_TEXT[int(response)]})")[:50]
+        reports.append(FaultReport(text, e.onset and e.action >= Action.FIXED_PID, response))
+    reports = tuple(reports)
     return FailsafeDecision(reports, any(a == Action.FIXED_PID for a in active_actions))

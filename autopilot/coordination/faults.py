@@ -40,15 +40,16 @@ class Action(IntEnum):
     HOLD = 3          # POSHOLD if a position is known, else ALT_HOLD at the current depth
     SURFACE = 4       # SURFACE mode
     CUT_THRUST = 5    # disarm: float up on the positive buoyancy (last resort)
+    ICE_RETURN = 6    # under ice: hold below it, return along the track, surface in open water (ice.py)
 
 
 _ACTIONS = tuple(Action)
-ACTION_TEXT = {0: "off", 1: "warn", 2: "fixed PID", 3: "hold", 4: "surface", 5: "cut thrust"}
+ACTION_TEXT = {0: "off", 1: "warn", 2: "fixed PID", 3: "hold", 4: "surface", 5: "cut thrust", 6: "ice return"}
 
-_ACT = dict(min=0, max=5, units="", is_int=True)
+_ACT = dict(min=0, max=6, units="", is_int=True)
 PARAMS = [
     ParamDef("FS_GCS_ENABLE", 1, description="GCS heartbeat lost (armed, after a first one): 0 off 1 warn 2 fixed PID "
-             "3 hold 4 surface 5 cut thrust", **_ACT),
+             "3 hold 4 surface 5 cut thrust 6 ice return", **_ACT),
     ParamDef("FS_GCS_TIMEOUT", 5.0, 0.5, 600.0, "s", "GCS heartbeat older than this (wall clock) = lost"),
     ParamDef("FS_EKF_ACTION", 4, description="navigation no longer good to control: action (as FS_GCS_ENABLE)",
              **_ACT),

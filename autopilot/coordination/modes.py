@@ -39,6 +39,7 @@ SURFACE = 9
 POSHOLD = 16
 MANUAL = 19
 SURFTRAK = 21
+ICE_RETURN = 22       # not ArduSub's: the under-ice return (coordination/ice.py)
 
 PARAMS = [
     ParamDef("DH_DEPTH_M", -1.0, -1.0, 300.0, "m",
@@ -100,6 +101,8 @@ class ModeContext(Protocol):
     def sticks(self) -> Sticks: ...                            # the pilot's input this cycle (neutral if none)
 
     def bottom_range(self): ...                                # the newest RangeReading, or None
+
+    # ``ice``: coordination/ice.IceState when the vehicle has one (the ICE_RETURN mode, the SURFACE redirect)
 
 
 # Body axes a mode's loops close (X Y Z K M N indices); a frame without thrust on one cannot fly it.
@@ -266,7 +269,7 @@ class SurftrakMode(_HeadingHoldMode):
         super().enter(nav)
         self.height.reset()
         reading = self.context.bottom_range() if self.context is not None else None
-        self._entry_height_m = reading.height_m if self.height.valid(nav.time_s, reading) else None
+        self._entry_height_m = reading.range_m if self.height.valid(nav.time_s, reading) else None
         return []
 
     def target_height_m(self, reading) -> float | None:
@@ -274,7 +277,7 @@ class SurftrakMode(_HeadingHoldMode):
         if h > 0:
             return h
         if self._entry_height_m is None and reading is not None:
-            self._entry_height_m = reading.height_m          # the first range after entry
+            self._entry_height_m = reading.range_m          # the first range after entry
         return self._entry_height_m
 
     def run(self, nav) -> tuple[Setpoints, list]:
@@ -468,7 +471,7 @@ class AutoMode(Mode):
         else:
             self.crab.observe(nav)
         reading = self.context.bottom_range()
-        height = reading.height_m if self.height.valid(nav.time_s, reading) else None
+        height = reading.range_m if self.height.valid(nav.time_s, reading) else None
         sp, events = self.executor.update(nav_input(nav, ahead, predictor.delay_s if ahead else 0.0, height))
         out = from_guidance(sp)
         if sp.height_m is not None:                  # a terrain-frame leg: the depth that holds the height
@@ -552,6 +555,7 @@ class ModeManager:
     def __init__(self, params, context: ModeContext | None = None, mode_classes=MODE_CLASSES,
                  initial: int = MANUAL, axes: frozenset | None = None):
         self.modes = {cls.number: cls(params, context) for cls in mode_classes}
+        self.context = context
         self.axes = axes                  # the body axes the frame has thrust on; None: not checked
         self.mode = self.modes[initial]
         self.armed = False
@@ -595,6 +599,15 @@ class ModeManager:
         float up on the positive buoyancy). True when thrust was cut."""
         if not self.armed:
             return False
+        if response == Action.ICE_RETURN:
+            if self.mode.number == ICE_RETURN:
+                return False                          # already on the way back
+            if self._under_ice(nav):
+                ok, _ = self.set_mode(ICE_RETURN, nav, nav is not None, position_ok)
+                # cannot return (no position, no such mode): hold where it is, never up
+                if ok or self.failsafe_hold(nav) or self.set_mode(ALT_HOLD, nav, nav is not None)[0]:
+                    return False
+            response = Action.SURFACE                 # open water above: surface as usual
         if response == Action.HOLD and self.failsafe_hold(nav):
             return False
         if response in (Action.HOLD, Action.SURFACE):
@@ -607,7 +620,14 @@ class ModeManager:
             return True
         return False
 
+    def _under_ice(self, nav) -> bool:
+        ice = getattr(self.context, "ice", None)
+        return ice is not None and nav is not None and ice.under_ice(nav.time_s)
+
     def set_mode(self, number: int, nav, nav_ok: bool, position_ok: bool = True) -> tuple[bool, str]:
+        if number == SURFACE and ICE_RETURN in self.modes and self._under_ice(nav):
+            number = ICE_RETURN                       # never straight up into the ice
+            self._texts.append("Under ice: SURFACE becomes ICE_RETURN")
         mode = self.modes.get(number)
         if mode is None:
             return False, f"mode {number} is not supported"

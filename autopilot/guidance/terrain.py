@@ -60,25 +60,59 @@ class HeightSetpoint:
     depth_rate_m_s: float
 
 
+def range_valid(time_s: float, reading, timeout_s: float) -> bool:
+    """A reading recent enough to fly on."""
+    return (reading is not None and math.isfinite(reading.range_m)
+            and 0.0 <= time_s - reading.time_s <= timeout_s)
+
+
+class BoundaryTracker:
+    """The alpha-beta tracker of a boundary's depth (the bottom, the ice's underside) from range samples."""
+
+    def __init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        self.sample_s: float | None = None       # the range sample the tracker last took (None: start afresh)
+        self.depth_m = math.nan
+        self.rate_m_s = 0.0
+        self.raw_m = math.nan                    # the newest sample's boundary depth
+
+    def take(self, reading) -> None:
+        if reading.time_s == self.sample_s:
+            return
+        z = reading.boundary_depth_m
+        self.raw_m = z
+        if self.sample_s is None:
+            self.depth_m, self.rate_m_s = z, 0.0
+        else:
+            dt = reading.time_s - self.sample_s
+            predicted = self.depth_m + self.rate_m_s * dt
+            residual = z - predicted
+            self.depth_m = predicted + _ALPHA * residual
+            self.rate_m_s += _BETA * residual / max(dt, 1e-3)
+        self.sample_s = reading.time_s
+
+    def now_m(self, time_s: float) -> float:
+        return self.depth_m + self.rate_m_s * (time_s - self.sample_s)
+
+
 class HeightHold:
     """``update(time_s, depth_m, reading, height_m) -> (HeightSetpoint, events)``; reading is the
     newest RangeReading (or None) from navigation."""
 
     def __init__(self, params):
         self.params = params
+        self.bottom = BoundaryTracker()
         self.reset()
 
     def reset(self) -> None:
-        self._sample_s: float | None = None      # the range sample the tracker last took
-        self._bottom_m = math.nan
-        self._rate_m_s = 0.0
-        self._raw_bottom_m = math.nan
+        self.bottom.reset()
         self._held_depth_m: float | None = None  # set while the range is lost
         self._tracking: bool | None = None       # None until the first update
 
     def valid(self, time_s: float, reading) -> bool:
-        return (reading is not None and math.isfinite(reading.height_m)
-                and 0.0 <= time_s - reading.time_s <= self.params["SURFTRAK_TMO_S"])
+        return range_valid(time_s, reading, self.params["SURFTRAK_TMO_S"])
 
     def update(self, time_s: float, depth_m: float, reading, height_m: float) -> tuple[HeightSetpoint, list]:
         events = []
@@ -88,30 +122,14 @@ class HeightHold:
             if self._tracking is not False:
                 events.append(RangeLost(self._held_depth_m))
             self._tracking = False
-            self._sample_s = None                 # a range coming back starts the tracker afresh
+            self.bottom.reset()                   # a range coming back starts the tracker afresh
             return HeightSetpoint(self._held_depth_m, 0.0), events
         if self._tracking is False:
-            events.append(RangeRestored(reading.height_m))
+            events.append(RangeRestored(reading.range_m))
         self._tracking = True
         self._held_depth_m = None
-        self._take(reading)
+        self.bottom.take(reading)
         min_m = self.params["SURFTRAK_MIN_M"]
         target_m = max(height_m, min_m)
-        bottom_now = self._bottom_m + self._rate_m_s * (time_s - self._sample_s)
-        depth_sp = min(bottom_now - target_m, self._raw_bottom_m - min_m)
-        return HeightSetpoint(max(depth_sp, 0.0), self._rate_m_s), events
-
-    def _take(self, reading) -> None:
-        if reading.time_s == self._sample_s:
-            return
-        z = reading.bottom_depth_m
-        self._raw_bottom_m = z
-        if self._sample_s is None:
-            self._bottom_m, self._rate_m_s = z, 0.0
-        else:
-            dt = reading.time_s - self._sample_s
-            predicted = self._bottom_m + self._rate_m_s * dt
-            residual = z - predicted
-            self._bottom_m = predicted + _ALPHA * residual
-            self._rate_m_s += _BETA * residual / max(dt, 1e-3)
-        self._sample_s = reading.time_s
+        depth_sp = min(self.bottom.now_m(time_s) - target_m, self.bottom.raw_m - min_m)
+        return HeightSetpoint(max(depth_sp, 0.0), self.bottom.rate_m_s), events

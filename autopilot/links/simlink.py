@@ -42,6 +42,12 @@ class SensorInbox:
     dvl_bottom_lock: bool = False
     altitude_m: float = math.nan                # range to the bottom (DISTANCE_SENSOR, down); nan: unknown
     altitude_max_m: float = math.inf
+    up_range_m: float = math.nan                # range to the ice or the surface (DISTANCE_SENSOR, up); nan: unknown
+    up_range_max_m: float = math.inf
+    # The homing transponder (LANDING_TARGET, earth-frame angles): slant range, true bearing to it, fix time
+    target_range_m: float = math.nan
+    target_bearing_rad: float = math.nan
+    target_time_s: float = math.nan
     gps_lat_deg: float = math.nan
     gps_lon_deg: float = math.nan
     gps_fix: bool = False
@@ -52,6 +58,8 @@ class SensorInbox:
     new_dvl: bool = False
     new_gps: bool = False
     new_range: bool = False
+    new_up_range: bool = False
+    new_target: bool = False
     frames: int = 0
     counts: dict = field(default_factory=dict)
 
@@ -86,6 +94,14 @@ class SensorInbox:
             self.altitude_m = msg.current_distance / 100.0 if msg.current_distance != 65535 else math.nan
             self.altitude_max_m = msg.max_distance / 100.0
             self.new_range = True
+        elif kind == "DISTANCE_SENSOR" and msg.orientation == mavlink.MAV_SENSOR_ROTATION_PITCH_90:
+            self.up_range_m = msg.current_distance / 100.0 if msg.current_distance != 65535 else math.nan
+            self.up_range_max_m = msg.max_distance / 100.0
+            self.new_up_range = True
+        elif kind == "LANDING_TARGET" and msg.frame == mavlink.MAV_FRAME_LOCAL_NED:
+            self.target_range_m, self.target_bearing_rad = msg.distance, msg.angle_x
+            self.target_time_s = msg.time_usec * 1e-6
+            self.new_target = True
         elif kind == "HIL_GPS":
             self.gps_fix = msg.fix_type >= 3
             self.gps_lat_deg = msg.lat * 1e-7
@@ -96,6 +112,7 @@ class SensorInbox:
 
     def clear_new(self) -> None:
         self.new_imu = self.new_mag = self.new_pressure = self.new_dvl = self.new_gps = self.new_range = False
+        self.new_up_range = self.new_target = False
 
 
 class Frame(enum.Enum):

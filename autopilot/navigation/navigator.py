@@ -115,7 +115,7 @@ class Navigator:
     def __init__(self, config: NavConfig | None = None):
         self.config = cfg = config or NavConfig()
         self.ekf = ErrorStateEKF(cfg.gyro_nd, cfg.accel_nd, cfg.gyro_bias_rw, cfg.accel_bias_rw, cfg.pos_rw)
-        self._gates = cfg.gates
+        self._gates = {**cfg.gates, "transponder": cfg.gates["gps"]}
         self._rho_g = cfg.rho_kg_m3 * GRAVITY_M_S2
         self._dec_rad = math.radians(cfg.mag_declination_deg)
         self._r_mag = math.radians(cfg.mag_heading_sd_deg) ** 2
@@ -134,6 +134,7 @@ class Navigator:
             ChannelSpec("dvl", 0.0, 10.0, cfg.jump_dvl, 5.0, fz * 4.0, 3, 0.0),
         ])
         self._stats = {s: _Stats() for s in SENSORS}
+        self._stats["transponder"] = _Stats()        # not in NavHealth's sensors: counted on its own
         self.origin: GeoOrigin | None = None
         self.initialised = False
         self.time_s = 0.0
@@ -342,6 +343,36 @@ class Navigator:
             st.last_ok_time = self.time_s
             return True
         return ok
+
+    def update_transponder(self, range_m: float, bearing_rad: float, age_s: float, transponder_ned_m,
+                           range_sd_m: float, bearing_sd_rad: float) -> bool:
+        """Fuse a homing transponder's fix: the slant range and the true bearing from the vehicle to a
+        transponder at the known local position ``transponder_ned_m``, taken ``age_s`` ago (its acoustic
+        travel). An EKF measurement update on position, h(p) = (|T - p|, atan2(T_e - p_e, T_n - p_n)),
+        evaluated where the vehicle was when the fix was taken (p - v age), gated like GPS (NAV_GATE_GPS).
+        True if fused. Within 3 m horizontally the bearing is ill-conditioned: the fix is not used."""
+        self._seen("transponder")
+        if not (self.initialised and all(map(math.isfinite, (range_m, bearing_rad, age_s)))
+                and range_m > 0.0 and 0.0 <= age_s <= 10.0):
+            return False
+        ekf = self.ekf
+        p, v = ekf.p, ekf.v
+        d = [transponder_ned_m[i] - (p[i] - v[i] * age_s) for i in range(3)]
+        h2 = d[0] * d[0] + d[1] * d[1]
+        r = math.sqrt(h2 + d[2] * d[2])
+        if h2 < 9.0:
+            return False
+        Ht = np.zeros((N_STATES, 2))
+        Ht[0:3, 0] = [-d[0] / r, -d[1] / r, -d[2] / r]            # d range / d p
+        Ht[0, 1], Ht[1, 1] = d[1] / h2, -d[0] / h2                 # d bearing / d p
+        y = (range_m - r, wrap_pi(bearing_rad - math.atan2(d[1], d[0])))
+        R = np.diag((range_sd_m * range_sd_m, bearing_sd_rad * bearing_sd_rad))
+        return self._gate("transponder", y, Ht, R)
+
+    @property
+    def transponder_counts(self) -> dict:
+        st = self._stats["transponder"]
+        return {"fused": st.fused, "rejected": st.rejected, "ratio": st.ratio}
 
     # --------------------------------------------------------- initialisation
     def _try_init(self) -> None:

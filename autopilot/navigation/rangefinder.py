@@ -1,9 +1,12 @@
-"""The range to the bottom (the DVL's DISTANCE_SENSOR, orientation down) as navigation keeps it.
+"""A vertical range as navigation keeps it: the DVL's to the bottom (DISTANCE_SENSOR, orientation down)
+or the upward sonar's to the ice's underside or the sea surface (orientation up).
 
-Each valid sample is stamped with its time and the depth the vehicle was at, so guidance knows
-the bottom's depth (depth + range) and how old the range is. A sample outside the sensor's
-own band, or not finite, is not a range (MAVLink's UINT16_MAX "unknown", beyond the maximum);
-closer than the minimum, the sensor reports its minimum: kept, as "at most that close".
+Each valid sample is stamped with its time and the depth it was taken at, so guidance knows the
+boundary's depth (the bottom: depth + range; the ice: depth - range) and how old the range is.
+``offset_m`` is where the sensor sits below the depth reference (the upward sonar on top of the
+hull: negative). A sample outside the sensor's own band, or not finite, is not a range (MAVLink's
+UINT16_MAX "unknown", beyond the maximum); closer than the minimum, the sensor reports its
+minimum: kept, as "at most that close".
 """
 
 from __future__ import annotations
@@ -15,12 +18,14 @@ from dataclasses import dataclass
 @dataclass(frozen=True)
 class RangeReading:
     time_s: float
-    height_m: float                 # range to the bottom, vertical
-    bottom_depth_m: float           # depth at the sample + the range
+    range_m: float                  # vertical range from the sensor to the boundary
+    boundary_depth_m: float         # the bottom's (or the ice's underside's) depth
 
 
-class BottomRange:
-    def __init__(self) -> None:
+class VerticalRange:
+    def __init__(self, looking_up: bool = False, offset_m: float = 0.0) -> None:
+        self.sign = -1.0 if looking_up else 1.0
+        self.offset_m = offset_m
         self.reading: RangeReading | None = None
         self.refused = 0            # samples that were not a range
 
@@ -29,5 +34,5 @@ class BottomRange:
         if not (math.isfinite(range_m) and math.isfinite(depth_m) and 0.0 <= range_m <= max_m):
             self.refused += 1
             return False
-        self.reading = RangeReading(time_s, range_m, depth_m + range_m)
+        self.reading = RangeReading(time_s, range_m, depth_m + self.offset_m + self.sign * range_m)
         return True

@@ -11,7 +11,7 @@ from autopilot_stubs import nav_state, registry, vehicle
 
 from autopilot.coordination.modes import SURFTRAK, ModeManager
 from autopilot.guidance.terrain import HeightHold, RangeLost, RangeRestored
-from autopilot.navigation.rangefinder import BottomRange, RangeReading
+from autopilot.navigation.rangefinder import VerticalRange, RangeReading
 
 
 def _manager(**params):
@@ -89,7 +89,7 @@ def test_the_minimum_height_is_never_commanded_away():
 
 
 def test_bottom_range_refuses_what_is_not_a_range():
-    b = BottomRange()
+    b = VerticalRange()
     assert not b.update(1.0, math.nan, 5.0)                    # UINT16_MAX "unknown" arrives as nan
     assert not b.update(1.0, 80.0, 5.0, max_m=75.0)
     assert not b.update(1.0, -1.0, 5.0)
