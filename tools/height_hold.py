@@ -20,26 +20,39 @@ from tools.experiments import read_named
 from tools.tlog import tlog_messages
 
 
-def height_figures(tlog: str, set_height_m: float, start_m: float, track_m: float) -> dict:
+def truth_track(tlog: str):
+    """sitl's truth in the log as (time s, north-east m from the first sample (n x 2), depth m, to_ne),
+    ``to_ne(lat, lon)`` the same local frame for other positions; None without truth."""
     rows = [(m.time_usec * 1e-6, m.lat * 1e-7, m.lon * 1e-7, -m.alt / 1000.0)
             for m in tlog_messages(tlog, "HIL_STATE_QUATERNION")]
-    hgt = read_named(tlog, {"SIM_HGT_M"}).get("SIM_HGT_M")
-    if not rows or hgt is None or not len(hgt.t):
-        return {"why": "no ground truth (HIL_STATE_QUATERNION and SIM_HGT_M) in the log"}
+    if not rows:
+        return None
     a = np.array(rows)
     geo = Geodesy(a[0, 1], a[0, 2])
-    ne = np.column_stack([np.radians(a[:, 1] - geo.origin_lat_deg) * geo.r_meridian_m,
-                          np.radians(a[:, 2] - geo.origin_lon_deg) * geo.r_east_m])
+
+    def to_ne(lat, lon):
+        return np.column_stack([np.radians(np.asarray(lat) - geo.origin_lat_deg) * geo.r_meridian_m,
+                                np.radians(np.asarray(lon) - geo.origin_lon_deg) * geo.r_east_m])
+
+    return a[:, 0], to_ne(a[:, 1], a[:, 2]), a[:, 3], to_ne
+
+
+def height_figures(tlog: str, set_height_m: float, start_m: float, track_m: float) -> dict:
+    track = truth_track(tlog)
+    hgt = read_named(tlog, {"SIM_HGT_M"}).get("SIM_HGT_M")
+    if track is None or hgt is None or not len(hgt.t):
+        return {"why": "no ground truth (HIL_STATE_QUATERNION and SIM_HGT_M) in the log"}
+    t_all, ne, depth, _ = track
     dist = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(ne, axis=0).T))])
     window = (dist >= start_m) & (dist <= start_m + track_m)
     if not window.any() or dist[-1] < start_m + track_m:
         return {"why": f"the track is {dist[-1]:.1f} m, short of {start_m + track_m:g} m"}
-    t = a[window, 0]
+    t = t_all[window]
     # the height sample sent with each truth sample (same sim millisecond)
     i = np.clip(np.searchsorted(hgt.t, t - 1e-4), 0, len(hgt.t) - 1)
     h = hgt.v[i]
     err = h - set_height_m
-    bottom = a[window, 3] + h
+    bottom = depth[window] + h
     return {"height_rms_m": float(np.sqrt(np.mean(err ** 2))), "height_min_m": float(h.min()),
             "height_max_m": float(h.max()), "relief_m": float(bottom.max() - bottom.min()),
             "track_m": float(dist[window][-1] - dist[window][0]),

@@ -25,6 +25,9 @@ from .schema import RESULTS, Action, ScenarioError, check_perturb, load_scenario
 
 def perform(rig: Rig, action: Action, clock: SimClock) -> tuple[bool, str]:
     """One action through the ground-station client: (as expected, what happened)."""
+    if action.kind == "gcs_heartbeat":
+        rig.gcs.heartbeat = bool(action.value)               # a lost (or restored) ground station
+        return True, "heartbeat " + ("on" if action.value else "off")
     try:
         with rig.gcs.client() as client:
             if action.kind == "arm":

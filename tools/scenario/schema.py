@@ -20,6 +20,7 @@ Schema (every key but ``duration_s`` optional; unknown keys are errors)::
       - {at_s: 0, mode: ALT_HOLD}   #   a name (ArduSub numbering) or a number
       - {at_s: 30, param: {DH_DEPTH_M: 8.0}}             # PARAM_SET, confirmed by PARAM_VALUE
       - {at_s: 40, command: {id: 400, params: [0]}, expect: ACCEPTED}
+      - {at_s: 50, gcs_heartbeat: false}   #   the ground station stops (true: resumes) its 1 Hz heartbeat
     sitl_args: ["--current", "0.2,0,0"]   # extra auv-sitl options (currents)
     judge: tools.experiments.judge_ident   # module.function(scenario, result, tlog) -> dict:
                                     #   figures merged into the result; its "ok" (and "failures") count.
@@ -101,7 +102,7 @@ _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _constr
 @dataclass
 class Action:
     at_s: float
-    kind: str                 # arm | mode | param | command
+    kind: str                 # arm | mode | param | command | gcs_heartbeat
     value: object
     expect: int | None
     line: int
@@ -296,10 +297,11 @@ def load_scenario(path) -> Scenario:
         last = 0.0
         for item in actions:
             line = getattr(item, "line", getattr(actions, "line", 0))
-            a = r.mapping(item, "an action", line, {"at_s", "arm", "mode", "param", "command", "expect"})
-            kinds = [k for k in ("arm", "mode", "param", "command") if k in a]
+            a = r.mapping(item, "an action", line, {"at_s", "arm", "mode", "param", "command", "gcs_heartbeat",
+                                                    "expect"})
+            kinds = [k for k in ("arm", "mode", "param", "command", "gcs_heartbeat") if k in a]
             if len(kinds) != 1:
-                r.fail(line, "an action needs exactly one of arm, mode, param, command")
+                r.fail(line, "an action needs exactly one of arm, mode, param, command, gcs_heartbeat")
             if "at_s" not in a:
                 r.fail(line, "an action needs at_s (simulated seconds)")
             at = float(r.number(a, "at_s", "action", minimum=0.0))
@@ -309,9 +311,9 @@ def load_scenario(path) -> Scenario:
             kind = kinds[0]
             value = a[kind]
             vline = r.line_of(a, kind)
-            if kind == "arm":
+            if kind in ("arm", "gcs_heartbeat"):
                 if not isinstance(value, bool):
-                    r.fail(vline, "arm must be true or false")
+                    r.fail(vline, f"{kind} must be true or false")
             elif kind == "mode":
                 if isinstance(value, str):
                     try:
@@ -341,7 +343,7 @@ def load_scenario(path) -> Scenario:
                 value = (cid, [float(p) for p in ps])
             expect = None
             if "expect" in a:
-                if kind == "param":
+                if kind in ("param", "gcs_heartbeat"):
                     r.fail(r.line_of(a, "expect"), "expect applies to arm, mode and command")
                 e = a["expect"]
                 if isinstance(e, str) and e.upper() in RESULTS:
