@@ -537,7 +537,7 @@ class SimServer:
             # The ice over the vehicle (0: open water), its clearance (inf in open water), the contacts so far.
             ms = self.time_us // 1000
             for name, value in ((b"SIM_ICE_DR", self.plant.env.ice_draft_m(self.x[0], self.x[1])),
-                                (b"SIM_ICE_CLR", self._ice_clearance_m()), (b"SIM_ICE_N", float(self.ice_contacts))):
+                                (b"SIM_ICE_CL", self._ice_clearance_m()), (b"SIM_ICE_N", float(self.ice_contacts))):
                 self.monitor.send(self.monitor.mav.named_value_float_encode(ms, name, value))
 
     def _heartbeat(self, now_wall: float) -> None:

@@ -2,7 +2,7 @@
 
 sitl sends, beside each HIL_STATE_QUATERNION on its monitor link, the ice over the vehicle
 (NAMED_VALUE_FLOAT ``SIM_ICE_DR``, 0 in open water), the hull top's clearance below it
-(``SIM_ICE_CLR``, inf in open water) and the contacts so far (``SIM_ICE_N``; sitl also says each
+(``SIM_ICE_CL``, inf in open water) and the contacts so far (``SIM_ICE_N``; sitl also says each
 one in a STATUSTEXT and counts them in its end-of-run figures). The judge asks: no contact; every
 truth sample shallower than ``surfaced_depth_m`` has open water over it; the vehicle ends surfaced
 in open water; it went ``transect_m`` from the start; every text of ``reports`` was said. Figures
@@ -29,14 +29,14 @@ def _at(series, t):
 
 def ice_figures(tlog: str, surfaced_depth_m: float) -> dict:
     track = truth_track(tlog)
-    named = read_named(tlog, {"SIM_ICE_DR", "SIM_ICE_CLR", "SIM_ICE_N"})
+    named = read_named(tlog, {"SIM_ICE_DR", "SIM_ICE_CL", "SIM_ICE_N"})
     if track is None or any(n not in named for n in ("SIM_ICE_DR", "SIM_ICE_N")):
         return {"why": "no ground truth (HIL_STATE_QUATERNION and SIM_ICE_*) in the log: was sitl given --ice?"}
     t, ne, depth, to_ne = track
     draft = _at(named["SIM_ICE_DR"], t)
     surfaced = depth < surfaced_depth_m
     under = surfaced & (draft > 0.0)
-    clr = named.get("SIM_ICE_CLR")
+    clr = named.get("SIM_ICE_CL")
     finite = clr.v[np.isfinite(clr.v)] if clr is not None else np.array([])
     out = {"contacts": int(named["SIM_ICE_N"].v.max()),
            "surfaced_under_ice_samples": int(under.sum()),

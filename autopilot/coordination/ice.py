@@ -54,6 +54,7 @@ PARAMS = [
     ParamDef("ICE_TP_BRG_SD", 0.5, 0.01, 30.0, "deg", "homing transponder: bearing standard deviation"),
 ]
 
+_SAID_AGAIN_M = 1.0                 # the guard says an encounter once; again after the set-point was this clear
 _MAX_TRACK_POINTS = 4000            # 20 km at 5 m; beyond, every other old point is dropped
 
 
@@ -176,8 +177,10 @@ class IceState:
         """The mode's set-points kept below the ice (module docstring), and a notice when the guard begins.
         A mode flying no depth is taken over only once the vehicle is above the floor."""
         floor = self.floor_m(nav.time_s)
-        if floor is None or (sp.depth_m if sp.depth_m is not None else nav.depth_m) >= floor:
-            self._floor_said = False
+        depth = sp.depth_m if sp.depth_m is not None else nav.depth_m
+        if floor is None or depth >= floor:
+            if floor is None or depth >= floor + _SAID_AGAIN_M:
+                self._floor_said = False          # clear of the ice: the next encounter is said again
             return sp, None
         notice = None
         if not self._floor_said:
