@@ -1,4 +1,4 @@
-"""Under the ice in the loop, shortened: the real sitl and autopilot, launched in a hole, 110 m north at 6.5 m
+"""Under the ice in the loop, shortened: the real sitl and autopilot, launched in a hole, 85 m north at 6.5 m
 under level ice with one ridge whose 8 m keel reaches below the hull's top (without the ice guard the vehicle
 hits it), then a SURFACE command under the ice (straight up would be a contact and a surfacing under the ice).
 Judged on sitl's ground truth (tools.under_ice): no contact, surfaced only in open water, and at the end;
@@ -12,7 +12,7 @@ from tools.scenario import resolve, run_scenario
 
 CANOPY = """draft_m 1.5
 hole 0 0 15
-ridge 70 -60 70 60 8 60            # flanks 30 m wide: the sonar sees the keel coming up above it
+ridge 55 -60 55 60 8 60            # flanks 30 m wide: the sonar sees the keel coming up above it
 transponder 0 0 2
 """
 
@@ -21,11 +21,11 @@ def test_under_ice_no_contact_and_surfaces_only_in_the_hole_on_truth(tmp_path):
     ice = tmp_path / "short.ice"
     ice.write_text(CANOPY)
     doc = yaml.safe_load(resolve("under-ice").read_text())
-    doc.update(duration_s=600.0, sitl_args=["--ice", str(ice)], faults=[])
+    doc.update(duration_s=620.0, sitl_args=["--ice", str(ice)], faults=[])
     doc["params"].update(DH_DEPTH_M=6.5)                   # the hull's top at 6.15 m, the keel at 8 m
     doc["actions"] = [{"at_s": 0, "arm": True}, {"at_s": 0, "mode": "ALT_HOLD"},
-                      {"at_s": 60, "param": {"DH_SPEED_M_S": 0.5}}, {"at_s": 290, "mode": "SURFACE"}]
-    doc["experiment"].update(transect_m=100.0, reports=["Under ice: SURFACE becomes ICE_RETURN", "Ice return:",
+                      {"at_s": 60, "param": {"DH_SPEED_M_S": 0.5}}, {"at_s": 240, "mode": "SURFACE"}]
+    doc["experiment"].update(transect_m=80.0, reports=["Under ice: SURFACE becomes ICE_RETURN", "Ice return:",
                                                         "m above: kept below"])
     path = tmp_path / "under-ice-short.yaml"
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
