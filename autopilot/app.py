@@ -261,7 +261,7 @@ class Autopilot:
             frame_time_s=self.inbox.time_s if self.inbox.frames else None)
         events = self.faults.update(inputs)
         decision = failsafe.decide(events, (self.faults.action_of(n) for n in self.faults.active),
-                                   self.vehicle.ice.under_ice(now_s))
+                                   self.vehicle.ice.under_ice(self.inbox.time_s))    # on the sensors' clock
         for report in decision.reports:
             self.gcs.statustext(mavlink.MAV_SEVERITY_CRITICAL if report.critical else mavlink.MAV_SEVERITY_WARNING,
                                 report.text)
