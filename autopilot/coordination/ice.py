@@ -225,10 +225,12 @@ class IceReturnMode(Mode):
         self._depth_m = max(self._depth_m, self.ice.depth_below_m(deepest) if deepest > 0 else 0.0)
         items = [MissionItem(seq=i, frame=3, command=NAV_WAYPOINT, x=lat, y=lon, z=-self._depth_m)
                  for i, (lat, lon) in enumerate(self.context.to_geo(p.north_m, p.east_m) for p in self._path)]
-        if items:
-            items[-1] = replace(items[-1], command=NAV_LOITER_UNLIM)      # the oldest point: stay there
-            self.executor.load(items)
-            self.executor.start(nav_input(nav))
+        if not items:                             # nothing flown to return along (ICE_ENABLE set since arming)
+            self._since_s = math.inf              # hold for good: never up without knowing where open water is
+            return IceNotice("Ice return: no flown track: holding")
+        items[-1] = replace(items[-1], command=NAV_LOITER_UNLIM)          # the oldest point: stay there
+        self.executor.load(items)
+        self.executor.start(nav_input(nav))
         self.phase = "return"
         return IceNotice(f"Ice return: {len(items)} track points back at {self._depth_m:.1f} m")
 
@@ -244,9 +246,11 @@ class IceReturnMode(Mode):
     def run(self, nav) -> tuple[Setpoints, list]:
         t, events = nav.time_s, []
         if self.phase == "hold":
-            if t - self._since_s < self.params["ICE_HOLD_S"]:
+            if not t - self._since_s >= self.params["ICE_HOLD_S"]:
                 return Setpoints(depth_m=self._depth_m, heading_rad=self._heading, hold_ne_m=self._at), []
             events.append(self._start_return(nav))
+            if self.phase == "hold":
+                return Setpoints(depth_m=self._depth_m, heading_rad=self._heading, hold_ne_m=self._at), events
         if self.phase == "surface" and self.ice.floor_m(t) is not None:
             self.phase = "return"                 # ice came over on the way up: on back along the track
             events.append(IceNotice("Ice return: ice above, going on back"))

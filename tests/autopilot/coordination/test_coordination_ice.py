@@ -203,3 +203,14 @@ def test_ice_return_without_open_water_on_the_track_never_surfaces():
         sp = modes.run(nav_state(north_m=n, depth_m=15.0, time_s=tt, yaw_rad=3.14))
         assert sp.depth_m is not None and sp.depth_m >= 15.0 - 1e-9
     assert modes.mode.phase == "return"
+
+
+def test_ice_return_without_a_flown_track_holds_for_good():
+    modes, ctx = _manager(ICE_HOLD_S=1.0)
+    modes.set_mode(ICE_RETURN, nav_state(north_m=50.0, depth_m=12.0, time_s=10.0), True)
+    modes.take_guidance_events()
+    sp = modes.run(nav_state(north_m=50.0, depth_m=12.0, time_s=12.0))
+    assert [e.text for e in modes.take_guidance_events()] == ["Ice return: no flown track: holding"]
+    for t in (13.0, 100.0, 1000.0):
+        sp = modes.run(nav_state(north_m=50.0, depth_m=12.0, time_s=t))
+        assert sp.hold_ne_m == (50.0, 0.0) and sp.depth_m == 12.0
