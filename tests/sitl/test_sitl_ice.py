@@ -170,3 +170,31 @@ def test_contacts_are_counted_on_truth_once_per_touch():
     finally:
         server.sim.sock.close()
         server.monitor.sock.close()
+
+
+def test_the_sim_link_carries_the_upward_range_and_the_transponder_fix():
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from sitl.dynamics import Plant
+    from sitl.server import SimServer
+    from sitl.vehicle import load_vehicle
+
+    env = Environment(ice=_canopy())
+    server = SimServer(Plant(load_vehicle("arctic", env), env), _state(200.0, depth=10.0), ("127.0.0.1", 0),
+                       settle_s=0.0, log=lambda text: None)
+    try:
+        mav = mavlink.MAVLink(None)
+        seen = {}
+        for k in range(150):                               # 3 s of frames at 50 Hz
+            server.time_us = k * 20_000
+            for m in mav.parse_buffer(server._ice_messages()) or []:
+                seen.setdefault(m.get_type(), m)
+        up, fix = seen["DISTANCE_SENSOR"], seen["LANDING_TARGET"]
+        assert up.orientation == mavlink.MAV_SENSOR_ROTATION_PITCH_90
+        assert abs(up.current_distance / 100.0 - (server.x[2] - 0.35 - 1.5)) < 0.3
+        assert fix.frame == mavlink.MAV_FRAME_LOCAL_NED and fix.time_usec == 0
+        assert abs(fix.distance - math.dist((server.x[0], server.x[1], server.x[2]), (0.0, 0.0, 2.0))) < 1.5
+        assert abs(abs(fix.angle_x) - math.pi) < 0.05                        # the hole is south of it
+    finally:
+        server.sim.sock.close()
+        server.monitor.sock.close()

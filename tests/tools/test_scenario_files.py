@@ -43,6 +43,8 @@ BAD = [
     ("duration_s: 10\nactions:\n  - {at_s: 0, arm: true, mode: 2}\n", 3, "exactly one of"),
     ("duration_s: 10\nfaults: missing.yaml\n", 2, "not found"),
     ("duration_s: 10\ninitial: {depth_m: [1\n", 3, ""),
+    ("duration_s: 10\nactions:\n  - {at_s: 0, gcs_heartbeat: 1}\n", 3, "gcs_heartbeat must be true or false"),
+    ("duration_s: 10\nactions:\n  - {at_s: 0, gcs_heartbeat: false, expect: DENIED}\n", 3, "expect applies to"),
 ]
 
 
