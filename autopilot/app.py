@@ -260,6 +260,7 @@ class Autopilot:
             roll_rad=nav.roll_rad if nav else 0.0, pitch_rad=nav.pitch_rad if nav else 0.0,
             frame_time_s=self.inbox.time_s if self.inbox.frames else None)
         events = self.faults.update(inputs)
+        self.vehicle.thrust_fault = "thruster" in self.faults.active
         decision = failsafe.decide(events, (self.faults.action_of(n) for n in self.faults.active),
                                    self.vehicle.ice.under_ice(self.inbox.time_s))    # on the sensors' clock
         for report in decision.reports:

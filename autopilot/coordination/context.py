@@ -26,6 +26,7 @@ class VehicleContext:
     sticks: Sticks = NEUTRAL                # this cycle's sticks (the coordination task sets them)
     bottom: VerticalRange = field(default_factory=VerticalRange)     # the DVL's range to the bottom
     ice: object = None                      # coordination/ice.IceState (the app sets it: it needs the params)
+    thrust_fault: bool = False              # a thruster fault is active (the coordination task sets it)
 
     def bottom_range(self) -> RangeReading | None:
         return self.bottom.reading

@@ -47,6 +47,8 @@ PARAMS = [
     ParamDef("ICE_RNG_TMO_S", 2.0, 0.2, 30.0, "s", "an upward range (or a GPS fix) older than this says nothing"),
     ParamDef("ICE_HOLD_S", 10.0, 0.0, 600.0, "s", "ICE_RETURN holds this long below the ice before the return"),
     ParamDef("ICE_TRACK_M", 5.0, 1.0, 100.0, "m", "spacing of the flown track's points kept for the return"),
+    ParamDef("ICE_SPD_FAULT", 0.25, 0.05, 3.0, "m/s",
+             "ICE_RETURN's speed while a thruster fault is active (a lost main leaves too little yaw at full speed)"),
     ParamDef("ICE_TP_N_M", 0.0, -100000.0, 100000.0, "m", "homing transponder: north of home"),
     ParamDef("ICE_TP_E_M", 0.0, -100000.0, 100000.0, "m", "homing transponder: east of home"),
     ParamDef("ICE_TP_D_M", 2.0, 0.0, 1000.0, "m", "homing transponder: its depth"),
@@ -256,6 +258,8 @@ class IceReturnMode(Mode):
             events.append(IceNotice("Ice return: ice above, going on back"))
         if self.phase == "return":
             if not (self.ice.open_above(t) and (not self._path or self._reached_open_point(nav))):
+                # slower with a thruster fault: what is left must still turn the vehicle (None: WPNAV_SPEED)
+                self.executor.set_speed(self.params["ICE_SPD_FAULT"] if self.context.thrust_fault else None)
                 sp, _ = self.executor.update(nav_input(nav))
                 return replace(from_guidance(sp), depth_m=self._depth_m), events
             self.phase, self._at, self._heading = "surface", nav.position_ned_m[:2], nav.yaw_rad
