@@ -169,6 +169,10 @@ def test_ice_return_holds_then_flies_the_track_back_below_the_deepest_keel_then_
     assert mode.phase == "return"
     assert sp.depth_m == pytest.approx(10.0 + 3.0 + 0.35)              # below the 10 m keel it passed under
     assert sp.surge_speed_m_s > 0.0 and mode.target_ne_m()[0] <= 60.0   # on its way back south
+    ctx.thrust_fault = True                                             # a thruster lost: slower, to keep yaw
+    assert modes.run(nav_state(north_m=60.0, depth_m=13.0, time_s=t + 5.6)).surge_speed_m_s == pytest.approx(0.25)
+    ctx.thrust_fault = False
+    assert modes.run(nav_state(north_m=60.0, depth_m=13.0, time_s=t + 5.7)).surge_speed_m_s == pytest.approx(0.5)
     last = mode.executor.items[-1]
     assert ctx.to_ned(last.x, last.y) == pytest.approx((0.0, 0.0), abs=1e-6)   # the track's start, in the hole
     texts = [e.text for e in modes.take_guidance_events()]
