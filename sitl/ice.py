@@ -33,6 +33,9 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+from pymavlink.dialects.v20 import common as mavlink
+
 from .files import ICE_DIR
 from .linefile import numbers, statements
 from .noise import NormalStream
@@ -230,3 +233,65 @@ class HomingTransponder:
         while self._pending and self._pending[0][0] <= t_s + 1e-9:
             out = self._pending.pop(0)[1]
         return out
+
+
+class UnderIce:
+    """sitl's under-ice instruments and truth for one canopy: the sonar and the transponder on the sim link,
+    the contacts and the ice over the vehicle on the monitor (sitl/server.py calls it once a frame)."""
+
+    def __init__(self, canopy: IceCanopy, top_m: float, seed: int):
+        self.canopy, self.top_m = canopy, float(top_m)
+        # Their own noise streams, apart from the sensor suite's (sitl/noise.py)
+        sonar_seed, tp_seed = np.random.SeedSequence([int(seed), 0x1CE]).spawn(2)
+        self.sonar = UpwardSonar(sonar_seed, self.top_m)
+        self.transponder = HomingTransponder(tp_seed) if canopy.transponder is not None else None
+        self.contacts, self._in_contact = 0, False
+        self.min_clearance_m = math.inf
+
+    def clearance_m(self, x) -> float:
+        """The true gap from the hull's top to the ice over it (inf in open water)."""
+        draft = self.canopy.draft_m(x[0], x[1])
+        return math.inf if draft <= 0.0 else (x[2] - self.top_m) - draft
+
+    def check(self, t_s: float, x) -> str | None:
+        """Count each touch of the ice on truth (the top above the draft); the text to say at its onset."""
+        clearance = self.clearance_m(x)
+        self.min_clearance_m = min(self.min_clearance_m, clearance)
+        touching, was = clearance < 0.0, self._in_contact
+        self._in_contact = touching
+        if touching and not was:
+            self.contacts += 1
+            return f"Ice contact {self.contacts} at {t_s:.1f} s n {x[0]:.0f} e {x[1]:.0f}"
+        return None
+
+    def messages(self, time_us: int, x, encode) -> bytes:
+        """This frame's upward range (DISTANCE_SENSOR, orientation up) and transponder fix (LANDING_TARGET),
+        encoded by ``encode(name, *fields)`` (the sim link's codec)."""
+        t = time_us / 1e6
+        parts = []
+        s = self.sonar
+        r = s.sample(t, x, self.canopy)
+        if r is not None:
+            cm = 65535 if not math.isfinite(r) else int(min(r * 100, 65534))     # UINT16_MAX: no return
+            parts.append(encode("DISTANCE_SENSOR", time_us // 1000, int(s.min_range_m * 100),
+                                int(s.max_range_m * 100), cm, mavlink.MAV_DISTANCE_SENSOR_ULTRASOUND, 1,
+                                mavlink.MAV_SENSOR_ROTATION_PITCH_90, 255))
+        fix = self.transponder.step(t, x, self.canopy.transponder) if self.transponder is not None else None
+        if fix is not None:
+            # LANDING_TARGET: the target the vehicle homes on, as angles and a distance; frame LOCAL_NED says the
+            # angles are in earth axes (angle_x the true bearing to it, angle_y its elevation), the stamp is when
+            # the fix was taken; the sizes carry no figure (nan).
+            nan = float("nan")
+            parts.append(encode("LANDING_TARGET", int(round(fix.time_s * 1e6)), 0, mavlink.MAV_FRAME_LOCAL_NED,
+                                fix.bearing_rad, fix.elevation_rad, fix.range_m, nan, nan, 0.0, 0.0, 0.0,
+                                [1.0, 0.0, 0.0, 0.0], mavlink.LANDING_TARGET_TYPE_RADIO_BEACON, 0))
+        return b"".join(parts)
+
+    def truth(self, x) -> tuple:
+        """(name, value) for the monitor: the ice over the vehicle (0: open water), its top's clearance
+        (inf in open water), the contacts so far."""
+        return ((b"SIM_ICE_DR", self.canopy.draft_m(x[0], x[1])), (b"SIM_ICE_CL", self.clearance_m(x)),
+                (b"SIM_ICE_N", float(self.contacts)))
+
+    def figures(self) -> dict:
+        return {"ice_contacts": self.contacts, "ice_min_clearance_m": min(self.min_clearance_m, 1e9)}

@@ -19,10 +19,12 @@ answered with the unchanged value and a STATUSTEXT. Every change, whether
 set over MAVLink or by the fault schedule, is logged to stderr and sent as
 a STATUSTEXT on the monitor link.
 
-Per frame the sim link carries one datagram: [ODOMETRY + DISTANCE_SENSOR
-when a DVL sample is delivered][HIL_GPS when a GPS sample is delivered]
-HIL_SENSOR (always, last: it closes the frame), whose fields_updated has
-the bits of the sensors with a new sample this frame only.
+Per frame the sim link carries one datagram: [under an ice canopy, the
+upward sonar's DISTANCE_SENSOR and the transponder's LANDING_TARGET when
+delivered (sitl/ice.py)][ODOMETRY + DISTANCE_SENSOR when a DVL sample is
+delivered][HIL_GPS when a GPS sample is delivered] HIL_SENSOR (always, last:
+it closes the frame), whose fields_updated has the bits of the sensors with a
+new sample this frame only.
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ import simwire
 from .bathymetry import GridBottom, SlopedBottom
 from .dynamics import Plant, quat_to_euler, settle
 from .geodesy import Geodesy
-from .ice import HomingTransponder, UpwardSonar
+from .ice import UnderIce
 from .params import AXES, SENSOR_PREFIX, FaultEvent, SimParamError, SimParams, param_defs
 from .sea import CurrentSettings, Sea
 from .sensors import SensorSuite
@@ -217,64 +219,8 @@ class SimServer:
         self._held = False
         self.plant_draw = None              # sitl.perturb.Draw of a --perturb plant, announced on the monitor
         self._sim_socks, self._both_socks = [self.sim.sock], [self.sim.sock, self.monitor.sock]
-        self._init_ice(seed)
-
-    # -- under the ice (sitl/ice.py) ---------------------------------------
-    def _init_ice(self, seed: int) -> None:
-        """The upward sonar and the homing transponder when there is a canopy; the contact count on truth."""
-        ice = self.plant.env.ice
-        self.ice_top_m = 0.5 * self.plant.vehicle.height_m       # the hull's top above the CG
-        self.ice_sonar = self.transponder = None
-        self.ice_contacts, self._in_contact = 0, False
-        self.ice_min_clearance_m = math.inf
-        if ice is None:
-            return
-        # Their own noise streams, apart from the sensor suite's (sitl/noise.py)
-        sonar_seed, tp_seed = np.random.SeedSequence([int(seed), 0x1CE]).spawn(2)
-        self.ice_sonar = UpwardSonar(sonar_seed, self.ice_top_m)
-        if ice.transponder is not None:
-            self.transponder = HomingTransponder(tp_seed)
-
-    def _ice_clearance_m(self) -> float:
-        """The true gap from the hull's top to the ice over it (inf in open water)."""
-        x = self.x
-        draft = self.plant.env.ice_draft_m(x[0], x[1])
-        return math.inf if draft <= 0.0 else (x[2] - self.ice_top_m) - draft
-
-    def _check_ice(self) -> None:
-        """Count each touch of the ice on truth (the top above the draft), and say it on the monitor."""
-        clearance = self._ice_clearance_m()
-        self.ice_min_clearance_m = min(self.ice_min_clearance_m, clearance)
-        touching = clearance < 0.0
-        if touching and not self._in_contact:
-            self.ice_contacts += 1
-            self._statustext(f"Ice contact {self.ice_contacts} at {self.time_us / 1e6:.1f} s "
-                             f"n {self.x[0]:.0f} e {self.x[1]:.0f}", mavlink.MAV_SEVERITY_CRITICAL)
-        self._in_contact = touching
-
-    def _ice_messages(self) -> bytes:
-        """This frame's upward range (DISTANCE_SENSOR, orientation up) and transponder fix (LANDING_TARGET)."""
-        env, t = self.plant.env, self.time_us / 1e6
-        parts = []
-        s = self.ice_sonar
-        r = s.sample(t, self.x, env.ice)
-        if r is not None:
-            cm = 65535 if not math.isfinite(r) else int(min(r * 100, 65534))     # UINT16_MAX: no return
-            parts.append(self.sim.wire.encode(
-                "DISTANCE_SENSOR", self.time_us // 1000, int(s.min_range_m * 100), int(s.max_range_m * 100), cm,
-                mavlink.MAV_DISTANCE_SENSOR_ULTRASOUND, 1, mavlink.MAV_SENSOR_ROTATION_PITCH_90, 255))
-        if self.transponder is not None:
-            fix = self.transponder.step(t, self.x, env.ice.transponder)
-            if fix is not None:
-                # LANDING_TARGET: the target the vehicle homes on, as angles and a distance; frame LOCAL_NED says
-                # the angles are in earth axes (angle_x the true bearing to it, angle_y its elevation), the
-                # stamp is when the fix was taken; the sizes carry no figure (nan).
-                nan = float("nan")
-                parts.append(self.sim.wire.encode(
-                    "LANDING_TARGET", int(round(fix.time_s * 1e6)), 0, mavlink.MAV_FRAME_LOCAL_NED,
-                    fix.bearing_rad, fix.elevation_rad, fix.range_m, nan, nan, 0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0],
-                    mavlink.LANDING_TARGET_TYPE_RADIO_BEACON, 0))
-        return b"".join(parts)
+        ice = plant.env.ice                 # under the ice (sitl/ice.py): the sonar, the transponder, contacts
+        self.under_ice = None if ice is None else UnderIce(ice, 0.5 * plant.vehicle.height_m, seed)
 
     # -- parameters and faults -------------------------------------------
     def _init_params(self, c: CurrentSettings) -> None:
@@ -438,8 +384,8 @@ class SimServer:
         closes the frame for the autopilot); return it so a timeout can resend it."""
         f = self.sensors.sample(self.time_us / 1e6, self.x, self._nu_dot)
         datagram = self._encode_frame(f)
-        if self.ice_sonar is not None:
-            datagram = self._ice_messages() + datagram            # HIL_SENSOR stays last
+        if self.under_ice is not None:                            # HIL_SENSOR stays last
+            datagram = self.under_ice.messages(self.time_us, self.x, self.sim.wire.encode) + datagram
         self.sim.send_bytes(datagram)
         return datagram
 
@@ -533,12 +479,8 @@ class SimServer:
             i16(v_ned[0] * 100), i16(v_ned[1] * 100), i16(v_ned[2] * 100), 0, 0, 0, 0, 0))
         height_m = self.plant.env.bottom_depth_m(self.x[0], self.x[1]) - self.x[2]
         self.monitor.send(self.monitor.mav.named_value_float_encode(self.time_us // 1000, b"SIM_HGT_M", height_m))
-        if self.ice_sonar is not None:
-            # The ice over the vehicle (0: open water), its clearance (inf in open water), the contacts so far.
-            ms = self.time_us // 1000
-            for name, value in ((b"SIM_ICE_DR", self.plant.env.ice_draft_m(self.x[0], self.x[1])),
-                                (b"SIM_ICE_CL", self._ice_clearance_m()), (b"SIM_ICE_N", float(self.ice_contacts))):
-                self.monitor.send(self.monitor.mav.named_value_float_encode(ms, name, value))
+        for name, value in self.under_ice.truth(self.x) if self.under_ice is not None else ():
+            self.monitor.send(self.monitor.mav.named_value_float_encode(self.time_us // 1000, name, value))
 
     def _heartbeat(self, now_wall: float) -> None:
         if now_wall - self._last_heartbeat_wall >= 1.0:
@@ -683,8 +625,8 @@ class SimServer:
                         break
                     self._wait(remaining)
             self.advance()
-            if self.ice_sonar is not None:
-                self._check_ice()
+            if self.under_ice is not None and (text := self.under_ice.check(self.time_us / 1e6, self.x)):
+                self._statustext(text, mavlink.MAV_SEVERITY_CRITICAL)
             frame += 1
             self.stats.frames = frame
             if self.lockstep and self.speed != math.inf:
@@ -699,9 +641,8 @@ class SimServer:
         roll, pitch, yaw = quat_to_euler(np.asarray(self.x[3:7]))
         self.stats.extra.update({"final_depth_m": float(self.x[2]), "final_yaw_deg": math.degrees(yaw),
                                  "param_changes": self.param_changes})
-        if self.ice_sonar is not None:
-            self.stats.extra.update({"ice_contacts": self.ice_contacts,
-                                     "ice_min_clearance_m": min(self.ice_min_clearance_m, 1e9)})
+        if self.under_ice is not None:
+            self.stats.extra.update(self.under_ice.figures())
         return self.stats
 
 

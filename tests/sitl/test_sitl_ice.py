@@ -19,6 +19,7 @@ from sitl.ice import (
     Opening,
     Ridge,
     Transponder,
+    UnderIce,
     UpwardSonar,
     load_ice,
 )
@@ -148,53 +149,38 @@ def test_gps_fixes_only_in_open_water():
 
 
 def test_contacts_are_counted_on_truth_once_per_touch():
-    from sitl.dynamics import Plant
-    from sitl.server import SimServer
-    from sitl.vehicle import load_vehicle
-
-    env = Environment(ice=_canopy())
-    server = SimServer(Plant(load_vehicle("arctic", env), env), _state(100.0, depth=10.0), ("127.0.0.1", 0),
-                       settle_s=0.0, log=lambda text: None)
-    try:
-        top = server.ice_top_m
-        assert top == pytest.approx(0.35)
-        for depth, contacts in ((10.0, 0), (1.6, 1), (1.5, 1), (5.0, 1), (1.7, 2)):
-            server.x[2] = depth
-            server._check_ice()
-            assert server.ice_contacts == contacts
-        assert server.ice_min_clearance_m == pytest.approx(1.5 - top - 1.5)
-        server.x[0] = 0.0                                                  # in the hole: no ice, no contact
-        server.x[2] = 0.3
-        server._check_ice()
-        assert server.ice_contacts == 2
-    finally:
-        server.sim.sock.close()
-        server.monitor.sock.close()
+    under = UnderIce(_canopy(), top_m=0.35, seed=0)
+    texts = []
+    for depth, contacts in ((10.0, 0), (1.6, 1), (1.5, 1), (5.0, 1), (1.7, 2)):
+        texts.append(under.check(10.0, _state(100.0, depth=depth)))
+        assert under.contacts == contacts
+    assert texts[1].startswith("Ice contact 1 at 10.0 s") and texts[2] is None and texts[4].startswith("Ice contact 2")
+    assert under.min_clearance_m == pytest.approx(1.5 - 0.35 - 1.5)
+    assert under.check(11.0, _state(0.0, depth=0.3)) is None and under.contacts == 2     # the hole: no ice
+    assert dict(under.truth(_state(100.0, depth=5.0))) == {b"SIM_ICE_DR": 1.5, b"SIM_ICE_CL": pytest.approx(3.15),
+                                                             b"SIM_ICE_N": 2.0}
+    assert under.truth(_state(0.0))[1][1] == math.inf and under.figures()["ice_contacts"] == 2
 
 
 def test_the_sim_link_carries_the_upward_range_and_the_transponder_fix():
     from pymavlink.dialects.v20 import common as mavlink
 
-    from sitl.dynamics import Plant
-    from sitl.server import SimServer
-    from sitl.vehicle import load_vehicle
+    from sitl.server import UdpPeerSocket
 
-    env = Environment(ice=_canopy())
-    server = SimServer(Plant(load_vehicle("arctic", env), env), _state(200.0, depth=10.0), ("127.0.0.1", 0),
-                       settle_s=0.0, log=lambda text: None)
+    sock = UdpPeerSocket(("127.0.0.1", 0))             # the sim link's codec: the bytes on the wire
+    under = UnderIce(_canopy(), top_m=0.35, seed=0)
+    x = _state(200.0, depth=10.0)
     try:
         mav = mavlink.MAVLink(None)
         seen = {}
         for k in range(150):                               # 3 s of frames at 50 Hz
-            server.time_us = k * 20_000
-            for m in mav.parse_buffer(server._ice_messages()) or []:
+            for m in mav.parse_buffer(under.messages(k * 20_000, x, sock.wire.encode)) or []:
                 seen.setdefault(m.get_type(), m)
         up, fix = seen["DISTANCE_SENSOR"], seen["LANDING_TARGET"]
         assert up.orientation == mavlink.MAV_SENSOR_ROTATION_PITCH_90
-        assert abs(up.current_distance / 100.0 - (server.x[2] - 0.35 - 1.5)) < 0.3
+        assert abs(up.current_distance / 100.0 - (10.0 - 0.35 - 1.5)) < 0.3
         assert fix.frame == mavlink.MAV_FRAME_LOCAL_NED and fix.time_usec == 0
-        assert abs(fix.distance - math.dist((server.x[0], server.x[1], server.x[2]), (0.0, 0.0, 2.0))) < 1.5
+        assert abs(fix.distance - math.dist((200.0, 0.0, 10.0), (0.0, 0.0, 2.0))) < 1.5
         assert abs(abs(fix.angle_x) - math.pi) < 0.05                        # the hole is south of it
     finally:
-        server.sim.sock.close()
-        server.monitor.sock.close()
+        sock.sock.close()
