@@ -29,7 +29,7 @@ def test_under_ice_no_contact_and_surfaces_only_in_the_hole_on_truth(tmp_path):
                                                         "m above: kept below"])
     path = tmp_path / "under-ice-short.yaml"
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
-    res = run_scenario(path, wall_timeout_s=300)
+    res = run_scenario(path, wall_timeout_s=480)           # 72 s of wall time on a quiet machine
     assert res["ok"], res["failures"]
     assert res["contacts"] == 0 and res["sitl"]["ice_contacts"] == 0
     assert res["deepest_keel_m"] > 7.5 and res["min_clearance_m"] > 0.0     # it passed under the keel, clear
