@@ -437,5 +437,6 @@ class Autopilot:
             "armed": self.modes.armed,
             "mode": self.modes.mode.number,
             "faults": self.faults.report(),
+            "transponder": self.nav.transponder_counts,
         })
         return rep

@@ -355,17 +355,12 @@ class Navigator:
         if not (self.initialised and all(map(math.isfinite, (range_m, bearing_rad, age_s)))
                 and range_m > 0.0 and 0.0 <= age_s <= 10.0):
             return False
-        ekf = self.ekf
-        p, v = ekf.p, ekf.v
-        d = [transponder_ned_m[i] - (p[i] - v[i] * age_s) for i in range(3)]
-        h2 = d[0] * d[0] + d[1] * d[1]
-        r = math.sqrt(h2 + d[2] * d[2])
-        if h2 < 9.0:
+        p, v = self.ekf.p, self.ekf.v
+        then = [p[i] - v[i] * age_s for i in range(3)]
+        if (then[0] - transponder_ned_m[0]) ** 2 + (then[1] - transponder_ned_m[1]) ** 2 < 9.0:
             return False
-        Ht = np.zeros((N_STATES, 2))
-        Ht[0:3, 0] = [-d[0] / r, -d[1] / r, -d[2] / r]            # d range / d p
-        Ht[0, 1], Ht[1, 1] = d[1] / h2, -d[0] / h2                 # d bearing / d p
-        y = (range_m - r, wrap_pi(bearing_rad - math.atan2(d[1], d[0])))
+        (r, b), Ht = transponder_model(then, transponder_ned_m)
+        y = (range_m - r, wrap_pi(bearing_rad - b))
         R = np.diag((range_sd_m * range_sd_m, bearing_sd_rad * bearing_sd_rad))
         return self._gate("transponder", y, Ht, R)
 
@@ -520,6 +515,18 @@ class Navigator:
             gps_realigns=self.gps_realigns, dvl_realigns=self.dvl_realigns,
             preprocess=self.pre.report(),
         )
+
+
+def transponder_model(p, transponder_ned_m) -> tuple[tuple[float, float], np.ndarray]:
+    """The transponder's (slant range, true bearing from the vehicle to it) seen from position ``p``, and
+    its transposed Jacobian (15, 2) on the error state (position only)."""
+    d = [transponder_ned_m[i] - p[i] for i in range(3)]
+    h2 = d[0] * d[0] + d[1] * d[1]
+    r = math.sqrt(h2 + d[2] * d[2])
+    Ht = np.zeros((N_STATES, 2))
+    Ht[0:3, 0] = [-d[0] / r, -d[1] / r, -d[2] / r]            # d range / d p
+    Ht[0, 1], Ht[1, 1] = d[1] / h2, -d[0] / h2                 # d bearing / d p
+    return (r, math.atan2(d[1], d[0])), Ht
 
 
 def _level_field(roll: float, pitch: float, m) -> tuple:

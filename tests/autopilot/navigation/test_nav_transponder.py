@@ -10,7 +10,9 @@ import math
 import numpy as np
 import pytest
 
+from autopilot.mathutil import wrap_pi
 from autopilot.navigation import Navigator
+from autopilot.navigation.navigator import transponder_model
 from tools.bench import nav as B
 
 TRANSPONDER = (0.0, 0.0, 2.0)
@@ -101,3 +103,18 @@ def test_bad_fixes_are_refused_and_close_to_the_transponder_the_fix_is_not_used(
     d = math.hypot(p[0], p[1])
     assert not nav.update_transponder(d + 100.0, math.atan2(-p[1], -p[0]), 0.0, TRANSPONDER, RANGE_SD, BEARING_SD)
     assert nav.ekf.p[0] == pytest.approx(p[0]) and nav.transponder_counts["rejected"] >= 1
+
+
+def test_the_measurement_jacobian_matches_finite_differences():
+    p = np.array([180.0, -75.0, 14.0])
+    (r, b), Ht = transponder_model(p, TRANSPONDER)
+    assert r == pytest.approx(math.dist(p, TRANSPONDER)) and b == pytest.approx(math.atan2(75.0, -180.0))
+    eps = 1e-4
+    for i in range(3):
+        dp = np.zeros(3)
+        dp[i] = eps
+        (r1, b1), _ = transponder_model(p + dp, TRANSPONDER)
+        (r0, b0), _ = transponder_model(p - dp, TRANSPONDER)
+        assert Ht[i, 0] == pytest.approx((r1 - r0) / (2 * eps), abs=1e-7)
+        assert Ht[i, 1] == pytest.approx(wrap_pi(b1 - b0) / (2 * eps), abs=1e-7)
+    assert not Ht[3:].any()                                         # position only
