@@ -2,7 +2,7 @@
 
     auv mission upload FILE | download FILE | clear
     auv param list [PATTERN] | get NAME | set NAME VALUE | save FILE | load FILE
-    auv mode NAME            (MANUAL STABILIZE ALT_HOLD AUTO GUIDED SURFACE POSHOLD SURFTRAK)
+    auv mode NAME            (MANUAL STABILIZE ALT_HOLD AUTO GUIDED SURFACE POSHOLD SURFTRAK ICE_RETURN)
     auv arm | auv disarm
     auv watch [--count N | --seconds S] [--json]
 
