@@ -15,7 +15,7 @@
 name: under-ice
 description: 400 m under ice with ridges from a launch hole, GCS lost, DVL dropout, thruster lost, SURFACE; Arctic AUV
 vehicle: arctic
-duration_s: 2500
+duration_s: 2700
 seed: 0
 initial: {depth_m: 0.0, heading_deg: 0.0}
 sitl_args: ["--ice", "transect"]
