@@ -50,7 +50,7 @@ def ice_figures(tlog: str, surfaced_depth_m: float) -> dict:
         out["first_surfaced_under_ice_s"] = float(t[under][0])
     # What navigation believed, against truth (a figure only): the autopilot's GLOBAL_POSITION_INT.
     est = [(m.time_boot_ms * 1e-3, m.lat * 1e-7, m.lon * 1e-7) for m in tlog_messages(tlog, "GLOBAL_POSITION_INT")
-           if m.lat or m.lon]
+           if (m.lat or m.lon) and t[0] <= m.time_boot_ms * 1e-3 <= t[-1]]        # only where truth is known
     if est:
         e = np.array(est)
         e_ne = to_ne(e[:, 1], e[:, 2])
