@@ -11,7 +11,7 @@ from autopilot_stubs import nav_state, registry, vehicle
 
 from autopilot.coordination.modes import SURFTRAK, ModeManager
 from autopilot.guidance.terrain import HeightHold, RangeLost, RangeRestored
-from autopilot.navigation.rangefinder import VerticalRange, RangeReading
+from autopilot.navigation.rangefinder import RangeReading, VerticalRange
 
 
 def _manager(**params):
