@@ -5,6 +5,8 @@ was taken at gives the bottom's depth under the vehicle. An alpha-beta tracker o
 (a constant-rate bottom between pings, as the vehicle moves over a slope) gives the bottom and
 its rate now; the depth set-point is bottom - height, moving at the bottom's rate (the depth
 loop's damping reference, so a sloping bottom is followed without lag from the damping).
+The tracker (``BoundaryTracker``) and the staleness rule (``range_valid``) are the ones the ice
+above uses too (coordination/ice.py, the upward sonar's range to the ice's underside).
 
 Safety, in this order:
 - the height asked for is never below SURFTRAK_MIN_M, and the set-point is never deeper than
