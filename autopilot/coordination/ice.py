@@ -236,14 +236,12 @@ class IceReturnMode(Mode):
         self.phase = "return"
         return IceNotice(f"Ice return: {len(items)} track points back at {self._depth_m:.1f} m")
 
-    def _reached_open_point(self, nav) -> bool:
-        """At (or past) a point of the track that had open water above."""
+    def _at_open_water_point(self) -> bool:
+        """Flying to (or past) the last open-water point of the track: the way back has left the ice
+        behind it (where the vehicle surfaces is then up to the sonar, which must see open water)."""
         seq = self.executor.current_seq
-        if seq is None:
-            return bool(self._path) and self._path[-1].open_water
-        n, e, _ = nav.position_ned_m
-        done = [p for p in self._path[:seq + 1] if p.open_water]
-        return any(math.hypot(p.north_m - n, p.east_m - e) <= self.params["WPNAV_RADIUS"] for p in done)
+        first_open = next((i for i, p in enumerate(self._path) if p.open_water), None)
+        return first_open is not None and (seq is None or seq >= first_open)
 
     def run(self, nav) -> tuple[Setpoints, list]:
         t, events = nav.time_s, []
@@ -257,7 +255,7 @@ class IceReturnMode(Mode):
             self.phase = "return"                 # ice came over on the way up: on back along the track
             events.append(IceNotice("Ice return: ice above, going on back"))
         if self.phase == "return":
-            if not (self.ice.open_above(t) and (not self._path or self._reached_open_point(nav))):
+            if not (self.ice.open_above(t) and self._at_open_water_point()):
                 # slower with a thruster fault: what is left must still turn the vehicle (None: WPNAV_SPEED)
                 self.executor.set_speed(self.params["ICE_SPD_FAULT"] if self.context.thrust_fault else None)
                 sp, _ = self.executor.update(nav_input(nav))
