@@ -22,7 +22,8 @@ The policy (coordination/failsafe.py, ``under_ice_response``): under the ice, SU
 fault, or commanded) and the lost ground station, EKF and thruster failsafes (hold, surface or
 cut thrust) become ICE_RETURN: hold at the standoff below the ice (never higher than now) for
 ICE_HOLD_S, return along the flown track to the last open-water point, and surface there once the
-sonar sees open water above (if it does not, go on back along the track, the way the vehicle came, until it does).
+sonar sees open water above, holding the middle of the track's run through that open water (if
+the sonar does not see it, go on back along the track, the way the vehicle came, until it does).
 """
 
 from __future__ import annotations
@@ -236,12 +237,18 @@ class IceReturnMode(Mode):
         self.phase = "return"
         return IceNotice(f"Ice return: {len(items)} track points back at {self._depth_m:.1f} m")
 
-    def _at_open_water_point(self) -> bool:
-        """Flying to (or past) the last open-water point of the track: the way back has left the ice
-        behind it (where the vehicle surfaces is then up to the sonar, which must see open water)."""
+    def _open_water_ahead(self) -> tuple[float, float] | None:
+        """Flying to (or past) the last open-water point of the track: the middle of the track's run
+        through that open water (for a hole, between its edge and the launch point), None before."""
+        first = next((i for i, p in enumerate(self._path) if p.open_water), None)
         seq = self.executor.current_seq
-        first_open = next((i for i, p in enumerate(self._path) if p.open_water), None)
-        return first_open is not None and (seq is None or seq >= first_open)
+        if first is None or (seq is not None and seq < first):
+            return None
+        last = first
+        while last + 1 < len(self._path) and self._path[last + 1].open_water:
+            last += 1
+        p = self._path[(first + last) // 2]
+        return p.north_m, p.east_m
 
     def run(self, nav) -> tuple[Setpoints, list]:
         t, events = nav.time_s, []
@@ -255,14 +262,15 @@ class IceReturnMode(Mode):
             self.phase = "return"                 # ice came over on the way up: on back along the track
             events.append(IceNotice("Ice return: ice above, going on back"))
         if self.phase == "return":
-            if not (self.ice.open_above(t) and self._at_open_water_point()):
+            open_point = self._open_water_ahead()
+            if not (self.ice.open_above(t) and open_point is not None):
                 # slower with a thruster fault: what is left must still turn the vehicle (None: WPNAV_SPEED)
                 self.executor.set_speed(self.params["ICE_SPD_FAULT"] if self.context.thrust_fault else None)
                 sp, _ = self.executor.update(nav_input(nav))
                 return replace(from_guidance(sp), depth_m=self._depth_m), events
-            self.phase, self._at, self._heading = "surface", nav.position_ned_m[:2], nav.yaw_rad
+            self.phase, self._at, self._heading = "surface", open_point, nav.yaw_rad
             events.append(IceNotice("Ice return: open water above, surfacing"))
-        # surface: hold the point and rise (the guard stops the rise if ice comes over)
+        # surface: hold the middle of the open water and rise (the guard stops the rise if ice comes over)
         if nav.depth_m <= self.params["SURF_DEPTH_M"]:
             return Setpoints(heading_rad=self._heading), events
         return Setpoints(depth_m=0.0, heading_rad=self._heading, hold_ne_m=self._at), events
