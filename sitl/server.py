@@ -19,10 +19,12 @@ answered with the unchanged value and a STATUSTEXT. Every change, whether
 set over MAVLink or by the fault schedule, is logged to stderr and sent as
 a STATUSTEXT on the monitor link.
 
-Per frame the sim link carries one datagram: [ODOMETRY + DISTANCE_SENSOR
-when a DVL sample is delivered][HIL_GPS when a GPS sample is delivered]
-HIL_SENSOR (always, last: it closes the frame), whose fields_updated has
-the bits of the sensors with a new sample this frame only.
+Per frame the sim link carries one datagram: [under an ice canopy, the
+upward sonar's DISTANCE_SENSOR and the transponder's LANDING_TARGET when
+delivered (sitl/ice.py)][ODOMETRY + DISTANCE_SENSOR when a DVL sample is
+delivered][HIL_GPS when a GPS sample is delivered] HIL_SENSOR (always, last:
+it closes the frame), whose fields_updated has the bits of the sensors with a
+new sample this frame only.
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ import simwire
 from .bathymetry import GridBottom, SlopedBottom
 from .dynamics import Plant, quat_to_euler, settle
 from .geodesy import Geodesy
+from .ice import UnderIce
 from .params import AXES, SENSOR_PREFIX, FaultEvent, SimParamError, SimParams, param_defs
 from .sea import CurrentSettings, Sea
 from .sensors import SensorSuite
@@ -216,6 +219,8 @@ class SimServer:
         self._held = False
         self.plant_draw = None              # sitl.perturb.Draw of a --perturb plant, announced on the monitor
         self._sim_socks, self._both_socks = [self.sim.sock], [self.sim.sock, self.monitor.sock]
+        ice = plant.env.ice                 # under the ice (sitl/ice.py): the sonar, the transponder, contacts
+        self.under_ice = None if ice is None else UnderIce(ice, 0.5 * plant.vehicle.height_m, seed)
 
     # -- parameters and faults -------------------------------------------
     def _init_params(self, c: CurrentSettings) -> None:
@@ -379,6 +384,8 @@ class SimServer:
         closes the frame for the autopilot); return it so a timeout can resend it."""
         f = self.sensors.sample(self.time_us / 1e6, self.x, self._nu_dot)
         datagram = self._encode_frame(f)
+        if self.under_ice is not None:                            # HIL_SENSOR stays last
+            datagram = self.under_ice.messages(self.time_us, self.x, self.sim.wire.encode) + datagram
         self.sim.send_bytes(datagram)
         return datagram
 
@@ -477,6 +484,8 @@ class SimServer:
             for name, k in (("SIM_DST_X", 0), ("SIM_DST_M", 4), ("SIM_DST_N", 5)):
                 self.monitor.send(self.monitor.mav.named_value_float_encode(
                     self.time_us // 1000, name.encode(), float(wrench[k])))
+        for name, value in self.under_ice.truth(self.x) if self.under_ice is not None else ():
+            self.monitor.send(self.monitor.mav.named_value_float_encode(self.time_us // 1000, name, value))
 
     def _heartbeat(self, now_wall: float) -> None:
         if now_wall - self._last_heartbeat_wall >= 1.0:
@@ -624,6 +633,8 @@ class SimServer:
                         break
                     self._wait(remaining)
             self.advance()
+            if self.under_ice is not None and (text := self.under_ice.check(self.time_us / 1e6, self.x)):
+                self._statustext(text, mavlink.MAV_SEVERITY_CRITICAL)
             frame += 1
             self.stats.frames = frame
             if self.lockstep and self.speed != math.inf:
@@ -638,6 +649,8 @@ class SimServer:
         roll, pitch, yaw = quat_to_euler(np.asarray(self.x[3:7]))
         self.stats.extra.update({"final_depth_m": float(self.x[2]), "final_yaw_deg": math.degrees(yaw),
                                  "param_changes": self.param_changes})
+        if self.under_ice is not None:
+            self.stats.extra.update(self.under_ice.figures())
         return self.stats
 
 
