@@ -194,7 +194,10 @@ def test_mavproxys_rc_command_flies_alt_hold(session):
     mp.send("rc all 0")
     session["client"].param_set("PILOT_SPEED_Z", 0.5)
     mp.send("disarm")
-    mp.expect(r"COMPONENT_ARM_DISARM: ACCEPTED", 20)
+    # Judged on the vehicle's heartbeat: in one loaded CI run MAVProxy showed DISARMED but never printed
+    # the COMMAND_ACK line within 20 s.
+    rig.gcs.wait(lambda: not rig.gcs.get("HEARTBEAT").base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED, 20,
+                 "disarmed by MAVProxy")
 
 
 def test_surftrak_by_number_and_by_name_where_pymavlink_knows_it(session):
