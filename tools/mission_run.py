@@ -16,6 +16,7 @@ scenarios (tools/scenarios_lawnmower.py) call.
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 import sys
@@ -138,8 +139,12 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
     reached: list[tuple[float, int]] = []
     texts: list[str] = []
     finished = []
-    nav: list[tuple] = []             # (t_s, nav lat, nav lon, truth lat, truth lon): the estimate's own error
-    reached_truth: list[tuple] = []   # (seq, true lat, true lon) at each MISSION_ITEM_REACHED
+    nav: list[tuple] = []             # (t_s, nav lat, nav lon): the estimate, against truth afterwards
+
+    # The autopilot's messages are timed by its own clock (time_boot_ms: simulated time in lockstep),
+    # never by the last truth sample heard: sitl's truth and the autopilot's telemetry for one frame
+    # race on the way to the ground station, and pairing by arrival made repeated runs differ.
+    ap_time_s = [0.0]
 
     def record(msg):
         t = msg.get_type()
@@ -149,17 +154,19 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
             if o.keep_series:
                 _, pitch, yaw = quat_to_euler(msg.attitude_quaternion)
                 attitude.append((msg.time_usec * 1e-6, float(pitch), float(yaw)))
-        elif comp != AUTOPILOT_COMPONENT:
             return
-        elif t == "GLOBAL_POSITION_INT" and truth:
-            nav.append((truth[-1][0], msg.lat * 1e-7, msg.lon * 1e-7, truth[-1][1], truth[-1][2]))
+        if comp != AUTOPILOT_COMPONENT:
+            return
+        if hasattr(msg, "time_boot_ms"):
+            ap_time_s[0] = msg.time_boot_ms * 1e-3
+        if t == "GLOBAL_POSITION_INT":
+            nav.append((ap_time_s[0], msg.lat * 1e-7, msg.lon * 1e-7))
         elif t == "MISSION_ITEM_REACHED":
-            reached.append((truth[-1][0] if truth else 0.0, msg.seq))
-            reached_truth.append((msg.seq, *(truth[-1][1:3] if truth else (math.nan, math.nan))))
+            reached.append((ap_time_s[0], msg.seq))
         elif t == "STATUSTEXT":
             texts.append(msg.text)
             if msg.text.startswith("Mission complete"):
-                finished.append(truth[-1][0] if truth else 0.0)
+                finished.append(ap_time_s[0])
 
     rig = Rig(RigOptions(vehicle=o.vehicle, frame=o.frame, seed=o.seed, params=dict(o.params),
                          sitl_args=sitl_args + START_HELD,
@@ -235,8 +242,18 @@ def run_mission(items, options: MissionRunOptions | None = None, progress=None) 
     # part of the cross-track error that no guidance law can remove.
     t_first = reached[o.survey_from][0] if len(reached) > o.survey_from else math.inf
     t_last = reached[-1][0] if reached else -math.inf
-    nav_err = [math.dist(frame.to_ned(a, b), frame.to_ned(c, d)) for t, a, b, c, d in nav if t_first <= t <= t_last]
-    at_auto = [math.dist(frame.to_ned(a, b), frame.to_ned(c, d)) for t, a, b, c, d in nav if t >= t_auto][:1]
+    truth_t = [row[0] for row in truth]
+
+    def truth_at(t_s):
+        # the last truth sample at or before t_s (truth comes at 10 Hz, the autopilot's stamps on frames)
+        return truth[max(bisect.bisect_right(truth_t, t_s + 1e-6) - 1, 0)]
+
+    def nav_error_m(t_s, lat, lon):
+        return math.dist(frame.to_ned(lat, lon), frame.to_ned(*truth_at(t_s)[1:3]))
+
+    nav_err = [nav_error_m(*row) for row in nav if t_first <= row[0] <= t_last]
+    at_auto = [nav_error_m(*row) for row in nav if row[0] >= t_auto][:1]
+    reached_truth = [(seq, *truth_at(t)[1:3]) for t, seq in reached] if truth else []
     # "Reached" on truth: the true horizontal distance at MISSION_ITEM_REACHED within the item's
     # acceptance radius (param2, else WPNAV_RADIUS) + 0.5 m; the autopilot's word alone is not enough.
     radius_default = float(o.params.get("WPNAV_RADIUS", 2.0))

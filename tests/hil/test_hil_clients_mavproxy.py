@@ -32,6 +32,12 @@ WPL = """QGC WPL 110
 2\t0\t3\t16\t0\t2\t0\t0\t63.4401\t10.4002\t-3\t1
 """
 
+# MAVProxy is a wall-clock program: at the pair's full lockstep speed (about 18x real time) the
+# vehicle's telemetry reaches it at some 700 datagrams a wall second, and on a loaded machine its
+# socket overflowed and lost the replies it waited for (a PARAM_VALUE, a COMMAND_ACK). Paced at 5x
+# real time, a stall of a second or two still fits its receive buffer.
+SPEED = "5"
+
 
 class MavProxy:
     def __init__(self, port: int, home, rig):
@@ -87,7 +93,7 @@ def session(tmp_path_factory):
     home = tmp_path_factory.mktemp("mavproxy-home")
     port = free_udp_port()
     reached = []
-    rig = Rig(RigOptions(autopilot_args=["--gcs", f"127.0.0.1:{port}"]))
+    rig = Rig(RigOptions(autopilot_args=["--gcs", f"127.0.0.1:{port}"], speed=SPEED))
     rig.gcs.handlers.append(lambda m: reached.append(m.seq) if m.get_type() == "MISSION_ITEM_REACHED" else None)
     rig.start()
     mp = None
@@ -203,11 +209,16 @@ def test_mavproxys_rc_command_flies_alt_hold(session):
 def test_surftrak_by_number_and_by_name_where_pymavlink_knows_it(session):
     from pymavlink import mavutil
 
-    mp, rig = session["mp"], session["rig"]
+    mp, rig, client = session["mp"], session["rig"], session["client"]
     mp.send("param set SURFTRAK_HGT_M 3")
+    # Judged on the vehicle: in one loaded CI run (at full lockstep speed) MAVProxy printed neither the
+    # PARAM_VALUE nor the COMMAND_ACK line, though the mode changed.
+    deadline = time.monotonic() + 10
+    while client.param_get("SURFTRAK_HGT_M") != pytest.approx(3.0) and time.monotonic() < deadline:
+        rig.gcs.poll(0.2)
+    assert client.param_get("SURFTRAK_HGT_M") == pytest.approx(3.0)
     mp.send("mode 21")                               # SURFTRAK (ArduSub's number)
-    mp.expect(r"DO_SET_MODE: ACCEPTED")
-    rig.gcs.wait(lambda: rig.gcs.get("HEARTBEAT").custom_mode == 21, 5, "SURFTRAK in the heartbeat")
+    rig.gcs.wait(lambda: rig.gcs.get("HEARTBEAT").custom_mode == 21, 10, "SURFTRAK in the heartbeat")
     mp.send("mode MANUAL")
     rig.gcs.wait(lambda: rig.gcs.get("HEARTBEAT").custom_mode == 19, 5, "MANUAL again")
     if "SURFTRAK" in mavutil.mode_mapping_sub.values():   # pymavlink 2.4.50's ArduSub table stops at 19
