@@ -71,9 +71,9 @@ def projected_update(theta: list[float], xi: list[float], e1: float, gamma: floa
     """theta' of eq. 21: gamma e1 xi, projected on the sphere ||theta|| = bound when it would leave it."""
     step = [gamma * e1 * x for x in xi]
     norm2 = sum(t * t for t in theta)
-    outward = e1 * sum(t * x for t, x in zip(theta, xi, strict=True)) > 0.0
-    if norm2 >= bound * bound and outward:
-        k = gamma * e1 * sum(t * x for t, x in zip(theta, xi, strict=True)) / norm2
+    along = e1 * sum(t * x for t, x in zip(theta, xi, strict=True))      # > 0: the step leaves the sphere
+    if norm2 >= bound * bound and along > 0.0:
+        k = gamma * along / norm2
         step = [s - k * t for s, t in zip(step, theta, strict=True)]
     return step
 
