@@ -9,18 +9,12 @@ from __future__ import annotations
 
 import time
 
-import pytest
-
 from tools.harness import Rig, RigOptions
 from tools.mavclient import VehicleClient
 from tools.scenario import run as scenario
 from tools.scenarios_lawnmower import run_lawnmower
 from tools.simtime import START_HELD, SimClock
 from tools.tlog import tlog_messages
-
-# Bit-for-bit repetition: beside another worker's rigs it failed once in CI and once in four paired
-# runs here (the cause not found: it passes alone), so the module runs with nothing beside it.
-pytestmark = pytest.mark.alone
 
 DIVE = """\
 name: actions-dive
