@@ -10,7 +10,6 @@ than one across cores (figures: docs/REFERENCES.md, docs/EXPERIMENTS.md).
 from __future__ import annotations
 
 import json
-import math
 import os
 import signal
 import socket
@@ -20,6 +19,8 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from sitl.dynamics import quat_to_euler
 
 from .gcs import AUTOPILOT_COMPONENT, SITL_COMPONENT, GroundStation
 from .udpproxy import UdpProxy
@@ -72,8 +73,8 @@ def frame_for(vehicle: str) -> str:
 
 
 def quat_yaw_rad(q) -> float:
-    w, x, y, z = q
-    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    """The yaw of sitl's truth quaternion (w, x, y, z), by sitl's own conversion."""
+    return quat_to_euler(q)[2]
 
 
 class ChildExited(RuntimeError):
