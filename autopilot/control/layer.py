@@ -198,12 +198,14 @@ class DepthByPitch:
         self.pitch_d_rad = 0.0
 
     def update(self, depth_m: float, depth_rate_m_s: float, nav, dt_s: float, limited: bool,
-               orientation: OrientationLaws | None = None, moment_nm: float = 0.0) -> float:
+               orientation: OrientationLaws | None = None, moment_nm: float = 0.0,
+               speed_m_s: float | None = None) -> float:
         """Pitch moment (N m) that takes the vehicle to ``depth_m`` (moving at ``depth_rate_m_s``); the
-        pitch channel is seed 000's ``orientation`` law (its command times ``moment_nm``) when one is on."""
+        pitch channel is seed 000's ``orientation`` law (its command times ``moment_nm``) when one is on.
+        ``speed_m_s``: the surge through the water the pitch acts with (None: the surge over the ground)."""
         p = self.params
         w_d = depth_rate_m_s + self.vertical.update(depth_m, LoopState(nav.depth_m, 0.0, nav.time_s), dt_s, limited)
-        u = max(nav.velocity_body_m_s[0], p["DPP_MIN_SPEED"])
+        u = max(nav.velocity_body_m_s[0] if speed_m_s is None else speed_m_s, p["DPP_MIN_SPEED"])
         limit = math.radians(p["DPP_PITCH_MAX"])
         self.pitch_d_rad = min(max(-math.atan2(w_d, u), -limit), limit)     # nose down to go deeper
         if orientation is not None and orientation.active:
@@ -349,7 +351,8 @@ class ControlLayer:
         pitch_moment = 0.0
         if setpoints.depth_m is not None and self.by_pitch is not None:
             pitch_moment = self.by_pitch.update(setpoints.depth_m, setpoints.depth_rate_m_s, nav, dt_s, self.limited,
-                                                self.orientation, self.allocator.capability[4])
+                                                self.orientation, self.allocator.capability[4],
+                                                self._water_speed_m_s(nav))
         elif setpoints.depth_m is not None:
             # Damping on the depth rate's error: a depth set-point moving at depth_rate_m_s is not damped away.
             self.u_depth = self.depth.switch.update(
@@ -372,7 +375,9 @@ class ControlLayer:
                 setpoints.hold_ff_velocity_ne_m_s, setpoints.hold_ff_accel_ne_m_s2, nav.yaw_rad)
             surge, sway = surge + surge_ff, sway + sway_ff
         elif surge_speed is not None:
-            u, u_d = nav.velocity_body_m_s[0], surge_speed
+            # A finned vehicle holds its speed through the water (its fins' lift needs it; in a current
+            # the speed over the ground is not it): on the nominal model's speed for its thrust.
+            u, u_d = self._water_speed_m_s(nav), surge_speed
             # Feed-forward of the drag at the set speed: with the 3 s thrust delay of the
             # horizontal thrusters a PI alone would have to be slow or would oscillate.
             surge += p["SPD_FF_LIN"] * u_d + p["SPD_FF_QUAD"] * u_d * abs(u_d)

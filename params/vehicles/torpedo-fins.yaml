@@ -70,5 +70,5 @@ sensors:
         accel_quant_m_s2: 0.00817}
   compass: {rate_hz: 30, noise_gauss: 0.00105}
   pressure: {rate_hz: 20, noise_hpa: 0.2, quant_hpa: 0.25, latency_s: 0.02}
-  dvl: {rate_hz: 4, noise_m_s: 0.005, turn_on_bias_sigma_m_s: 0.001, min_altitude_m: 0.3, max_altitude_m: 75.0, latency_s: 0.05}
+  dvl: {rate_hz: 4, noise_m_s: 0.005, turn_on_bias_sigma_m_s: 0.001, min_altitude_m: 0.3, max_altitude_m: 200.0, latency_s: 0.05}
   gps: {rate_hz: 5, noise_h_m: 2.1, noise_v_m: 4.0, max_depth_m: 0.3}
