@@ -44,15 +44,28 @@ HEADING0_DEG = 30.0
 CURRENT_STEP = (20.0, (4.0, 4.0, 0.5))     # at 20 s, [u_c, v_c, w_c] in m/s
 SPEED_M_S = 1.5                            # through the water; the paper gives none
 GOAL_RADIUS_M = 10.0
+# On truth the goal counts as reached within this 3-D distance: the acceptance radius plus what the
+# navigation drifts over the 1.4 km it dead-reckons at 7 m/s on the DVL and compass (a 1 deg heading
+# bias is 25 m there; measured 15-20 m, docs/EXPERIMENTS.md), which no controller can remove.
+GOAL_TRUE_RADIUS_M = 30.0
+SETTLE_S = 30.0                            # after the current's step, the transient the swing figure leaves out
 LAUNCH_RUN_M = 150.0                       # the dive from the surface to the start, on the initial heading
 LAWS = {0: "pid", 1: "dafnoc", 2: "hedge_algebra"}
+# The finned torpedo's hull is unstable in yaw and pitch (seed 002's Munk moment, (Y_vdot - X_udot) u v,
+# outweighs its damping at 1.5 m/s) and its fins give 15 N m (rudders) and 21 N m (stern planes): the
+# PIDs need more damping than the defaults, and AUTO's path gains (200 / 300, the Arctic AUV's) ask
+# for turn rates the rudders cannot stop (a 90 deg turn spins the vehicle). docs/EXPERIMENTS.md.
+# The hedge-algebra controller's rate span likewise: 3 deg/s, not 10 (more damping on both channels).
+FIN_GAINS = {"HDG_KP": 80.0, "HDG_KD": 300.0, "WPNAV_HKP": 80.0, "WPNAV_HKD": 300.0, "PIT_KD": 400.0,
+             "HA_DE_DEG_S": 3.0}
 # Set as a user would for the torpedo: its drag as the surge feed-forward (seed 002 Table 1), the fixed
 # heading PID (seed 001's adaptive heading laws are designed for a 3 s thrust delay it does not have).
 # The goal is at 120 m: the depth limits (the Arctic AUV's 100 m) raised to 150 m. The thruster check
 # warns only: its nominal model has no fin lift from the flow's angle, which in a 5.7 m/s current
 # makes most of the yaw moment (it declared "thruster yaw +3668 %" and surfaced the vehicle).
 PARAMS = {"SPD_FF_LIN": 49.0, "SPD_FF_QUAD": 16.0, "HDG_LAW": 0, "WPNAV_LAW": 1, "WPNAV_DPROF": 1,
-          "MIS_MAX_DEPTH": 150.0, "FS_DEPTH_MAX": 150.0, "FS_THR_ACTION": 1}
+          "MIS_MAX_DEPTH": 150.0, "FS_DEPTH_MAX": 150.0, "FS_THR_ACTION": 1,
+          **FIN_GAINS, "LOS_LOOKAHEAD": 100.0, "WPNAV_DEPTH_TOL": 2.0}
 SEAFLOOR_M = 140.0                         # the goal 20 m above the bottom (sitl's default floor is at 60 m)
 
 
@@ -125,13 +138,22 @@ def judge(series: dict, setpoints: dict, origin=ORIGIN) -> dict:
         rates.append(0.0 if last is None else wrap_pi(yaw - last[1]) / max(t - last[0], 1e-3))
         last = (t, yaw)
     closest = min((math.dist((*frame.to_ned(la, lo), d), goal) for _, la, lo, d in truth), default=math.nan)
+    closest_h = min((math.dist(frame.to_ned(la, lo), goal[:2]) for _, la, lo, _ in truth), default=math.nan)
+    # The defect this scenario once had: the heading swinging 100-180 deg off the leg in AUTO.
+    start, _ = start_and_goal_ned_m()
+    bearing = math.atan2(goal[1] - start[1], goal[0] - start[0])
+    settled = t0 + CURRENT_STEP[0] + SETTLE_S
+    swing = [abs(wrap_pi(yaw - bearing)) for t, (_, yaw) in attitude.items() if settled <= t <= t1]
     h_mae, h_p95 = _mae_p95_deg(hdg)
     p_mae, p_p95 = _mae_p95_deg(pit)
     los_mae, _ = _mae_p95_deg(los)
     return {
         "leg_flown": True,
-        "goal_reached": 3 in reached,
+        "goal_reached": 3 in reached and closest <= GOAL_TRUE_RADIUS_M,
+        "goal_reported_reached": 3 in reached,
         "goal_closest_true_m": round(closest, 2),
+        "goal_closest_horizontal_true_m": round(closest_h, 2),
+        "heading_off_leg_max_deg": round(math.degrees(max(swing)), 1) if swing else math.nan,
         "leg_time_s": round(min(t1, series["truth"][-1][0]) - t0, 1),
         "heading_error_mae_deg": h_mae, "heading_error_p95_deg": h_p95,
         "pitch_error_mae_deg": p_mae, "pitch_error_p95_deg": p_p95,
@@ -193,11 +215,13 @@ def run_goal(seed: int = 0, current_ned_m_s=None, tlog=None, params: dict | None
                                  at_auto=current_step_after_start(current, step_t, setpoints))
         summary = run_mission(mission(), opts)
         row = judge(summary.pop("series"), setpoints)
-        row.update({k: summary[k] for k in ("mission_complete", "wall_time_s", "lockstep_timeouts")})
+        row.update({k: summary[k] for k in ("mission_complete", "nav_error_mean_m", "wall_time_s",
+                                            "lockstep_timeouts")})
         rows[LAWS[law]] = row
     ok = all(r.get("goal_reached") for r in rows.values())
     return {"scenario": "seed000-goal", "vehicle": VEHICLE, "current_after_step_ned_m_s": list(current),
-            "current_step_after_auto_s": step_t, "goal_radius_m": GOAL_RADIUS_M, "laws": rows,
+            "current_step_after_auto_s": step_t, "goal_radius_m": GOAL_RADIUS_M,
+            "goal_true_radius_m": GOAL_TRUE_RADIUS_M, "laws": rows,
             "paper_start_ned_m": list(START_NED_M), "paper_goal_ned_m": list(GOAL_NED_M),
             "paper_current_ned_m_s": list(step),
             "criteria": {"goal_reached": {"every_law": True, "value": ok}},

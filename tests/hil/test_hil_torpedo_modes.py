@@ -11,8 +11,16 @@ import time
 
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
+from pymavlink.dialects.v20 import common as mav2
 
+from autopilot.guidance.geo import LocalFrame
+from autopilot.mathutil import wrap_pi
 from tools.harness import Rig, RigOptions
+from tools.mavclient import mission_item
+from tools.mission_run import MissionRunOptions, run_mission
+from tools.scenarios_lawnmower import ORIGIN
+from tools.seed000_goal import PARAMS as GOAL_PARAMS
+from tools.seed000_goal import SEAFLOOR_M, current_step_after_start
 
 ALT_HOLD, POSHOLD = 2, 16
 DEPTH_M = 5.0
@@ -60,3 +68,52 @@ def test_torpedo_refuses_poshold_and_holds_depth_by_pitch(case):
     late = [d for t, d in depth if 55.0 <= t <= 60.0]
     assert max(abs(d - DEPTH_M) for d in late) <= depth_tol_m, late[::50]
     assert max(abs(h - 90.0) for t, h in heading_deg if 50.0 <= t <= 60.0) <= 5.0
+
+
+def test_finned_torpedo_flies_its_auto_leg_through_seed_000s_current_step():
+    """AUTO on the finned torpedo over a 140 m deep sea: a short leg on the launch heading, then a
+    turn onto a north-east leg, where a current steps to [2, 2, 0] m/s (along the leg, twice the
+    vehicle's 1.5 m/s through the water) 5 s after the turn's waypoint. Judged on truth: the heading
+    settles onto the leg and stays there, and the vehicle stays on the leg. Before issue 17's fix the
+    heading swung 100-180 deg off it (the navigation drifting without bottom lock, the speed loop on
+    the speed over the ground, gains that spun the hull)."""
+    frame = LocalFrame(*ORIGIN)
+    depth_m, first_m = 10.0, 60.0
+    h = math.radians(30.0)
+    a = (first_m * math.cos(h), first_m * math.sin(h))
+    b = (a[0] + 1000.0, a[1] + 1000.0)                        # north-east: along the current
+    items = [mission_item(0, mav2.MAV_CMD_NAV_WAYPOINT, ORIGIN[0], ORIGIN[1], 0.0,
+                          frame=mav2.MAV_FRAME_GLOBAL, current=1),
+             mission_item(1, mav2.MAV_CMD_DO_CHANGE_SPEED, params=(0.0, 1.5, -1.0, 0.0),
+                          frame=mav2.MAV_FRAME_MISSION)]
+    for n, e in (a, b):
+        lat, lon = frame.to_geo(n, e)
+        items.append(mission_item(len(items), mav2.MAV_CMD_NAV_WAYPOINT, lat, lon, -depth_m,
+                                  params=(0.0, 10.0, 0.0, 0.0)))
+    step_delay_s, after_step_s = 5.0, 60.0
+    # Seed 000's [4, 4, 0.5] m/s steps the DVL's velocity by more than the navigation believes (NAV_JMP_DVL)
+    # and, at 10 m, ends in an EKF failsafe: half of it, level, still twice the vehicle's speed.
+    current = (2.0, 2.0, 0.0)
+    opts = MissionRunOptions(vehicle="torpedo-fins", params=dict(GOAL_PARAMS), keep_series=True,
+                             time_limit_s=115.0, wall_timeout_s=120.0,
+                             sitl_args=("--heading", "30", "--seafloor", f"{SEAFLOOR_M:g}"),
+                             at_auto=current_step_after_start(current, step_delay_s))
+    summary = run_mission(items, opts)
+    series = summary["series"]
+    reached = dict((seq, t) for t, seq in series["reached"])
+    assert 2 in reached, series["statustexts"]
+    t_step = reached[2] + step_delay_s
+    assert series["truth"][-1][0] >= t_step + after_step_s - 1.0 and summary["lockstep_timeouts"] == 0
+    bearing = math.atan2(b[1] - a[1], b[0] - a[0])
+    settled = [(t, abs(math.degrees(wrap_pi(yaw - bearing)))) for t, _, yaw in series["attitude"]
+               if t >= t_step + 30.0]
+    assert settled and max(off for _, off in settled) <= 15.0, max(settled, key=lambda s: s[1])
+    cross = []
+    for t, lat, lon, _ in series["truth"]:
+        if t >= t_step + 30.0:
+            n, e = frame.to_ned(lat, lon)
+            cross.append(abs(-(n - a[0]) * math.sin(bearing) + (e - a[1]) * math.cos(bearing)))
+    assert max(cross) <= 8.0, max(cross)
+    # pushed along the leg by the current: 1.5 + 2.8 m/s over the ground, far beyond the 1.5 m/s alone
+    n, e = frame.to_ned(*series["truth"][-1][1:3])
+    assert (n - a[0]) * math.cos(bearing) + (e - a[1]) * math.sin(bearing) >= 200.0

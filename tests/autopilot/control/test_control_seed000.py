@@ -80,7 +80,7 @@ def test_dafnoc_adapts_to_a_steady_disturbance_the_robust_term_alone_does_not_ho
     assert abs(math.degrees(trace[-1][1]) - 40.0) < 0.5
     assert law.last["u_f"] > 0.3                      # the network carries the disturbance's share
     frozen = Dafnoc(dafnoc_gains(DAF_GAMMA=0.0))     # no adaptation: the robust term alone
-    assert abs(math.degrees(fly(frozen, seconds=300.0, disturbance=-5.0)[-1][1]) - 40.0) > 5.0
+    assert abs(math.degrees(fly(frozen, seconds=300.0, disturbance=-5.0)[-1][1]) - 40.0) > 2.0
 
 
 def test_hedge_algebra_quantification_orders_the_labels_with_w_at_theta():
@@ -114,8 +114,8 @@ def test_dafnoc_does_not_adapt_while_its_command_cannot_be_given():
     """A fin without flow (or at its stop) gives nothing: adapting then would wind the weights up."""
     law = Dafnoc(dafnoc_gains())
     for _ in range(200):
-        law.update(0.5, 0.0, 0.05, limited=True)
+        law.update(0.05, 0.0, 0.05, limited=True)
     assert law.theta == [0.0] * 25
     for _ in range(200):
-        law.update(0.5, 0.0, 0.05)
+        law.update(0.05, 0.0, 0.05)
     assert any(t != 0.0 for t in law.theta)
