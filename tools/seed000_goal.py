@@ -226,3 +226,136 @@ def run_goal(seed: int = 0, current_ned_m_s=None, tlog=None, params: dict | None
             "paper_current_ned_m_s": list(step),
             "criteria": {"goal_reached": {"every_law": True, "value": ok}},
             "failed": [] if ok else ["goal_reached"], "ok": ok}
+
+
+# ---------------------------------------------------------------- figures (issue 17 item 5)
+FIN_CHANNELS = {"stern planes": 1, "rudders": 2}      # the frame's thruster order: propeller, stern planes, rudders
+FIN_LIMIT_DEG = 30.0                                   # both fin pairs' stop (params/frames/torpedo-fins.yaml)
+
+
+def read_flight(tlog) -> dict:
+    """One law's flight from its tlog: truth (t, north, east, depth, pitch deg, yaw deg), the set-points
+    SP_HDG / SP_PIT (t, deg), the fin commands (t, stern planes deg, rudders deg) and the start's time."""
+    from sitl.dynamics import quat_to_euler
+
+    from .tlog import tlog_messages
+    frame = LocalFrame(*ORIGIN)
+    out = {"truth": [], "SP_HDG": [], "SP_PIT": [], "fins": [], "reached": {}}
+    t_ap = 0.0                                 # the autopilot's clock (MISSION_ITEM_REACHED has none of its own)
+    for m in tlog_messages(tlog, ["HIL_STATE_QUATERNION", "NAMED_VALUE_FLOAT", "SERVO_OUTPUT_RAW",
+                                  "MISSION_ITEM_REACHED"]):
+        kind, comp = m.get_type(), m.get_srcComponent()
+        if kind == "HIL_STATE_QUATERNION" and comp == SITL_COMPONENT:
+            _, pitch, yaw = quat_to_euler(m.attitude_quaternion)
+            n, e = frame.to_ned(m.lat * 1e-7, m.lon * 1e-7)
+            out["truth"].append((m.time_usec * 1e-6, n, e, -m.alt / 1000.0, math.degrees(pitch), math.degrees(yaw)))
+        elif comp != AUTOPILOT_COMPONENT:
+            continue
+        elif kind == "NAMED_VALUE_FLOAT":
+            t_ap = m.time_boot_ms / 1000.0
+            if m.name in ("SP_HDG", "SP_PIT"):
+                out[m.name].append((t_ap, m.value))
+        elif kind == "SERVO_OUTPUT_RAW":
+            pwm = [getattr(m, f"servo{k + 1}_raw") for k in FIN_CHANNELS.values()]
+            out["fins"].append((m.time_usec * 1e-6, *((p - 1500.0) / 400.0 * FIN_LIMIT_DEG for p in pwm)))
+        elif kind == "MISSION_ITEM_REACHED":
+            out["reached"].setdefault(m.seq, t_ap)
+    return out
+
+
+def _start_time(flight: dict) -> float:
+    """When the judged leg began: the start waypoint's MISSION_ITEM_REACHED (the current steps 20 s on)."""
+    return flight["reached"].get(2, flight["truth"][0][0])
+
+
+def plot(tlogs: dict, out_dir) -> list:
+    """docs/img/seed000-*.png from each law's tlog (``{law name: path}``): the track to the goal, pitch
+    and yaw against their commands, the fin deflections; time from the start waypoint."""
+    from pathlib import Path
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    flights = {law: read_flight(path) for law, path in tlogs.items()}
+    start, goal = start_and_goal_ned_m()
+    paths = []
+    fig, (ax, az) = plt.subplots(1, 2, figsize=(11, 5))
+    ax.plot([start[1], goal[1]], [start[0], goal[0]], "k--", lw=1, label="start-goal line (LOS)")
+    ax.add_patch(plt.Circle((goal[1], goal[0]), GOAL_TRUE_RADIUS_M, fill=False, color="0.5"))
+    for law, f in flights.items():
+        tr = np.array(f["truth"])
+        t0 = _start_time(f)
+        ax.plot(tr[:, 2], tr[:, 1], lw=1, label=law)
+        leg = tr[tr[:, 0] >= t0]
+        along = (leg[:, 1] - start[0]) * math.cos(math.pi / 4) + (leg[:, 2] - start[1]) * math.sin(math.pi / 4)
+        az.plot(along, leg[:, 3], lw=1, label=law)
+    ax.plot(start[1], start[0], "ko"), ax.plot(goal[1], goal[0], "k*", ms=10)
+    ax.set_xlabel("east (m)"), ax.set_ylabel("north (m)"), ax.set_aspect("equal"), ax.legend(fontsize=7)
+    ax.set_title("track on truth (circle: 30 m about the goal)")
+    az.plot([0.0, math.dist(start[:2], goal[:2])], [start[2], goal[2]], "k--", lw=1, label="start to goal")
+    az.invert_yaxis(), az.set_xlabel("along the leg from the start (m)"), az.set_ylabel("depth (m)")
+    az.legend(fontsize=7), az.set_title("depth on truth")
+    paths.append(out_dir / "seed000-track.png")
+    fig.tight_layout(), fig.savefig(paths[-1], dpi=110), plt.close(fig)
+
+    fig, axs = plt.subplots(2, len(flights), figsize=(4.2 * len(flights), 6), sharex=True, squeeze=False)
+    for k, (law, f) in enumerate(flights.items()):
+        t0 = _start_time(f)
+        tr = np.array(f["truth"])
+        for row, (col, sp, name) in enumerate(((5, "SP_HDG", "yaw (deg)"), (4, "SP_PIT", "pitch (deg)"))):
+            a = axs[row][k]
+            y = tr[:, col] % 360.0 if col == 5 else tr[:, col]
+            a.plot(tr[:, 0] - t0, y, lw=0.8, label="truth")
+            s = np.array(f[sp])
+            if len(s):
+                a.plot(s[:, 0] - t0, s[:, 1] % 360.0 if col == 5 else s[:, 1], "k--", lw=0.8, label="command")
+            a.axvline(CURRENT_STEP[0], color="0.6", lw=0.6)
+            a.set_ylabel(name), a.set_title(law, fontsize=9), a.legend(fontsize=7)
+            if col == 5:
+                a.set_ylim(0.0, 120.0)
+            else:
+                a.set_ylim(-40.0, 40.0)
+        axs[1][k].set_xlabel("t from the start waypoint (s); line: the current's step")
+        for a in axs[:, k]:
+            a.set_xlim(-30.0, None)
+    paths.append(out_dir / "seed000-attitude.png")
+    fig.tight_layout(), fig.savefig(paths[-1], dpi=110), plt.close(fig)
+
+    fig, axs = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for law, f in flights.items():
+        t0 = _start_time(f)
+        fins = np.array(f["fins"])
+        for a, (name, col) in zip(axs, ((n, c) for n, c in zip(FIN_CHANNELS, (1, 2), strict=True)), strict=True):
+            a.plot(fins[:, 0] - t0, fins[:, col], lw=0.6, label=law)
+            a.set_ylabel(f"{name} (deg)")
+    for a in axs:
+        a.axvline(CURRENT_STEP[0], color="0.6", lw=0.6), a.legend(fontsize=7), a.set_ylim(-32.0, 32.0)
+        a.set_xlim(-30.0, None)
+    axs[1].set_xlabel("t from the start waypoint (s); line: the current's step")
+    paths.append(out_dir / "seed000-fins.png")
+    fig.tight_layout(), fig.savefig(paths[-1], dpi=110), plt.close(fig)
+    return paths
+
+
+def main(argv=None) -> int:
+    """python -m tools.seed000_goal TLOG [--out DIR]: the figures from a run's per-law tlogs (TLOG.pid,
+    TLOG.dafnoc, TLOG.hedge_algebra, as ``auv run --scenario seed000-goal --tlog TLOG`` writes them)."""
+    import argparse
+    from pathlib import Path
+    p = argparse.ArgumentParser(prog="python -m tools.seed000_goal", description=main.__doc__)
+    p.add_argument("tlog")
+    p.add_argument("--out", default="docs/img")
+    args = p.parse_args(argv)
+    tlogs = {law: f"{args.tlog}.{law}" for law in LAWS.values() if Path(f"{args.tlog}.{law}").is_file()}
+    if not tlogs:
+        p.error(f"no {args.tlog}.<law> tlogs")
+    for path in plot(tlogs, args.out):
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -20,14 +20,14 @@ from ..params import ParamDef
 PARAMS = [
     ParamDef("DAF_KC1", 0.1, 0.01, 100.0, "1/s^2", "DAFNOC: error feedback K_c on e (eq. 14; A0 - B K_c' Hurwitz)"),
     ParamDef("DAF_KC2", 0.5, 0.01, 100.0, "1/s", "DAFNOC: error feedback K_c on e' (eq. 14)"),
-    ParamDef("DAF_K01", 8.0, 0.01, 100.0, "1/s", "DAFNOC: observer gain K_0 on e (eq. 16)"),
-    ParamDef("DAF_K02", 16.0, 0.01, 1000.0, "1/s^2", "DAFNOC: observer gain K_0 on e' (eq. 16)"),
+    ParamDef("DAF_K01", 4.0, 0.01, 100.0, "1/s", "DAFNOC: observer gain K_0 on e (eq. 16)"),
+    ParamDef("DAF_K02", 4.0, 0.01, 1000.0, "1/s^2", "DAFNOC: observer gain K_0 on e' (eq. 16)"),
     ParamDef("DAF_LAMBDA_S", 6.0, 0.0, 100.0, "s",
              "DAFNOC: the error the laws act on is e + lambda e^' (L(s) making H(s) L(s) SPR, eq. 20)"),
     ParamDef("DAF_GAMMA", 0.2, 0.0, 1000.0, "1/(rad s)", "DAFNOC: weight adaptation rate gamma (eq. 21)"),
     ParamDef("DAF_M", 3.0, 0.01, 100.0, "", "DAFNOC: bound m on the weight vector's norm (eq. 21's projection)"),
     ParamDef("DAF_RHO", 1.0, 0.0, 1.0, "", "DAFNOC: robust term's size rho (eq. 22), command units"),
-    ParamDef("DAF_PHI_DEG", 8.0, 0.01, 90.0, "deg", "DAFNOC: robust term's boundary layer phi (eq. 22)"),
+    ParamDef("DAF_PHI_DEG", 12.0, 0.01, 90.0, "deg", "DAFNOC: robust term's boundary layer phi (eq. 22)"),
     ParamDef("DAF_E_DEG", 30.0, 1.0, 180.0, "deg", "DAFNOC: span of the fuzzy sets on the estimated error"),
     ParamDef("DAF_DE_DEG_S", 10.0, 0.1, 360.0, "deg/s", "DAFNOC: span of the fuzzy sets on its rate"),
 ]

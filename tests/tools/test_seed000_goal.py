@@ -49,3 +49,18 @@ def test_eq_28_weighs_error_fin_and_rate():
     assert target_function([0.1, 0.1], [0.0, 0.0], [0.0, 0.0]) == pytest.approx(0.005)
     assert target_function([0.0], [0.2], [0.1], alpha1=1.0, beta1=2.0, gamma1=3.0) == pytest.approx(
         0.5 * (2.0 * 0.04 + 3.0 * 0.01))
+
+
+def test_the_goal_counts_on_truth_and_the_heading_swing_off_the_leg_is_measured():
+    series, sp = series_along_the_leg(3.0, 0.0, reach_goal=True)
+    row = judge(series, sp)
+    assert row["heading_off_leg_max_deg"] == pytest.approx(3.0, abs=0.01)
+    frame = LocalFrame(*ORIGIN)
+    # the same flight 50 m to the side: the autopilot said "reached", truth says not within 30 m
+    shifted = []
+    for t, lat, lon, d in series["truth"]:
+        n, e = frame.to_ned(lat, lon)
+        shifted.append((t, *frame.to_geo(n - 35.4, e + 35.4), d))
+    row = judge({**series, "truth": shifted}, sp)
+    assert row["goal_reported_reached"] and not row["goal_reached"]
+    assert row["goal_closest_horizontal_true_m"] == pytest.approx(50.0, abs=0.5)
