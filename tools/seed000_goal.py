@@ -15,11 +15,17 @@ What differs, and why:
 - x is north, y east, z down (the paper's axes are not stated; Fossen's NED is its reference [2]).
 The current is north-east, along the start-goal line: the vehicle has headway (it is pushed to the
 goal at 1.5 + 5.7 m/s); its fins see only the 1.5 m/s through the water.
-Figures over the judged leg, for each law: the goal reached (MISSION_ITEM_REACHED, and the true
-closest distance), the orientation controller's heading and pitch errors (the set-points it was
-given, SP_HDG and SP_PIT, against sitl's true attitude: mean absolute and 95th percentile), the
-true heading against the LOS bearing to the goal (what guidance and the current make of it), and
-seed 000's target function (eq. 28) on the true heading error and yaw rate.
+Figures over the judged leg, for each law: the goal reached (MISSION_ITEM_REACHED, and on truth
+within GOAL_TRUE_RADIUS_M), the true closest distance, the orientation controller's heading and
+pitch errors (the set-points it was given, SP_HDG and SP_PIT, against sitl's true attitude: mean
+absolute and 95th percentile), the true heading against the LOS bearing to the goal (what guidance
+and the current make of it), the largest heading off the leg once the step's transient is over,
+and seed 000's target function (eq. 28) on the true heading error and yaw rate.
+
+    python -m tools.seed000_goal TLOG [--out DIR]
+
+draws the paper-style figures (track, yaw and pitch against their commands, fin deflections) from
+the per-law tlogs a run with ``--tlog TLOG`` wrote.
 """
 
 from __future__ import annotations
