@@ -62,7 +62,9 @@ thrusters:
   - {name: rudders, kind: fin, position_m: [-1.25, 0.0, 0.0], direction: [0, -1, 0], area_m2: 0.04,
      lift_slope_per_rad: 0.5, max_deflection_deg: 30.0, max_rate_deg_s: 30.0, time_constant_s: 0.1}
 
-# Sensors: seed 002 names none; the Arctic AUV's suite (see arctic.yaml for sources).
+# Sensors: seed 002 names none; the Arctic AUV's suite (see arctic.yaml for sources), but for the DVL's
+# range: a 300 kHz unit's bottom lock to 200 m (Teledyne RDI's Workhorse Navigator class), since seed
+# 000's goal is at 120 m over a 140 m sea and a 75 m lock left the navigation on its IMU down to 65 m.
 sensors:
   imu: {rate_hz: 50, gyro_noise_density: 3.3936e-4, gyro_bias_random_walk: 3.8785e-5, gyro_turn_on_bias_sigma: 0.0087,
         gyro_bias_correlation_time_s: 1000, gyro_quant_rad_s: 6.98e-4, accel_noise_density: 0.004,

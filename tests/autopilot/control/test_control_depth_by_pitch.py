@@ -10,6 +10,7 @@ import pytest
 from autopilot.control.allocation import Allocator, load_frame
 from autopilot.control.layer import ControlLayer, depth_by_pitch
 from autopilot.coordination.modes import Setpoints
+from autopilot.vehicle import load_nominal_model
 from tests.autopilot_stubs import nav_state, registry
 from tools.harness import REPO
 
@@ -58,3 +59,26 @@ def test_a_heave_frame_keeps_its_depth_loop_and_no_pitch_moment():
     ctl = layer("arctic")
     ctl.update(Setpoints(depth_m=6.0, heading_rad=0.0), nav_state(depth_m=2.0, u_m_s=1.0), 0.05)
     assert ctl.wrench[2] > 0.0 and ctl.wrench[4] == 0.0
+
+
+def test_a_finned_vehicle_holds_its_speed_through_the_water_whatever_the_current_makes_over_the_ground():
+    """Seed 000's current pushes the finned torpedo at 7 m/s over the ground: a speed loop on that speed
+    cut the propeller, and the fins, whose lift needs the speed through the water, lost their authority.
+    The thrust for 1.5 m/s is the same at 0 and at 7 m/s over the ground; the pitch for a dive too."""
+    fins = FRAMES / "torpedo-fins.yaml"
+    model = load_nominal_model(fins)
+    runs = {}
+    for ground_m_s in (1.5, 7.0, -3.0):
+        ctl = ControlLayer(registry(SPD_FF_LIN=49.0, SPD_FF_QUAD=16.0), Allocator(load_frame(fins)), model)
+        for k in range(400):                                         # 20 s: the speed estimate settles
+            ctl.update(Setpoints(depth_m=8.0, heading_rad=0.0, surge_speed_m_s=1.5),
+                       nav_state(depth_m=5.0, u_m_s=ground_m_s, time_s=10.0 + 0.05 * k), 0.05)
+        runs[ground_m_s] = (ctl.wrench[0], ctl.by_pitch.pitch_d_rad)
+    surge, pitch = runs[1.5]
+    assert surge == pytest.approx(49.0 * 1.5 + 16.0 * 1.5 ** 2, rel=0.05)      # the drag at 1.5 m/s
+    for other in (7.0, -3.0):
+        assert runs[other][0] == pytest.approx(surge, rel=1e-6)
+        assert runs[other][1] == pytest.approx(pitch, rel=1e-6) and pitch < 0.0
+    arctic = layer("arctic", SPD_FF_LIN=0.0, SPD_FF_QUAD=0.0)       # a frame without fins: over the ground, as before
+    arctic.update(Setpoints(depth_m=5.0, heading_rad=0.0, surge_speed_m_s=0.5), nav_state(u_m_s=1.5), 0.05)
+    assert arctic.wrench[0] < 0.0
