@@ -51,8 +51,9 @@ CURRENT_STEP = (20.0, (4.0, 4.0, 0.5))     # at 20 s, [u_c, v_c, w_c] in m/s
 SPEED_M_S = 1.5                            # through the water; the paper gives none
 GOAL_RADIUS_M = 10.0
 # On truth the goal counts as reached within this 3-D distance: the acceptance radius plus what the
-# navigation drifts over the 1.4 km it dead-reckons at 7 m/s on the DVL and compass (a 1 deg heading
-# bias is 25 m there; measured 15-20 m, docs/EXPERIMENTS.md), which no controller can remove.
+# navigation drifts through the current's step (its DVL loses lock in the transient) and over the
+# 1.4 km it dead-reckons at 7 m/s (a 1 deg heading bias is 25 m there; docs/EXPERIMENTS.md), which no
+# controller can remove.
 GOAL_TRUE_RADIUS_M = 30.0
 SETTLE_S = 30.0                            # after the current's step, the transient the swing figure leaves out
 LAUNCH_RUN_M = 150.0                       # the dive from the surface to the start, on the initial heading
@@ -71,7 +72,11 @@ FIN_GAINS = {"HDG_KP": 80.0, "HDG_KD": 300.0, "WPNAV_HKP": 80.0, "WPNAV_HKD": 30
 # makes most of the yaw moment (it declared "thruster yaw +3668 %" and surfaced the vehicle).
 PARAMS = {"SPD_FF_LIN": 49.0, "SPD_FF_QUAD": 16.0, "HDG_LAW": 0, "WPNAV_LAW": 1, "WPNAV_DPROF": 1,
           "MIS_MAX_DEPTH": 150.0, "FS_DEPTH_MAX": 150.0, "FS_THR_ACTION": 1,
-          **FIN_GAINS, "LOS_LOOKAHEAD": 100.0, "WPNAV_DEPTH_TOL": 2.0}
+          **FIN_GAINS,
+          # LOS for a 15 m turning radius at 7 m/s over the ground (the default 2 m is the Arctic AUV's)
+          "LOS_LOOKAHEAD": 100.0,
+          # the 10 m radius is crossed in 3 s at 7 m/s: a torpedo cannot wait over the goal for its depth
+          "WPNAV_DEPTH_TOL": 2.0}
 SEAFLOOR_M = 140.0                         # the goal 20 m above the bottom (sitl's default floor is at 60 m)
 
 
