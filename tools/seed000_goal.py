@@ -292,6 +292,7 @@ def plot(tlogs: dict, out_dir) -> list:
     out_dir.mkdir(parents=True, exist_ok=True)
     flights = {law: read_flight(path) for law, path in tlogs.items()}
     start, goal = start_and_goal_ned_m()
+    bearing = math.atan2(goal[1] - start[1], goal[0] - start[0])
     paths = []
     fig, (ax, az) = plt.subplots(1, 2, figsize=(11, 5))
     ax.plot([start[1], goal[1]], [start[0], goal[0]], "k--", lw=1, label="start-goal line (LOS)")
@@ -301,7 +302,7 @@ def plot(tlogs: dict, out_dir) -> list:
         t0 = _start_time(f)
         ax.plot(tr[:, 2], tr[:, 1], lw=1, label=law)
         leg = tr[tr[:, 0] >= t0]
-        along = (leg[:, 1] - start[0]) * math.cos(math.pi / 4) + (leg[:, 2] - start[1]) * math.sin(math.pi / 4)
+        along = (leg[:, 1] - start[0]) * math.cos(bearing) + (leg[:, 2] - start[1]) * math.sin(bearing)
         az.plot(along, leg[:, 3], lw=1, label=law)
     ax.plot(start[1], start[0], "ko"), ax.plot(goal[1], goal[0], "k*", ms=10)
     ax.set_xlabel("east (m)"), ax.set_ylabel("north (m)"), ax.set_aspect("equal"), ax.legend(fontsize=7)
@@ -339,7 +340,7 @@ def plot(tlogs: dict, out_dir) -> list:
     for law, f in flights.items():
         t0 = _start_time(f)
         fins = np.array(f["fins"])
-        for a, (name, col) in zip(axs, ((n, c) for n, c in zip(FIN_CHANNELS, (1, 2), strict=True)), strict=True):
+        for col, (a, name) in enumerate(zip(axs, FIN_CHANNELS, strict=True), start=1):
             a.plot(fins[:, 0] - t0, fins[:, col], lw=0.6, label=law)
             a.set_ylabel(f"{name} (deg)")
     for a in axs:
