@@ -48,9 +48,10 @@ _TABLE = [
     ("NAV_DVL_RST_N", "dvl_reset_n", 25, 1, 10000, "", "Consecutive gated DVL samples => realign velocity", True),
     # preprocessing
     ("NAV_FRZ_S", "frozen_s", 0.5, 0.0, 60.0, "s", "IMU/compass/DVL bit-identical this long = stuck (0 off)", False),
-    # A live pressure sensor's quantised output (0.25 hPa steps, 0.2 hPa noise: seed vehicle files)
-    # repeats one sample in three; 15 repeats at 20 Hz happen about once in 200 h at rest.
-    ("NAV_FRZ_BARO_S", "frozen_baro_s", 0.75, 0.0, 600.0, "s",
+    # A live pressure sensor's quantised output (0.25 hPa steps, 0.2 hPa of noise)
+    # repeats often at a held depth, most when the depth sits mid-step; the window is long enough
+    # that a live sensor never looks stuck (rates per window: docs/FAULTS.md).
+    ("NAV_FRZ_BARO_S", "frozen_baro_s", 1.5, 0.0, 600.0, "s",
      "Pressure bit-identical this long = stuck (0 off)", False),
     ("NAV_JMP_GYR", "jump_gyro", 1.0, 0.01, 100.0, "rad/s", "Largest plausible gyro change between samples", False),
     ("NAV_JMP_ACC", "jump_accel", 10.0, 0.1, 500.0, "m/s^2", "Largest plausible accel change between samples", False),
@@ -124,7 +125,7 @@ class NavConfig:
     gps_reset_n: int = 5
     dvl_reset_n: int = 25
     frozen_s: float = 0.5
-    frozen_baro_s: float = 0.75
+    frozen_baro_s: float = 1.5
     jump_gyro: float = 1.0
     jump_accel: float = 10.0
     jump_mag: float = 0.1

@@ -133,3 +133,47 @@ def test_params_are_declared_with_limits_and_build_config():
     cfg = NavConfig.from_params(reg)
     assert cfg.mag_declination_deg == -7.5 and cfg.init_samples == 20 and isinstance(cfg.init_samples, int)
     assert NavConfig.from_params({}) == NavConfig()
+
+
+def _sitl_pressure_pa(seed: int, depth_m: float, seconds: float) -> tuple[list, float]:
+    """sitl's Arctic AUV pressure sensor (noise, quantisation, its seeded stream) at a held depth, one
+    sample per period, as the autopilot receives it (HIL_SENSOR's float32 hPa, times 100)."""
+    from sitl.environment import Environment
+    from sitl.sensors import SensorSuite
+    from sitl.vehicle import load_vehicle
+
+    env = Environment()
+    suite = SensorSuite(load_vehicle("arctic", env).sensors, env, seed)
+    truth = [env.pressure_pa(depth_m) / 100.0]
+    n = int(round(seconds * suite.pressure.rate_hz))
+    return [float(np.float32(suite.pressure.measure(truth)[0])) * 100.0 for _ in range(n)], suite.pressure.period_s
+
+
+@pytest.mark.parametrize("frozen_s, frozen_at_s", [(NavConfig().frozen_baro_s, None), (0.75, 1088.35)])
+def test_live_pressure_at_a_held_depth_is_not_called_stuck(frozen_s, frozen_at_s):
+    # The under-ice run, sensor seed 1, came back at 16.4 m and was called "depth sensor" stuck at
+    # 2154 s: that depth sits mid-step, where the quantised reading repeats most. Replayed here through
+    # the navigator's stuck check: the default window never fires over the run; the old 0.75 s one
+    # fires at the very samples the run saw (1088 s, and 2154 s where it cut thrust).
+    samples, period_s = _sitl_pressure_pa(1, 16.4, 2200.0)
+    ch = Channel(ChannelSpec("pressure", frozen_s=frozen_s))
+    first = None
+    for k, pa in enumerate(samples):
+        ch.process(period_s * k, (pa,))
+        if ch.frozen and first is None:
+            first = period_s * k
+    assert first == (pytest.approx(frozen_at_s, abs=0.06) if frozen_at_s else None)
+    if frozen_at_s:
+        assert ch.counts["frozen"] >= 2            # and again later (2154 s)
+
+
+def test_stuck_pressure_is_still_called_stuck_within_the_window():
+    samples, period_s = _sitl_pressure_pa(1, 16.4, 20.0)
+    frozen_s = NavConfig().frozen_baro_s
+    ch = Channel(ChannelSpec("pressure", frozen_s=frozen_s))
+    for k, pa in enumerate(samples):
+        assert ch.process(period_s * k, (pa,)) is not None
+    t0 = period_s * len(samples)
+    held = [ch.process(t0 + period_s * k, (samples[-1],)) for k in range(60)]
+    first_reject = next(k for k, r in enumerate(held) if r is None)
+    assert period_s * (first_reject + 1) <= frozen_s + 2 * period_s and ch.frozen
