@@ -13,15 +13,22 @@ from dataclasses import dataclass
 
 from .faults import ACTION_TEXT, Action, FaultEvent
 
-# Faults whose hold, surface or cut-thrust response becomes ICE_RETURN under the ice.
+# Faults whose hold response also becomes ICE_RETURN under the ice (a hold there waits for nobody).
 RETURN_FAULTS = frozenset(("gcs", "ekf", "thruster"))
 
 
 def under_ice_response(fault: str, action: Action, under_ice: bool) -> Action:
-    """The response a fault's onset starts, under the ice policy (coordination/ice.py)."""
+    """The response a fault's onset starts, under the ice policy (coordination/ice.py).
+
+    Under the ice nothing may take the vehicle up into the canopy: SURFACE is a controlled ascent and
+    cut thrust an uncontrolled one (the hull floats up on its buoyancy), so both become ICE_RETURN
+    from any fault, the depth sensor's and the IMU's included: flown on what is left (navigation's
+    depth dead-reckoned on the DVL, the upward sonar's range for the guard), a return is the one
+    response that does not end against the ice.
+    """
     if not under_ice:
         return action
-    if action == Action.SURFACE or (fault in RETURN_FAULTS and action in (Action.HOLD, Action.CUT_THRUST)):
+    if action in (Action.SURFACE, Action.CUT_THRUST) or (fault in RETURN_FAULTS and action == Action.HOLD):
         return Action.ICE_RETURN
     return action
 

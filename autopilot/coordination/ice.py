@@ -18,12 +18,13 @@ never shallower than the draft + ICE_STANDOFF_M + ICE_TOP_M (the top of the hull
 below the ice); an upward range below the standoff therefore means: descend. A mode that flies no
 depth (MANUAL, STABILIZE) gets that depth when the ice comes within the standoff.
 
-The policy (coordination/failsafe.py, ``under_ice_response``): under the ice, SURFACE (from any
-fault, or commanded) and the lost ground station, EKF and thruster failsafes (hold, surface or
-cut thrust) become ICE_RETURN: hold at the standoff below the ice (never higher than now) for
-ICE_HOLD_S, return along the flown track to the last open-water point, and surface there once the
-sonar sees open water above, holding the middle of the track's run through that open water (if
-the sonar does not see it, go on back along the track, the way the vehicle came, until it does).
+The policy (coordination/failsafe.py, ``under_ice_response``): under the ice, SURFACE (commanded, or
+any fault's) and cut thrust (any fault's: the hull would float up into the ice), and the hold of the
+lost ground station, EKF and thruster failsafes, become ICE_RETURN: hold at the standoff below the
+ice (never higher than now) for ICE_HOLD_S, return along the flown track to the last open-water
+point, and surface there once the sonar sees open water above, holding the middle of the track's
+run through that open water (if the sonar does not see it, go on back along the track, the way the
+vehicle came, until it does).
 """
 
 from __future__ import annotations
@@ -39,8 +40,9 @@ from ..params import ParamDef
 from .modes import DEPTH, ICE_RETURN, SURGE, YAW, Mode, Setpoints, from_guidance, nav_input
 
 PARAMS = [
-    ParamDef("ICE_ENABLE", 0, 0, 1, "", "1: operating under ice: the ice guard, ICE_RETURN for SURFACE and the "
-             "GCS, EKF and thruster failsafes, the homing transponder fused", is_int=True),
+    ParamDef("ICE_ENABLE", 0, 0, 1, "", "1: operating under ice: the ice guard, ICE_RETURN for SURFACE and "
+             "cut thrust (any failsafe) and the GCS, EKF and thruster holds, the homing transponder fused",
+             is_int=True),
     ParamDef("ICE_STANDOFF_M", 3.0, 0.5, 50.0, "m",
              "never closer to the ice than this (top of the hull to the ice's underside); closer: descend"),
     ParamDef("ICE_TOP_M", 0.35, 0.0, 5.0, "m", "the upward sonar (the hull's top) above the depth navigation reports"),

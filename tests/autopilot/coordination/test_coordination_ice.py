@@ -39,8 +39,11 @@ def _up(ctx, t_s, draft_m, depth_m):
     ("thruster", Action.SURFACE, Action.ICE_RETURN), ("thruster", Action.HOLD, Action.ICE_RETURN),
     ("dvl", Action.SURFACE, Action.ICE_RETURN),          # any SURFACE goes home under the ice
     ("dvl", Action.WARN, Action.WARN), ("gcs", Action.WARN, Action.WARN), ("gcs", Action.FIXED_PID, Action.FIXED_PID),
-    ("depth_sensor", Action.CUT_THRUST, Action.CUT_THRUST),   # cannot be flown without a depth: as in open water
+    # cut thrust floats the vehicle up into the canopy: never under the ice, whatever the fault
+    ("depth_sensor", Action.CUT_THRUST, Action.ICE_RETURN), ("imu", Action.CUT_THRUST, Action.ICE_RETURN),
+    ("sim_link", Action.CUT_THRUST, Action.ICE_RETURN), ("pilot", Action.CUT_THRUST, Action.ICE_RETURN),
     ("dvl", Action.HOLD, Action.HOLD),                    # a hold never rises: left as configured
+    ("depth_sensor", Action.HOLD, Action.HOLD), ("imu", Action.FIXED_PID, Action.FIXED_PID),
 ])
 def test_under_the_ice_surfacing_failsafes_become_ice_return(fault, action, expect):
     assert under_ice_response(fault, action, True) == expect
@@ -53,6 +56,24 @@ def test_the_decision_says_the_changed_response():
     assert d.reports[0].response == Action.ICE_RETURN and d.reports[0].text == "Failsafe: GCS lost (ice return)"
     assert d.reports[0].critical
     assert decide([e], [Action.SURFACE]).reports[0].response == Action.SURFACE
+
+
+@pytest.mark.parametrize("fault, label", [("depth_sensor", "depth sensor"), ("imu", "IMU")])
+def test_a_cut_thrust_fault_under_the_ice_returns_armed_and_says_so(fault, label):
+    # The under-ice run of seed 1: "Failsafe: depth sensor (cut thrust)" disarmed the vehicle 79 m out
+    # and it floated up under a ridge. Under the ice the same onset flies ICE_RETURN, armed.
+    modes, ctx = _manager()
+    e = FaultEvent(fault, True, Action.CUT_THRUST, 10.0, 0.0, f"Failsafe: {label} (cut thrust)")
+    d = decide([e], [Action.CUT_THRUST], under_ice=ctx.ice.under_ice(10.0))
+    (r,) = d.reports
+    assert r.response == Action.ICE_RETURN and r.text == f"Failsafe: {label} (ice return)" and r.critical
+    assert not modes.failsafe(r.response, nav_state(depth_m=16.4, time_s=10.0), True)
+    assert modes.mode.number == ICE_RETURN and modes.armed
+    modes2, ctx2 = _manager()                                          # in open water: cut thrust as configured
+    ctx2.ice.observe_fix(10.0)
+    d2 = decide([e], [Action.CUT_THRUST], under_ice=ctx2.ice.under_ice(10.5))
+    assert d2.reports[0].response == Action.CUT_THRUST
+    assert modes2.failsafe(d2.reports[0].response, nav_state(depth_m=0.5, time_s=10.5), True) and not modes2.armed
 
 
 def test_unknown_water_counts_as_ice_open_water_from_the_sonar_or_a_fix():
