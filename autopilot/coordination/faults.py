@@ -262,6 +262,8 @@ class FaultMonitor:
         self._dvl_was_healthy = False
         self._prev: tuple | None = None               # (time_s, nu (6), rotor-lagged X, Z, N)
         self._delayed = _DelayLine(model.delays_s) if model else None   # (X, Z, N) as the thrusters deliver it
+        # the added masses in the Coriolis terms (zero where the frame leaves them out)
+        self._ca = (model.added if model.added_mass_coriolis else (0.0,) * 6) if model else None
         self._filters = [_LowPass2() for _ in range(9)]   # per axis: residual, commanded force, error bound
         self.ratio: dict[str, float] = {}             # normalised residual per axis, last judged (telemetry)
         self._axis = {ax.name: _Debounce() for ax in model.axes} if model else {}   # per-axis verdicts
@@ -323,7 +325,9 @@ class FaultMonitor:
         jumped, self._realigns = realigns != self._realigns, realigns
         if (prev is None or not nav_ok or jumped or not 0.0 < t - prev[0] <= _MAX_GAP_S
                 or not all(map(math.isfinite, (*nu, *cmd)))):
-            self._prev = (t, nu, cmd)
+            # A start from non-finite values (no delayed command yet: the first delay_s after start)
+            # would carry them into the rotor lag and the filters for good: start from the next cycle.
+            self._prev = (t, nu, cmd) if all(map(math.isfinite, (*nu, *cmd))) else None
             for f in self._filters:
                 f.a = f.b = 0.0
             for d in self._axis.values():
@@ -339,11 +343,13 @@ class FaultMonitor:
         self._prev = (t, nu, end)
         u, v, w, pr, q, r = [0.5 * (a + b) for a, b in zip(nu0, nu, strict=True)]
         mass, ad, (ix, iy, _) = m.mass_kg, m.added, m.inertia_kg_m2
-        # Coriolis and centripetal terms, rigid + added mass, diagonal, origin at the CG
-        # (Fossen 2021 eq. 6.43 and 6.46, the right-hand side of seed 001 eq. 1).
-        coupling = ((mass + ad[1]) * r * v - (mass + ad[2]) * q * w,
-                    (mass + ad[0]) * q * u - (mass + ad[1]) * pr * v,
-                    -(ad[1] - ad[0]) * u * v - (iy - ix + ad[4] - ad[3]) * pr * q)
+        # Coriolis and centripetal terms, diagonal, origin at the CG (Fossen 2021 eq. 6.43 and 6.46,
+        # the right-hand side of seed 001 eq. 1): rigid body, and added mass where the frame trusts
+        # its added masses for them (hydrodynamics.added_mass_coriolis, as the manoeuvring predictor).
+        ca = self._ca
+        coupling = ((mass + ca[1]) * r * v - (mass + ca[2]) * q * w,
+                    (mass + ca[0]) * q * u - (mass + ca[1]) * pr * v,
+                    -(ca[1] - ca[0]) * u * v - (iy - ix + ca[4] - ca[3]) * pr * q)
         # Navigation gives velocity over the ground; damping and the added-mass terms act on
         # the velocity through the water (nu_r = nu - current). A horizontal current up to
         # FS_THR_CURR changes nu_r by at most c on the body x and y axes and c |sin tilt| on z, a
