@@ -522,6 +522,34 @@ def test_a_vertical_current_needs_its_own_bound():
     assert abs(mon.ratio["heave"]) > 0.3        # judged, and beyond FS_THR_THRESH: only the bound keeps it quiet
 
 
+def turn_back(t):
+    """North at 0.5 m/s, then a turn back at speed at 60 s (the under-ice transect's end)."""
+    from autopilot.coordination.modes import Setpoints
+    return Setpoints(depth_m=10.0, heading_rad=0.0 if t < 60.0 else math.pi * 0.999, surge_speed_m_s=0.5)
+
+
+STILL_WATER = {"FS_THR_CURR": 0.0, "FS_THR_AXES": 7}   # the under-ice scenario's check: no current bound
+
+
+def test_a_turn_back_at_speed_is_not_a_yaw_fault():
+    # The frame's added masses (a solid spheroid, Y_vdot -239.9) make a Munk moment six times the
+    # plant's; the frame leaves them out of its Coriolis terms (added_mass_coriolis false) and so
+    # does the check. With them in, this turn read "thruster yaw -44%" at 65 s, as the under-ice run
+    # of seed 2 did in its turn back ("yaw -45%").
+    onsets, mon = closed_loop(90.0, setpoints=turn_back, defaults=STILL_WATER, start_depth_m=10.0)
+    assert not onsets, [e.text for _, e in onsets]
+    assert {"surge", "yaw"} <= set(mon.ratio)              # both judged (none was before the first fix)
+
+
+def test_a_main_lost_at_the_turn_back_is_seen_in_surge():
+    onsets, mon = closed_loop(64.0, setpoints=turn_back, defaults=STILL_WATER, start_depth_m=10.0,
+                              fail=0, fail_at_s=61.0)      # main_port, as the turn begins
+    assert [e.fault for _, e in onsets] == ["thruster"], [e.text for _, e in onsets]
+    t_on, e = onsets[0]
+    assert 61.0 < t_on <= 62.2 and "surge" in e.text
+    assert mon.ratio["surge"] == pytest.approx(-0.5, abs=0.1)
+
+
 def test_undecidable_cycles_do_not_count_toward_persistence_or_hysteresis():
     from autopilot.coordination.faults import _Debounce
     d = _Debounce()
