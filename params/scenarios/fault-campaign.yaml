@@ -66,7 +66,8 @@ experiment:
   # and its end, the autopilot's label, the SYS_STATUS health bit that must clear while it lasts
   # (MAV_SYS_STATUS_SENSOR_<health>), the longest detection latency (s, default 1).
   expect:
-    - {name: depth sensor stuck, param: SIM_BARO_STUCK, label: depth sensor, health: ABSOLUTE_PRESSURE}
+    # Stuck = bit-identical for NAV_FRZ_BARO_S (1.5 s): a live quantised pressure repeats too often for less.
+    - {name: depth sensor stuck, param: SIM_BARO_STUCK, label: depth sensor, health: ABSOLUTE_PRESSURE, limit_s: 2.0}
     - {name: depth sensor dropout, param: SIM_BARO_DROP, label: depth sensor, health: ABSOLUTE_PRESSURE}
     - {name: compass dropout, param: SIM_MAG_DROP, label: compass, health: 3D_MAG}
     - {name: compass stuck, param: SIM_MAG_STUCK, label: compass, health: 3D_MAG}
