@@ -78,6 +78,9 @@ PARAMS = [
     ParamDef("FS_THR_CURR_V", 0.0, 0.0, 1.0, "m/s",
              "largest vertical water velocity assumed (turbulence, internal waves); 0 for calm water"),
     ParamDef("FS_THR_AXES", 6, 0, 7, "", "thruster check axes bitmask: 1 surge, 2 heave, 4 yaw", is_int=True),
+    ParamDef("FS_THR_DLY_S", 0.5, 0.0, 2.0, "s",
+             "uncertainty of the described thrust dead time (axes that have one): bounds the model error of "
+             "a command delivered that much earlier or later"),
 ]
 
 # fault name -> (action parameter, clock, STATUSTEXT label)
@@ -262,6 +265,8 @@ class FaultMonitor:
         self._dvl_was_healthy = False
         self._prev: tuple | None = None               # (time_s, nu (6), rotor-lagged X, Z, N)
         self._delayed = _DelayLine(model.delays_s) if model else None   # (X, Z, N) as the thrusters deliver it
+        self._dly_tol: float | None = None            # FS_THR_DLY_S the early and late lines were built for
+        self._early = self._late = None
         # the added masses in the Coriolis terms (zero where the frame leaves them out)
         self._ca = (model.added if model.added_mass_coriolis else (0.0,) * 6) if model else None
         self._filters = [_LowPass2() for _ in range(9)]   # per axis: residual, commanded force, error bound
@@ -308,13 +313,31 @@ class FaultMonitor:
             self._axis = {name: _Debounce() for name in self._axis}   # start afresh when re-enabled
         return c
 
+    def _delay_spread(self, t: float, sent: tuple, cmd: tuple) -> tuple:
+        """Per axis, how far the command the thrusters deliver could be from ``cmd`` if the plant's dead
+        time were FS_THR_DLY_S shorter or longer than the described one: a bound, like the current's,
+        on the model error (a drawn plant's dead time is 3.0 +/- 0.5 s where the frame says 3.0)."""
+        tol = self.params["FS_THR_DLY_S"]
+        if tol != self._dly_tol:                 # (re)built when the parameter changes
+            self._dly_tol = tol
+            self._early = _DelayLine(tuple(max(d - tol, 0.0) if d > 0.0 else 0.0 for d in self.model.delays_s))
+            self._late = _DelayLine(tuple(d + tol if d > 0.0 else 0.0 for d in self.model.delays_s))
+        out = []
+        for c, a, b in zip(cmd, self._early(t, sent), self._late(t, sent), strict=True):
+            # before the first command sent, the thrusters delivered nothing (an unjudged c: no bound needed)
+            a, b = (a if math.isfinite(a) else 0.0), (b if math.isfinite(b) else 0.0)
+            out.append(max(abs(a - c), abs(b - c)) if math.isfinite(c) else 0.0)
+        return tuple(out)
+
     def _thruster_condition(self, x: FaultInputs) -> bool | None:
         m = self.model
         if m is None or x.velocity_body_m_s is None or x.body_rate_rad_s is None:
             return None
         t, wr, prev, h = x.time_s, x.wrench, self._prev, x.nav
         nu = (*x.velocity_body_m_s[:3], *x.body_rate_rad_s[:3])
-        cmd = self._delayed(t, (wr[0], wr[2], wr[5]))   # surge, heave, yaw: the axes of m.axes
+        sent = (wr[0], wr[2], wr[5])                      # surge, heave, yaw: the axes of m.axes
+        cmd = self._delayed(t, sent)
+        spread = self._delay_spread(t, sent, cmd)
         if prev is not None and t == prev[0]:
             return None                                   # no new cycle (idle call in lockstep)
         # The velocities must be trustworthy and continuous: navigation good to control, velocity
@@ -385,7 +408,7 @@ class FaultMonitor:
             slope = -ax.linear - 2.0 * ax.quadratic * abs(vm)
             nav_err = slope * sd_v if i < 3 else 0.0
             unc = fl[3 * j + 2].step(-ax.linear * d - ax.quadratic * (2.0 * abs(vm) * d + d * d) + bound_c[j]
-                                     + nav_err, alpha)
+                                     + nav_err + spread[j], alpha)
             verdict = None
             deb = self._axis[ax.name]
             if not mask & (1 << j) or i in self.fin_axes:

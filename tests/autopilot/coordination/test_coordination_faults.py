@@ -432,7 +432,7 @@ def survey_setpoints(t):
 
 
 def closed_loop(duration_s, current=(0.0, 0.0, 0.0), fail=None, fail_at_s=math.inf, seed=0,
-                setpoints=survey_setpoints, start_depth_m=2.0, defaults=None, arm_after_s=2.0):
+                setpoints=survey_setpoints, start_depth_m=2.0, defaults=None, arm_after_s=2.0, vehicle=VEHICLE):
     """sitl's plant, thrusters and sensors with the autopilot's navigator, control layer and monitor,
     in process (lockstep at 50 Hz, physics at 100 Hz), flying ``setpoints(t)`` once armed (navigation
     good to control, after ``arm_after_s``). ``defaults`` overrides parameter defaults (the fixed laws
@@ -451,7 +451,7 @@ def closed_loop(duration_s, current=(0.0, 0.0, 0.0), fail=None, fail_at_s=math.i
     from sitl.vehicle import load_vehicle
 
     env = Environment(current_ned_m_s=np.array(current, float))
-    vehicle = load_vehicle(VEHICLE, env)
+    vehicle = load_vehicle(vehicle, env)
     plant, bank, sensors = Plant(vehicle, env), ThrusterBank(vehicle), SensorSuite(vehicle.sensors, env, seed)
     reg = ParamRegistry(all_param_defs())
     load_yaml_defaults(reg, PARAMS_DIR / "autopilot.yaml")    # as the autopilot starts (the EKF's IMU model)
@@ -539,6 +539,24 @@ def test_a_turn_back_at_speed_is_not_a_yaw_fault():
     onsets, mon = closed_loop(90.0, setpoints=turn_back, defaults=STILL_WATER, start_depth_m=10.0)
     assert not onsets, [e.text for _, e in onsets]
     assert {"surge", "yaw"} <= set(mon.ratio)              # both judged (none was before the first fix)
+
+
+def test_a_plant_whose_thrust_comes_late_is_not_a_thruster_fault(tmp_path):
+    # A drawn plant's horizontal dead time is 3.0 +/- 0.5 s where the frame says 3.0 (plant draw 3 of
+    # the lawnmower: 3.41 s, whose survey ended in "thruster yaw +76%" at the surface). FS_THR_DLY_S
+    # bounds a command delivered that much later; without the bound the same flight is a thruster fault
+    # (surge, as it sets off).
+    doc = yaml.safe_load(VEHICLE.read_text())
+    for t in doc["thrusters"]:
+        t["delay_s"] = 3.45 if t["delay_s"] > 0 else t["delay_s"]
+    late = tmp_path / "arctic-late.yaml"
+    late.write_text(yaml.safe_dump(doc, sort_keys=False))
+    run = dict(setpoints=turn_back, start_depth_m=10.0, vehicle=str(late))
+    onsets, mon = closed_loop(75.0, defaults=STILL_WATER, **run)
+    assert not onsets, [e.text for _, e in onsets]
+    assert "yaw" in mon.ratio                                # judged
+    onsets, _ = closed_loop(75.0, defaults={**STILL_WATER, "FS_THR_DLY_S": 0.0}, **run)
+    assert [e.fault for _, e in onsets] == ["thruster"], [e.text for _, e in onsets]
 
 
 def test_a_main_lost_at_the_turn_back_is_seen_in_surge():
