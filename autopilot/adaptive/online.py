@@ -84,6 +84,13 @@ PARAMS = [
     ParamDef("ID_H_TAU_MIN", 1.5, 0.0, 100.0, "s", "Heading tau lower bound for validity"),
     ParamDef("ID_H_TAU_MAX", 15.0, 0.0, 1000.0, "s", "Heading tau upper bound for validity"),
     ParamDef("ID_H_RES_MAX", 0.05, 0.0, 1e6, "(deg/s)^2", "Heading residual variance bound (rate model units)"),
+    # The residual is mostly the rate sensor's noise: the fixed bounds were set on a lighter gyro
+    # than the vehicle's, whose quiet-hold residual alone is 0.03-0.045 (deg/s)^2 against the 0.05
+    # bound, so validity flickered on noise and a turn's settling left it invalid for the whole
+    # hold after (docs/EXPERIMENTS.md, selftune-heading). The bound is therefore also this many
+    # times the residual measured in quiet holds (the noise floor the model cannot beat).
+    ParamDef("ID_RES_FLOOR_K", 2.0, 0.0, 100.0, "",
+             "Residual bound is at least this x the quiet-hold residual (the measured noise floor); 0 = off"),
     # Saturation: a law at its output limit turns at the rate where the quadratic drag matters
     # (docs/EXPERIMENTS.md, predictive-heading) and its input carries no
     # information beyond the limit; such samples (and the delay scan's reach after them) are neither
@@ -120,6 +127,7 @@ class IdentConfig:
     k_bounds: tuple[float, float] = (0.01, 0.1)
     tau_bounds_s: tuple[float, float] = (1.5, 15.0)
     residual_max: float = 0.05
+    residual_floor_ratio: float = 2.0  # the bound is at least this x the quiet-hold residual; 0 = off
     u_saturation: float = 0.0          # |u| at or above this is saturated; 0 = off
     delay_hysteresis: float = 0.9
 
@@ -138,7 +146,8 @@ class IdentConfig:
                    gate_learning=bool(params["ID_EXC_GATE"]),
                    k_bounds=(params[p + "K_MIN"], params[p + "K_MAX"]),
                    tau_bounds_s=(params[p + "TAU_MIN"], params[p + "TAU_MAX"]),
-                   residual_max=params[p + "RES_MAX"], u_saturation=params[p + "USAT"],
+                   residual_max=params[p + "RES_MAX"], residual_floor_ratio=params["ID_RES_FLOOR_K"],
+                   u_saturation=params[p + "USAT"],
                    delay_hysteresis=params["ID_DELAY_HYST"])
 
     @staticmethod
@@ -161,6 +170,7 @@ class IdentEstimate:
     delay_steps: int
     delay_s: float
     residual_var: float       # recent mean square a-priori error of the chosen d (model units^2)
+    residual_bound: float     # the bound it is judged on: residual_max, or more from the noise floor
     valid: bool
     converged: bool
     bounded: bool
@@ -215,6 +225,7 @@ class OnlineIdentifier:
                                         trace_max=c.trace_max, trace_min=c.trace_min, reset_period=c.reset_period)
                       for d in self.delays}
         self._res = {d: deque(maxlen=c.res_window) for d in self.delays}
+        self._quiet: deque[float] = deque(maxlen=c.res_window)     # squared errors of quiet-hold samples
         self._u_hist: deque[float] = deque(maxlen=c.window + c.delay_max + 1)
         self._sat_hist: deque[bool] = deque(maxlen=c.delay_max + 2)   # u_k-1-d for every d, and u_k
         self._hist: deque[tuple[int, float, float]] = deque(maxlen=c.window)
@@ -306,6 +317,8 @@ class OnlineIdentifier:
             err = est.push(out, u, learn=learn)
             if err is not None and not saturated:
                 self._res[d].append(err * err)
+                if d == self._delay and not excited:
+                    self._quiet.append(err * err)
         if saturated:
             # neither learned nor judged: the last judgement stands (as in a quiet hold)
             return self._judge(time_s, False)
@@ -326,6 +339,14 @@ class OnlineIdentifier:
             *_, K, tau = params_from_theta(self.model, est.theta, self.config.sample_s)
             rows.append((d, v[d], K, tau))
         return rows
+
+    def residual_bound(self) -> float:
+        """The residual variance bound: ``residual_max``, or ``residual_floor_ratio`` x the mean square
+        a-priori error over recent quiet-hold samples (the noise floor), once ``window`` of them exist."""
+        c = self.config
+        if c.residual_floor_ratio > 0.0 and len(self._quiet) >= min(c.window, c.res_window):
+            return max(c.residual_max, c.residual_floor_ratio * float(np.mean(self._quiet)))
+        return c.residual_max
 
     def _choose_delay(self, excited: bool) -> None:
         # Only while excited: in a quiet hold every d fits the noise equally well.
@@ -352,7 +373,8 @@ class OnlineIdentifier:
         # minimum (the biased angle ARX's signature in the notes), so it is not a bounded estimate.
         bounded = ((c.k_bounds[0] <= K <= c.k_bounds[1]) and (c.tau_bounds_s[0] <= tau <= c.tau_bounds_s[1])
                    and (d < c.delay_max or c.delay_max == 0))
-        residual_ok = math.isfinite(resid) and resid <= c.residual_max and len(res) >= min(c.window, c.res_window)
+        bound = self.residual_bound()
+        residual_ok = math.isfinite(resid) and resid <= bound and len(res) >= min(c.window, c.res_window)
         converged = False
         if len(self._hist) == self._hist.maxlen and len({h[0] for h in self._hist}) == 1:
             Ks = np.array([h[1] for h in self._hist])
@@ -367,6 +389,6 @@ class OnlineIdentifier:
         self.estimate = IdentEstimate(
             time_s=time_s, model=self.model, a1=float(a1), a2=float(a2), b1=float(b1), b2=float(b2),
             K=float(K), tau_s=float(tau), delay_steps=d, delay_s=d * c.sample_s, residual_var=resid,
-            valid=valid, converged=converged, bounded=bounded, residual_ok=residual_ok, excited=excited,
-            n_samples=self.n_samples, n_resets=sum(e.rls.n_resets for e in self._bank.values()))
+            residual_bound=bound, valid=valid, converged=converged, bounded=bounded, residual_ok=residual_ok,
+            excited=excited, n_samples=self.n_samples, n_resets=sum(e.rls.n_resets for e in self._bank.values()))
         return self.estimate
