@@ -225,7 +225,7 @@ class OnlineIdentifier:
                                         trace_max=c.trace_max, trace_min=c.trace_min, reset_period=c.reset_period)
                       for d in self.delays}
         self._res = {d: deque(maxlen=c.res_window) for d in self.delays}
-        self._quiet: deque[float] = deque(maxlen=c.res_window)     # squared errors of quiet-hold samples
+        self._quiet: deque[float] = deque(maxlen=c.res_window)     # a-priori errors of quiet-hold samples
         self._u_hist: deque[float] = deque(maxlen=c.window + c.delay_max + 1)
         self._sat_hist: deque[bool] = deque(maxlen=c.delay_max + 2)   # u_k-1-d for every d, and u_k
         self._hist: deque[tuple[int, float, float]] = deque(maxlen=c.window)
@@ -318,7 +318,7 @@ class OnlineIdentifier:
             if err is not None and not saturated:
                 self._res[d].append(err * err)
                 if d == self._delay and not excited:
-                    self._quiet.append(err * err)
+                    self._quiet.append(err)
         if saturated:
             # neither learned nor judged: the last judgement stands (as in a quiet hold)
             return self._judge(time_s, False)
@@ -341,11 +341,15 @@ class OnlineIdentifier:
         return rows
 
     def residual_bound(self) -> float:
-        """The residual variance bound: ``residual_max``, or ``residual_floor_ratio`` x the mean square
-        a-priori error over recent quiet-hold samples (the noise floor), once ``window`` of them exist."""
+        """The residual variance bound: ``residual_max``, or ``residual_floor_ratio`` x the noise floor,
+        the variance of the a-priori errors of the last ``res_window`` quiet-hold samples (once
+        ``window`` of them exist)."""
         c = self.config
         if c.residual_floor_ratio > 0.0 and len(self._quiet) >= min(c.window, c.res_window):
-            return max(c.residual_max, c.residual_floor_ratio * float(np.mean(self._quiet)))
+            # the variance, not the mean square: a steady input that a disturbance cancels (a pull
+            # rope's moment) makes the model predict motion that never comes, a steady error that
+            # is model error, not noise
+            return max(c.residual_max, c.residual_floor_ratio * float(np.var(self._quiet)))
         return c.residual_max
 
     def _choose_delay(self, excited: bool) -> None:
