@@ -313,3 +313,32 @@ def test_adaptive_layer_skips_the_sample_before_the_first_control():
     layer.observe(1.0, 0.0, 0.5)
     layer.update(0.5, nav, 0.0, 5.0)
     assert layer.heading.n_samples == 1
+
+
+def test_online_residual_bound_follows_the_measured_noise_floor():
+    # A gyro noisier than the fixed ID_H_RES_MAX allows (0.2 deg/s: its a-priori error alone is
+    # ~0.07 (deg/s)^2 against 0.05): with the bound from the quiet holds' noise the right model is
+    # judged valid; with the fixed bound alone (ratio 0) it almost never is. A 30 s pull the loop
+    # holds against (200 units, as the pull rope) still makes it invalid.
+    def ref(t):
+        if t < 60.0:
+            return 0.0
+        if t < 300.0:
+            return 20.0 if ((t - 60.0) // 40.0) % 2 == 0 else -20.0
+        return 20.0
+    from loop_plants import pd_control
+    rec = simulate_loop(pd_control(10.0, 20.0), ref, 420.0, y_noise=0.3, rate_noise=0.2, seed=0,
+                        disturbance=lambda t: 200.0 if 360.0 <= t < 390.0 else 0.0, **HEADING)
+    t = rec.t[1:]
+    valid = {}
+    for ratio in (0.0, IdentConfig().residual_floor_ratio):
+        ests = run_online(OnlineIdentifier("rate", IdentConfig(residual_floor_ratio=ratio)), rec)
+        valid[ratio] = np.array([e.valid for e in ests])
+        if ratio:
+            before_pull = ests[int(355.0 / T)]
+    fixed, floor = valid[0.0], valid[IdentConfig().residual_floor_ratio]
+    hold = (t >= 100.0) & (t < 360.0)
+    assert fixed[hold].mean() < 0.15 and floor[hold].mean() > 0.4
+    assert before_pull.valid and before_pull.residual_var > 0.05 and before_pull.residual_bound > 0.08
+    assert rel(before_pull.K, 0.0286) < 0.05 and before_pull.delay_steps == 6
+    assert floor[(t >= 362.0) & (t < 390.0)].mean() < 0.15
