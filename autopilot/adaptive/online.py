@@ -88,9 +88,9 @@ PARAMS = [
     # than the vehicle's, whose quiet-hold residual alone is 0.03-0.045 (deg/s)^2 against the 0.05
     # bound, so validity flickered on noise and a turn's settling left it invalid for the whole
     # hold after (docs/EXPERIMENTS.md, selftune-heading). The bound is therefore also this many
-    # times the residual measured in quiet holds (the noise floor the model cannot beat).
+    # times the variance of the a-priori errors in quiet holds (the noise floor the model cannot beat).
     ParamDef("ID_RES_FLOOR_K", 2.0, 0.0, 100.0, "",
-             "Residual bound is at least this x the quiet-hold residual (the measured noise floor); 0 = off"),
+             "Residual bound is at least this x the quiet-hold error variance (the noise floor); 0 = off"),
     # Saturation: a law at its output limit turns at the rate where the quadratic drag matters
     # (docs/EXPERIMENTS.md, predictive-heading) and its input carries no
     # information beyond the limit; such samples (and the delay scan's reach after them) are neither
