@@ -43,7 +43,7 @@ class BathymetryError(ValueError):
     """A bathymetry file that cannot be used; the message names the file and line."""
 
 
-@dataclass(frozen=True)
+@dataclass
 class SlopedBottom:
     slope: float = 0.01                  # m per m, down toward slope_dir_deg
     slope_dir_deg: float = 45.0
@@ -51,21 +51,20 @@ class SlopedBottom:
     wavelength_m: float = 40.0
     ripple_dir_deg: float = 0.0          # the ripples vary along this direction (crests across it)
 
-    def __post_init__(self):
-        # The DVL's beams ask for the bottom some thirty times a ping: the directions' sines once.
+    def _terms(self, n: float, e: float):
         a, b = math.radians(self.slope_dir_deg), math.radians(self.ripple_dir_deg)
         k = 2.0 * math.pi / self.wavelength_m
-        object.__setattr__(self, "_slope_ne", (self.slope * math.cos(a), self.slope * math.sin(a)))
-        object.__setattr__(self, "_wave_ne", (k * math.cos(b), k * math.sin(b)))
+        phase = k * (n * math.cos(b) + e * math.sin(b))
+        return a, b, k, phase
 
     def relief_m(self, n: float, e: float) -> float:
-        (sn, se), (kn, ke) = self._slope_ne, self._wave_ne
-        return sn * n + se * e + self.ripple_m * math.sin(kn * n + ke * e)
+        a, _, _, phase = self._terms(n, e)
+        return self.slope * (n * math.cos(a) + e * math.sin(a)) + self.ripple_m * math.sin(phase)
 
     def gradient(self, n: float, e: float) -> tuple[float, float]:
-        (sn, se), (kn, ke) = self._slope_ne, self._wave_ne
-        r = self.ripple_m * math.cos(kn * n + ke * e)
-        return sn + r * kn, se + r * ke
+        a, b, k, phase = self._terms(n, e)
+        r = self.ripple_m * k * math.cos(phase)
+        return self.slope * math.cos(a) + r * math.cos(b), self.slope * math.sin(a) + r * math.sin(b)
 
 
 class GridBottom:
