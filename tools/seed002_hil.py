@@ -93,29 +93,23 @@ def fly(law: int, seed: int = 0, duration_s: float = DURATION_S, perturb: str | 
     ``actions``: (time from the trajectory's start, function of the rig) done while the clock is held there."""
     truth, estimate, servo, named, injected, texts, text_times = [], [], [], {}, {}, [], []
 
-    # Each message on its sender's own clock (simulated time in lockstep), never on the last truth heard:
-    # truth and telemetry of one frame race to the ground station (tools/mission_run.py says more).
-    ap_time_s = [0.0]
-
     def record(msg):
         kind, comp = msg.get_type(), msg.get_srcComponent()
-        if comp == AUTOPILOT_COMPONENT and hasattr(msg, "time_boot_ms"):
-            ap_time_s[0] = msg.time_boot_ms * 1e-3
         if kind == "HIL_STATE_QUATERNION" and comp == SITL_COMPONENT:
             truth.append((msg.time_usec * 1e-6, msg.lat * 1e-7, msg.lon * 1e-7, -msg.alt / 1000.0))
-        elif kind == "NAMED_VALUE_FLOAT":
+        elif kind == "NAMED_VALUE_FLOAT" and truth:
             name = msg.name if isinstance(msg.name, str) else msg.name.decode()
             store = injected if comp == SITL_COMPONENT else named
             if name.startswith(("SIM_DST", "TRJ_F")):
-                store.setdefault(name, []).append((msg.time_boot_ms * 1e-3, msg.value))
-        elif kind == "LOCAL_POSITION_NED" and comp == AUTOPILOT_COMPONENT:
-            estimate.append((msg.time_boot_ms * 1e-3, msg.x, msg.y, msg.z))
-        elif kind == "SERVO_OUTPUT_RAW" and comp == AUTOPILOT_COMPONENT:
-            servo.append((msg.time_usec * 1e-6, (msg.servo1_raw - 1500) / 400.0, (msg.servo2_raw - 1500) / 400.0,
+                store.setdefault(name, []).append((truth[-1][0], msg.value))
+        elif kind == "LOCAL_POSITION_NED" and comp == AUTOPILOT_COMPONENT and truth:
+            estimate.append((truth[-1][0], msg.x, msg.y, msg.z))
+        elif kind == "SERVO_OUTPUT_RAW" and comp == AUTOPILOT_COMPONENT and truth:
+            servo.append((truth[-1][0], (msg.servo1_raw - 1500) / 400.0, (msg.servo2_raw - 1500) / 400.0,
                           (msg.servo3_raw - 1500) / 400.0))
         elif kind == "STATUSTEXT" and comp == AUTOPILOT_COMPONENT:
             texts.append(msg.text)
-            text_times.append(ap_time_s[0])
+            text_times.append(truth[-1][0] if truth else 0.0)
 
     p = {**PARAMS, "TRJ_LAW": law, **(params or {})}
     # Dropped in at rest at the surface (--settle 0): the neutrally buoyant torpedo sinks below the GPS antenna's
