@@ -346,13 +346,14 @@ class ControlLayer:
     def update(self, setpoints, nav, dt_s: float) -> list[float]:
         """Thruster commands in [-1, 1] for this cycle."""
         p = self.params
+        water_speed_m_s = self._water_speed_m_s(nav)      # of last cycle's commands: once a cycle
         heave = setpoints.heave_n
         self.u_depth = heave / p["CU_FORCE_N"]
         pitch_moment = 0.0
         if setpoints.depth_m is not None and self.by_pitch is not None:
             pitch_moment = self.by_pitch.update(setpoints.depth_m, setpoints.depth_rate_m_s, nav, dt_s, self.limited,
                                                 self.orientation, self.allocator.capability[4],
-                                                self._water_speed_m_s(nav))
+                                                water_speed_m_s)
         elif setpoints.depth_m is not None:
             # Damping on the depth rate's error: a depth set-point moving at depth_rate_m_s is not damped away.
             self.u_depth = self.depth.switch.update(
@@ -377,7 +378,7 @@ class ControlLayer:
         elif surge_speed is not None:
             # A finned vehicle holds its speed through the water (its fins' lift needs it; in a current
             # the speed over the ground is not it): on the nominal model's speed for its thrust.
-            u, u_d = self._water_speed_m_s(nav), surge_speed
+            u, u_d = water_speed_m_s, surge_speed
             # Feed-forward of the drag at the set speed: with the 3 s thrust delay of the
             # horizontal thrusters a PI alone would have to be slow or would oscillate.
             surge += p["SPD_FF_LIN"] * u_d + p["SPD_FF_QUAD"] * u_d * abs(u_d)
@@ -398,7 +399,7 @@ class ControlLayer:
         if not all(map(math.isfinite, wrench)):
             wrench = (0.0,) * 6
         self.wrench = wrench
-        self.commands, self.limited = self.allocator.allocate(wrench, self._water_speed_m_s(nav))
+        self.commands, self.limited = self.allocator.allocate(wrench, water_speed_m_s)
         return self.commands
 
     def _water_speed_m_s(self, nav) -> float:
